@@ -1,0 +1,677 @@
+//! One FMU instance: the FMI 2.0 co-simulation state machine in safe Rust.
+//!
+//! Every method returns a [`Status`] and leaves a message in the instance's log queue; the
+//! FFI layer forwards the queue to the environment's logger. A call that returns
+//! `Error` puts the instance into the error state, where only the calls FMI 2.0 allows
+//! (getters, state get/set, reset, free, debug logging) succeed.
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use crate::variables::{Causality, Values, VarType};
+use crate::{Ctx, LogLevel, Model, ModelDescription, LOG_CATEGORIES};
+
+/// fmi2Status.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Status {
+    Ok = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+}
+
+/// The states of FMI 2.0 §4.2.4 that this FMU can be in (it never runs asynchronously).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FsmState {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    Terminated,
+    Error,
+    Fatal,
+}
+
+impl FsmState {
+    fn bit(self) -> u8 {
+        match self {
+            FsmState::Instantiated => 1,
+            FsmState::InitializationMode => 2,
+            FsmState::StepComplete => 4,
+            FsmState::Terminated => 8,
+            FsmState::Error => 16,
+            FsmState::Fatal => 32,
+        }
+    }
+}
+
+const INSTANTIATED: u8 = 1;
+const INIT: u8 = 2;
+const STEP: u8 = 4;
+const TERMINATED: u8 = 8;
+const ERROR: u8 = 16;
+
+/// Everything a `fmi2GetFMUstate` snapshot must restore.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Snapshot<M> {
+    state: FsmState,
+    time: f64,
+    start_time: f64,
+    stop_time: Option<f64>,
+    experiment_set: bool,
+    values: Values,
+    dirty: bool,
+    model: M,
+}
+
+/// A queued log message.
+#[derive(Clone, Debug)]
+pub struct LogMessage {
+    pub status: Status,
+    pub category: &'static str,
+    pub message: String,
+}
+
+/// One instance of model `M`.
+pub struct Instance<M: Model> {
+    pub name: String,
+    desc: Arc<ModelDescription>,
+    fresh_model: M,
+    cur: Snapshot<M>,
+    logging_on: bool,
+    categories: Vec<bool>,
+    log: Vec<LogMessage>,
+    ctx: Ctx,
+}
+
+/// Tolerance for matching a communication point against the instance's time.
+fn time_tolerance(t: f64) -> f64 {
+    1e-9 * t.abs().max(1.0)
+}
+
+impl<M: Model> Instance<M> {
+    /// A new instance in the `Instantiated` state.
+    pub fn new(name: &str, model: M, desc: Arc<ModelDescription>, logging_on: bool) -> Self {
+        let values = desc.vars.start_values();
+        Self {
+            name: name.to_owned(),
+            fresh_model: model.clone(),
+            cur: Snapshot {
+                state: FsmState::Instantiated,
+                time: 0.0,
+                start_time: 0.0,
+                stop_time: None,
+                experiment_set: false,
+                values,
+                dirty: true,
+                model,
+            },
+            desc,
+            logging_on,
+            categories: vec![true; LOG_CATEGORIES.len()],
+            log: Vec::new(),
+            ctx: Ctx::default(),
+        }
+    }
+
+    pub fn description(&self) -> &ModelDescription {
+        &self.desc
+    }
+
+    pub fn state(&self) -> FsmState {
+        self.cur.state
+    }
+
+    pub fn time(&self) -> f64 {
+        self.cur.time
+    }
+
+    pub fn model(&self) -> &M {
+        &self.cur.model
+    }
+
+    pub fn values(&self) -> &Values {
+        &self.cur.values
+    }
+
+    /// Messages queued since the last drain that pass the debug-logging filter; errors and
+    /// fatal messages always pass.
+    pub fn drain_log(&mut self) -> Vec<LogMessage> {
+        let msgs = std::mem::take(&mut self.log);
+        msgs.into_iter()
+            .filter(|m| m.status >= Status::Error || self.category_enabled(m.category))
+            .collect()
+    }
+
+    fn category_enabled(&self, category: &str) -> bool {
+        self.logging_on
+            && LOG_CATEGORIES
+                .iter()
+                .position(|(c, _)| *c == category)
+                .is_none_or(|i| self.categories[i])
+    }
+
+    fn push_log(&mut self, status: Status, category: &'static str, message: String) {
+        self.log.push(LogMessage {
+            status,
+            category,
+            message,
+        });
+    }
+
+    /// Logs an error and moves to the error state.
+    pub fn fail(&mut self, func: &str, msg: impl std::fmt::Display) -> Status {
+        self.push_log(Status::Error, "logStatusError", format!("{func}: {msg}"));
+        if self.cur.state != FsmState::Fatal {
+            self.cur.state = FsmState::Error;
+        }
+        Status::Error
+    }
+
+    /// Logs a fatal error (a panic caught at the boundary) and moves to the fatal state.
+    pub fn fatal(&mut self, func: &str, msg: impl std::fmt::Display) -> Status {
+        self.push_log(Status::Fatal, "logStatusFatal", format!("{func}: {msg}"));
+        self.cur.state = FsmState::Fatal;
+        Status::Fatal
+    }
+
+    /// Checks the call is legal in the current state; logs and fails otherwise.
+    fn allow(&mut self, func: &str, states: u8) -> Result<(), Status> {
+        if self.cur.state == FsmState::Fatal {
+            self.push_log(
+                Status::Error,
+                "logStatusError",
+                format!("{func}: the instance is in the fatal state; only fmi2FreeInstance is allowed"),
+            );
+            return Err(Status::Error);
+        }
+        if states & self.cur.state.bit() == 0 {
+            let msg = format!("illegal call in state {:?}", self.cur.state);
+            return Err(self.fail(func, msg));
+        }
+        if self.logging_on && self.category_enabled("logCalls") {
+            self.push_log(Status::Ok, "logCalls", func.to_owned());
+        }
+        Ok(())
+    }
+
+    fn flush_ctx(&mut self) -> Status {
+        let mut status = Status::Ok;
+        let msgs: Vec<_> = self.ctx.drain().collect();
+        for (level, cat, msg) in msgs {
+            let st = match level {
+                LogLevel::Info => Status::Ok,
+                LogLevel::Warning => {
+                    status = Status::Warning;
+                    Status::Warning
+                }
+                LogLevel::Error => Status::Error,
+            };
+            self.push_log(st, cat, msg);
+        }
+        status
+    }
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
+        const ALL: u8 = INSTANTIATED | INIT | STEP | TERMINATED | ERROR;
+        if let Err(s) = self.allow("fmi2SetDebugLogging", ALL) {
+            return s;
+        }
+        self.logging_on = on;
+        if categories.is_empty() {
+            self.categories.iter_mut().for_each(|c| *c = on);
+            return Status::Ok;
+        }
+        for cat in categories {
+            match LOG_CATEGORIES.iter().position(|(c, _)| c == cat) {
+                Some(i) => self.categories[i] = on,
+                None => {
+                    let known: Vec<_> = LOG_CATEGORIES.iter().map(|c| c.0).collect();
+                    let msg = format!("unknown log category {cat:?}; known: {}", known.join(", "));
+                    return self.fail("fmi2SetDebugLogging", msg);
+                }
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Status {
+        if let Err(s) = self.allow("fmi2SetupExperiment", INSTANTIATED) {
+            return s;
+        }
+        let _ = tolerance;
+        if !start.is_finite() {
+            return self.fail("fmi2SetupExperiment", format!("startTime {start} is not finite"));
+        }
+        if let Some(stop) = stop {
+            if !stop.is_finite() || stop < start {
+                return self.fail(
+                    "fmi2SetupExperiment",
+                    format!("stopTime {stop} must be finite and not before startTime {start}"),
+                );
+            }
+        }
+        self.cur.start_time = start;
+        self.cur.time = start;
+        self.cur.stop_time = stop;
+        self.cur.experiment_set = true;
+        Status::Ok
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        if let Err(s) = self.allow("fmi2EnterInitializationMode", INSTANTIATED) {
+            return s;
+        }
+        if !self.cur.experiment_set {
+            // FMI 2.0 requires fmi2SetupExperiment first; default to t = 0 as most tools do,
+            // and say so.
+            self.push_log(
+                Status::Warning,
+                "logStatusWarning",
+                "fmi2EnterInitializationMode: fmi2SetupExperiment was not called; using startTime = 0".into(),
+            );
+            self.cur.experiment_set = true;
+        }
+        self.cur.state = FsmState::InitializationMode;
+        self.cur.dirty = true;
+        Status::Ok
+    }
+
+    fn refresh_outputs(&mut self, func: &str) -> Result<(), Status> {
+        if !self.cur.dirty {
+            return Ok(());
+        }
+        let t = self.cur.time;
+        let r = match self.cur.state {
+            FsmState::Instantiated | FsmState::InitializationMode => {
+                self.cur.model.initialize(&mut self.cur.values, &mut self.ctx, t)
+            }
+            FsmState::StepComplete => self
+                .cur
+                .model
+                .update_outputs(&mut self.cur.values, &mut self.ctx, t),
+            _ => Ok(()),
+        };
+        self.flush_ctx();
+        match r {
+            Ok(()) => {
+                self.cur.dirty = false;
+                Ok(())
+            }
+            Err(e) => Err(self.fail(func, e)),
+        }
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        if let Err(s) = self.allow("fmi2ExitInitializationMode", INIT) {
+            return s;
+        }
+        let t = self.cur.time;
+        let r = self.cur.model.initialize(&mut self.cur.values, &mut self.ctx, t);
+        let st = self.flush_ctx();
+        if let Err(e) = r {
+            return self.fail("fmi2ExitInitializationMode", e);
+        }
+        if let Some(name) = self.non_finite_output() {
+            return self.fail(
+                "fmi2ExitInitializationMode",
+                format!("output {name} is not finite at t = {t}; check the parameters"),
+            );
+        }
+        self.cur.dirty = false;
+        self.cur.state = FsmState::StepComplete;
+        st
+    }
+
+    pub fn terminate(&mut self) -> Status {
+        if let Err(s) = self.allow("fmi2Terminate", STEP) {
+            return s;
+        }
+        self.cur.state = FsmState::Terminated;
+        Status::Ok
+    }
+
+    pub fn reset(&mut self) -> Status {
+        if let Err(s) = self.allow("fmi2Reset", INSTANTIATED | INIT | STEP | TERMINATED | ERROR) {
+            return s;
+        }
+        self.cur = Snapshot {
+            state: FsmState::Instantiated,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            experiment_set: false,
+            values: self.desc.vars.start_values(),
+            dirty: true,
+            model: self.fresh_model.clone(),
+        };
+        Status::Ok
+    }
+
+    fn non_finite_output(&self) -> Option<&str> {
+        self.desc
+            .vars
+            .vars()
+            .iter()
+            .enumerate()
+            .find(|(i, v)| {
+                v.ty == VarType::Real
+                    && v.causality == Causality::Output
+                    && !self.cur.values.real[*i].is_finite()
+            })
+            .map(|(_, v)| v.name.as_str())
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        const F: &str = "fmi2DoStep";
+        if let Err(s) = self.allow(F, STEP) {
+            return s;
+        }
+        if !t.is_finite() || !h.is_finite() || h <= 0.0 {
+            return self.fail(
+                F,
+                format!("communicationStepSize {h} at {t} must be finite and > 0"),
+            );
+        }
+        if (t - self.cur.time).abs() > time_tolerance(self.cur.time) {
+            let msg = format!(
+                "currentCommunicationPoint {t} does not match the instance time {}",
+                self.cur.time
+            );
+            return self.fail(F, msg);
+        }
+        let t_next = t + h;
+        if let Some(stop) = self.cur.stop_time {
+            if t_next > stop + time_tolerance(stop) {
+                return self.fail(F, format!("step to {t_next} goes past the stop time {stop}"));
+            }
+        }
+        if let Err(s) = self.refresh_outputs(F) {
+            return s;
+        }
+        let r = self.cur.model.do_step(&mut self.cur.values, &mut self.ctx, t, h);
+        let st = self.flush_ctx();
+        if let Err(e) = r {
+            return self.fail(F, format!("at t = {t}: {e}"));
+        }
+        if let Some(name) = self.non_finite_output() {
+            let msg = format!("output {name} became non-finite in the step from t = {t} to {t_next}");
+            return self.fail(F, msg);
+        }
+        self.cur.time = t_next;
+        self.cur.dirty = false;
+        st
+    }
+
+    fn check_vr(&mut self, func: &str, vr: u32, ty: VarType) -> Result<usize, Status> {
+        let i = vr as usize;
+        match self.desc.vars.get(i) {
+            Some(v) if v.ty == ty => Ok(i),
+            Some(v) => {
+                let msg = format!(
+                    "value reference {vr} ({}) is a {}, not a {}",
+                    v.name,
+                    v.ty.xml_name(),
+                    ty.xml_name()
+                );
+                Err(self.fail(func, msg))
+            }
+            None => {
+                let msg = format!(
+                    "unknown value reference {vr} (the model has {} variables)",
+                    self.desc.vars.len()
+                );
+                Err(self.fail(func, msg))
+            }
+        }
+    }
+
+    fn begin_get(&mut self, func: &str) -> Result<(), Status> {
+        self.allow(func, INIT | STEP | TERMINATED | ERROR)?;
+        if self.cur.state != FsmState::Error {
+            self.refresh_outputs(func)?;
+        }
+        Ok(())
+    }
+
+    fn check_settable(&mut self, func: &str, i: usize) -> Result<(), Status> {
+        let var = &self.desc.vars.vars()[i];
+        let ok = match self.cur.state {
+            FsmState::Instantiated | FsmState::InitializationMode => var.settable_before_init(),
+            FsmState::StepComplete => var.settable_after_init(),
+            _ => false,
+        };
+        if ok {
+            Ok(())
+        } else {
+            let msg = format!(
+                "{} (causality {}, variability {}) cannot be set in state {:?}",
+                var.name,
+                var.causality.xml_name(),
+                var.variability.xml_name(),
+                self.cur.state
+            );
+            Err(self.fail(func, msg))
+        }
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        const F: &str = "fmi2GetReal";
+        if let Err(s) = self.begin_get(F) {
+            return s;
+        }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match self.check_vr(F, *vr, VarType::Real) {
+                Ok(i) => *o = self.cur.values.real[i],
+                Err(s) => return s,
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
+        const F: &str = "fmi2GetInteger";
+        if let Err(s) = self.begin_get(F) {
+            return s;
+        }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match self.check_vr(F, *vr, VarType::Integer) {
+                Ok(i) => *o = self.cur.values.int[i],
+                Err(s) => return s,
+            }
+        }
+        Status::Ok
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
+        const F: &str = "fmi2GetBoolean";
+        if let Err(s) = self.begin_get(F) {
+            return s;
+        }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            match self.check_vr(F, *vr, VarType::Boolean) {
+                Ok(i) => *o = self.cur.values.boolean[i],
+                Err(s) => return s,
+            }
+        }
+        Status::Ok
+    }
+
+    /// String values for `vrs`; the FFI layer keeps them alive until the next call.
+    pub fn get_string(&mut self, vrs: &[u32], out: &mut Vec<String>) -> Status {
+        const F: &str = "fmi2GetString";
+        if let Err(s) = self.begin_get(F) {
+            return s;
+        }
+        out.clear();
+        for vr in vrs {
+            match self.check_vr(F, *vr, VarType::String) {
+                Ok(i) => out.push(self.cur.values.string[i].clone()),
+                Err(s) => return s,
+            }
+        }
+        Status::Ok
+    }
+
+    fn begin_set(&mut self, func: &str) -> Result<(), Status> {
+        self.allow(func, INSTANTIATED | INIT | STEP)
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> Status {
+        const F: &str = "fmi2SetReal";
+        if let Err(s) = self.begin_set(F) {
+            return s;
+        }
+        // Check everything before writing anything, so that a rejected call changes nothing.
+        for (vr, x) in vrs.iter().zip(vals) {
+            let i = match self.check_vr(F, *vr, VarType::Real) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.check_settable(F, i) {
+                return s;
+            }
+            let var = &self.desc.vars.vars()[i];
+            if !x.is_finite() {
+                let msg = format!("{} = {x} is not finite", var.name);
+                return self.fail(F, msg);
+            }
+            if var.min.is_some_and(|m| *x < m) || var.max.is_some_and(|m| *x > m) {
+                let msg = format!(
+                    "{} = {x} is outside [{}, {}]",
+                    var.name,
+                    var.min.unwrap_or(f64::NEG_INFINITY),
+                    var.max.unwrap_or(f64::INFINITY)
+                );
+                return self.fail(F, msg);
+            }
+        }
+        for (vr, x) in vrs.iter().zip(vals) {
+            self.cur.values.real[*vr as usize] = *x;
+        }
+        self.cur.dirty = true;
+        Status::Ok
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> Status {
+        const F: &str = "fmi2SetInteger";
+        if let Err(s) = self.begin_set(F) {
+            return s;
+        }
+        for (vr, x) in vrs.iter().zip(vals) {
+            let i = match self.check_vr(F, *vr, VarType::Integer) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.check_settable(F, i) {
+                return s;
+            }
+            let var = &self.desc.vars.vars()[i];
+            let xf = f64::from(*x);
+            if var.min.is_some_and(|m| xf < m) || var.max.is_some_and(|m| xf > m) {
+                let msg = format!("{} = {x} is out of range", var.name);
+                return self.fail(F, msg);
+            }
+        }
+        for (vr, x) in vrs.iter().zip(vals) {
+            self.cur.values.int[*vr as usize] = *x;
+        }
+        self.cur.dirty = true;
+        Status::Ok
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], vals: &[bool]) -> Status {
+        const F: &str = "fmi2SetBoolean";
+        if let Err(s) = self.begin_set(F) {
+            return s;
+        }
+        for vr in vrs {
+            let i = match self.check_vr(F, *vr, VarType::Boolean) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.check_settable(F, i) {
+                return s;
+            }
+        }
+        for (vr, x) in vrs.iter().zip(vals) {
+            self.cur.values.boolean[*vr as usize] = *x;
+        }
+        self.cur.dirty = true;
+        Status::Ok
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32], vals: &[String]) -> Status {
+        const F: &str = "fmi2SetString";
+        if let Err(s) = self.begin_set(F) {
+            return s;
+        }
+        for vr in vrs {
+            let i = match self.check_vr(F, *vr, VarType::String) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.check_settable(F, i) {
+                return s;
+            }
+        }
+        for (vr, x) in vrs.iter().zip(vals) {
+            self.cur.values.string[*vr as usize] = x.clone();
+        }
+        self.cur.dirty = true;
+        Status::Ok
+    }
+
+    /// Allowed states for FMU state handling.
+    pub fn check_state_call(&mut self, func: &str) -> Result<(), Status> {
+        self.allow(func, INSTANTIATED | INIT | STEP | TERMINATED | ERROR)
+    }
+
+    pub fn snapshot(&self) -> Snapshot<M> {
+        self.cur.clone()
+    }
+
+    pub fn restore(&mut self, s: &Snapshot<M>) {
+        self.cur = s.clone();
+        self.push_log(
+            Status::Ok,
+            "logEvents",
+            format!("FMU state restored at t = {}", s.time),
+        );
+    }
+
+    /// Serialised snapshot: a magic prefix, the GUID (so a state is never restored into a
+    /// different model), then the postcard encoding.
+    pub fn serialize(&self, s: &Snapshot<M>) -> Result<Vec<u8>, String> {
+        let mut out = Vec::new();
+        out.extend_from_slice(b"FMI2RSST");
+        let guid = self.desc.guid.as_bytes();
+        out.extend_from_slice(&(guid.len() as u32).to_le_bytes());
+        out.extend_from_slice(guid);
+        let body = postcard::to_stdvec(s).map_err(|e| format!("cannot serialise the state: {e}"))?;
+        out.extend_from_slice(&body);
+        Ok(out)
+    }
+
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, String> {
+        let guid = self.desc.guid.as_bytes();
+        let header = 8 + 4 + guid.len();
+        if bytes.len() < header || &bytes[..8] != b"FMI2RSST" {
+            return Err("the buffer is not a serialised state of this FMU".into());
+        }
+        if &bytes[12..header] != guid {
+            return Err("the serialised state belongs to another model (GUID differs)".into());
+        }
+        let s: Snapshot<M> =
+            postcard::from_bytes(&bytes[header..]).map_err(|e| format!("corrupt serialised state: {e}"))?;
+        if s.values.real.len() != self.desc.vars.len() {
+            return Err("the serialised state has a different number of variables".into());
+        }
+        Ok(s)
+    }
+
+    pub fn last_successful_time(&self) -> f64 {
+        self.cur.time
+    }
+}

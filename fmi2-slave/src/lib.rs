@@ -1,0 +1,130 @@
+//! FMI 2.0 co-simulation export layer shared by the project's FMUs.
+//!
+//! A model implements [`Model`] in safe Rust; [`export_fmu!`] expands, in the model's
+//! `cdylib` crate, into the 34 `extern "C"` functions of FMI 2.0 for Co-Simulation, each a
+//! thin call into [`ffi`], the only module with `unsafe` code. [`instance::Instance`] holds
+//! the FMI state machine; [`xml`] writes modelDescription.xml from the same
+//! [`variables::VarTable`] the instance uses, and [`package`] zips the `.fmu`.
+
+pub mod ffi;
+pub mod instance;
+pub mod package;
+pub mod uri;
+pub mod variables;
+pub mod xml;
+
+use std::path::Path;
+use std::sync::Arc;
+
+pub use variables::{
+    Causality, Dependencies, Initial, Start, Values, VarTable, VarType, Variability, Variable, Vr,
+};
+
+/// Log categories declared in modelDescription.xml and honoured by `fmi2SetDebugLogging`.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    (
+        "logEvents",
+        "Model events: clamps, limits reached, state restores",
+    ),
+    ("logStatusWarning", "Calls that returned fmi2Warning"),
+    ("logStatusError", "Calls that returned fmi2Error"),
+    ("logStatusFatal", "Calls that returned fmi2Fatal"),
+    ("logCalls", "Every FMI function call"),
+];
+
+/// Static facts about a model, written to modelDescription.xml.
+#[derive(Clone, Debug)]
+pub struct ModelInfo {
+    pub model_name: String,
+    pub model_identifier: &'static str,
+    pub description: String,
+    pub version: &'static str,
+}
+
+/// What an FMU is: its identity and its variable table.
+#[derive(Clone, Debug)]
+pub struct ModelDescription {
+    pub info: ModelInfo,
+    pub vars: VarTable,
+    pub guid: String,
+    /// Default experiment (start, stop, step) written to modelDescription.xml.
+    pub default_experiment: Option<(f64, f64, f64)>,
+}
+
+impl ModelDescription {
+    pub fn new(info: ModelInfo, vars: VarTable, default_experiment: Option<(f64, f64, f64)>) -> Self {
+        let guid = vars.guid(info.model_identifier, info.version);
+        Self {
+            info,
+            vars,
+            guid,
+            default_experiment,
+        }
+    }
+
+    /// modelDescription.xml for this description.
+    pub fn to_xml(&self) -> String {
+        xml::model_description_xml(self)
+    }
+}
+
+/// Severity of a message a model reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LogLevel {
+    Info,
+    Warning,
+    Error,
+}
+
+/// Messages produced during one call; the instance forwards them to the logger.
+#[derive(Debug, Default)]
+pub struct Ctx {
+    messages: Vec<(LogLevel, &'static str, String)>,
+}
+
+impl Ctx {
+    /// An event worth telling the user (category `logEvents`).
+    pub fn event(&mut self, msg: impl Into<String>) {
+        self.messages.push((LogLevel::Info, "logEvents", msg.into()));
+    }
+
+    /// Something went wrong but the computation continues (category `logStatusWarning`).
+    pub fn warning(&mut self, msg: impl Into<String>) {
+        self.messages
+            .push((LogLevel::Warning, "logStatusWarning", msg.into()));
+    }
+
+    pub fn has_warnings(&self) -> bool {
+        self.messages.iter().any(|m| m.0 == LogLevel::Warning)
+    }
+
+    pub fn drain(&mut self) -> std::vec::Drain<'_, (LogLevel, &'static str, String)> {
+        self.messages.drain(..)
+    }
+}
+
+/// A co-simulation model in safe Rust. The instance owns a [`Values`] array indexed by
+/// value reference; the model reads parameters and inputs from it and writes outputs.
+/// Everything a model keeps between calls must be in `Self` (serialisable, so that
+/// `fmi2GetFMUstate` and `fmi2SerializeFMUstate` capture it) — no global state.
+pub trait Model: Clone + serde::Serialize + serde::de::DeserializeOwned + 'static {
+    /// The model identifier: also the name of the shared library in the archive.
+    const MODEL_IDENTIFIER: &'static str;
+
+    /// Builds the model description and a fresh model; `resources` is the unpacked
+    /// `resources/` folder when the importer gave one.
+    fn instantiate(resources: Option<&Path>) -> Result<(Self, Arc<ModelDescription>), String>;
+
+    /// Reads parameters, sets the initial state and writes every output for time `t0`.
+    /// Called at `fmi2ExitInitializationMode`, and in initialization mode whenever outputs
+    /// are read after a change, so that it must be idempotent.
+    fn initialize(&mut self, v: &mut Values, ctx: &mut Ctx, t0: f64) -> Result<(), String>;
+
+    /// Advances from `t` to `t + h` with the inputs held, then writes the outputs.
+    fn do_step(&mut self, v: &mut Values, ctx: &mut Ctx, t: f64, h: f64) -> Result<(), String>;
+
+    /// Recomputes the outputs that have direct feedthrough after inputs changed at time `t`.
+    fn update_outputs(&mut self, _v: &mut Values, _ctx: &mut Ctx, _t: f64) -> Result<(), String> {
+        Ok(())
+    }
+}

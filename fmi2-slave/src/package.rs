@@ -1,0 +1,118 @@
+//! `.fmu` archives: modelDescription.xml, `binaries/linux64/<id>.so`, documentation and
+//! resources, zipped with fixed timestamps so that the same build gives the same bytes.
+
+use std::io::Write;
+use std::path::Path;
+
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, DateTime, ZipWriter};
+
+use crate::variables::Start;
+use crate::ModelDescription;
+
+/// What goes into one archive.
+pub struct FmuPackage<'a> {
+    pub desc: &'a ModelDescription,
+    /// The compiled `cdylib` (for example `target/release/libuav.so`).
+    pub binary: &'a Path,
+    /// Body of documentation/index.html: what the unit is and the equations it implements.
+    pub documentation: String,
+    /// Files under `resources/`, as (relative path, contents).
+    pub resources: Vec<(String, Vec<u8>)>,
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// documentation/index.html: the given prose followed by the variable table.
+pub fn documentation_html(desc: &ModelDescription, body_html: &str) -> String {
+    let mut h = String::new();
+    h.push_str("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">");
+    h.push_str(&format!("<title>{}</title>", esc(&desc.info.model_name)));
+    h.push_str("<style>body{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.45}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px;font-size:90%}code{background:#f4f4f4}</style>");
+    h.push_str("</head><body>\n");
+    h.push_str(&format!(
+        "<h1>{}</h1>\n<p>{}</p>\n",
+        esc(&desc.info.model_name),
+        esc(&desc.info.description)
+    ));
+    h.push_str(body_html);
+    h.push_str(&format!(
+        "\n<h2>Interface</h2>\n<p>FMI 2.0 Co-Simulation, model identifier <code>{}</code>, GUID <code>{}</code>. Inputs are held over a communication step; states are integrated with fixed-step RK4.</p>\n",
+        esc(desc.info.model_identifier),
+        esc(&desc.guid)
+    ));
+    h.push_str("<table><tr><th>vr</th><th>name</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>\n");
+    for (vr, v) in desc.vars.vars().iter().enumerate() {
+        let start = match &v.start {
+            Some(Start::Real(x)) => format!("{x}"),
+            Some(Start::Integer(x)) => x.to_string(),
+            Some(Start::Boolean(x)) => x.to_string(),
+            Some(Start::String(x)) => format!("\"{x}\""),
+            None => String::new(),
+        };
+        h.push_str(&format!(
+            "<tr><td>{vr}</td><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            esc(&v.name),
+            v.causality.xml_name(),
+            v.variability.xml_name(),
+            v.ty.xml_name(),
+            v.unit.unwrap_or(""),
+            esc(&start),
+            esc(&v.description)
+        ));
+    }
+    h.push_str("</table>\n</body></html>\n");
+    h
+}
+
+/// Writes the archive to `out`.
+pub fn write_fmu(pkg: &FmuPackage, out: &Path) -> Result<(), String> {
+    let binary = std::fs::read(pkg.binary).map_err(|e| {
+        format!(
+            "cannot read the FMU binary {}: {e}; build it first with `cargo build --release --workspace`",
+            pkg.binary.display()
+        )
+    })?;
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    let tmp = out.with_extension("fmu.partial");
+    let file = std::fs::File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
+    let mut zip = ZipWriter::new(file);
+    let opts = SimpleFileOptions::default()
+        .compression_method(CompressionMethod::Deflated)
+        .last_modified_time(DateTime::default())
+        .unix_permissions(0o644);
+    let bin_opts = opts.unix_permissions(0o755);
+    let id = pkg.desc.info.model_identifier;
+    let mut entries: Vec<(String, Vec<u8>, SimpleFileOptions)> = vec![
+        (
+            "modelDescription.xml".into(),
+            pkg.desc.to_xml().into_bytes(),
+            opts,
+        ),
+        (format!("binaries/linux64/{id}.so"), binary, bin_opts),
+        (
+            "documentation/index.html".into(),
+            documentation_html(pkg.desc, &pkg.documentation).into_bytes(),
+            opts,
+        ),
+    ];
+    for (name, data) in &pkg.resources {
+        entries.push((format!("resources/{name}"), data.clone(), opts));
+    }
+    let werr = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", tmp.display());
+    for (name, data, o) in entries {
+        zip.start_file(name, o).map_err(|e| werr(&e))?;
+        zip.write_all(&data).map_err(|e| werr(&e))?;
+    }
+    zip.finish().map_err(|e| werr(&e))?;
+    std::fs::rename(&tmp, out)
+        .map_err(|e| format!("cannot move {} to {}: {e}", tmp.display(), out.display()))?;
+    Ok(())
+}

@@ -1,0 +1,372 @@
+//! The variable table: the one source of truth for value references, the values the
+//! instance stores, and the `ModelVariables` / `ModelStructure` of modelDescription.xml.
+
+use serde::{Deserialize, Serialize};
+
+/// Index of a variable in its table; it is also the FMI value reference.
+pub type Vr = usize;
+
+/// FMI 2.0 base types this layer supports (no Enumeration).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+impl VarType {
+    pub fn xml_name(self) -> &'static str {
+        match self {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
+            VarType::String => "String",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+impl Causality {
+    pub fn xml_name(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+            Causality::Independent => "independent",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+impl Variability {
+    pub fn xml_name(self) -> &'static str {
+        match self {
+            Variability::Constant => "constant",
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+impl Initial {
+    pub fn xml_name(self) -> &'static str {
+        match self {
+            Initial::Exact => "exact",
+            Initial::Approx => "approx",
+            Initial::Calculated => "calculated",
+        }
+    }
+}
+
+/// A start value, typed like its variable.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Start {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+/// Which inputs an output depends on (ModelStructure `dependencies`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Dependencies {
+    /// `dependencies=""`: no direct feedthrough.
+    None,
+    /// Attribute omitted: may depend on every input (used when the exact list would be huge).
+    All,
+    /// The listed inputs (value references).
+    Inputs(Vec<Vr>),
+}
+
+/// One scalar variable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variable {
+    pub name: String,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    pub start: Option<Start>,
+    pub unit: Option<&'static str>,
+    pub description: String,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// Only meaningful for outputs.
+    pub dependencies: Dependencies,
+}
+
+impl Variable {
+    /// May the environment set this variable before `fmi2ExitInitializationMode`?
+    pub fn settable_before_init(&self) -> bool {
+        matches!(self.initial, Some(Initial::Exact | Initial::Approx)) || self.causality == Causality::Input
+    }
+
+    /// May the environment set this variable after initialization?
+    pub fn settable_after_init(&self) -> bool {
+        self.causality == Causality::Input
+            || (self.causality == Causality::Parameter && self.variability == Variability::Tunable)
+    }
+}
+
+/// The variable table of one model, built once per instance (or per packaging run).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct VarTable {
+    vars: Vec<Variable>,
+}
+
+impl VarTable {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn vars(&self) -> &[Variable] {
+        &self.vars
+    }
+
+    pub fn len(&self) -> usize {
+        self.vars.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.vars.is_empty()
+    }
+
+    pub fn get(&self, vr: Vr) -> Option<&Variable> {
+        self.vars.get(vr)
+    }
+
+    pub fn find(&self, name: &str) -> Option<Vr> {
+        self.vars.iter().position(|v| v.name == name)
+    }
+
+    /// Adds a variable as given; returns its value reference.
+    pub fn push(&mut self, var: Variable) -> Vr {
+        self.vars.push(var);
+        self.vars.len() - 1
+    }
+
+    /// A fixed Real parameter with an exact start value.
+    pub fn parameter(&mut self, name: &str, start: f64, unit: Option<&'static str>, description: &str) -> Vr {
+        self.push(Variable {
+            name: name.to_owned(),
+            ty: VarType::Real,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            start: Some(Start::Real(start)),
+            unit,
+            description: description.to_owned(),
+            min: None,
+            max: None,
+            dependencies: Dependencies::None,
+        })
+    }
+
+    /// A fixed Real parameter restricted to `[min, max]`.
+    pub fn parameter_in(
+        &mut self,
+        name: &str,
+        start: f64,
+        unit: Option<&'static str>,
+        min: f64,
+        max: f64,
+        description: &str,
+    ) -> Vr {
+        let vr = self.parameter(name, start, unit, description);
+        self.vars[vr].min = Some(min);
+        self.vars[vr].max = Some(max);
+        vr
+    }
+
+    /// A fixed Integer parameter.
+    pub fn parameter_int(&mut self, name: &str, start: i32, min: Option<i32>, description: &str) -> Vr {
+        self.push(Variable {
+            name: name.to_owned(),
+            ty: VarType::Integer,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            start: Some(Start::Integer(start)),
+            unit: None,
+            description: description.to_owned(),
+            min: min.map(f64::from),
+            max: None,
+            dependencies: Dependencies::None,
+        })
+    }
+
+    /// A fixed String parameter.
+    pub fn parameter_string(&mut self, name: &str, start: &str, description: &str) -> Vr {
+        self.push(Variable {
+            name: name.to_owned(),
+            ty: VarType::String,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            start: Some(Start::String(start.to_owned())),
+            unit: None,
+            description: description.to_owned(),
+            min: None,
+            max: None,
+            dependencies: Dependencies::None,
+        })
+    }
+
+    /// A continuous Real input with start value 0.
+    pub fn input(&mut self, name: &str, unit: Option<&'static str>, description: &str) -> Vr {
+        self.push(Variable {
+            name: name.to_owned(),
+            ty: VarType::Real,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: None,
+            start: Some(Start::Real(0.0)),
+            unit,
+            description: description.to_owned(),
+            min: None,
+            max: None,
+            dependencies: Dependencies::None,
+        })
+    }
+
+    /// A continuous Real output that depends on the state only (`dependencies=""`).
+    pub fn output(&mut self, name: &str, unit: Option<&'static str>, description: &str) -> Vr {
+        self.push(Variable {
+            name: name.to_owned(),
+            ty: VarType::Real,
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Calculated),
+            start: None,
+            unit,
+            description: description.to_owned(),
+            min: None,
+            max: None,
+            dependencies: Dependencies::None,
+        })
+    }
+
+    /// A continuous Real output with direct feedthrough from `deps`.
+    pub fn output_depending(
+        &mut self,
+        name: &str,
+        unit: Option<&'static str>,
+        description: &str,
+        deps: Dependencies,
+    ) -> Vr {
+        let vr = self.output(name, unit, description);
+        self.vars[vr].dependencies = deps;
+        vr
+    }
+
+    /// Sets the dependencies of an output declared earlier (its inputs may be declared later).
+    pub fn set_dependencies(&mut self, vr: Vr, deps: Dependencies) {
+        self.vars[vr].dependencies = deps;
+    }
+
+    /// Start values of every variable, as the instance stores them.
+    pub fn start_values(&self) -> Values {
+        let n = self.vars.len();
+        let mut v = Values {
+            real: vec![0.0; n],
+            int: vec![0; n],
+            boolean: vec![false; n],
+            string: vec![String::new(); n],
+        };
+        for (i, var) in self.vars.iter().enumerate() {
+            match &var.start {
+                Some(Start::Real(x)) => v.real[i] = *x,
+                Some(Start::Integer(x)) => v.int[i] = *x,
+                Some(Start::Boolean(x)) => v.boolean[i] = *x,
+                Some(Start::String(x)) => v.string[i] = x.clone(),
+                None => {}
+            }
+        }
+        v
+    }
+
+    /// A stable fingerprint of the interface, formatted as a GUID: the binary and the
+    /// packager compute it from the same table, so a stale modelDescription is detected at
+    /// `fmi2Instantiate`.
+    pub fn guid(&self, model_identifier: &str, version: &str) -> String {
+        use sha2::{Digest, Sha256};
+        let mut h = Sha256::new();
+        h.update(model_identifier.as_bytes());
+        h.update([0]);
+        h.update(version.as_bytes());
+        for v in &self.vars {
+            h.update([0]);
+            h.update(v.name.as_bytes());
+            h.update([v.ty as u8, v.causality as u8, v.variability as u8]);
+            if let Some(s) = &v.start {
+                h.update(format!("{s:?}").as_bytes());
+            }
+        }
+        let d = h.finalize();
+        let hex: String = d.iter().take(16).map(|b| format!("{b:02x}")).collect();
+        format!(
+            "{{{}-{}-{}-{}-{}}}",
+            &hex[0..8],
+            &hex[8..12],
+            &hex[12..16],
+            &hex[16..20],
+            &hex[20..32]
+        )
+    }
+}
+
+/// The values an instance holds, indexed by value reference (each vector spans the whole
+/// table so that a value reference needs no translation).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Values {
+    pub real: Vec<f64>,
+    pub int: Vec<i32>,
+    pub boolean: Vec<bool>,
+    pub string: Vec<String>,
+}
+
+/// Units with their SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) and factor.
+pub const UNITS: &[(&str, [i32; 8], f64)] = &[
+    ("m", [0, 1, 0, 0, 0, 0, 0, 0], 1.0),
+    ("m/s", [0, 1, -1, 0, 0, 0, 0, 0], 1.0),
+    ("m/s2", [0, 1, -2, 0, 0, 0, 0, 0], 1.0),
+    ("s", [0, 0, 1, 0, 0, 0, 0, 0], 1.0),
+    ("1/s", [0, 0, -1, 0, 0, 0, 0, 0], 1.0),
+    ("1/s2", [0, 0, -2, 0, 0, 0, 0, 0], 1.0),
+    ("kg", [1, 0, 0, 0, 0, 0, 0, 0], 1.0),
+    ("kg.m2", [1, 2, 0, 0, 0, 0, 0, 0], 1.0),
+    ("N", [1, 1, -2, 0, 0, 0, 0, 0], 1.0),
+    ("N.m", [1, 2, -2, 0, 0, 0, 0, 0], 1.0),
+    ("rad", [0, 0, 0, 0, 0, 0, 0, 1], 1.0),
+    ("rad/s", [0, 0, -1, 0, 0, 0, 0, 1], 1.0),
+    ("rad/s2", [0, 0, -2, 0, 0, 0, 0, 1], 1.0),
+];

@@ -1,0 +1,145 @@
+//! One dimension of one agent: leader observer, reference selection and VPPB controller
+//! (SPEC §3, §4). The saturation couples an agent's dimensions and is applied by the caller,
+//! who then feeds Δu = u − v of each channel back into [`channel_derivative`].
+
+use crate::observer::{
+    observer, reference, NetworkInputs, ObserverEval, ObserverGains, ObserverState, Reference, ReferenceMode,
+};
+use crate::perf::PerformanceFunction;
+use crate::vppb::{aux_derivative, vppb_control, AuxState, VppbEval, VppbGains};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of one channel (SPEC §3, §4).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ChannelParams {
+    /// Observer gains (eq. alpha, observer).
+    pub obs: ObserverGains,
+    /// VPPB controller gains (SPEC §4).
+    pub vppb: VppbGains,
+    /// Observer performance function ρ (SPEC §2).
+    pub perf: PerformanceFunction,
+    /// Formation performance function ρε (SPEC §2).
+    pub perf_eps: PerformanceFunction,
+    /// Which reference the controller tracks (SPEC §4).
+    pub mode: ReferenceMode,
+}
+
+impl ChannelParams {
+    /// SPEC §1 parameters with the channel's k_s (5 for x, y; 10 for z) and `reference = observer`.
+    pub fn paper(k_s: f64) -> Self {
+        Self {
+            obs: ObserverGains::paper(),
+            vppb: VppbGains::paper(k_s),
+            perf: PerformanceFunction::observer_paper(),
+            perf_eps: PerformanceFunction::formation_paper(),
+            mode: ReferenceMode::Observer,
+        }
+    }
+}
+
+/// Integrated states of one channel: observer and auxiliary system.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct ChannelState {
+    /// ζp, ζv, ᾱ1, ᾱ2 (eq. observer).
+    pub obs: ObserverState,
+    /// q1, q2 (SPEC §4).
+    pub aux: AuxState,
+}
+
+impl ChannelState {
+    /// Number of scalar states, for packing into an integrator's state array.
+    pub const LEN: usize = 6;
+
+    /// [ζp, ζv, ᾱ1, ᾱ2, q1, q2].
+    pub fn to_array(&self) -> [f64; Self::LEN] {
+        [
+            self.obs.zeta_p,
+            self.obs.zeta_v,
+            self.obs.alpha1_bar,
+            self.obs.alpha2_bar,
+            self.aux.q1,
+            self.aux.q2,
+        ]
+    }
+
+    /// The inverse of [`ChannelState::to_array`].
+    pub fn from_array(a: &[f64; Self::LEN]) -> Self {
+        Self {
+            obs: ObserverState {
+                zeta_p: a[0],
+                zeta_v: a[1],
+                alpha1_bar: a[2],
+                alpha2_bar: a[3],
+            },
+            aux: AuxState { q1: a[4], q2: a[5] },
+        }
+    }
+}
+
+/// What the network and (for `reference = leader`) the leader supply to one channel.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct ChannelInputs {
+    /// ξp, ξv, [L⁻¹ξp]_i, [Lᵀw]_i (SPEC §3).
+    pub net: NetworkInputs,
+    /// ζ0 and its derivatives; only read in `ReferenceMode::Leader`.
+    pub leader: Reference,
+}
+
+/// Everything one channel computes at one instant.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ChannelEval {
+    /// Observer derivatives and diagnostics (SPEC §3).
+    pub obs: ObserverEval,
+    /// The reference tracked (SPEC §4).
+    pub reference: Reference,
+    /// εp = pos − h_p − ref.p.
+    pub eps_p: f64,
+    /// εv = vel − h_v − ref.v.
+    pub eps_v: f64,
+    /// Virtual control, sliding surface and boundary (SPEC §4).
+    pub vppb: VppbEval,
+}
+
+/// Evaluate the channel at time t (branch_t: midpoint of the current integration step) for agent position `pos`, velocity `vel` and formation offset (h_p, h_v, h_a) in this dimension.
+#[allow(clippy::too_many_arguments)]
+pub fn channel_eval(
+    p: &ChannelParams,
+    x: &ChannelState,
+    inp: &ChannelInputs,
+    pos: f64,
+    vel: f64,
+    h_p: f64,
+    h_v: f64,
+    h_a: f64,
+    t: f64,
+    branch_t: f64,
+) -> ChannelEval {
+    let perf = p.perf.eval(t, branch_t);
+    let perf_eps = p.perf_eps.eval(t, branch_t);
+    let obs = observer(&p.obs, &x.obs, &inp.net, &perf);
+    let reference = reference(p.mode, &p.obs, &x.obs, &obs, &inp.leader);
+    let eps_p = pos - h_p - reference.p;
+    let eps_v = vel - h_v - reference.v;
+    let feedforward = h_a + reference.a;
+    let vppb = vppb_control(&p.vppb, eps_p, eps_v, &x.aux, &perf_eps, feedforward);
+    ChannelEval {
+        obs,
+        reference,
+        eps_p,
+        eps_v,
+        vppb,
+    }
+}
+
+/// Observer and auxiliary-system derivatives, given Δu = u − v of this channel.
+pub fn channel_derivative(
+    p: &ChannelParams,
+    x: &ChannelState,
+    eval: &ChannelEval,
+    delta_u: f64,
+) -> ChannelState {
+    ChannelState {
+        obs: eval.obs.deriv,
+        aux: aux_derivative(&p.vppb, &x.aux, delta_u),
+    }
+}

@@ -1,0 +1,277 @@
+//! Distributed fault-tolerant leader observer with prescribed performance (SPEC §3,
+//! eqs. observer, alpha, transformation), for one agent and one dimension.
+//!
+//! The network (fmu-network) does the graph algebra: it supplies ξp, ξv (with the faulty
+//! weights) and the two non-local terms [L⁻¹ξp]_i and [Lᵀw]_i (nominal L). Everything the
+//! agent computes from those four numbers and its own state lives here.
+
+use crate::perf::Perf;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+/// The largest |ξp/ρ| used once the prescribed performance has been lost (SPEC §3).
+pub const RATIO_CLAMP: f64 = 1.0 - 1e-9;
+
+/// Gains of eq. (alpha) and the filter time constants of eq. (observer).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObserverGains {
+    /// k1 of eq. (alpha).
+    pub k1: f64,
+    /// k2 of eq. (alpha).
+    pub k2: f64,
+    /// η_ζv of eq. (alpha).
+    pub eta: f64,
+    /// p of eq. (alpha) (weight of this agent's w = r p ε).
+    pub p: f64,
+    /// ς1 of eq. (observer).
+    pub varsigma1: f64,
+    /// ς2 of eq. (observer).
+    pub varsigma2: f64,
+}
+
+impl ObserverGains {
+    /// SPEC §1: k1 = 2, k2 = 50, η = 1, p = 1, ς1 = ς2 = 0.01.
+    pub fn paper() -> Self {
+        Self {
+            k1: 2.0,
+            k2: 50.0,
+            eta: 1.0,
+            p: 1.0,
+            varsigma1: 0.01,
+            varsigma2: 0.01,
+        }
+    }
+}
+
+/// States of eq. (observer): ζp, ζv and the first-order filters ᾱ1, ᾱ2.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct ObserverState {
+    /// ζp, the estimate of the leader position.
+    pub zeta_p: f64,
+    /// ζv, the estimate of the leader velocity.
+    pub zeta_v: f64,
+    /// ᾱ1, α1 filtered with time constant ς1.
+    pub alpha1_bar: f64,
+    /// ᾱ2, α2 filtered with time constant ς2.
+    pub alpha2_bar: f64,
+}
+
+/// The four quantities the network supplies (eq. leaderstateerror and the two non-local terms).
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct NetworkInputs {
+    /// ξp of eq. (leaderstateerror), with the faulty weights.
+    pub xi_p: f64,
+    /// ξv of eq. (leaderstateerror), with the faulty weights.
+    pub xi_v: f64,
+    /// [L⁻¹ ξp]_i, nominal Laplacian (SPEC §3).
+    pub linv_xi: f64,
+    /// [Lᵀ w]_i with w_j = r_j p_j ε_j, nominal Laplacian (SPEC §3).
+    pub lt_w: f64,
+}
+
+/// Everything eq. (observer) and eq. (alpha) produce at one instant.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObserverEval {
+    /// ζ̇p = ζv + ᾱ1, ζ̇v = ᾱ2, ᾱ̇1 = (α1−ᾱ1)/ς1, ᾱ̇2 = (α2−ᾱ2)/ς2 (eq. observer).
+    pub deriv: ObserverState,
+    /// α1 = −k1 r ε + γ [L⁻¹ξp]_i (eq. alpha).
+    pub alpha1: f64,
+    /// α2 = −η k2 ξv − η [Lᵀw]_i (eq. alpha).
+    pub alpha2: f64,
+    /// ξp/ρ before clamping.
+    pub ratio: f64,
+    /// |ξp/ρ| ≥ 1: clamped to ±(1−1e−9).
+    pub clamped: bool,
+    /// ε = ½ ln((1+x)/(1−x)) of the clamped ratio (eq. transformation).
+    pub epsilon: f64,
+    /// r = 1/(ρ(1−x²)) (eq. dot_transformation).
+    pub r: f64,
+}
+
+/// The clamped ratio x, ε(x), r(x) and whether the clamp was needed (SPEC §3).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObserverTransform {
+    /// ξp/ρ before clamping.
+    pub ratio: f64,
+    /// The ratio actually used: ξp/ρ, or ±(1−1e−9) when clamped.
+    pub x: f64,
+    /// |ξp/ρ| ≥ 1 (prescribed performance lost).
+    pub clamped: bool,
+    /// ε = ½ ln((1+x)/(1−x)) (eq. transformation).
+    pub epsilon: f64,
+    /// r = 1/(ρ(1−x²)) (eq. dot_transformation).
+    pub r: f64,
+}
+
+/// ε and r of eq. (transformation)/(dot_transformation) for ξp against the bound ρ (SPEC §3).
+pub fn observer_transform(xi_p: f64, rho: f64) -> ObserverTransform {
+    let ratio = xi_p / rho;
+    let clamped = ratio.abs() >= 1.0;
+    let x = if clamped {
+        RATIO_CLAMP.copysign(ratio)
+    } else {
+        ratio
+    };
+    // atanh(x) is ½ ln((1+x)/(1−x)) with full relative precision near x = 0, where the
+    // observer spends its steady state. std's atanh goes through ln_1p(2x/(1−x)), which is
+    // accurate for x > 0 only (for x → −1 it takes ln_1p of an argument near −1 and loses
+    // ~7 digits at the clamp), hence the odd extension from |x|.
+    let epsilon = x.abs().atanh().copysign(x);
+    // (1−x)(1+x) rather than 1−x² so that r stays accurate close to the clamp.
+    let r = 1.0 / (rho * ((1.0 - x) * (1.0 + x)));
+    ObserverTransform {
+        ratio,
+        x,
+        clamped,
+        epsilon,
+        r,
+    }
+}
+
+/// Eqs. (observer) and (alpha) for one agent and dimension, given the network's inputs (SPEC §3).
+pub fn observer(gains: &ObserverGains, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval {
+    let tr = observer_transform(net.xi_p, perf.rho);
+    let gamma = perf.gamma();
+    let alpha1 = -gains.k1 * tr.r * tr.epsilon + gamma * net.linv_xi;
+    let alpha2 = -gains.eta * gains.k2 * net.xi_v - gains.eta * net.lt_w;
+    let deriv = ObserverState {
+        zeta_p: x.zeta_v + x.alpha1_bar,
+        zeta_v: x.alpha2_bar,
+        alpha1_bar: (alpha1 - x.alpha1_bar) / gains.varsigma1,
+        alpha2_bar: (alpha2 - x.alpha2_bar) / gains.varsigma2,
+    };
+    ObserverEval {
+        deriv,
+        alpha1,
+        alpha2,
+        ratio: tr.ratio,
+        clamped: tr.clamped,
+        epsilon: tr.epsilon,
+        r: tr.r,
+    }
+}
+
+/// w = r p ε, what the agent sends the network for [Lᵀw]_i (SPEC §3).
+pub fn observer_w(gains: &ObserverGains, xi_p: f64, perf: &Perf) -> f64 {
+    let tr = observer_transform(xi_p, perf.rho);
+    tr.r * gains.p * tr.epsilon
+}
+
+/// Which reference the formation controller tracks (SPEC §4 `reference` parameter).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReferenceMode {
+    /// The agent's own observer with its exact derivatives (SPEC §4 default).
+    #[default]
+    Observer,
+    /// ζp, ζv, ᾱ2: the observer without the ᾱ1 corrections (SPEC §4 `observer_naive`).
+    ObserverNaive,
+    /// The true leader ζ0, as the paper literally writes (SPEC §4 `leader`).
+    Leader,
+}
+
+impl ReferenceMode {
+    /// All modes, in the order their names are listed in error messages.
+    pub const ALL: [ReferenceMode; 3] = [
+        ReferenceMode::Observer,
+        ReferenceMode::ObserverNaive,
+        ReferenceMode::Leader,
+    ];
+
+    /// The parameter value naming this mode (SPEC §4): "observer", "observer_naive" or "leader".
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            ReferenceMode::Observer => "observer",
+            ReferenceMode::ObserverNaive => "observer_naive",
+            ReferenceMode::Leader => "leader",
+        }
+    }
+}
+
+impl fmt::Display for ReferenceMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for ReferenceMode {
+    type Err = String;
+
+    /// Parses the SPEC §4 `reference` parameter (surrounding blanks and ASCII case ignored).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let name = s.trim();
+        ReferenceMode::ALL
+            .into_iter()
+            .find(|m| m.as_str().eq_ignore_ascii_case(name))
+            .ok_or_else(|| {
+                format!(
+                    "unknown reference mode {s:?}; valid values are \"observer\", \"observer_naive\", \"leader\""
+                )
+            })
+    }
+}
+
+/// Reference position, velocity and acceleration for one dimension.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Reference {
+    /// Position.
+    pub p: f64,
+    /// Velocity (the exact derivative of `p` in the `Observer` and `Leader` modes).
+    pub v: f64,
+    /// Acceleration (the exact derivative of `v` in the `Observer` and `Leader` modes).
+    pub a: f64,
+}
+
+/// Observer: (ζp, ζv+ᾱ1, ᾱ2+(α1−ᾱ1)/ς1); ObserverNaive: (ζp, ζv, ᾱ2); Leader: the given leader reference.
+///
+/// In the `Observer` mode v and a are ζ̇p and ζ̈p of eq. (observer) exactly, so the
+/// formation error's derivative is the εv the controller is given (SPEC §4).
+pub fn reference(
+    mode: ReferenceMode,
+    gains: &ObserverGains,
+    x: &ObserverState,
+    eval: &ObserverEval,
+    leader: &Reference,
+) -> Reference {
+    match mode {
+        ReferenceMode::Observer => Reference {
+            p: x.zeta_p,
+            v: x.zeta_v + x.alpha1_bar,
+            a: x.alpha2_bar + (eval.alpha1 - x.alpha1_bar) / gains.varsigma1,
+        },
+        ReferenceMode::ObserverNaive => Reference {
+            p: x.zeta_p,
+            v: x.zeta_v,
+            a: x.alpha2_bar,
+        },
+        ReferenceMode::Leader => *leader,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reference_mode_names_round_trip() {
+        for m in ReferenceMode::ALL {
+            assert_eq!(m.as_str().parse::<ReferenceMode>(), Ok(m));
+            assert_eq!(m.to_string(), m.as_str());
+        }
+        assert_eq!(
+            " Observer_Naive ".parse::<ReferenceMode>(),
+            Ok(ReferenceMode::ObserverNaive)
+        );
+        assert_eq!(ReferenceMode::default(), ReferenceMode::Observer);
+    }
+
+    #[test]
+    fn reference_mode_error_lists_valid_values() {
+        let err = "truth".parse::<ReferenceMode>().unwrap_err();
+        for m in ReferenceMode::ALL {
+            assert!(err.contains(m.as_str()), "{err}");
+        }
+        assert!(err.contains("truth"));
+    }
+}

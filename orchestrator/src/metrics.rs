@@ -1,0 +1,1858 @@
+//! Streaming metrics of a co-simulation run (SPEC.md §7, keys of `metrics.json` in §8).
+//!
+//! The master calls [`MetricsAccumulator::observe`] at every communication point with the
+//! full output row; the accumulator keeps only running maxima, sums and counters, so a run
+//! of any length costs O(columns used) per point and no allocation after
+//! [`MetricsAccumulator::new`]. [`MetricsAccumulator::finish`] turns the counters into a
+//! [`MetricsReport`], which serialises to `metrics.json` ([`MetricsReport::to_json`]) and
+//! prints as a table ([`MetricsReport::summary`]).
+//!
+//! # Columns
+//! Columns are `instance.variable` names. For an agent instance `A` (UAV dims `x,y,z`, UGV
+//! dims `x,y`) the metrics read `A.pos_l`, `A.h_p_l`, `A.zeta_p_l`, `A.form_err_l`,
+//! `A.vppb_lo_l`, `A.vppb_hi_l`, `A.v_l`, `A.u_l`, `A.rho`, UAV `A.phi`, `A.theta`, `A.U1`,
+//! UGV `A.T1`, `A.T2`; from the network instance `N` they read `N.a<i>_xi_p_l`
+//! (`i` = [`AgentRef::network_index`]) and `N.leader_p_l`. A metric whose columns are absent
+//! is reported as `null` (and the absent columns are listed in `missing_columns`); nothing
+//! here panics on a missing column or a short row.
+//!
+//! # Conventions
+//! * Only points with `t ≥ t_start` are used (all time comparisons use a tolerance of
+//!   1e-9 s, so that `t0 + k·h` landing a hair below 10 s still counts as 10 s).
+//! * Lists "per dimension" are in the order `x, y, z` (UAV) or `x, y` (UGV).
+//! * Lists "per UGV" follow the order of the UGVs in [`MetricsInfo::agents`]; their names
+//!   are in `hull_ugvs`.
+//! * Formation error is against the *true* leader: `e = pos − h_p − leader_p`, Euclidean
+//!   norm over the agent's dims.
+//! * Convex hull: of the XY positions of all UAVs (Andrew's monotone chain). A UGV is
+//!   *inside* when its signed distance to the hull boundary is strictly positive, i.e. it is
+//!   in the open interior; a degenerate hull (all UAVs collinear or coincident) contains
+//!   nothing. The margin is positive inside, negative outside (minus the distance to the
+//!   hull).
+//! * `max_tilt_deg` is the largest single Euler angle, max(|φ|, |θ|), which is what the
+//!   UAV's 30° attitude limit bounds; `max_true_tilt_deg` is the angle between body z and
+//!   world z, acos(cos φ cos θ).
+//! * Non-finite values poison the maxima they enter (they then serialise as `null`, since
+//!   JSON has no NaN) and make the claims that depend on them fail; `nonfinite_values`
+//!   counts them and `first_nonfinite` says where the first one was.
+
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashMap};
+use std::fmt::Write as _;
+
+/// Tolerance of every time comparison, in seconds.
+const T_EPS: f64 = 1e-9;
+/// |u − v| above this counts as an active saturation.
+const SAT_EPS: f64 = 1e-12;
+/// Times at which hull containment is sampled.
+const HULL_TIMES: [f64; 3] = [10.0, 20.0, 30.0];
+/// Keys of the hull snapshots in `hull_inside`.
+const HULL_KEYS: [&str; 3] = ["10", "20", "30"];
+/// Interval of `hull_fraction_10_35`.
+const HULL_RANGE: (f64, f64) = (10.0, 35.0);
+/// Formation error statistics start here.
+const FORMATION_FROM: f64 = 10.0;
+/// Claim threshold of the formation error peak after 10 s (1 cm).
+const FORMATION_PEAK_LIMIT_M: f64 = 0.01;
+
+/// One agent of the scenario.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AgentRef {
+    /// Instance name (`uav1`, `ugv6`, ...).
+    pub instance: String,
+    /// The agent's number on the network FMU (`a<i>_...` variables).
+    pub network_index: usize,
+    /// UAV (dims x, y, z) or UGV (dims x, y).
+    pub is_uav: bool,
+}
+
+/// What the metrics need to know about the scenario besides the columns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MetricsInfo {
+    /// Agents, in a deterministic order (UGV lists in the report follow it).
+    pub agents: Vec<AgentRef>,
+    /// Network instance name, if the scenario has one.
+    pub network: Option<String>,
+    /// Fault windows `[start, end)` in schedule order.
+    pub fault_windows: Vec<(f64, f64)>,
+    /// Start of the metrics (the run's `t_s`); earlier points are ignored.
+    pub t_start: f64,
+}
+
+/// How the run ended, supplied by the master.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunInfo {
+    /// The run reached its stop time.
+    pub complete: bool,
+    /// Why it stopped early (`None` when complete).
+    pub reason: Option<String>,
+    /// Last communication time reached.
+    pub t_end_reached: f64,
+    /// Wall-clock time of the run.
+    pub wall_time_s: f64,
+    /// Simulated duration (`t_end_reached − t_start`).
+    pub sim_duration_s: f64,
+}
+
+/// One of the paper's claims, checked on the run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Claim {
+    /// Short identifier.
+    pub name: String,
+    /// Measured value (`null` when the columns are missing or the value is not finite).
+    pub value: Option<f64>,
+    /// The bound the value is compared against.
+    pub threshold: f64,
+    /// Comparison: `"<"` or `"=="`.
+    pub op: String,
+    /// Whether the needed columns/points were there at all.
+    pub evaluated: bool,
+    /// Whether the claim holds (false when not evaluated).
+    pub pass: bool,
+}
+
+/// The metrics of a run; serialises to `metrics.json`. Field names are a contract (SPEC §8).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MetricsReport {
+    /// The run reached its stop time.
+    pub complete: bool,
+    /// Why it stopped early (`null` when complete).
+    pub reason: Option<String>,
+    /// Last communication time reached, s.
+    pub t_end_reached: f64,
+    /// Wall-clock time, s.
+    pub wall_time_s: f64,
+    /// Simulated duration, s.
+    pub sim_duration_s: f64,
+    /// `sim_duration_s / wall_time_s` (`null` when the wall time is 0).
+    pub real_time_factor: Option<f64>,
+    /// First time used by the metrics, s.
+    pub t_start: f64,
+    /// Communication points observed with `t ≥ t_start`.
+    pub points_observed: u64,
+
+    /// max over t, agents and dims of |ξ_p / ρ|.
+    pub observer_max_ratio: Option<f64>,
+    /// agent → [max |ξ_p / ρ| per dimension].
+    pub observer_max_ratio_per_agent: BTreeMap<String, Vec<Option<f64>>>,
+    /// max over t, agents and dims of |ζ_p − ζ_0| / ρ.
+    pub observer_max_estimate_ratio: Option<f64>,
+    /// agent → [max |ζ_p − ζ_0| / ρ per dimension].
+    pub observer_max_estimate_ratio_per_agent: BTreeMap<String, Vec<Option<f64>>>,
+
+    /// Count of (point, agent, dim) with ε_p outside the open boundary (lo, hi).
+    pub vppb_violations: Option<u64>,
+    /// agent → violation count.
+    pub vppb_violations_per_agent: BTreeMap<String, Option<u64>>,
+
+    /// max over t ≥ 10 s and agents of |pos − h − ζ_0|, m.
+    pub formation_peak_after_10s_m: Option<f64>,
+    /// agent → peak formation error after 10 s, m.
+    pub formation_peak_after_10s_per_agent_m: BTreeMap<String, Option<f64>>,
+    /// RMS over agents and points with t ≥ 10 s, m.
+    pub formation_rms_after_10s_m: Option<f64>,
+    /// The fault windows `[start, end)` used below.
+    pub fault_windows: Vec<(f64, f64)>,
+    /// RMS over agents and points inside each fault window, m (one per window).
+    pub formation_rms_fault_windows_m: Option<Vec<Option<f64>>>,
+    /// RMS over agents and points with t ≥ 10 s outside every fault window, m.
+    pub formation_rms_outside_faults_m: Option<f64>,
+
+    /// Names of the UGVs, the order of every per-UGV list.
+    pub hull_ugvs: Vec<String>,
+    /// "10"/"20"/"30" → [inside per UGV] at the first point with t ≥ 10/20/30 s
+    /// (`null` entry when that time was not reached).
+    pub hull_inside: Option<BTreeMap<String, Option<Vec<bool>>>>,
+    /// "10"/"20"/"30" → time of the point used for `hull_inside`.
+    pub hull_snapshot_t: Option<BTreeMap<String, Option<f64>>>,
+    /// Fraction of the points with 10 ≤ t ≤ 35 s at which each UGV is inside.
+    pub hull_fraction_10_35: Option<Vec<f64>>,
+    /// Minimum over UGVs and those points of the signed distance to the hull boundary, m.
+    pub hull_min_margin_m: Option<f64>,
+    /// Per UGV minimum signed distance over those points, m.
+    pub hull_min_margin_per_ugv_m: Option<Vec<Option<f64>>>,
+
+    /// "agent.dim" → fraction of points with |u − v| > 1e-12.
+    pub saturation_fraction: BTreeMap<String, Option<f64>>,
+    /// max over UAVs and t of max(|φ|, |θ|), degrees.
+    pub max_tilt_deg: Option<f64>,
+    /// max over UAVs and t of acos(cos φ cos θ), degrees.
+    pub max_true_tilt_deg: Option<f64>,
+    /// max over UAVs and t of U1, N.
+    pub max_thrust_n: Option<f64>,
+    /// max over UGVs and t of |T1|, |T2|, N·m.
+    pub max_wheel_torque_nm: Option<f64>,
+
+    /// Count of non-finite values read from the used columns.
+    pub nonfinite_values: u64,
+    /// Where the first non-finite value was (`column at t = ...`).
+    pub first_nonfinite: Option<String>,
+    /// Columns the metrics wanted but the run did not provide.
+    pub missing_columns: Vec<String>,
+
+    /// The paper's claims.
+    pub claims: Vec<Claim>,
+    /// Every claim evaluated and passed.
+    pub claims_pass: bool,
+}
+
+// ---------------------------------------------------------------------------------------
+// Column lookup
+
+#[derive(Debug, Clone, Copy, Default)]
+struct DimCols {
+    pos: Option<usize>,
+    h: Option<usize>,
+    zeta: Option<usize>,
+    form_err: Option<usize>,
+    lo: Option<usize>,
+    hi: Option<usize>,
+    v: Option<usize>,
+    u: Option<usize>,
+    xi: Option<usize>,
+    leader: Option<usize>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct DimAcc {
+    ratio_max: f64,
+    ratio_n: u64,
+    est_max: f64,
+    est_n: u64,
+    viol: u64,
+    sat_active: u64,
+    sat_n: u64,
+}
+
+impl Default for DimAcc {
+    fn default() -> Self {
+        DimAcc {
+            ratio_max: f64::NEG_INFINITY,
+            ratio_n: 0,
+            est_max: f64::NEG_INFINITY,
+            est_n: 0,
+            viol: 0,
+            sat_active: 0,
+            sat_n: 0,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+struct AgentCols {
+    instance: String,
+    is_uav: bool,
+    dims: Vec<DimCols>,
+    acc: Vec<DimAcc>,
+    rho: Option<usize>,
+    phi: Option<usize>,
+    theta: Option<usize>,
+    u1: Option<usize>,
+    t1: Option<usize>,
+    t2: Option<usize>,
+    /// Every dim has pos, h_p and leader_p.
+    has_formation: bool,
+    /// Some dim has form_err, lo and hi.
+    has_vppb: bool,
+    form_peak: f64,
+    form_peak_n: u64,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Rms {
+    sum_sq: f64,
+    n: u64,
+}
+
+impl Rms {
+    const ZERO: Rms = Rms { sum_sq: 0.0, n: 0 };
+    fn add(&mut self, e: f64) {
+        self.sum_sq += e * e;
+        self.n += 1;
+    }
+    fn value(&self) -> Option<f64> {
+        (self.n > 0).then(|| (self.sum_sq / self.n as f64).sqrt())
+    }
+}
+
+#[derive(Debug, Clone)]
+struct HullState {
+    /// (x, y) columns of every UAV.
+    uav_xy: Vec<(usize, usize)>,
+    /// (x, y) columns of every UGV.
+    ugv_xy: Vec<(usize, usize)>,
+    pts: Vec<[f64; 2]>,
+    hull: Vec<[f64; 2]>,
+    margin_now: Vec<f64>,
+    snap: [Option<f64>; 3],
+    snap_inside: [Vec<bool>; 3],
+    range_n: u64,
+    inside_n: Vec<u64>,
+    min_margin: Vec<f64>,
+}
+
+/// Streaming accumulator of the metrics; see the module documentation.
+#[derive(Debug, Clone)]
+pub struct MetricsAccumulator {
+    t_start: f64,
+    agents: Vec<AgentCols>,
+    windows: Vec<(f64, f64)>,
+    rms_after: Rms,
+    rms_outside: Rms,
+    rms_windows: Vec<Rms>,
+    any_formation: bool,
+    hull: Option<HullState>,
+    ugv_names: Vec<String>,
+    tilt_max: f64,
+    true_tilt_max: f64,
+    tilt_n: u64,
+    thrust_max: f64,
+    thrust_n: u64,
+    torque_max: f64,
+    torque_n: u64,
+    /// Deduplicated indices of every column read, for the non-finite check.
+    used: Vec<usize>,
+    columns: Vec<String>,
+    nonfinite: u64,
+    first_nonfinite: Option<(usize, f64)>,
+    points: u64,
+    missing: Vec<String>,
+}
+
+#[inline]
+fn get(row: &[f64], idx: Option<usize>) -> Option<f64> {
+    idx.and_then(|i| row.get(i).copied())
+}
+
+/// Running maximum that sticks at NaN once a NaN enters.
+#[inline]
+fn upd_max(acc: &mut f64, n: &mut u64, x: f64) {
+    if (x.is_nan() || x > *acc) && !acc.is_nan() {
+        *acc = x;
+    }
+    *n += 1;
+}
+
+/// Running minimum that sticks at NaN once a NaN enters.
+#[inline]
+fn upd_min(acc: &mut f64, x: f64) {
+    if (x.is_nan() || x < *acc) && !acc.is_nan() {
+        *acc = x;
+    }
+}
+
+#[inline]
+fn in_window(t: f64, w: (f64, f64)) -> bool {
+    t >= w.0 - T_EPS && t < w.1 - T_EPS
+}
+
+fn dim_names(is_uav: bool) -> &'static [&'static str] {
+    if is_uav {
+        &["x", "y", "z"]
+    } else {
+        &["x", "y"]
+    }
+}
+
+impl MetricsAccumulator {
+    /// `columns` are "instance.variable" names in row order.
+    pub fn new(columns: &[String], info: &MetricsInfo) -> Self {
+        let mut index: HashMap<&str, usize> = HashMap::with_capacity(columns.len());
+        for (i, c) in columns.iter().enumerate() {
+            index.entry(c.as_str()).or_insert(i);
+        }
+        let mut missing: Vec<String> = Vec::new();
+        let mut used: Vec<usize> = Vec::new();
+        let mut look = |name: String| -> Option<usize> {
+            match index.get(name.as_str()) {
+                Some(&i) => {
+                    if !used.contains(&i) {
+                        used.push(i);
+                    }
+                    Some(i)
+                }
+                None => {
+                    if !missing.contains(&name) {
+                        missing.push(name);
+                    }
+                    None
+                }
+            }
+        };
+
+        let mut agents = Vec::with_capacity(info.agents.len());
+        for a in &info.agents {
+            let inst = &a.instance;
+            let mut dims = Vec::new();
+            for l in dim_names(a.is_uav) {
+                let (xi, leader) = match &info.network {
+                    Some(n) => (
+                        look(format!("{n}.a{}_xi_p_{l}", a.network_index)),
+                        look(format!("{n}.leader_p_{l}")),
+                    ),
+                    None => (None, None),
+                };
+                dims.push(DimCols {
+                    pos: look(format!("{inst}.pos_{l}")),
+                    h: look(format!("{inst}.h_p_{l}")),
+                    zeta: look(format!("{inst}.zeta_p_{l}")),
+                    form_err: look(format!("{inst}.form_err_{l}")),
+                    lo: look(format!("{inst}.vppb_lo_{l}")),
+                    hi: look(format!("{inst}.vppb_hi_{l}")),
+                    v: look(format!("{inst}.v_{l}")),
+                    u: look(format!("{inst}.u_{l}")),
+                    xi,
+                    leader,
+                });
+            }
+            let rho = look(format!("{inst}.rho"));
+            let (phi, theta, u1, t1, t2) = if a.is_uav {
+                (
+                    look(format!("{inst}.phi")),
+                    look(format!("{inst}.theta")),
+                    look(format!("{inst}.U1")),
+                    None,
+                    None,
+                )
+            } else {
+                (
+                    None,
+                    None,
+                    None,
+                    look(format!("{inst}.T1")),
+                    look(format!("{inst}.T2")),
+                )
+            };
+            let has_formation = dims
+                .iter()
+                .all(|d| d.pos.is_some() && d.h.is_some() && d.leader.is_some());
+            let has_vppb = dims
+                .iter()
+                .any(|d| d.form_err.is_some() && d.lo.is_some() && d.hi.is_some());
+            agents.push(AgentCols {
+                instance: inst.clone(),
+                is_uav: a.is_uav,
+                acc: vec![DimAcc::default(); dims.len()],
+                dims,
+                rho,
+                phi,
+                theta,
+                u1,
+                t1,
+                t2,
+                has_formation,
+                has_vppb,
+                form_peak: f64::NEG_INFINITY,
+                form_peak_n: 0,
+            });
+        }
+        if info.network.is_none() {
+            missing.push("<no network instance: xi_p and leader_p columns>".to_string());
+        }
+
+        let ugv_names: Vec<String> = agents
+            .iter()
+            .filter(|a| !a.is_uav)
+            .map(|a| a.instance.clone())
+            .collect();
+        let xy =
+            |a: &AgentCols| -> Option<(usize, usize)> { Some((a.dims[0].pos?, a.dims[1].pos?)) };
+        let uav_xy: Option<Vec<_>> = agents.iter().filter(|a| a.is_uav).map(xy).collect();
+        let ugv_xy: Option<Vec<_>> = agents.iter().filter(|a| !a.is_uav).map(xy).collect();
+        let hull = match (uav_xy, ugv_xy) {
+            (Some(uav_xy), Some(ugv_xy)) if !uav_xy.is_empty() => {
+                let nu = uav_xy.len();
+                let ng = ugv_xy.len();
+                Some(HullState {
+                    pts: vec![[0.0; 2]; nu],
+                    hull: Vec::with_capacity(2 * nu + 2),
+                    margin_now: vec![0.0; ng],
+                    snap: [None; 3],
+                    snap_inside: [vec![false; ng], vec![false; ng], vec![false; ng]],
+                    range_n: 0,
+                    inside_n: vec![0; ng],
+                    min_margin: vec![f64::INFINITY; ng],
+                    uav_xy,
+                    ugv_xy,
+                })
+            }
+            _ => None,
+        };
+
+        used.sort_unstable();
+        MetricsAccumulator {
+            t_start: info.t_start,
+            any_formation: agents.iter().any(|a| a.has_formation),
+            agents,
+            windows: info.fault_windows.clone(),
+            rms_after: Rms::ZERO,
+            rms_outside: Rms::ZERO,
+            rms_windows: vec![Rms::ZERO; info.fault_windows.len()],
+            hull,
+            ugv_names,
+            tilt_max: f64::NEG_INFINITY,
+            true_tilt_max: f64::NEG_INFINITY,
+            tilt_n: 0,
+            thrust_max: f64::NEG_INFINITY,
+            thrust_n: 0,
+            torque_max: f64::NEG_INFINITY,
+            torque_n: 0,
+            used,
+            columns: columns.to_vec(),
+            nonfinite: 0,
+            first_nonfinite: None,
+            points: 0,
+            missing,
+        }
+    }
+
+    /// Called at EVERY communication point (hot path: no allocation, O(columns used)).
+    pub fn observe(&mut self, t: f64, row: &[f64]) {
+        if t.is_nan() || t < self.t_start - T_EPS {
+            return;
+        }
+        self.points += 1;
+
+        for &i in &self.used {
+            if let Some(&x) = row.get(i) {
+                if !x.is_finite() {
+                    self.nonfinite += 1;
+                    if self.first_nonfinite.is_none() {
+                        self.first_nonfinite = Some((i, t));
+                    }
+                }
+            }
+        }
+
+        let after10 = t >= FORMATION_FROM - T_EPS;
+        let mut in_any_window = false;
+        for &w in &self.windows {
+            in_any_window |= in_window(t, w);
+        }
+
+        for a in &mut self.agents {
+            let rho = get(row, a.rho);
+            let mut e2 = 0.0;
+            for (d, acc) in a.dims.iter().zip(a.acc.iter_mut()) {
+                let leader = get(row, d.leader);
+                if let Some(rho) = rho {
+                    if let Some(xi) = get(row, d.xi) {
+                        upd_max(&mut acc.ratio_max, &mut acc.ratio_n, (xi / rho).abs());
+                    }
+                    if let (Some(z), Some(l)) = (get(row, d.zeta), leader) {
+                        upd_max(&mut acc.est_max, &mut acc.est_n, (z - l).abs() / rho);
+                    }
+                }
+                if let (Some(e), Some(lo), Some(hi)) =
+                    (get(row, d.form_err), get(row, d.lo), get(row, d.hi))
+                {
+                    // Negated so that NaN counts as a violation.
+                    if !(lo < e && e < hi) {
+                        acc.viol += 1;
+                    }
+                }
+                if let (Some(v), Some(u)) = (get(row, d.v), get(row, d.u)) {
+                    acc.sat_n += 1;
+                    if (u - v).abs() > SAT_EPS {
+                        acc.sat_active += 1;
+                    }
+                }
+                if a.has_formation {
+                    if let (Some(p), Some(h), Some(l)) = (get(row, d.pos), get(row, d.h), leader) {
+                        let c = p - h - l;
+                        e2 += c * c;
+                    } else {
+                        // Short row: poison this point's error.
+                        e2 = f64::NAN;
+                    }
+                }
+            }
+            if a.has_formation {
+                let e = e2.sqrt();
+                if after10 {
+                    upd_max(&mut a.form_peak, &mut a.form_peak_n, e);
+                    self.rms_after.add(e);
+                    if !in_any_window {
+                        self.rms_outside.add(e);
+                    }
+                }
+                for (w, r) in self.windows.iter().zip(self.rms_windows.iter_mut()) {
+                    if in_window(t, *w) {
+                        r.add(e);
+                    }
+                }
+            }
+            if a.is_uav {
+                if let (Some(phi), Some(theta)) = (get(row, a.phi), get(row, a.theta)) {
+                    let tilt = phi.abs().max(theta.abs());
+                    let tilt = if phi.is_nan() || theta.is_nan() {
+                        f64::NAN
+                    } else {
+                        tilt
+                    };
+                    let true_tilt = (phi.cos() * theta.cos()).clamp(-1.0, 1.0).acos();
+                    let mut n = 0;
+                    upd_max(&mut self.tilt_max, &mut self.tilt_n, tilt.to_degrees());
+                    upd_max(&mut self.true_tilt_max, &mut n, true_tilt.to_degrees());
+                }
+                if let Some(u1) = get(row, a.u1) {
+                    upd_max(&mut self.thrust_max, &mut self.thrust_n, u1);
+                }
+            } else {
+                for tq in [get(row, a.t1), get(row, a.t2)].into_iter().flatten() {
+                    upd_max(&mut self.torque_max, &mut self.torque_n, tq.abs());
+                }
+            }
+        }
+
+        if let Some(h) = &mut self.hull {
+            h.observe(t, row);
+        }
+    }
+
+    /// Turns the counters into the report.
+    pub fn finish(self, run: &RunInfo) -> MetricsReport {
+        let opt_max = |m: f64, n: u64| (n > 0).then_some(m);
+        let mut observer_max: Option<f64> = None;
+        let mut est_max: Option<f64> = None;
+        let mut observer_per = BTreeMap::new();
+        let mut est_per = BTreeMap::new();
+        let mut viol_total: Option<u64> = None;
+        let mut viol_per = BTreeMap::new();
+        let mut sat = BTreeMap::new();
+        let mut peak: Option<f64> = None;
+        let mut peak_per = BTreeMap::new();
+        let combine = |acc: &mut Option<f64>, x: Option<f64>| {
+            if let Some(x) = x {
+                *acc = Some(match *acc {
+                    None => x,
+                    Some(a) if a.is_nan() || x.is_nan() => f64::NAN,
+                    Some(a) => a.max(x),
+                });
+            }
+        };
+
+        for a in &self.agents {
+            let names = dim_names(a.is_uav);
+            let ratios: Vec<Option<f64>> = a
+                .acc
+                .iter()
+                .map(|d| opt_max(d.ratio_max, d.ratio_n))
+                .collect();
+            let ests: Vec<Option<f64>> =
+                a.acc.iter().map(|d| opt_max(d.est_max, d.est_n)).collect();
+            for &r in &ratios {
+                combine(&mut observer_max, r);
+            }
+            for &r in &ests {
+                combine(&mut est_max, r);
+            }
+            observer_per.insert(a.instance.clone(), ratios);
+            est_per.insert(a.instance.clone(), ests);
+
+            let viol = a
+                .has_vppb
+                .then(|| a.acc.iter().map(|d| d.viol).sum::<u64>());
+            if let Some(v) = viol {
+                *viol_total.get_or_insert(0) += v;
+            }
+            viol_per.insert(a.instance.clone(), viol);
+
+            for (l, d) in names.iter().zip(&a.acc) {
+                let f = (d.sat_n > 0).then(|| d.sat_active as f64 / d.sat_n as f64);
+                sat.insert(format!("{}.{l}", a.instance), f);
+            }
+
+            let p = if a.has_formation {
+                opt_max(a.form_peak, a.form_peak_n)
+            } else {
+                None
+            };
+            combine(&mut peak, p);
+            peak_per.insert(a.instance.clone(), p);
+        }
+
+        let (hull_inside, hull_snapshot_t, hull_fraction, hull_min, hull_min_per) = match &self.hull
+        {
+            None => (None, None, None, None, None),
+            Some(h) => {
+                let mut inside = BTreeMap::new();
+                let mut snap_t = BTreeMap::new();
+                for ((key, snap), snap_inside) in HULL_KEYS.iter().zip(&h.snap).zip(&h.snap_inside)
+                {
+                    inside.insert(key.to_string(), snap.map(|_| snap_inside.clone()));
+                    snap_t.insert(key.to_string(), *snap);
+                }
+                let in_range = h.range_n > 0;
+                let fraction = in_range.then(|| {
+                    h.inside_n
+                        .iter()
+                        .map(|&n| n as f64 / h.range_n as f64)
+                        .collect::<Vec<_>>()
+                });
+                let per: Option<Vec<Option<f64>>> =
+                    in_range.then(|| h.min_margin.iter().map(|&m| Some(m)).collect());
+                let mut min: Option<f64> = None;
+                if in_range {
+                    for &m in &h.min_margin {
+                        min = Some(match min {
+                            None => m,
+                            Some(a) if a.is_nan() || m.is_nan() => f64::NAN,
+                            Some(a) => a.min(m),
+                        });
+                    }
+                }
+                (Some(inside), Some(snap_t), fraction, min, per)
+            }
+        };
+
+        let formation_rms_after = if self.any_formation {
+            self.rms_after.value()
+        } else {
+            None
+        };
+        let formation_windows = self
+            .any_formation
+            .then(|| self.rms_windows.iter().map(Rms::value).collect::<Vec<_>>());
+        let formation_outside = if self.any_formation {
+            self.rms_outside.value()
+        } else {
+            None
+        };
+
+        let real_time_factor = (run.wall_time_s > 0.0 && run.wall_time_s.is_finite())
+            .then(|| run.sim_duration_s / run.wall_time_s);
+
+        let first_nonfinite = self.first_nonfinite.map(|(i, t)| {
+            let name = self.columns.get(i).map(String::as_str).unwrap_or("?");
+            format!("{name} at t = {t}")
+        });
+
+        let mut report = MetricsReport {
+            complete: run.complete,
+            reason: run.reason.clone(),
+            t_end_reached: run.t_end_reached,
+            wall_time_s: run.wall_time_s,
+            sim_duration_s: run.sim_duration_s,
+            real_time_factor,
+            t_start: self.t_start,
+            points_observed: self.points,
+            observer_max_ratio: observer_max,
+            observer_max_ratio_per_agent: observer_per,
+            observer_max_estimate_ratio: est_max,
+            observer_max_estimate_ratio_per_agent: est_per,
+            vppb_violations: viol_total,
+            vppb_violations_per_agent: viol_per,
+            formation_peak_after_10s_m: peak,
+            formation_peak_after_10s_per_agent_m: peak_per,
+            formation_rms_after_10s_m: formation_rms_after,
+            fault_windows: self.windows.clone(),
+            formation_rms_fault_windows_m: formation_windows,
+            formation_rms_outside_faults_m: formation_outside,
+            hull_ugvs: self.ugv_names.clone(),
+            hull_inside,
+            hull_snapshot_t,
+            hull_fraction_10_35: hull_fraction,
+            hull_min_margin_m: hull_min,
+            hull_min_margin_per_ugv_m: hull_min_per,
+            saturation_fraction: sat,
+            max_tilt_deg: opt_max(self.tilt_max, self.tilt_n),
+            max_true_tilt_deg: opt_max(self.true_tilt_max, self.tilt_n),
+            max_thrust_n: opt_max(self.thrust_max, self.thrust_n),
+            max_wheel_torque_nm: opt_max(self.torque_max, self.torque_n),
+            nonfinite_values: self.nonfinite,
+            first_nonfinite,
+            missing_columns: self.missing.clone(),
+            claims: Vec::new(),
+            claims_pass: false,
+        };
+        report.claims = build_claims(&report);
+        report.claims_pass =
+            !report.claims.is_empty() && report.claims.iter().all(|c| c.evaluated && c.pass);
+        report
+    }
+}
+
+fn build_claims(r: &MetricsReport) -> Vec<Claim> {
+    let less = |name: &str, value: Option<f64>, threshold: f64| Claim {
+        name: name.to_string(),
+        value: value.filter(|v| v.is_finite()),
+        threshold,
+        op: "<".to_string(),
+        evaluated: value.is_some(),
+        pass: value.is_some_and(|v| v < threshold),
+    };
+    let mut claims = vec![
+        less("observer_max_ratio", r.observer_max_ratio, 1.0),
+        Claim {
+            name: "vppb_violations".to_string(),
+            value: r.vppb_violations.map(|v| v as f64),
+            threshold: 0.0,
+            op: "==".to_string(),
+            evaluated: r.vppb_violations.is_some(),
+            pass: r.vppb_violations == Some(0),
+        },
+    ];
+    let n_ugv = r.hull_ugvs.len();
+    for key in HULL_KEYS {
+        let snap = r
+            .hull_inside
+            .as_ref()
+            .and_then(|m| m.get(key))
+            .and_then(|s| s.as_ref());
+        let inside = snap.map(|s| s.iter().filter(|&&b| b).count() as f64);
+        let evaluated = snap.is_some() && n_ugv > 0;
+        claims.push(Claim {
+            name: format!("hull_inside_{key}s_all_ugvs"),
+            value: inside,
+            threshold: n_ugv as f64,
+            op: "==".to_string(),
+            evaluated,
+            pass: evaluated && inside == Some(n_ugv as f64),
+        });
+    }
+    claims.push(less(
+        "formation_peak_after_10s_m",
+        r.formation_peak_after_10s_m,
+        FORMATION_PEAK_LIMIT_M,
+    ));
+    claims
+}
+
+impl HullState {
+    fn observe(&mut self, t: f64, row: &[f64]) {
+        let want_snap =
+            (0..HULL_TIMES.len()).any(|k| self.snap[k].is_none() && t >= HULL_TIMES[k] - T_EPS);
+        let in_range = t >= HULL_RANGE.0 - T_EPS && t <= HULL_RANGE.1 + T_EPS;
+        if !want_snap && !in_range {
+            return;
+        }
+        let mut finite = true;
+        for (p, &(ix, iy)) in self.pts.iter_mut().zip(&self.uav_xy) {
+            let x = row.get(ix).copied().unwrap_or(f64::NAN);
+            let y = row.get(iy).copied().unwrap_or(f64::NAN);
+            finite &= x.is_finite() && y.is_finite();
+            *p = [x, y];
+        }
+        if finite {
+            convex_hull_into(&mut self.pts, &mut self.hull);
+        }
+        for (m, &(ix, iy)) in self.margin_now.iter_mut().zip(&self.ugv_xy) {
+            let q = [
+                row.get(ix).copied().unwrap_or(f64::NAN),
+                row.get(iy).copied().unwrap_or(f64::NAN),
+            ];
+            *m = if finite && q[0].is_finite() && q[1].is_finite() {
+                signed_margin(&self.hull, q)
+            } else {
+                f64::NAN
+            };
+        }
+        for ((target, snap), snap_inside) in HULL_TIMES
+            .iter()
+            .zip(self.snap.iter_mut())
+            .zip(self.snap_inside.iter_mut())
+        {
+            if snap.is_none() && t >= target - T_EPS {
+                *snap = Some(t);
+                for (s, &m) in snap_inside.iter_mut().zip(&self.margin_now) {
+                    *s = m > 0.0;
+                }
+            }
+        }
+        if in_range {
+            self.range_n += 1;
+            for ((n, min), &m) in self
+                .inside_n
+                .iter_mut()
+                .zip(self.min_margin.iter_mut())
+                .zip(&self.margin_now)
+            {
+                if m > 0.0 {
+                    *n += 1;
+                }
+                upd_min(min, m);
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Geometry
+
+/// (b − a) × (q − a): positive when q is left of a→b.
+#[inline]
+fn cross(a: [f64; 2], b: [f64; 2], q: [f64; 2]) -> f64 {
+    (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])
+}
+
+#[inline]
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// Distance from q to the segment a–b.
+fn seg_dist(a: [f64; 2], b: [f64; 2], q: [f64; 2]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len2 = d[0] * d[0] + d[1] * d[1];
+    if len2 == 0.0 {
+        return dist(a, q);
+    }
+    let s = (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0);
+    dist([a[0] + s * d[0], a[1] + s * d[1]], q)
+}
+
+/// Convex hull of `pts` (reordered in place) into `hull`, counter-clockwise, without
+/// duplicate or collinear vertices (Andrew's monotone chain). One distinct point gives one
+/// vertex, collinear points give the two extreme ones. Allocation-free when `hull` has a
+/// capacity of at least `2·pts.len() + 2`.
+fn convex_hull_into(pts: &mut [[f64; 2]], hull: &mut Vec<[f64; 2]>) {
+    hull.clear();
+    pts.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let mut m = 0;
+    for i in 0..pts.len() {
+        if m == 0 || pts[i] != pts[m - 1] {
+            pts[m] = pts[i];
+            m += 1;
+        }
+    }
+    let pts = &pts[..m];
+    if m <= 2 {
+        hull.extend_from_slice(pts);
+        return;
+    }
+    for &p in pts {
+        while hull.len() >= 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            hull.pop();
+        }
+        hull.push(p);
+    }
+    let lower = hull.len() + 1;
+    for &p in pts.iter().rev().skip(1) {
+        while hull.len() >= lower && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            hull.pop();
+        }
+        hull.push(p);
+    }
+    hull.pop();
+}
+
+/// Signed distance from q to the boundary of the convex polygon `hull` (counter-clockwise):
+/// positive inside, negative outside; a point or segment hull has no interior, so the value
+/// is minus the distance to it (0 on it).
+fn signed_margin(hull: &[[f64; 2]], q: [f64; 2]) -> f64 {
+    match hull.len() {
+        0 => f64::NAN,
+        1 => -dist(hull[0], q),
+        2 => -seg_dist(hull[0], hull[1], q),
+        n => {
+            let mut inside = f64::INFINITY;
+            let mut is_inside = true;
+            for k in 0..n {
+                let (a, b) = (hull[k], hull[(k + 1) % n]);
+                let d = cross(a, b, q) / dist(a, b);
+                if d < 0.0 {
+                    is_inside = false;
+                    break;
+                }
+                inside = inside.min(d);
+            }
+            if is_inside {
+                return inside;
+            }
+            let mut outside = f64::INFINITY;
+            for k in 0..n {
+                outside = outside.min(seg_dist(hull[k], hull[(k + 1) % n], q));
+            }
+            -outside
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Output
+
+fn fmt_opt(v: Option<f64>, scale: f64, prec: usize) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{:.*}", prec, x * scale),
+        Some(x) => format!("{x}"),
+        None => "n/a".to_string(),
+    }
+}
+
+impl MetricsReport {
+    /// Pretty-printed JSON (`metrics.json`).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("metrics report serialises")
+    }
+
+    /// A compact human-readable table: metric, value, threshold, pass/fail.
+    pub fn summary(&self) -> String {
+        let mut s = String::new();
+        let status = if self.complete {
+            "complete".to_string()
+        } else {
+            format!(
+                "INCOMPLETE: {}",
+                self.reason.as_deref().unwrap_or("no reason given")
+            )
+        };
+        let _ = writeln!(
+            s,
+            "run {status}; t_end {} s, wall {:.3} s, real-time factor {}",
+            self.t_end_reached,
+            self.wall_time_s,
+            fmt_opt(self.real_time_factor, 1.0, 1)
+        );
+        let _ = writeln!(
+            s,
+            "{:<40} {:>14} {:>12}  result",
+            "metric", "value", "threshold"
+        );
+        let _ = writeln!(s, "{}", "-".repeat(76));
+        let mut row = |name: &str, value: String, threshold: &str, result: &str| {
+            let _ = writeln!(s, "{name:<40} {value:>14} {threshold:>12}  {result}");
+        };
+        let verdict = |c: Option<&Claim>| match c {
+            Some(c) if !c.evaluated => "n/a",
+            Some(c) if c.pass => "PASS",
+            Some(_) => "FAIL",
+            None => "",
+        };
+        let claim = |name: &str| self.claims.iter().find(|c| c.name == name);
+
+        row(
+            "observer max |xi_p/rho|",
+            fmt_opt(self.observer_max_ratio, 1.0, 4),
+            "< 1",
+            verdict(claim("observer_max_ratio")),
+        );
+        row(
+            "observer max |zeta_p - zeta_0|/rho",
+            fmt_opt(self.observer_max_estimate_ratio, 1.0, 4),
+            "",
+            "",
+        );
+        row(
+            "VPPB violations (points x dims)",
+            self.vppb_violations
+                .map_or("n/a".to_string(), |v| v.to_string()),
+            "== 0",
+            verdict(claim("vppb_violations")),
+        );
+        row(
+            "formation peak after 10 s [mm]",
+            fmt_opt(self.formation_peak_after_10s_m, 1e3, 3),
+            "< 10",
+            verdict(claim("formation_peak_after_10s_m")),
+        );
+        row(
+            "formation RMS after 10 s [mm]",
+            fmt_opt(self.formation_rms_after_10s_m, 1e3, 3),
+            "",
+            "",
+        );
+        for (k, w) in self.fault_windows.iter().enumerate() {
+            let v = self
+                .formation_rms_fault_windows_m
+                .as_ref()
+                .and_then(|l| l.get(k).copied().flatten());
+            row(
+                &format!("formation RMS fault [{}, {}) s [mm]", w.0, w.1),
+                fmt_opt(v, 1e3, 3),
+                "",
+                "",
+            );
+        }
+        row(
+            "formation RMS outside faults [mm]",
+            fmt_opt(self.formation_rms_outside_faults_m, 1e3, 3),
+            "",
+            "",
+        );
+        let n_ugv = self.hull_ugvs.len();
+        for key in HULL_KEYS {
+            let name = format!("hull_inside_{key}s_all_ugvs");
+            let c = claim(&name);
+            row(
+                &format!("UGVs inside UAV hull at {key} s"),
+                c.and_then(|c| c.value)
+                    .map_or("n/a".to_string(), |v| format!("{v}/{n_ugv}")),
+                &format!("{n_ugv}/{n_ugv}"),
+                verdict(c),
+            );
+        }
+        let min_fraction = self
+            .hull_fraction_10_35
+            .as_ref()
+            .and_then(|f| f.iter().copied().reduce(f64::min));
+        row(
+            "min hull fraction over [10, 35] s",
+            fmt_opt(min_fraction, 100.0, 1) + " %",
+            "",
+            "",
+        );
+        row(
+            "min hull margin over [10, 35] s [m]",
+            fmt_opt(self.hull_min_margin_m, 1.0, 3),
+            "",
+            "",
+        );
+        let max_sat = self
+            .saturation_fraction
+            .values()
+            .flatten()
+            .copied()
+            .reduce(f64::max);
+        row(
+            "max saturation fraction (channel)",
+            fmt_opt(max_sat, 100.0, 2) + " %",
+            "",
+            "",
+        );
+        row(
+            "max tilt max(|phi|,|theta|) [deg]",
+            fmt_opt(self.max_tilt_deg, 1.0, 2),
+            "",
+            "",
+        );
+        row(
+            "max true tilt acos(cos phi cos theta)",
+            fmt_opt(self.max_true_tilt_deg, 1.0, 2),
+            "",
+            "",
+        );
+        row(
+            "max thrust U1 [N]",
+            fmt_opt(self.max_thrust_n, 1.0, 3),
+            "",
+            "",
+        );
+        row(
+            "max wheel torque [N m]",
+            fmt_opt(self.max_wheel_torque_nm, 1.0, 4),
+            "",
+            "",
+        );
+        if self.nonfinite_values > 0 {
+            row(
+                "non-finite values",
+                self.nonfinite_values.to_string(),
+                "== 0",
+                "FAIL",
+            );
+        }
+
+        let _ = writeln!(s, "{}", "-".repeat(76));
+        let _ = writeln!(
+            s,
+            "per agent: max |xi_p/rho| per dim, VPPB violations, peak after 10 s [mm]"
+        );
+        for (name, ratios) in &self.observer_max_ratio_per_agent {
+            let r: Vec<String> = ratios.iter().map(|&r| fmt_opt(r, 1.0, 4)).collect();
+            let viol = self
+                .vppb_violations_per_agent
+                .get(name)
+                .copied()
+                .flatten()
+                .map_or("n/a".to_string(), |v| v.to_string());
+            let peak = self
+                .formation_peak_after_10s_per_agent_m
+                .get(name)
+                .copied()
+                .flatten();
+            let _ = writeln!(
+                s,
+                "  {name:<10} [{}]  viol {viol}  peak {}",
+                r.join(", "),
+                fmt_opt(peak, 1e3, 3)
+            );
+        }
+        if let Some(fr) = &self.hull_fraction_10_35 {
+            let _ = writeln!(s, "hull fraction over [10, 35] s per UGV:");
+            for (k, name) in self.hull_ugvs.iter().enumerate() {
+                let margin = self
+                    .hull_min_margin_per_ugv_m
+                    .as_ref()
+                    .and_then(|m| m.get(k).copied().flatten());
+                let _ = writeln!(
+                    s,
+                    "  {name:<10} {:>6.1} %  min margin {} m",
+                    fr.get(k).copied().unwrap_or(f64::NAN) * 100.0,
+                    fmt_opt(margin, 1.0, 3)
+                );
+            }
+        }
+        if !self.missing_columns.is_empty() {
+            let _ = writeln!(
+                s,
+                "missing columns ({}): {}",
+                self.missing_columns.len(),
+                self.missing_columns.join(", ")
+            );
+        }
+        if let Some(f) = &self.first_nonfinite {
+            let _ = writeln!(s, "first non-finite value: {f}");
+        }
+        let _ = writeln!(
+            s,
+            "claims: {}",
+            if self.claims_pass {
+                "ALL PASS"
+            } else {
+                "NOT ALL PASS"
+            }
+        );
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic run: named columns, rows set by name.
+    struct Synth {
+        columns: Vec<String>,
+        index: HashMap<String, usize>,
+    }
+
+    impl Synth {
+        fn new(cols: &[String]) -> Self {
+            let index = cols
+                .iter()
+                .enumerate()
+                .map(|(i, c)| (c.clone(), i))
+                .collect();
+            Synth {
+                columns: cols.to_vec(),
+                index,
+            }
+        }
+        fn row(&self, values: &[(&str, f64)]) -> Vec<f64> {
+            let mut r = vec![0.0; self.columns.len()];
+            for (k, v) in values {
+                r[self.index[*k]] = *v;
+            }
+            r
+        }
+    }
+
+    fn agent(instance: &str, idx: usize, is_uav: bool) -> AgentRef {
+        AgentRef {
+            instance: instance.to_string(),
+            network_index: idx,
+            is_uav,
+        }
+    }
+
+    fn info(agents: Vec<AgentRef>, windows: Vec<(f64, f64)>) -> MetricsInfo {
+        MetricsInfo {
+            agents,
+            network: Some("network".to_string()),
+            fault_windows: windows,
+            t_start: 0.001,
+        }
+    }
+
+    /// Every column the metrics read, for the given agents.
+    fn all_columns(agents: &[AgentRef]) -> Vec<String> {
+        let mut c = Vec::new();
+        for a in agents {
+            let i = &a.instance;
+            for l in dim_names(a.is_uav) {
+                for v in [
+                    "pos", "h_p", "zeta_p", "form_err", "vppb_lo", "vppb_hi", "v", "u",
+                ] {
+                    c.push(format!("{i}.{v}_{l}"));
+                }
+                c.push(format!("network.a{}_xi_p_{l}", a.network_index));
+                let lead = format!("network.leader_p_{l}");
+                if !c.contains(&lead) {
+                    c.push(lead);
+                }
+            }
+            c.push(format!("{i}.rho"));
+            if a.is_uav {
+                c.extend(["phi", "theta", "U1"].map(|v| format!("{i}.{v}")));
+            } else {
+                c.extend(["T1", "T2"].map(|v| format!("{i}.{v}")));
+            }
+        }
+        c
+    }
+
+    fn run_info() -> RunInfo {
+        RunInfo {
+            complete: true,
+            reason: None,
+            t_end_reached: 40.0,
+            wall_time_s: 2.0,
+            sim_duration_s: 39.999,
+        }
+    }
+
+    /// Boundary wide open so that only the tested metric matters.
+    fn quiet<'a>(agents: &'a [AgentRef], v: &mut Vec<(String, f64)>) -> &'a [AgentRef] {
+        for a in agents {
+            for l in dim_names(a.is_uav) {
+                v.push((format!("{}.vppb_lo_{l}", a.instance), -1.0));
+                v.push((format!("{}.vppb_hi_{l}", a.instance), 1.0));
+            }
+            v.push((format!("{}.rho", a.instance), 1.0));
+        }
+        agents
+    }
+
+    fn row_of(s: &Synth, agents: &[AgentRef], values: &[(String, f64)]) -> Vec<f64> {
+        let mut v: Vec<(String, f64)> = Vec::new();
+        quiet(agents, &mut v);
+        v.extend_from_slice(values);
+        let refs: Vec<(&str, f64)> = v.iter().map(|(k, x)| (k.as_str(), *x)).collect();
+        s.row(&refs)
+    }
+
+    fn kv(k: &str, v: f64) -> (String, f64) {
+        (k.to_string(), v)
+    }
+
+    #[test]
+    fn observer_ratio_max_per_agent_and_dim() {
+        let agents = vec![agent("uav1", 1, true), agent("ugv6", 6, false)];
+        let cols = all_columns(&agents);
+        let s = Synth::new(&cols);
+        let mut m = MetricsAccumulator::new(&cols, &info(agents.clone(), vec![]));
+        // Before t_start: ignored, even though the ratio is huge.
+        m.observe(0.0, &row_of(&s, &agents, &[kv("network.a1_xi_p_x", 50.0)]));
+        m.observe(
+            0.001,
+            &row_of(
+                &s,
+                &agents,
+                &[
+                    kv("uav1.rho", 2.0),
+                    kv("network.a1_xi_p_x", -1.0), // 0.5
+                    kv("network.a1_xi_p_z", 0.2),  // 0.1
+                    kv("network.a6_xi_p_y", 0.3),  // 0.3 (ugv rho = 1)
+                    kv("uav1.zeta_p_x", 1.5),
+                    kv("network.leader_p_x", 1.0), // |0.5|/2 = 0.25
+                    kv("ugv6.zeta_p_x", 1.0),
+                ],
+            ),
+        );
+        m.observe(
+            0.002,
+            &row_of(
+                &s,
+                &agents,
+                &[
+                    kv("uav1.rho", 0.5),
+                    kv("network.a1_xi_p_y", 0.35), // 0.7
+                    kv("network.a6_xi_p_y", -0.1),
+                ],
+            ),
+        );
+        let r = m.finish(&run_info());
+        assert_eq!(r.observer_max_ratio, Some(0.7));
+        let uav = &r.observer_max_ratio_per_agent["uav1"];
+        assert_eq!(uav, &vec![Some(0.5), Some(0.7), Some(0.1)]);
+        assert_eq!(
+            r.observer_max_ratio_per_agent["ugv6"],
+            vec![Some(0.0), Some(0.3)]
+        );
+        assert_eq!(r.observer_max_estimate_ratio, Some(0.25));
+        assert_eq!(r.points_observed, 2);
+        let c = &r.claims[0];
+        assert!(c.pass && c.evaluated && c.name == "observer_max_ratio");
+
+        // A ratio ≥ 1 fails the claim.
+        let mut m = MetricsAccumulator::new(&cols, &info(agents.clone(), vec![]));
+        m.observe(1.0, &row_of(&s, &agents, &[kv("network.a6_xi_p_x", 1.0)]));
+        let r = m.finish(&run_info());
+        assert_eq!(r.observer_max_ratio, Some(1.0));
+        assert!(!r.claims[0].pass);
+        assert!(!r.claims_pass);
+    }
+
+    #[test]
+    fn vppb_violation_count_is_strict() {
+        let agents = vec![agent("uav1", 1, true), agent("ugv6", 6, false)];
+        let cols = all_columns(&agents);
+        let s = Synth::new(&cols);
+        let mut m = MetricsAccumulator::new(&cols, &info(agents.clone(), vec![]));
+        // inside: no violation
+        m.observe(1.0, &row_of(&s, &agents, &[kv("uav1.form_err_x", 0.99)]));
+        // on the boundary (strict): violation; below lo: violation
+        m.observe(
+            2.0,
+            &row_of(
+                &s,
+                &agents,
+                &[kv("uav1.form_err_x", 1.0), kv("uav1.form_err_z", -1.5)],
+            ),
+        );
+        // UGV above hi, with a moving boundary
+        m.observe(
+            3.0,
+            &row_of(
+                &s,
+                &agents,
+                &[
+                    kv("ugv6.vppb_lo_y", 0.5),
+                    kv("ugv6.vppb_hi_y", 0.7),
+                    kv("ugv6.form_err_y", 0.6),
+                    kv("ugv6.form_err_x", 1.2),
+                ],
+            ),
+        );
+        let r = m.finish(&run_info());
+        assert_eq!(r.vppb_violations, Some(3));
+        assert_eq!(r.vppb_violations_per_agent["uav1"], Some(2));
+        assert_eq!(r.vppb_violations_per_agent["ugv6"], Some(1));
+        let c = r
+            .claims
+            .iter()
+            .find(|c| c.name == "vppb_violations")
+            .unwrap();
+        assert!(c.evaluated && !c.pass);
+        assert_eq!(c.value, Some(3.0));
+
+        // No violation passes.
+        let mut m = MetricsAccumulator::new(&cols, &info(agents.clone(), vec![]));
+        m.observe(1.0, &row_of(&s, &agents, &[]));
+        let r = m.finish(&run_info());
+        assert_eq!(r.vppb_violations, Some(0));
+        assert!(r.claims[1].pass);
+    }
+
+    fn square_agents() -> Vec<AgentRef> {
+        vec![
+            agent("uav1", 1, true),
+            agent("uav2", 2, true),
+            agent("uav3", 3, true),
+            agent("uav4", 4, true),
+            agent("ugv6", 6, false),
+            agent("ugv7", 7, false),
+        ]
+    }
+
+    /// UAVs on the square (±1, ±1), UGV6 at (x6, 0), UGV7 at (x7, 0).
+    fn square_row(s: &Synth, agents: &[AgentRef], x6: f64, x7: f64) -> Vec<f64> {
+        let corners = [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)];
+        let mut v = Vec::new();
+        for (k, (x, y)) in corners.iter().enumerate() {
+            v.push(kv(&format!("uav{}.pos_x", k + 1), *x));
+            v.push(kv(&format!("uav{}.pos_y", k + 1), *y));
+            // Formation offsets equal to the positions: zero formation error.
+            v.push(kv(&format!("uav{}.h_p_x", k + 1), *x));
+            v.push(kv(&format!("uav{}.h_p_y", k + 1), *y));
+        }
+        v.push(kv("ugv6.pos_x", x6));
+        v.push(kv("ugv7.pos_x", x7));
+        v.push(kv("ugv6.h_p_x", x6));
+        v.push(kv("ugv7.h_p_x", x7));
+        row_of(s, agents, &v)
+    }
+
+    #[test]
+    fn hull_inside_and_outside_a_square() {
+        let agents = square_agents();
+        let cols = all_columns(&agents);
+        let s = Synth::new(&cols);
+        let mut m = MetricsAccumulator::new(&cols, &info(agents.clone(), vec![]));
+        // 10 s reached a hair early (t0 + k·h rounding).
+        m.observe(10.0 - 1e-12, &square_row(&s, &agents, 0.0, 2.0));
+        m.observe(20.0, &square_row(&s, &agents, 0.5, 0.9));
+        let r = m.finish(&run_info());
+        let hi = r.hull_inside.as_ref().unwrap();
+        assert_eq!(hi["10"], Some(vec![true, false]));
+        assert_eq!(hi["20"], Some(vec![true, true]));
+        assert_eq!(hi["30"], None);
+        assert_eq!(r.hull_ugvs, vec!["ugv6".to_string(), "ugv7".to_string()]);
+        assert_eq!(r.hull_snapshot_t.as_ref().unwrap()["20"], Some(20.0));
+        // margins: ugv6 min(1, 0.5) = 0.5, ugv7 min(-1, 0.1) = -1
+        let per = r.hull_min_margin_per_ugv_m.clone().unwrap();
+        assert!((per[0].unwrap() - 0.5).abs() < 1e-12);
+        assert!((per[1].unwrap() + 1.0).abs() < 1e-12);
+        assert!((r.hull_min_margin_m.unwrap() + 1.0).abs() < 1e-12);
+        let names: Vec<_> = r.claims.iter().map(|c| c.name.as_str()).collect();
+        let c10 = &r.claims[names
+            .iter()
+            .position(|&n| n == "hull_inside_10s_all_ugvs")
+            .unwrap()];
+        let c20 = &r.claims[names
+            .iter()
+            .position(|&n| n == "hull_inside_20s_all_ugvs")
+            .unwrap()];
+        let c30 = &r.claims[names
+            .iter()
+            .position(|&n| n == "hull_inside_30s_all_ugvs")
+            .unwrap()];
+        assert!(!c10.pass && c10.value == Some(1.0) && c10.threshold == 2.0);
+        assert!(c20.pass);
+        assert!(!c30.evaluated && !c30.pass);
+    }
+
+    #[test]
+    fn hull_fraction_counts_points_in_10_35() {
+        let agents = square_agents();
+        let cols = all_columns(&agents);
+        let s = Synth::new(&cols);
+        let mut m = MetricsAccumulator::new(&cols, &info(agents.clone(), vec![]));
+        // Outside [10, 35]: not counted, even when outside the hull.
+        m.observe(5.0, &square_row(&s, &agents, 5.0, 5.0));
+        // 10 points in range: ugv6 inside at 3, ugv7 inside at all.
+        for k in 0..10 {
+            let t = 10.0 + 2.5 * k as f64; // 10 .. 32.5
+            let x6 = if k < 3 { 0.0 } else { 3.0 };
+            m.observe(t, &square_row(&s, &agents, x6, 0.2));
+        }
+        m.observe(35.0, &square_row(&s, &agents, 0.0, 0.2)); // 11th, both inside
+        m.observe(36.0, &square_row(&s, &agents, 5.0, 5.0)); // after 35 s: not counted
+        let r = m.finish(&run_info());
+        let f = r.hull_fraction_10_35.unwrap();
+        assert!((f[0] - 4.0 / 11.0).abs() < 1e-12, "{f:?}");
+        assert_eq!(f[1], 1.0);
+        assert!((r.hull_min_margin_m.unwrap() + 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn hull_of_collinear_and_duplicate_points() {
+        let mut hull = Vec::with_capacity(32);
+        // Square with duplicates, an edge midpoint and an interior point.
+        let mut pts = vec![
+            [1.0, 1.0],
+            [-1.0, 1.0],
+            [1.0, 1.0],
+            [-1.0, -1.0],
+            [0.0, -1.0],
+            [1.0, -1.0],
+            [0.0, 0.0],
+            [-1.0, -1.0],
+        ];
+        convex_hull_into(&mut pts, &mut hull);
+        assert_eq!(
+            hull,
+            vec![[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]
+        );
+        assert!((signed_margin(&hull, [0.0, 0.0]) - 1.0).abs() < 1e-12);
+        assert!((signed_margin(&hull, [0.0, 0.9]) - 0.1).abs() < 1e-12);
+        assert!((signed_margin(&hull, [4.0, 5.0]) + 5.0).abs() < 1e-12);
+        assert_eq!(signed_margin(&hull, [1.0, 0.0]), 0.0);
+
+        // All collinear: the two extremes; nothing is strictly inside.
+        let mut pts = vec![[0.0, 0.0], [2.0, 2.0], [1.0, 1.0], [3.0, 3.0], [1.0, 1.0]];
+        convex_hull_into(&mut pts, &mut hull);
+        assert_eq!(hull, vec![[0.0, 0.0], [3.0, 3.0]]);
+        assert_eq!(signed_margin(&hull, [1.5, 1.5]), 0.0);
+        assert!((signed_margin(&hull, [1.0, 2.0]) + 0.5f64.sqrt()).abs() < 1e-12);
+
+        // All the same point.
+        let mut pts = vec![[1.0, 2.0]; 5];
+        convex_hull_into(&mut pts, &mut hull);
+        assert_eq!(hull, vec![[1.0, 2.0]]);
+        assert!((signed_margin(&hull, [4.0, 6.0]) + 5.0).abs() < 1e-12);
+
+        // A triangle, then a pentagon given clockwise with a collinear vertex.
+        let mut pts = vec![[0.0, 0.0], [4.0, 0.0], [0.0, 3.0]];
+        convex_hull_into(&mut pts, &mut hull);
+        assert_eq!(hull.len(), 3);
+        assert!((signed_margin(&hull, [1.0, 0.5]) - 0.5).abs() < 1e-12);
+        assert!((signed_margin(&hull, [2.0, 1.5]) - 0.0).abs() < 1e-12);
+        let mut pts = vec![
+            [0.0, 2.0],
+            [2.0, 0.0],
+            [1.0, -2.0],
+            [0.0, -2.0],
+            [-1.0, -2.0],
+            [-2.0, 0.0],
+        ];
+        convex_hull_into(&mut pts, &mut hull);
+        assert_eq!(hull.len(), 5);
+        assert!(!hull.contains(&[0.0, -2.0]));
+
+        // Degenerate UAV formation in a run: the UGV on the segment is not inside.
+        let agents = vec![
+            agent("uav1", 1, true),
+            agent("uav2", 2, true),
+            agent("uav3", 3, true),
+            agent("ugv6", 6, false),
+        ];
+        let cols = all_columns(&agents);
+        let s = Synth::new(&cols);
+        let mut m = MetricsAccumulator::new(&cols, &info(agents.clone(), vec![]));
+        let row = row_of(
+            &s,
+            &agents,
+            &[
+                kv("uav1.pos_x", -1.0),
+                kv("uav2.pos_x", 1.0),
+                kv("uav3.pos_x", 0.5),
+            ],
+        );
+        m.observe(10.0, &row);
+        let r = m.finish(&run_info());
+        assert_eq!(r.hull_inside.unwrap()["10"], Some(vec![false]));
+        assert_eq!(r.hull_min_margin_m, Some(0.0));
+    }
+
+    #[test]
+    fn formation_rms_per_window_and_outside() {
+        let agents = vec![agent("uav1", 1, true), agent("ugv6", 6, false)];
+        let cols = all_columns(&agents);
+        let s = Synth::new(&cols);
+        let windows = vec![(10.0, 15.0), (20.0, 25.0)];
+        let mut m = MetricsAccumulator::new(&cols, &info(agents.clone(), windows.clone()));
+        // e vector for uav1 = pos − h − leader; ugv6 error zero unless set.
+        let pt = |e_uav: (f64, f64, f64), e_ugv: f64| {
+            row_of(
+                &s,
+                &agents,
+                &[
+                    kv("network.leader_p_x", 1.0),
+                    kv("network.leader_p_y", -2.0),
+                    kv("network.leader_p_z", 4.0),
+                    kv("uav1.h_p_x", 0.5),
+                    kv("uav1.pos_x", 1.5 + e_uav.0),
+                    kv("uav1.pos_y", -2.0 + e_uav.1),
+                    kv("uav1.pos_z", 4.0 + e_uav.2),
+                    kv("ugv6.pos_x", 1.0 + e_ugv),
+                    kv("ugv6.pos_y", -2.0),
+                ],
+            )
+        };
+        m.observe(5.0, &pt((9.0, 0.0, 0.0), 9.0)); // before 10 s and every window
+        m.observe(9.5, &pt((0.0, 0.0, 0.0), 0.0));
+        m.observe(10.0, &pt((0.03, 0.0, 0.04), 0.0)); // |e| = 0.05, window 1
+        m.observe(14.0, &pt((0.0, 0.0, 0.0), 0.01)); // window 1
+        m.observe(15.0, &pt((0.0, 0.002, 0.0), 0.0)); // window end excluded: outside
+        m.observe(22.0, &pt((0.0, 0.0, 0.0), -0.02)); // window 2
+        m.observe(30.0, &pt((0.0, 0.0, 0.001), 0.0)); // outside
+        let r = m.finish(&run_info());
+        let w = r.formation_rms_fault_windows_m.clone().unwrap();
+        // window 1: agents × points = 4 samples: 0.05, 0, 0, 0.01
+        let w1 = ((0.05f64.powi(2) + 0.01f64.powi(2)) / 4.0).sqrt();
+        assert!((w[0].unwrap() - w1).abs() < 1e-12, "{w:?}");
+        let w2 = (0.02f64.powi(2) / 2.0).sqrt();
+        assert!((w[1].unwrap() - w2).abs() < 1e-12);
+        // outside, t ≥ 10: points 15 and 30 → 4 samples
+        let out = ((0.002f64.powi(2) + 0.001f64.powi(2)) / 4.0).sqrt();
+        assert!((r.formation_rms_outside_faults_m.unwrap() - out).abs() < 1e-12);
+        // after 10 s: 5 points × 2 agents = 10 samples
+        let all = ((0.05f64.powi(2)
+            + 0.01f64.powi(2)
+            + 0.002f64.powi(2)
+            + 0.02f64.powi(2)
+            + 0.001f64.powi(2))
+            / 10.0)
+            .sqrt();
+        assert!((r.formation_rms_after_10s_m.unwrap() - all).abs() < 1e-12);
+        assert!((r.formation_peak_after_10s_m.unwrap() - 0.05).abs() < 1e-12);
+        assert!((r.formation_peak_after_10s_per_agent_m["ugv6"].unwrap() - 0.02).abs() < 1e-12);
+        let c = r
+            .claims
+            .iter()
+            .find(|c| c.name == "formation_peak_after_10s_m")
+            .unwrap();
+        assert!(c.evaluated && !c.pass);
+    }
+
+    #[test]
+    fn saturation_fraction_tilt_thrust_torque() {
+        let agents = vec![agent("uav1", 1, true), agent("ugv6", 6, false)];
+        let cols = all_columns(&agents);
+        let s = Synth::new(&cols);
+        let mut m = MetricsAccumulator::new(&cols, &info(agents.clone(), vec![]));
+        for k in 0..4 {
+            let sat = if k == 0 { 0.5 } else { 0.0 };
+            m.observe(
+                1.0 + k as f64,
+                &row_of(
+                    &s,
+                    &agents,
+                    &[
+                        kv("uav1.v_z", 3.0),
+                        kv("uav1.u_z", 3.0 - sat),
+                        kv("ugv6.v_y", 1.0),
+                        kv("ugv6.u_y", if k < 2 { 0.5 } else { 1.0 }),
+                        kv("uav1.phi", 0.1 * k as f64),
+                        kv("uav1.theta", -0.2),
+                        kv("uav1.U1", 10.0 + k as f64),
+                        kv("ugv6.T2", -0.1),
+                    ],
+                ),
+            );
+        }
+        let r = m.finish(&run_info());
+        assert_eq!(r.saturation_fraction["uav1.z"], Some(0.25));
+        assert_eq!(r.saturation_fraction["uav1.x"], Some(0.0));
+        assert_eq!(r.saturation_fraction["ugv6.y"], Some(0.5));
+        assert_eq!(r.saturation_fraction.len(), 5);
+        assert!((r.max_tilt_deg.unwrap() - 0.3f64.to_degrees()).abs() < 1e-9);
+        let tt = (0.3f64.cos() * 0.2f64.cos()).acos().to_degrees();
+        assert!((r.max_true_tilt_deg.unwrap() - tt).abs() < 1e-9);
+        assert_eq!(r.max_thrust_n, Some(13.0));
+        assert_eq!(r.max_wheel_torque_nm, Some(0.1));
+        assert!((r.real_time_factor.unwrap() - 39.999 / 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn missing_columns_give_null() {
+        let agents = square_agents();
+        // Only positions of some agents: no network, no rho, no boundary, no u/v.
+        let cols: Vec<String> = ["uav1.pos_x", "uav1.pos_y", "ugv6.pos_x", "uav2.phi"]
+            .map(String::from)
+            .to_vec();
+        let mut inf = info(agents, vec![(10.0, 15.0)]);
+        inf.network = None;
+        let mut m = MetricsAccumulator::new(&cols, &inf);
+        m.observe(10.0, &[1.0, 2.0, 3.0, 0.1]);
+        m.observe(11.0, &[1.0]); // short row: no panic
+        let r = m.finish(&RunInfo {
+            complete: false,
+            reason: Some("uav3 failed at t = 11".into()),
+            t_end_reached: 11.0,
+            wall_time_s: 0.0,
+            sim_duration_s: 10.999,
+        });
+        assert_eq!(r.observer_max_ratio, None);
+        assert!(r.observer_max_ratio_per_agent["uav1"]
+            .iter()
+            .all(Option::is_none));
+        assert_eq!(r.vppb_violations, None);
+        assert_eq!(r.formation_peak_after_10s_m, None);
+        assert_eq!(r.formation_rms_fault_windows_m, None);
+        assert_eq!(r.hull_inside, None);
+        assert_eq!(r.hull_fraction_10_35, None);
+        assert_eq!(r.max_tilt_deg, None);
+        assert_eq!(r.max_thrust_n, None);
+        assert_eq!(r.real_time_factor, None);
+        assert_eq!(r.saturation_fraction["uav1.x"], None);
+        assert!(r.missing_columns.contains(&"uav1.rho".to_string()));
+        assert!(r.claims.iter().all(|c| !c.evaluated && !c.pass));
+        assert!(!r.claims_pass);
+        let j: serde_json::Value = serde_json::from_str(&r.to_json()).unwrap();
+        assert!(j["observer_max_ratio"].is_null());
+        assert!(j["hull_inside"].is_null());
+        assert!(j["formation_rms_fault_windows_m"].is_null());
+        assert_eq!(j["complete"], serde_json::Value::Bool(false));
+        assert_eq!(j["reason"], "uav3 failed at t = 11");
+        let text = r.summary();
+        assert!(
+            text.contains("INCOMPLETE") && text.contains("n/a"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn nonfinite_values_fail_the_claims() {
+        let agents = square_agents();
+        let cols = all_columns(&agents);
+        let s = Synth::new(&cols);
+        let mut m = MetricsAccumulator::new(&cols, &info(agents.clone(), vec![]));
+        m.observe(10.0, &square_row(&s, &agents, 0.0, 0.0));
+        let mut bad = square_row(&s, &agents, 0.0, 0.0);
+        bad[s.index["network.a1_xi_p_x"]] = f64::NAN;
+        bad[s.index["uav1.form_err_y"]] = f64::NAN;
+        bad[s.index["uav2.pos_x"]] = f64::INFINITY;
+        m.observe(12.0, &bad);
+        m.observe(13.0, &square_row(&s, &agents, 0.0, 0.0));
+        let r = m.finish(&run_info());
+        assert_eq!(r.nonfinite_values, 3);
+        assert!(r.first_nonfinite.as_deref().unwrap().contains("at t = 12"));
+        assert!(r.observer_max_ratio.unwrap().is_nan());
+        assert_eq!(r.vppb_violations, Some(1));
+        assert!(!r.formation_peak_after_10s_m.unwrap().is_finite());
+        assert!(r.hull_min_margin_m.unwrap().is_nan());
+        let obs = &r.claims[0];
+        assert!(obs.evaluated && !obs.pass && obs.value.is_none());
+        assert!(!r.claims_pass);
+        let j: serde_json::Value = serde_json::from_str(&r.to_json()).unwrap();
+        assert!(j["observer_max_ratio"].is_null());
+    }
+
+    #[test]
+    fn json_has_every_spec_key_and_round_trips() {
+        let agents = square_agents();
+        let cols = all_columns(&agents);
+        let s = Synth::new(&cols);
+        let mut m = MetricsAccumulator::new(&cols, &info(agents.clone(), vec![(10.0, 15.0)]));
+        for k in 0..=40 {
+            m.observe(k as f64, &square_row(&s, &agents, 0.0, 0.3));
+        }
+        let r = m.finish(&run_info());
+        let text = r.to_json();
+        let j: serde_json::Value = serde_json::from_str(&text).unwrap();
+        for key in [
+            "complete",
+            "reason",
+            "t_end_reached",
+            "wall_time_s",
+            "real_time_factor",
+            "observer_max_ratio",
+            "observer_max_ratio_per_agent",
+            "vppb_violations",
+            "formation_peak_after_10s_m",
+            "formation_rms_after_10s_m",
+            "formation_rms_fault_windows_m",
+            "formation_rms_outside_faults_m",
+            "hull_inside",
+            "hull_fraction_10_35",
+            "saturation_fraction",
+            "observer_max_estimate_ratio",
+            "hull_min_margin_m",
+            "max_tilt_deg",
+            "max_thrust_n",
+            "max_wheel_torque_nm",
+            "claims",
+        ] {
+            assert!(j.get(key).is_some(), "metrics.json lacks {key}");
+        }
+        assert!(j["complete"].is_boolean());
+        assert!(j["observer_max_ratio"].is_number());
+        assert!(j["observer_max_ratio_per_agent"]["uav1"].is_array());
+        assert_eq!(
+            j["observer_max_ratio_per_agent"]["uav1"]
+                .as_array()
+                .unwrap()
+                .len(),
+            3
+        );
+        assert_eq!(
+            j["observer_max_ratio_per_agent"]["ugv6"]
+                .as_array()
+                .unwrap()
+                .len(),
+            2
+        );
+        assert!(j["vppb_violations"].is_u64());
+        assert_eq!(
+            j["formation_rms_fault_windows_m"].as_array().unwrap().len(),
+            1
+        );
+        for k in ["10", "20", "30"] {
+            assert_eq!(
+                j["hull_inside"][k],
+                serde_json::json!([true, true]),
+                "hull_inside[{k}]"
+            );
+        }
+        assert_eq!(j["hull_fraction_10_35"], serde_json::json!([1.0, 1.0]));
+        assert!(j["saturation_fraction"]["uav1.x"].is_number());
+        for c in j["claims"].as_array().unwrap() {
+            for k in ["name", "value", "threshold", "pass"] {
+                assert!(c.get(k).is_some());
+            }
+        }
+        assert_eq!(j["claims"].as_array().unwrap().len(), 6);
+        // Everything here is zero error and wide boundaries: all claims hold.
+        assert!(r.claims_pass, "{}", r.summary());
+        let back: MetricsReport = serde_json::from_str(&text).unwrap();
+        assert_eq!(back.claims, r.claims);
+        assert_eq!(back.hull_inside, r.hull_inside);
+        assert_eq!(back.observer_max_ratio_per_agent.len(), 6);
+        let text = r.summary();
+        assert!(text.contains("PASS") && !text.contains("FAIL"), "{text}");
+        assert!(text.contains("[mm]"));
+    }
+}

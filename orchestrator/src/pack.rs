@@ -1,0 +1,71 @@
+//! Packaging of the project's own FMUs (uav.fmu, ugv.fmu, network.fmu) from this build:
+//! the model descriptions come from the same functions the binaries call at
+//! `fmi2Instantiate`, the binaries from the build folder next to this executable.
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
+use fmi2_slave::package::{write_fmu, FmuPackage};
+use fmu_network::topology::NetworkConfig;
+
+/// Paths of the three packed FMUs.
+#[derive(Clone, Debug)]
+pub struct PackedFmus {
+    pub uav: PathBuf,
+    pub ugv: PathBuf,
+    pub network: PathBuf,
+}
+
+/// Environment variable naming the folder that holds `libuav.so` & co., when they are not
+/// next to the running executable.
+pub const LIB_DIR_ENV: &str = "FORMATION_FMU_LIB_DIR";
+
+/// Folder holding the FMU shared libraries of this build.
+pub fn library_dir() -> anyhow::Result<PathBuf> {
+    let mut candidates = Vec::new();
+    if let Some(dir) = std::env::var_os(LIB_DIR_ENV) {
+        candidates.push(PathBuf::from(dir));
+    }
+    if let Ok(exe) = std::env::current_exe() {
+        if let Some(dir) = exe.parent() {
+            candidates.push(dir.to_path_buf());
+            // Test binaries live in target/<profile>/deps.
+            if let Some(up) = dir.parent() {
+                candidates.push(up.to_path_buf());
+            }
+        }
+    }
+    for dir in &candidates {
+        if ["uav", "ugv", "network"].iter().all(|m| dir.join(format!("lib{m}.so")).is_file()) {
+            return Ok(dir.clone());
+        }
+    }
+    bail!(
+        "the FMU libraries libuav.so, libugv.so, libnetwork.so were not found in {}; build them with `cargo build --release --workspace` (or set {LIB_DIR_ENV})",
+        candidates.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+    )
+}
+
+/// Writes `uav.fmu`, `ugv.fmu` and `network.fmu` (for `network`) into `out_dir`.
+pub fn pack_builtin(out_dir: &Path, network: &NetworkConfig) -> anyhow::Result<PackedFmus> {
+    let lib = library_dir()?;
+    std::fs::create_dir_all(out_dir).with_context(|| format!("cannot create the output folder {}", out_dir.display()))?;
+    let (uav_desc, _) = fmu_uav::describe();
+    let (ugv_desc, _) = fmu_ugv::describe();
+    let (net_desc, _) = fmu_network::describe(network).map_err(|e| anyhow::anyhow!("network graph: {e}"))?;
+    let packs = [
+        (&uav_desc, "uav", fmu_uav::documentation(), Vec::new()),
+        (&ugv_desc, "ugv", fmu_ugv::documentation(), Vec::new()),
+        (
+            &net_desc,
+            "network",
+            fmu_network::documentation(network),
+            vec![(fmu_network::RESOURCE_FILE.to_string(), network.to_toml_string().into_bytes())],
+        ),
+    ];
+    for (desc, name, documentation, resources) in packs {
+        let binary = lib.join(format!("lib{name}.so"));
+        let pkg = FmuPackage { desc, binary: &binary, documentation, resources };
+        write_fmu(&pkg, &out_dir.join(format!("{name}.fmu"))).map_err(anyhow::Error::msg)?;
+    }
+    Ok(PackedFmus { uav: out_dir.join("uav.fmu"), ugv: out_dir.join("ugv.fmu"), network: out_dir.join("network.fmu") })
+}
