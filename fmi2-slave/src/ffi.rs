@@ -218,7 +218,7 @@ pub unsafe fn instantiate<M: Model>(
                 Some(uri) if !uri.is_empty() => Some(file_uri_to_path(&uri).map_err(fail)?),
                 _ => None,
             };
-            let (model, desc) = M::instantiate(resources.as_deref()).map_err(fail)?;
+            let (model, st, desc) = M::instantiate(resources.as_deref()).map_err(fail)?;
             // SAFETY: host C string.
             let given = unsafe { opt_str(guid) }.unwrap_or_default();
             if given != desc.guid {
@@ -227,7 +227,7 @@ pub unsafe fn instantiate<M: Model>(
                 desc.guid
             )));
             }
-            let inst = Instance::new(&name, model, desc, logging_on != 0);
+            let inst = Instance::new(&name, model, st, desc, logging_on != 0);
             Ok(Box::new(Component {
                 magic: MAGIC,
                 name_c: to_cstring(&name),

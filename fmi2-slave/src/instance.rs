@@ -77,6 +77,7 @@ pub struct LogMessage {
 pub struct Instance<M: Model> {
     pub name: String,
     desc: Arc<ModelDescription>,
+    st: Arc<M::Static>,
     fresh_model: M,
     cur: Snapshot<M>,
     logging_on: bool,
@@ -92,7 +93,13 @@ fn time_tolerance(t: f64) -> f64 {
 
 impl<M: Model> Instance<M> {
     /// A new instance in the `Instantiated` state.
-    pub fn new(name: &str, model: M, desc: Arc<ModelDescription>, logging_on: bool) -> Self {
+    pub fn new(
+        name: &str,
+        model: M,
+        st: Arc<M::Static>,
+        desc: Arc<ModelDescription>,
+        logging_on: bool,
+    ) -> Self {
         let values = desc.vars.start_values();
         Self {
             name: name.to_owned(),
@@ -108,6 +115,7 @@ impl<M: Model> Instance<M> {
                 model,
             },
             desc,
+            st,
             logging_on,
             categories: vec![true; LOG_CATEGORIES.len()],
             log: Vec::new(),
@@ -285,12 +293,15 @@ impl<M: Model> Instance<M> {
         let t = self.cur.time;
         let r = match self.cur.state {
             FsmState::Instantiated | FsmState::InitializationMode => {
-                self.cur.model.initialize(&mut self.cur.values, &mut self.ctx, t)
+                self.cur
+                    .model
+                    .initialize(&self.st, &mut self.cur.values, &mut self.ctx, t)
             }
-            FsmState::StepComplete => self
-                .cur
-                .model
-                .update_outputs(&mut self.cur.values, &mut self.ctx, t),
+            FsmState::StepComplete => {
+                self.cur
+                    .model
+                    .update_outputs(&self.st, &mut self.cur.values, &mut self.ctx, t)
+            }
             _ => Ok(()),
         };
         self.flush_ctx();
@@ -308,7 +319,10 @@ impl<M: Model> Instance<M> {
             return s;
         }
         let t = self.cur.time;
-        let r = self.cur.model.initialize(&mut self.cur.values, &mut self.ctx, t);
+        let r = self
+            .cur
+            .model
+            .initialize(&self.st, &mut self.cur.values, &mut self.ctx, t);
         let st = self.flush_ctx();
         if let Err(e) = r {
             return self.fail("fmi2ExitInitializationMode", e);
@@ -390,7 +404,10 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.refresh_outputs(F) {
             return s;
         }
-        let r = self.cur.model.do_step(&mut self.cur.values, &mut self.ctx, t, h);
+        let r = self
+            .cur
+            .model
+            .do_step(&self.st, &mut self.cur.values, &mut self.ctx, t, h);
         let st = self.flush_ctx();
         if let Err(e) = r {
             return self.fail(F, format!("at t = {t}: {e}"));
@@ -665,9 +682,15 @@ impl<M: Model> Instance<M> {
         }
         let s: Snapshot<M> =
             postcard::from_bytes(&bytes[header..]).map_err(|e| format!("corrupt serialised state: {e}"))?;
-        if s.values.real.len() != self.desc.vars.len() {
+        let n = self.desc.vars.len();
+        let v = &s.values;
+        if v.real.len() != n || v.int.len() != n || v.boolean.len() != n || v.string.len() != n {
             return Err("the serialised state has a different number of variables".into());
         }
+        if !s.time.is_finite() || !s.start_time.is_finite() {
+            return Err("the serialised state has a non-finite time".into());
+        }
+        s.model.check_state(&self.st)?;
         Ok(s)
     }
 

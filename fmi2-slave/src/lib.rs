@@ -105,26 +105,54 @@ impl Ctx {
 
 /// A co-simulation model in safe Rust. The instance owns a [`Values`] array indexed by
 /// value reference; the model reads parameters and inputs from it and writes outputs.
-/// Everything a model keeps between calls must be in `Self` (serialisable, so that
-/// `fmi2GetFMUstate` and `fmi2SerializeFMUstate` capture it) — no global state.
+///
+/// `Self` is the model's dynamic state: everything `fmi2GetFMUstate` and
+/// `fmi2SerializeFMUstate` must capture. What never changes after instantiation (value
+/// references, a graph read from the resources) is [`Model::Static`], shared by the
+/// instance and passed to every call, never serialised. No global state.
 pub trait Model: Clone + serde::Serialize + serde::de::DeserializeOwned + 'static {
     /// The model identifier: also the name of the shared library in the archive.
     const MODEL_IDENTIFIER: &'static str;
 
-    /// Builds the model description and a fresh model; `resources` is the unpacked
-    /// `resources/` folder when the importer gave one.
-    fn instantiate(resources: Option<&Path>) -> Result<(Self, Arc<ModelDescription>), String>;
+    /// Immutable data of one instance.
+    type Static: 'static;
+
+    /// Builds the model description, the static data and a fresh state; `resources` is the
+    /// unpacked `resources/` folder when the importer gave one.
+    #[allow(clippy::type_complexity)]
+    fn instantiate(
+        resources: Option<&Path>,
+    ) -> Result<(Self, Arc<Self::Static>, Arc<ModelDescription>), String>;
 
     /// Reads parameters, sets the initial state and writes every output for time `t0`.
     /// Called at `fmi2ExitInitializationMode`, and in initialization mode whenever outputs
     /// are read after a change, so that it must be idempotent.
-    fn initialize(&mut self, v: &mut Values, ctx: &mut Ctx, t0: f64) -> Result<(), String>;
+    fn initialize(&mut self, st: &Self::Static, v: &mut Values, ctx: &mut Ctx, t0: f64)
+        -> Result<(), String>;
 
     /// Advances from `t` to `t + h` with the inputs held, then writes the outputs.
-    fn do_step(&mut self, v: &mut Values, ctx: &mut Ctx, t: f64, h: f64) -> Result<(), String>;
+    fn do_step(
+        &mut self,
+        st: &Self::Static,
+        v: &mut Values,
+        ctx: &mut Ctx,
+        t: f64,
+        h: f64,
+    ) -> Result<(), String>;
 
     /// Recomputes the outputs that have direct feedthrough after inputs changed at time `t`.
-    fn update_outputs(&mut self, _v: &mut Values, _ctx: &mut Ctx, _t: f64) -> Result<(), String> {
+    fn update_outputs(
+        &mut self,
+        _st: &Self::Static,
+        _v: &mut Values,
+        _ctx: &mut Ctx,
+        _t: f64,
+    ) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Checks that a deserialised state fits this instance (sizes, finite values).
+    fn check_state(&self, _st: &Self::Static) -> Result<(), String> {
         Ok(())
     }
 }

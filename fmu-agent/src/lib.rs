@@ -45,6 +45,7 @@ pub struct DimVars {
     pub q1: Vr,
     pub k_s: Vr,
     pub offset: Vr,
+    pub zeta_p0_offset: Vr,
 }
 
 /// Value references of everything the agents share.
@@ -228,7 +229,13 @@ pub fn declare(t: &mut VarTable, dims: &[&str], d: &AgentDefaults) -> AgentVars 
             M,
             &format!("Constant formation offset in {dim} (SPEC 1)"),
         );
-        dim_vars.push((k_s, offset));
+        let zeta0 = t.parameter(
+            &format!("zeta_p0_offset_{dim}"),
+            0.0,
+            M,
+            &format!("Initial observer estimate minus initial position in {dim} (SPEC 1: 0, the observer starts at the agent)"),
+        );
+        dim_vars.push((k_s, offset, zeta0));
     }
     let mut out = Vec::new();
     for dim in dims.iter() {
@@ -293,6 +300,7 @@ pub fn declare(t: &mut VarTable, dims: &[&str], d: &AgentDefaults) -> AgentVars 
             q1: t.output(&format!("q1_{dim}"), M, &format!("Auxiliary state q1 in {dim} (SPEC 4)")),
             k_s: dim_vars[l].0,
             offset: dim_vars[l].1,
+            zeta_p0_offset: dim_vars[l].2,
         });
     }
     AgentVars {
@@ -446,6 +454,29 @@ impl AgentVars {
         r[d.q1] = state.aux.q1;
         r[self.rho] = perf.rho;
         r[self.rho_eps] = ch.perf_eps.eval(t, t).rho;
+    }
+}
+
+/// Most RK4 steps one `fmi2DoStep` may take: a communication step that would need more
+/// is refused rather than left to run for hours.
+pub const MAX_INTERNAL_STEPS: usize = 10_000_000;
+
+/// Internal steps for a communication step `h` (SPEC §5: min(h, max_internal_step)).
+pub fn internal_steps(h: f64, max_internal_step: f64) -> Result<(usize, f64), String> {
+    let (n, dt) = formation_control::integrate::substeps(h, max_internal_step);
+    if n > MAX_INTERNAL_STEPS {
+        return Err(format!(
+            "a communication step of {h} s needs {n} internal steps of at most max_internal_step = {max_internal_step} s (limit {MAX_INTERNAL_STEPS}); use a smaller step or a larger max_internal_step"
+        ));
+    }
+    Ok((n, dt))
+}
+
+/// A restored state must be finite (a damaged serialised state is refused, not stepped).
+pub fn check_finite_state(x: &[f64]) -> Result<(), String> {
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(format!("state component {i} is not finite")),
+        None => Ok(()),
     }
 }
 

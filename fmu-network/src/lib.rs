@@ -293,12 +293,18 @@ struct Runtime {
     leader: LeaderTrajectory,
 }
 
-/// The network model.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// What never changes after instantiation: the graph of the resources and its variables.
+#[derive(Clone, Debug)]
+pub struct NetStatic {
+    pub vars: NetVars,
+    pub cfg: NetworkConfig,
+}
+
+/// The network model. It has no dynamic state of its own (its outputs are algebraic in the
+/// inputs, the parameters and the time); the factorisations and the fault schedule are
+/// caches, rebuilt from the parameters whenever they are missing.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Network {
-    vars: Arc<NetVars>,
-    /// The graph of the resources, with the parameter overrides applied at initialization.
-    cfg: Arc<NetworkConfig>,
     #[serde(skip)]
     rt: Option<Runtime>,
     #[serde(skip)]
@@ -316,26 +322,49 @@ fn leader_of(cfg: &NetworkConfig) -> LeaderTrajectory {
     }
 }
 
+/// The resources' graph with the parameter overrides (seed, fault windows and amplitudes,
+/// leader) applied.
+fn effective_config(st: &NetStatic, v: &Values) -> Result<NetworkConfig, String> {
+    let mut cfg = st.cfg.clone();
+    cfg.seed = u64::try_from(v.int[st.vars.seed]).map_err(|_| "parameter seed must be >= 0".to_string())?;
+    for (k, (f, vrs)) in cfg.faults.iter_mut().zip(&st.vars.faults).enumerate() {
+        f.start = v.real[vrs[0]];
+        f.end = v.real[vrs[1]];
+        f.amplitude = v.real[vrs[2]];
+        if f.start >= f.end {
+            return Err(format!(
+                "fault{n}_start = {} must be before fault{n}_end = {}",
+                f.start,
+                f.end,
+                n = k + 1
+            ));
+        }
+    }
+    let lv = st.vars.leader.map(|vr| v.real[vr]);
+    cfg.leader.t0 = lv[0];
+    cfg.leader.vx = lv[1];
+    cfg.leader.amp_y = lv[2];
+    cfg.leader.omega_y = lv[3];
+    cfg.leader.z = lv[4];
+    Ok(cfg)
+}
+
 impl Network {
-    fn runtime(&mut self) -> Result<&Runtime, String> {
+    /// Every output at time t from the current inputs.
+    fn evaluate(&mut self, st: &NetStatic, v: &mut Values, t: f64) -> Result<(), String> {
         if self.rt.is_none() {
+            let cfg = effective_config(st, v)?;
             self.rt = Some(Runtime {
-                graphs: Arc::new(graphs(&self.cfg)?),
-                schedule: FaultSchedule::new(&self.cfg)?,
-                leader: leader_of(&self.cfg),
+                graphs: Arc::new(graphs(&cfg)?),
+                schedule: FaultSchedule::new(&cfg)?,
+                leader: leader_of(&cfg),
             });
         }
-        Ok(self.rt.as_ref().expect("just built"))
-    }
-
-    /// Every output at time t from the current inputs.
-    fn evaluate(&mut self, v: &mut Values, t: f64) -> Result<(), String> {
-        self.runtime()?;
         let rt = self.rt.as_ref().expect("built above");
         let s = &mut self.scratch;
-        let vars = &self.vars;
-        s.edge_w.resize(self.cfg.edges.len(), 0.0);
-        s.pin_w.resize(self.cfg.pins.len(), 0.0);
+        let vars = &st.vars;
+        s.edge_w.resize(st.cfg.edges.len(), 0.0);
+        s.pin_w.resize(st.cfg.pins.len(), 0.0);
         rt.schedule.weights_at(t, &mut s.edge_w, &mut s.pin_w);
         // The leader's branch (at rest or moving) is taken with the same 1e-9 tolerance as
         // the fault windows, so that a sample a rounding error below t0 counts as at t0.
@@ -401,57 +430,45 @@ pub fn load_resources(resources: Option<&Path>) -> Result<NetworkConfig, String>
 
 impl Model for Network {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
+    type Static = NetStatic;
 
-    fn instantiate(resources: Option<&Path>) -> Result<(Self, Arc<ModelDescription>), String> {
+    fn instantiate(
+        resources: Option<&Path>,
+    ) -> Result<(Self, Arc<NetStatic>, Arc<ModelDescription>), String> {
         let cfg = load_resources(resources)?;
         let (desc, vars) = describe(&cfg)?;
-        let model = Network {
-            vars: Arc::new(vars),
-            cfg: Arc::new(cfg),
-            rt: None,
-            scratch: Scratch::default(),
-        };
-        Ok((model, Arc::new(desc)))
+        Ok((
+            Network::default(),
+            Arc::new(NetStatic { vars, cfg }),
+            Arc::new(desc),
+        ))
     }
 
-    fn initialize(&mut self, v: &mut Values, _ctx: &mut Ctx, t0: f64) -> Result<(), String> {
-        let mut cfg = (*self.cfg).clone();
-        cfg.seed =
-            u64::try_from(v.int[self.vars.seed]).map_err(|_| "parameter seed must be >= 0".to_string())?;
-        for (f, vrs) in cfg.faults.iter_mut().zip(&self.vars.faults) {
-            f.start = v.real[vrs[0]];
-            f.end = v.real[vrs[1]];
-            f.amplitude = v.real[vrs[2]];
-        }
-        let lv = self.vars.leader.map(|vr| v.real[vr]);
-        cfg.leader.t0 = lv[0];
-        cfg.leader.vx = lv[1];
-        cfg.leader.amp_y = lv[2];
-        cfg.leader.omega_y = lv[3];
-        cfg.leader.z = lv[4];
-        for (k, f) in cfg.faults.iter().enumerate() {
-            if f.start >= f.end {
-                return Err(format!(
-                    "fault{n}_start = {} must be before fault{n}_end = {}",
-                    f.start,
-                    f.end,
-                    n = k + 1
-                ));
-            }
-        }
-        if *self.cfg != cfg {
-            self.cfg = Arc::new(cfg);
-            self.rt = None;
-        }
-        self.evaluate(v, t0)
+    fn initialize(&mut self, st: &NetStatic, v: &mut Values, _ctx: &mut Ctx, t0: f64) -> Result<(), String> {
+        // Parameters may have changed since the last evaluation.
+        self.rt = None;
+        self.evaluate(st, v, t0)
     }
 
-    fn do_step(&mut self, v: &mut Values, _ctx: &mut Ctx, t: f64, h: f64) -> Result<(), String> {
-        self.evaluate(v, t + h)
+    fn do_step(
+        &mut self,
+        st: &NetStatic,
+        v: &mut Values,
+        _ctx: &mut Ctx,
+        t: f64,
+        h: f64,
+    ) -> Result<(), String> {
+        self.evaluate(st, v, t + h)
     }
 
-    fn update_outputs(&mut self, v: &mut Values, _ctx: &mut Ctx, t: f64) -> Result<(), String> {
-        self.evaluate(v, t)
+    fn update_outputs(
+        &mut self,
+        st: &NetStatic,
+        v: &mut Values,
+        _ctx: &mut Ctx,
+        t: f64,
+    ) -> Result<(), String> {
+        self.evaluate(st, v, t)
     }
 }
 

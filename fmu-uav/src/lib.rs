@@ -17,7 +17,7 @@ use fmu_agent::{AgentDefaults, AgentParams, AgentVars};
 use formation_control::channel::{
     channel_derivative, channel_eval, ChannelEval, ChannelInputs, ChannelState,
 };
-use formation_control::integrate::{rk4_step, substeps};
+use formation_control::integrate::rk4_step;
 use formation_control::observer::ReferenceMode;
 use formation_control::saturation::{
     attitude_command, attitude_torques, saturate_uav, thrust, AttitudeGains, UavLimits,
@@ -249,7 +249,6 @@ struct Params {
 /// What the right-hand side produces besides the derivative (for the outputs).
 struct Signals {
     ch: [ChannelEval; 3],
-    v: [f64; 3],
     u: [f64; 3],
     controls: [f64; 4],
 }
@@ -338,35 +337,23 @@ fn rhs(
         let o = 12 + l * ChannelState::LEN;
         dx[o..o + ChannelState::LEN].copy_from_slice(&d.to_array());
     }
-    Signals { ch, v, u, controls }
+    Signals { ch, u, controls }
 }
 
-/// The UAV model.
+/// The UAV's dynamic state (what an FMU state snapshot holds).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Uav {
-    vars: Arc<UavVars>,
-    x: Vec<f64>,
+    x: [f64; N],
     mode: ReferenceMode,
     clamps: u64,
 }
 
 impl Uav {
-    fn state(&self) -> [f64; N] {
-        let mut x = [0.0; N];
-        x.copy_from_slice(&self.x);
-        x
-    }
-
-    fn inputs(&self, v: &Values) -> [ChannelInputs; 3] {
-        std::array::from_fn(|l| self.vars.agent.inputs(v, l))
-    }
-
     /// Writes every output at time t from the state and the held inputs.
-    fn write_outputs(&mut self, v: &mut Values, ctx: &mut Ctx, t: f64) {
-        let mode = self.mode;
-        let p = self.vars.params(v, mode);
-        let inp = self.inputs(v);
-        let x = self.state();
+    fn write_outputs(&mut self, vars: &UavVars, v: &mut Values, ctx: &mut Ctx, t: f64) {
+        let p = vars.params(v, self.mode);
+        let inp = inputs(vars, v);
+        let x = self.x;
         let mut dx = [0.0; N];
         let s = rhs(&p, &inp, t, t, &x, &mut dx);
         if s.ch.iter().any(|c| c.obs.clamped) {
@@ -378,7 +365,6 @@ impl Uav {
             self.clamps += 1;
         }
         let offset = p.agent.offset.eval(t);
-        let vars = Arc::clone(&self.vars);
         for l in 0..3 {
             vars.agent.write_channel(
                 v,
@@ -393,7 +379,6 @@ impl Uav {
                 t,
             );
         }
-        let _ = s.v;
         let r = &mut v.real;
         r[vars.phi] = x[6];
         r[vars.theta] = x[7];
@@ -405,45 +390,55 @@ impl Uav {
     }
 }
 
+fn inputs(vars: &UavVars, v: &Values) -> [ChannelInputs; 3] {
+    std::array::from_fn(|l| vars.agent.inputs(v, l))
+}
+
 impl Model for Uav {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
+    type Static = UavVars;
 
-    fn instantiate(_resources: Option<&Path>) -> Result<(Self, Arc<ModelDescription>), String> {
+    fn instantiate(_resources: Option<&Path>) -> Result<(Self, Arc<UavVars>, Arc<ModelDescription>), String> {
         let (desc, vars) = describe();
         let model = Uav {
-            vars: Arc::new(vars),
-            x: vec![0.0; N],
+            x: [0.0; N],
             mode: ReferenceMode::Observer,
             clamps: 0,
         };
-        Ok((model, Arc::new(desc)))
+        Ok((model, Arc::new(vars), Arc::new(desc)))
     }
 
-    fn initialize(&mut self, v: &mut Values, ctx: &mut Ctx, t0: f64) -> Result<(), String> {
+    fn initialize(&mut self, vars: &UavVars, v: &mut Values, ctx: &mut Ctx, t0: f64) -> Result<(), String> {
         fmu_agent::check_start_time(t0)?;
-        self.mode = self.vars.agent.mode(v)?;
+        self.mode = vars.agent.mode(v)?;
         self.clamps = 0;
-        let r = &v.real;
         let mut x = [0.0; N];
-        for (xi, vr) in x.iter_mut().zip(self.vars.x0) {
-            *xi = r[vr];
+        for (xi, vr) in x.iter_mut().zip(vars.x0) {
+            *xi = v.real[vr];
         }
         for l in 0..3 {
             let mut c = ChannelState::default();
-            c.obs.zeta_p = x[l];
+            c.obs.zeta_p = x[l] + v.real[vars.agent.dims[l].zeta_p0_offset];
             let o = 12 + l * ChannelState::LEN;
             x[o..o + ChannelState::LEN].copy_from_slice(&c.to_array());
         }
-        self.x.copy_from_slice(&x);
-        self.write_outputs(v, ctx, t0);
+        self.x = x;
+        self.write_outputs(vars, v, ctx, t0);
         Ok(())
     }
 
-    fn do_step(&mut self, v: &mut Values, ctx: &mut Ctx, t: f64, h: f64) -> Result<(), String> {
-        let p = self.vars.params(v, self.mode);
-        let inp = self.inputs(v);
-        let (n, dt) = substeps(h, p.agent.max_internal_step);
-        let mut x = self.state();
+    fn do_step(
+        &mut self,
+        vars: &UavVars,
+        v: &mut Values,
+        ctx: &mut Ctx,
+        t: f64,
+        h: f64,
+    ) -> Result<(), String> {
+        let p = vars.params(v, self.mode);
+        let inp = inputs(vars, v);
+        let (n, dt) = fmu_agent::internal_steps(h, p.agent.max_internal_step)?;
+        let mut x = self.x;
         for k in 0..n {
             let ts = t + k as f64 * dt;
             let branch_t = ts + 0.5 * dt;
@@ -451,9 +446,13 @@ impl Model for Uav {
                 rhs(&p, &inp, tt, branch_t, xx, dx);
             });
         }
-        self.x.copy_from_slice(&x);
-        self.write_outputs(v, ctx, t + h);
+        self.x = x;
+        self.write_outputs(vars, v, ctx, t + h);
         Ok(())
+    }
+
+    fn check_state(&self, _vars: &UavVars) -> Result<(), String> {
+        fmu_agent::check_finite_state(&self.x)
     }
 }
 

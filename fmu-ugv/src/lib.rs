@@ -16,7 +16,7 @@ use fmu_agent::{AgentDefaults, AgentParams, AgentVars};
 use formation_control::channel::{
     channel_derivative, channel_eval, ChannelEval, ChannelInputs, ChannelState,
 };
-use formation_control::integrate::{rk4_step, substeps};
+use formation_control::integrate::rk4_step;
 use formation_control::observer::ReferenceMode;
 use formation_control::trajectory::FormationOffset;
 use formation_control::ugv::{ugv_actuation, UgvActuation, UgvParams};
@@ -233,30 +233,23 @@ fn rhs(
     Signals { ch, act }
 }
 
-/// The UGV model.
+/// The UGV's dynamic state (what an FMU state snapshot holds).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Ugv {
-    vars: Arc<UgvVars>,
-    x: Vec<f64>,
+    x: [f64; N],
     mode: ReferenceMode,
     clamps: u64,
 }
 
+fn inputs(vars: &UgvVars, v: &Values) -> [ChannelInputs; 2] {
+    std::array::from_fn(|l| vars.agent.inputs(v, l))
+}
+
 impl Ugv {
-    fn state(&self) -> [f64; N] {
-        let mut x = [0.0; N];
-        x.copy_from_slice(&self.x);
-        x
-    }
-
-    fn inputs(&self, v: &Values) -> [ChannelInputs; 2] {
-        std::array::from_fn(|l| self.vars.agent.inputs(v, l))
-    }
-
-    fn write_outputs(&mut self, v: &mut Values, ctx: &mut Ctx, t: f64) {
-        let p = self.vars.params(v, self.mode);
-        let inp = self.inputs(v);
-        let x = self.state();
+    fn write_outputs(&mut self, vars: &UgvVars, v: &mut Values, ctx: &mut Ctx, t: f64) {
+        let p = vars.params(v, self.mode);
+        let inp = inputs(vars, v);
+        let x = self.x;
         let mut dx = [0.0; N];
         let s = rhs(&p, &inp, t, t, &x, &mut dx);
         if s.ch.iter().any(|c| c.obs.clamped) {
@@ -269,7 +262,6 @@ impl Ugv {
         }
         let offset = p.agent.offset.eval(t);
         let vel = offset_velocity(&x, p.ugv.l_r);
-        let vars = Arc::clone(&self.vars);
         for l in 0..2 {
             vars.agent.write_channel(
                 v,
@@ -296,42 +288,49 @@ impl Ugv {
 
 impl Model for Ugv {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
+    type Static = UgvVars;
 
-    fn instantiate(_resources: Option<&Path>) -> Result<(Self, Arc<ModelDescription>), String> {
+    fn instantiate(_resources: Option<&Path>) -> Result<(Self, Arc<UgvVars>, Arc<ModelDescription>), String> {
         let (desc, vars) = describe();
         let model = Ugv {
-            vars: Arc::new(vars),
-            x: vec![0.0; N],
+            x: [0.0; N],
             mode: ReferenceMode::Observer,
             clamps: 0,
         };
-        Ok((model, Arc::new(desc)))
+        Ok((model, Arc::new(vars), Arc::new(desc)))
     }
 
-    fn initialize(&mut self, v: &mut Values, ctx: &mut Ctx, t0: f64) -> Result<(), String> {
+    fn initialize(&mut self, vars: &UgvVars, v: &mut Values, ctx: &mut Ctx, t0: f64) -> Result<(), String> {
         fmu_agent::check_start_time(t0)?;
-        self.mode = self.vars.agent.mode(v)?;
+        self.mode = vars.agent.mode(v)?;
         self.clamps = 0;
         let mut x = [0.0; N];
-        for (xi, vr) in x.iter_mut().zip(self.vars.x0) {
+        for (xi, vr) in x.iter_mut().zip(vars.x0) {
             *xi = v.real[vr];
         }
         for l in 0..2 {
             let mut c = ChannelState::default();
-            c.obs.zeta_p = x[l];
+            c.obs.zeta_p = x[l] + v.real[vars.agent.dims[l].zeta_p0_offset];
             let o = 5 + l * ChannelState::LEN;
             x[o..o + ChannelState::LEN].copy_from_slice(&c.to_array());
         }
-        self.x.copy_from_slice(&x);
-        self.write_outputs(v, ctx, t0);
+        self.x = x;
+        self.write_outputs(vars, v, ctx, t0);
         Ok(())
     }
 
-    fn do_step(&mut self, v: &mut Values, ctx: &mut Ctx, t: f64, h: f64) -> Result<(), String> {
-        let p = self.vars.params(v, self.mode);
-        let inp = self.inputs(v);
-        let (n, dt) = substeps(h, p.agent.max_internal_step);
-        let mut x = self.state();
+    fn do_step(
+        &mut self,
+        vars: &UgvVars,
+        v: &mut Values,
+        ctx: &mut Ctx,
+        t: f64,
+        h: f64,
+    ) -> Result<(), String> {
+        let p = vars.params(v, self.mode);
+        let inp = inputs(vars, v);
+        let (n, dt) = fmu_agent::internal_steps(h, p.agent.max_internal_step)?;
+        let mut x = self.x;
         for k in 0..n {
             let ts = t + k as f64 * dt;
             let branch_t = ts + 0.5 * dt;
@@ -339,9 +338,13 @@ impl Model for Ugv {
                 rhs(&p, &inp, tt, branch_t, xx, dx);
             });
         }
-        self.x.copy_from_slice(&x);
-        self.write_outputs(v, ctx, t + h);
+        self.x = x;
+        self.write_outputs(vars, v, ctx, t + h);
         Ok(())
+    }
+
+    fn check_state(&self, _vars: &UgvVars) -> Result<(), String> {
+        fmu_agent::check_finite_state(&self.x)
     }
 }
 

@@ -1,0 +1,2292 @@
+//! The FMI 2.0 C ABI of `libuav.so`, `libugv.so` and `libnetwork.so`, driven the way a
+//! foreign importer drives it: the libraries are loaded with `libloading` and called
+//! through the C signatures of `fmi2_slave::ffi`, never through Rust.
+//!
+//! The libraries are cdylibs, which Cargo builds only for `cargo build` (not for
+//! `cargo test`, not even `cargo test --workspace`): run `cargo build --workspace` (or
+//! `cargo build --release --workspace` for a release test run) before
+//! `cargo test -p abi-tests`. They are looked up in the `target/<profile>` folder of this
+//! test executable first, then in `target/debug` and `target/release` beside the
+//! workspace; a missing or stale library (older than a source file of the FMU crates) fails
+//! every test with that advice.
+//!
+//! All `unsafe` of the crate is in this file. The logger callback is variadic in C; stable
+//! Rust cannot define a variadic function, so [`logger`] takes the one variadic argument
+//! the FMU passes (the message, behind a `"%s"` format) as a sixth fixed parameter and is
+//! transmuted to the variadic pointer type. On the SysV x86-64 and AAPCS64 (Linux) calling
+//! conventions the first six integer/pointer arguments travel in the same registers whether
+//! or not the callee is variadic, so the message arrives where `logger` reads it.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::path::{Path, PathBuf};
+use std::ptr;
+use std::sync::{Mutex, OnceLock};
+use std::time::SystemTime;
+
+use fmi2_slave::ffi::{
+    fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2CallbackLogger, fmi2Component,
+    fmi2ComponentEnvironment, fmi2Error, fmi2FMUstate, fmi2Fatal, fmi2Integer, fmi2OK, fmi2Real, fmi2Status,
+    fmi2StatusKind, fmi2String, fmi2Type, fmi2ValueReference, fmi2Warning,
+};
+use fmi2_slave::{Causality, Dependencies, ModelDescription, VarType, Variability};
+
+#[cfg(not(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64"))))]
+compile_error!("the logger transmute below relies on the Linux x86-64 / AArch64 calling convention");
+
+// ---------------------------------------------------------------------------------------
+// The 34 functions and their C signatures (fmi2FunctionTypes.h).
+
+type FnString = unsafe extern "C" fn() -> *const c_char;
+type FnSetDebugLogging =
+    unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
+type FnInstantiate = unsafe extern "C" fn(
+    fmi2String,
+    fmi2Type,
+    fmi2String,
+    fmi2String,
+    *const fmi2CallbackFunctions,
+    fmi2Boolean,
+    fmi2Boolean,
+) -> fmi2Component;
+type FnFreeInstance = unsafe extern "C" fn(fmi2Component);
+type FnSetupExperiment =
+    unsafe extern "C" fn(fmi2Component, fmi2Boolean, f64, f64, fmi2Boolean, f64) -> fmi2Status;
+type FnComponent = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
+type FnGet<T> = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut T) -> fmi2Status;
+type FnSet<T> = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const T) -> fmi2Status;
+type FnGetState = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
+type FnSetState = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
+type FnStateSize = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status;
+type FnSerialize = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
+type FnDeSerialize =
+    unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status;
+type FnDirectionalDerivative = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Real,
+    *mut fmi2Real,
+) -> fmi2Status;
+type FnSetInputDerivatives = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Integer,
+    *const fmi2Real,
+) -> fmi2Status;
+type FnGetOutputDerivatives = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Integer,
+    *mut fmi2Real,
+) -> fmi2Status;
+type FnDoStep = unsafe extern "C" fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status;
+type FnStatus<T> = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut T) -> fmi2Status;
+
+macro_rules! fmi2_api {
+    ($($name:ident: $ty:ty,)*) => {
+        /// The 34 FMI 2.0 common and co-simulation functions of one library.
+        #[allow(non_snake_case)]
+        struct Api {
+            path: PathBuf,
+            $($name: $ty,)*
+            /// Keeps the library mapped while the function pointers above are in use.
+            _lib: libloading::Library,
+        }
+
+        /// Their names, in the order of the FMI 2.0 standard.
+        const SYMBOLS: &[&str] = &[$(stringify!($name)),*];
+
+        impl Api {
+            #[allow(non_snake_case)]
+            fn load(path: &Path) -> Result<Api, String> {
+                // SAFETY: the library is one of this workspace's FMUs; loading it runs no
+                // initialisers besides those of the Rust standard library.
+                let lib = unsafe { libloading::Library::new(path) }
+                    .map_err(|e| format!("cannot load {}: {e}", path.display()))?;
+                $(
+                    // SAFETY: the symbol is the FMI 2.0 function of that name, whose C
+                    // signature is the one declared for it above.
+                    let $name: $ty = unsafe {
+                        *lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes())
+                            .map_err(|e| format!("{}: {}: {e}", path.display(), stringify!($name)))?
+                    };
+                )*
+                Ok(Api { path: path.to_owned(), $($name,)* _lib: lib })
+            }
+        }
+    };
+}
+
+fmi2_api! {
+    fmi2GetTypesPlatform: FnString,
+    fmi2GetVersion: FnString,
+    fmi2SetDebugLogging: FnSetDebugLogging,
+    fmi2Instantiate: FnInstantiate,
+    fmi2FreeInstance: FnFreeInstance,
+    fmi2SetupExperiment: FnSetupExperiment,
+    fmi2EnterInitializationMode: FnComponent,
+    fmi2ExitInitializationMode: FnComponent,
+    fmi2Terminate: FnComponent,
+    fmi2Reset: FnComponent,
+    fmi2GetReal: FnGet<fmi2Real>,
+    fmi2GetInteger: FnGet<fmi2Integer>,
+    fmi2GetBoolean: FnGet<fmi2Boolean>,
+    fmi2GetString: FnGet<fmi2String>,
+    fmi2SetReal: FnSet<fmi2Real>,
+    fmi2SetInteger: FnSet<fmi2Integer>,
+    fmi2SetBoolean: FnSet<fmi2Boolean>,
+    fmi2SetString: FnSet<fmi2String>,
+    fmi2GetFMUstate: FnGetState,
+    fmi2SetFMUstate: FnSetState,
+    fmi2FreeFMUstate: FnGetState,
+    fmi2SerializedFMUstateSize: FnStateSize,
+    fmi2SerializeFMUstate: FnSerialize,
+    fmi2DeSerializeFMUstate: FnDeSerialize,
+    fmi2GetDirectionalDerivative: FnDirectionalDerivative,
+    fmi2SetRealInputDerivatives: FnSetInputDerivatives,
+    fmi2GetRealOutputDerivatives: FnGetOutputDerivatives,
+    fmi2DoStep: FnDoStep,
+    fmi2CancelStep: FnComponent,
+    fmi2GetStatus: FnStatus<fmi2Status>,
+    fmi2GetRealStatus: FnStatus<fmi2Real>,
+    fmi2GetIntegerStatus: FnStatus<fmi2Integer>,
+    fmi2GetBooleanStatus: FnStatus<fmi2Boolean>,
+    fmi2GetStringStatus: FnStatus<fmi2String>,
+}
+
+const FMI2_MODEL_EXCHANGE: fmi2Type = 0;
+const FMI2_CO_SIMULATION: fmi2Type = 1;
+const FMI2_LAST_SUCCESSFUL_TIME: fmi2StatusKind = 2;
+
+// ---------------------------------------------------------------------------------------
+// Finding the libraries.
+
+/// The source folders compiled into the shared libraries (for the staleness check).
+const SOURCE_DIRS: &[&str] = &[
+    "fmi2-slave/src",
+    "formation-control/src",
+    "fmu-agent/src",
+    "fmu-uav/src",
+    "fmu-uav/export/src",
+    "fmu-ugv/src",
+    "fmu-ugv/export/src",
+    "fmu-network/src",
+    "fmu-network/export/src",
+];
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn newest_source(dir: &Path, newest: &mut Option<(SystemTime, PathBuf)>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            newest_source(&p, newest);
+        } else if p
+            .extension()
+            .is_some_and(|x| x == "rs" || x == "toml" || x == "html")
+        {
+            if let Ok(m) = e.metadata().and_then(|m| m.modified()) {
+                if newest.as_ref().is_none_or(|(t, _)| m > *t) {
+                    *newest = Some((m, p));
+                }
+            }
+        }
+    }
+}
+
+/// `target/<profile>` holding all three libraries, preferring this executable's profile.
+fn lib_dir() -> Result<PathBuf, String> {
+    let mut candidates = Vec::new();
+    // target/<profile>/deps/abi-<hash> → target/<profile>
+    if let Ok(exe) = std::env::current_exe() {
+        if let Some(profile) = exe.parent().and_then(Path::parent) {
+            candidates.push(profile.to_owned());
+        }
+    }
+    let target = workspace_root().join("target");
+    candidates.push(target.join("debug"));
+    candidates.push(target.join("release"));
+    let found = candidates
+        .iter()
+        .find(|d| Kind::ALL.iter().all(|k| d.join(k.file_name()).is_file()))
+        .ok_or_else(|| {
+            format!(
+                "libuav.so, libugv.so and libnetwork.so are not built (looked in {}): cdylibs are not built by \
+                 `cargo test`; run `cargo build --workspace` (or `cargo build --release --workspace`) first",
+                candidates.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
+            )
+        })?;
+    let mut newest = None;
+    for d in SOURCE_DIRS {
+        newest_source(&workspace_root().join(d), &mut newest);
+    }
+    if let Some((src_time, src)) = newest {
+        for k in Kind::ALL {
+            let lib = found.join(k.file_name());
+            let built = std::fs::metadata(&lib)
+                .and_then(|m| m.modified())
+                .map_err(|e| e.to_string())?;
+            if built < src_time {
+                return Err(format!(
+                    "{} is older than {}: the library is stale; run `cargo build --workspace` (with --release for \
+                     target/release) first",
+                    lib.display(),
+                    src.display()
+                ));
+            }
+        }
+    }
+    Ok(found.clone())
+}
+
+// ---------------------------------------------------------------------------------------
+// The three FMUs.
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Uav,
+    Ugv,
+    Network,
+}
+
+/// Start time of every run: the agents reject t0 <= 0 (ρ(0) = ∞, SPEC §2).
+const T0: f64 = 0.001;
+/// Communication step.
+const H: f64 = 0.001;
+
+/// Communication point k, computed as t0 + k·h (never by accumulation).
+fn tk(k: usize) -> f64 {
+    T0 + k as f64 * H
+}
+
+impl Kind {
+    const ALL: [Kind; 3] = [Kind::Uav, Kind::Ugv, Kind::Network];
+
+    fn identifier(self) -> &'static str {
+        match self {
+            Kind::Uav => "uav",
+            Kind::Ugv => "ugv",
+            Kind::Network => "network",
+        }
+    }
+
+    fn file_name(self) -> String {
+        format!("lib{}.so", self.identifier())
+    }
+
+    fn api(self) -> &'static Api {
+        static APIS: [OnceLock<Result<Api, String>>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+        let i = self as usize;
+        let api = APIS[i].get_or_init(|| {
+            let dir = lib_dir()?;
+            Api::load(&dir.join(self.file_name()))
+        });
+        match api {
+            Ok(a) => a,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    /// The model description the binary is built from.
+    fn desc(self) -> &'static ModelDescription {
+        static DESCS: [OnceLock<ModelDescription>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+        DESCS[self as usize].get_or_init(|| match self {
+            Kind::Uav => fmu_uav::describe().0,
+            Kind::Ugv => fmu_ugv::describe().0,
+            Kind::Network => {
+                fmu_network::describe(&fmu_network::topology::NetworkConfig::paper())
+                    .expect("the paper's network is valid")
+                    .0
+            }
+        })
+    }
+
+    fn vr(self, name: &str) -> fmi2ValueReference {
+        let vr = self
+            .desc()
+            .vars
+            .find(name)
+            .unwrap_or_else(|| panic!("{self:?} has no variable {name}"));
+        vr as fmi2ValueReference
+    }
+
+    fn vrs_where(self, f: impl Fn(&fmi2_slave::Variable) -> bool) -> Vec<fmi2ValueReference> {
+        let vars = self.desc().vars.vars();
+        (0..vars.len())
+            .filter(|i| f(&vars[*i]))
+            .map(|i| i as fmi2ValueReference)
+            .collect()
+    }
+
+    fn reals(self) -> Vec<fmi2ValueReference> {
+        self.vrs_where(|v| v.ty == VarType::Real)
+    }
+
+    fn outputs(self) -> Vec<fmi2ValueReference> {
+        self.vrs_where(|v| v.ty == VarType::Real && v.causality == Causality::Output)
+    }
+
+    fn inputs(self) -> Vec<fmi2ValueReference> {
+        self.vrs_where(|v| v.ty == VarType::Real && v.causality == Causality::Input)
+    }
+
+    /// A variable of each causality used by the bad-call tests.
+    fn some_input(self) -> fmi2ValueReference {
+        match self {
+            Kind::Uav | Kind::Ugv => self.vr("xi_p_x"),
+            Kind::Network => self.vr("a1_zeta_p_x"),
+        }
+    }
+
+    fn some_output(self) -> fmi2ValueReference {
+        match self {
+            Kind::Uav => self.vr("phi"),
+            Kind::Ugv => self.vr("T1"),
+            Kind::Network => self.vr("a2_xi_p_x"),
+        }
+    }
+
+    fn some_fixed_parameter(self) -> fmi2ValueReference {
+        match self {
+            Kind::Uav | Kind::Ugv => self.vr("x0"),
+            Kind::Network => self.vr("leader_vx"),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The logger.
+
+#[derive(Clone, Debug)]
+struct LogEntry {
+    instance: String,
+    status: fmi2Status,
+    category: String,
+    format: String,
+    message: String,
+}
+
+type Sink = Mutex<Vec<LogEntry>>;
+
+fn c_text(p: *const c_char) -> String {
+    if p.is_null() {
+        "<NULL>".to_owned()
+    } else {
+        // SAFETY: the FMU passes NUL-terminated strings that live for the call.
+        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    }
+}
+
+/// The logger, with the variadic part declared as the one argument a `"%s"` format takes.
+/// It never panics (a panic here would abort inside the FMU's call): it records what it got
+/// and the tests check the format afterwards.
+extern "C" fn logger(
+    env: fmi2ComponentEnvironment,
+    instance: fmi2String,
+    status: fmi2Status,
+    category: fmi2String,
+    format: fmi2String,
+    message: fmi2String,
+) {
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: `env` is the `Sink` that the instance's owner keeps boxed for the lifetime of
+    // the instance (see `Inst`) and passed as componentEnvironment.
+    let sink = unsafe { &*(env as *const Sink) };
+    let format = c_text(format);
+    // Only a "%s" format guarantees that the variadic argument is a string.
+    let message = if format == "%s" {
+        c_text(message)
+    } else {
+        "<format is not %s: argument not read>".to_owned()
+    };
+    let entry = LogEntry {
+        instance: c_text(instance),
+        status,
+        category: c_text(category),
+        format,
+        message,
+    };
+    sink.lock().unwrap_or_else(|e| e.into_inner()).push(entry);
+}
+
+type FixedLogger =
+    extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, fmi2String);
+
+fn variadic_logger() -> fmi2CallbackLogger {
+    // SAFETY: both are C function pointers of the same size; on the supported targets (see
+    // the module docs) a call through the variadic type with one variadic pointer argument
+    // passes the six arguments exactly where `logger` reads them.
+    unsafe { std::mem::transmute::<FixedLogger, fmi2CallbackLogger>(logger as FixedLogger) }
+}
+
+fn callbacks(sink: &Sink, with_logger: bool) -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: with_logger.then(variadic_logger),
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: sink as *const Sink as fmi2ComponentEnvironment,
+    }
+}
+
+fn take(sink: &Sink) -> Vec<LogEntry> {
+    let entries = std::mem::take(&mut *sink.lock().unwrap_or_else(|e| e.into_inner()));
+    for e in &entries {
+        assert_eq!(
+            e.format, "%s",
+            "the logger must get the message through a \"%s\" format: {e:?}"
+        );
+    }
+    entries
+}
+
+// ---------------------------------------------------------------------------------------
+// Network resources.
+
+/// A `resources/` folder holding the paper's `network.toml`, under a path with a space.
+struct Resources {
+    dir: tempfile::TempDir,
+}
+
+impl Resources {
+    fn paper() -> Resources {
+        let dir = tempfile::Builder::new()
+            .prefix("abi net res ")
+            .tempdir()
+            .expect("a temporary folder");
+        let toml = fmu_network::topology::NetworkConfig::paper().to_toml_string();
+        std::fs::write(dir.path().join(fmu_network::RESOURCE_FILE), toml).expect("writing network.toml");
+        Resources { dir }
+    }
+
+    fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    /// `file:///…`, percent-encoded.
+    fn uri(&self) -> String {
+        format!("file://{}", percent_encode(self.path()))
+    }
+
+    /// `file:/…`, percent-encoded.
+    fn uri_single_slash(&self) -> String {
+        format!("file:{}", percent_encode(self.path()))
+    }
+}
+
+fn percent_encode(p: &Path) -> String {
+    let s = p.to_str().expect("temporary paths are UTF-8");
+    let mut out = String::new();
+    for b in s.bytes() {
+        if b.is_ascii_alphanumeric() || b"-._~/".contains(&b) {
+            out.push(b as char);
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
+    }
+    out
+}
+
+// ---------------------------------------------------------------------------------------
+// One instance.
+
+/// How to call fmi2Instantiate.
+#[derive(Clone, Debug)]
+struct Opts {
+    name: Option<&'static str>,
+    fmu_type: fmi2Type,
+    guid: Option<String>,
+    /// None: the kind's default (a resources folder for the network, NULL otherwise).
+    resource_uri: Option<Option<String>>,
+    functions: bool,
+    logger: bool,
+    logging_on: bool,
+}
+
+impl Default for Opts {
+    fn default() -> Self {
+        Opts {
+            name: Some("inst"),
+            fmu_type: FMI2_CO_SIMULATION,
+            guid: None,
+            resource_uri: None,
+            functions: true,
+            logger: true,
+            logging_on: true,
+        }
+    }
+}
+
+/// An instance with a safe call interface; freed on drop. The statuses are returned raw.
+struct Inst {
+    kind: Kind,
+    api: &'static Api,
+    c: fmi2Component,
+    /// The logger's componentEnvironment; boxed so that its address is stable.
+    sink: Box<Sink>,
+    _resources: Option<Resources>,
+}
+
+impl Drop for Inst {
+    fn drop(&mut self) {
+        // SAFETY: `c` came from fmi2Instantiate of this library and is freed exactly once.
+        unsafe { (self.api.fmi2FreeInstance)(self.c) };
+    }
+}
+
+fn cstring(s: &str) -> CString {
+    CString::new(s).expect("no NUL in test strings")
+}
+
+impl Inst {
+    fn new(kind: Kind) -> Inst {
+        Inst::try_new(kind, &Opts::default())
+            .unwrap_or_else(|log| panic!("fmi2Instantiate of {kind:?} failed: {log:#?}"))
+    }
+
+    /// fmi2Instantiate; the messages logged on failure.
+    fn try_new(kind: Kind, o: &Opts) -> Result<Inst, Vec<LogEntry>> {
+        let api = kind.api();
+        let sink: Box<Sink> = Box::default();
+        let resources = (kind == Kind::Network && o.resource_uri.is_none()).then(Resources::paper);
+        let uri = match (&o.resource_uri, &resources) {
+            (Some(u), _) => u.clone(),
+            (None, Some(r)) => Some(r.uri()),
+            (None, None) => None,
+        };
+        let uri = uri.map(|u| cstring(&u));
+        let name = o.name.map(cstring);
+        let guid = cstring(o.guid.as_deref().unwrap_or(&kind.desc().guid));
+        // Freed right after the call: the FMU must copy it (FMI-NOTES §5).
+        let functions = Box::new(callbacks(&sink, o.logger));
+        let fp: *const fmi2CallbackFunctions = if o.functions { &*functions } else { ptr::null() };
+        // SAFETY: every pointer is NULL (where the test wants it) or a valid NUL-terminated
+        // string / callbacks struct that outlives the call; the sink outlives the instance.
+        let c = unsafe {
+            (api.fmi2Instantiate)(
+                name.as_ref().map_or(ptr::null(), |n| n.as_ptr()),
+                o.fmu_type,
+                guid.as_ptr(),
+                uri.as_ref().map_or(ptr::null(), |u| u.as_ptr()),
+                fp,
+                0,
+                fmi2Boolean::from(o.logging_on),
+            )
+        };
+        drop(functions);
+        if c.is_null() {
+            return Err(take(&sink));
+        }
+        Ok(Inst {
+            kind,
+            api,
+            c,
+            sink,
+            _resources: resources,
+        })
+    }
+
+    /// Instantiated, set up from T0 without stop time and initialized.
+    fn initialized(kind: Kind) -> Inst {
+        let i = Inst::new(kind);
+        i.init();
+        i
+    }
+
+    fn take_log(&self) -> Vec<LogEntry> {
+        take(&self.sink)
+    }
+
+    /// Asserts that an error message containing every `needle` was logged since the last
+    /// take, and that it named this instance.
+    fn assert_logged(&self, needles: &[&str]) {
+        let log = self.take_log();
+        assert!(
+            log.iter().any(|e| e.status >= fmi2Error
+                && e.instance == "inst"
+                && needles.iter().all(|n| e.message.contains(n))),
+            "{:?}: expected an error message containing {needles:?}, got {log:#?}",
+            self.kind
+        );
+    }
+
+    fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
+        // SAFETY: `c` is a live instance of this library.
+        unsafe {
+            (self.api.fmi2SetupExperiment)(
+                self.c,
+                0,
+                0.0,
+                start,
+                fmi2Boolean::from(stop.is_some()),
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+
+    fn enter(&self) -> fmi2Status {
+        // SAFETY: `c` is a live instance of this library.
+        unsafe { (self.api.fmi2EnterInitializationMode)(self.c) }
+    }
+
+    fn exit(&self) -> fmi2Status {
+        // SAFETY: `c` is a live instance of this library.
+        unsafe { (self.api.fmi2ExitInitializationMode)(self.c) }
+    }
+
+    fn terminate(&self) -> fmi2Status {
+        // SAFETY: `c` is a live instance of this library.
+        unsafe { (self.api.fmi2Terminate)(self.c) }
+    }
+
+    fn reset(&self) -> fmi2Status {
+        // SAFETY: `c` is a live instance of this library.
+        unsafe { (self.api.fmi2Reset)(self.c) }
+    }
+
+    fn init_with(&self, stop: Option<f64>) {
+        assert_eq!(self.setup(T0, stop), fmi2OK, "{:?}", self.take_log());
+        assert_eq!(self.enter(), fmi2OK, "{:?}", self.take_log());
+        assert!(self.exit() <= fmi2Warning, "{:?}", self.take_log());
+    }
+
+    fn init(&self) {
+        self.init_with(None);
+    }
+
+    fn step(&self, t: f64, h: f64) -> fmi2Status {
+        // SAFETY: `c` is a live instance of this library.
+        unsafe { (self.api.fmi2DoStep)(self.c, t, h, 1) }
+    }
+
+    fn get_real(&self, vrs: &[fmi2ValueReference]) -> (fmi2Status, Vec<f64>) {
+        let mut out = vec![f64::NAN; vrs.len()];
+        // SAFETY: both arrays hold vrs.len() elements.
+        let st = unsafe { (self.api.fmi2GetReal)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (st, out)
+    }
+
+    /// One Real, asserting the call succeeds.
+    fn real(&self, vr: fmi2ValueReference) -> f64 {
+        let (st, v) = self.get_real(&[vr]);
+        assert_eq!(st, fmi2OK, "fmi2GetReal({vr}): {:?}", self.take_log());
+        v[0]
+    }
+
+    /// The bit patterns of `vrs`, asserting the call succeeds.
+    fn bits(&self, vrs: &[fmi2ValueReference]) -> Vec<u64> {
+        let (st, v) = self.get_real(vrs);
+        assert_eq!(st, fmi2OK, "fmi2GetReal: {:?}", self.take_log());
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    fn set_real(&self, vrs: &[fmi2ValueReference], vals: &[f64]) -> fmi2Status {
+        assert_eq!(vrs.len(), vals.len());
+        // SAFETY: both arrays hold vrs.len() elements.
+        unsafe { (self.api.fmi2SetReal)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+
+    fn get_integer(&self, vrs: &[fmi2ValueReference]) -> (fmi2Status, Vec<i32>) {
+        let mut out = vec![0; vrs.len()];
+        // SAFETY: both arrays hold vrs.len() elements.
+        let st = unsafe { (self.api.fmi2GetInteger)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (st, out)
+    }
+
+    fn set_integer(&self, vrs: &[fmi2ValueReference], vals: &[i32]) -> fmi2Status {
+        assert_eq!(vrs.len(), vals.len());
+        // SAFETY: both arrays hold vrs.len() elements.
+        unsafe { (self.api.fmi2SetInteger)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+
+    fn get_string(&self, vr: fmi2ValueReference) -> (fmi2Status, Option<String>) {
+        let mut out: fmi2String = ptr::null();
+        // SAFETY: one value reference, one output slot; the returned string is read before
+        // the next call on this instance (it is valid until then).
+        let st = unsafe { (self.api.fmi2GetString)(self.c, &vr, 1, &mut out) };
+        (st, (st == fmi2OK).then(|| c_text(out)))
+    }
+
+    fn set_string(&self, vr: fmi2ValueReference, value: &str) -> fmi2Status {
+        let s = cstring(value);
+        let p = s.as_ptr();
+        // SAFETY: one value reference, one valid C string.
+        unsafe { (self.api.fmi2SetString)(self.c, &vr, 1, &p) }
+    }
+
+    fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
+        let cs: Vec<CString> = categories.iter().map(|c| cstring(c)).collect();
+        let ps: Vec<fmi2String> = cs.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: `ps` holds categories.len() valid C strings.
+        unsafe { (self.api.fmi2SetDebugLogging)(self.c, fmi2Boolean::from(on), ps.len(), ps.as_ptr()) }
+    }
+
+    fn last_successful_time(&self) -> f64 {
+        let mut t = f64::NAN;
+        // SAFETY: one writable f64.
+        let st = unsafe { (self.api.fmi2GetRealStatus)(self.c, FMI2_LAST_SUCCESSFUL_TIME, &mut t) };
+        assert_eq!(st, fmi2OK);
+        t
+    }
+
+    fn get_state(&self, s: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: `s` is a writable slot holding NULL or a state of this instance.
+        unsafe { (self.api.fmi2GetFMUstate)(self.c, s) }
+    }
+
+    /// The FMU checks `s` against its live states before using it, which is exactly what
+    /// the bogus-pointer tests exercise; it never dereferences a pointer it did not make.
+    fn set_state(&self, s: fmi2FMUstate) -> fmi2Status {
+        // SAFETY: see above.
+        unsafe { (self.api.fmi2SetFMUstate)(self.c, s) }
+    }
+
+    fn free_state(&self, s: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: `s` is a writable slot; the FMU checks its content as in `set_state`.
+        unsafe { (self.api.fmi2FreeFMUstate)(self.c, s) }
+    }
+
+    fn serialize(&self, s: fmi2FMUstate) -> Vec<u8> {
+        let mut size = 0usize;
+        // SAFETY: one writable usize; `s` is checked by the FMU as in `set_state`.
+        let st = unsafe { (self.api.fmi2SerializedFMUstateSize)(self.c, s, &mut size) };
+        assert_eq!(st, fmi2OK, "{:?}", self.take_log());
+        assert!(size > 0);
+        let mut buf = vec![0u8; size];
+        // SAFETY: `buf` has `size` writable bytes.
+        let st = unsafe { (self.api.fmi2SerializeFMUstate)(self.c, s, buf.as_mut_ptr().cast(), size) };
+        assert_eq!(st, fmi2OK, "{:?}", self.take_log());
+        buf
+    }
+
+    fn deserialize(&self, bytes: &[u8], s: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: `bytes` has bytes.len() readable bytes; `s` is a writable slot.
+        unsafe { (self.api.fmi2DeSerializeFMUstate)(self.c, bytes.as_ptr().cast(), bytes.len(), s) }
+    }
+
+    /// Inputs of step k, different per `salt` (finite, small, varying).
+    fn drive(&self, k: usize, salt: f64) {
+        let ins = self.kind.inputs();
+        let vals: Vec<f64> = ins
+            .iter()
+            .enumerate()
+            .map(|(j, _)| 0.05 * (0.37 * j as f64 + salt + 0.02 * k as f64).sin())
+            .collect();
+        assert_eq!(self.set_real(&ins, &vals), fmi2OK, "{:?}", self.take_log());
+    }
+
+    /// Steps k0..k0+n with driven inputs; the bits of every Real variable after each step.
+    fn run(&self, k0: usize, n: usize, salt: f64) -> Vec<Vec<u64>> {
+        let reals = self.kind.reals();
+        (k0..k0 + n)
+            .map(|k| {
+                self.drive(k, salt);
+                let st = self.step(tk(k), H);
+                assert!(
+                    st <= fmi2Warning,
+                    "{:?} step {k}: {st} {:?}",
+                    self.kind,
+                    self.take_log()
+                );
+                self.bits(&reals)
+            })
+            .collect()
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// 1. Symbols.
+
+#[test]
+fn all_34_fmi2_functions_resolve_and_version_is_2_0_on_platform_default() {
+    assert_eq!(
+        SYMBOLS.len(),
+        34,
+        "FMI 2.0 has 25 common and 9 co-simulation functions"
+    );
+    assert_eq!(SYMBOLS.iter().collect::<BTreeSet<_>>().len(), 34);
+    let dir = lib_dir().unwrap_or_else(|e| panic!("{e}"));
+    for kind in Kind::ALL {
+        let path = dir.join(kind.file_name());
+        // SAFETY: as in `Api::load`.
+        let lib = unsafe { libloading::Library::new(&path) }.expect("the library loads");
+        let missing: Vec<&str> = SYMBOLS
+            .iter()
+            .copied()
+            .filter(|name| {
+                let sym = CString::new(*name).unwrap();
+                // SAFETY: only the address is looked up, nothing is called.
+                unsafe { lib.get::<*const c_void>(sym.as_bytes_with_nul()) }.is_err()
+            })
+            .collect();
+        assert!(missing.is_empty(), "{} lacks {missing:?}", path.display());
+        let api = kind.api();
+        assert_eq!(api.path, path);
+        // SAFETY: both return a static NUL-terminated string.
+        let (version, platform) = unsafe { ((api.fmi2GetVersion)(), (api.fmi2GetTypesPlatform)()) };
+        assert_eq!(c_text(version), "2.0", "{kind:?}");
+        assert_eq!(c_text(platform), "default", "{kind:?}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// 2. Bad calls.
+
+#[test]
+fn null_component_is_rejected_by_every_function_and_free_of_null_is_a_no_op() {
+    for kind in Kind::ALL {
+        let a = kind.api();
+        let n: fmi2Component = ptr::null_mut();
+        let vr = [0 as fmi2ValueReference];
+        let mut r = [0.0f64];
+        let mut i = [0 as fmi2Integer];
+        let mut b = [0 as fmi2Boolean];
+        let mut s: [fmi2String; 1] = [ptr::null()];
+        let cat = [c"logEvents".as_ptr()];
+        let order = [1 as fmi2Integer];
+        let mut state: fmi2FMUstate = ptr::null_mut();
+        let mut size = 0usize;
+        let mut bytes = [0 as fmi2Byte; 16];
+        let mut st: fmi2Status = 0;
+        // SAFETY: the NULL component is the misuse under test; every other pointer argument
+        // is valid for the element count passed with it.
+        let results: Vec<(&str, fmi2Status)> = unsafe {
+            vec![
+                (
+                    "fmi2SetDebugLogging",
+                    (a.fmi2SetDebugLogging)(n, 1, 1, cat.as_ptr()),
+                ),
+                (
+                    "fmi2SetupExperiment",
+                    (a.fmi2SetupExperiment)(n, 0, 0.0, T0, 0, 0.0),
+                ),
+                ("fmi2EnterInitializationMode", (a.fmi2EnterInitializationMode)(n)),
+                ("fmi2ExitInitializationMode", (a.fmi2ExitInitializationMode)(n)),
+                ("fmi2Terminate", (a.fmi2Terminate)(n)),
+                ("fmi2Reset", (a.fmi2Reset)(n)),
+                ("fmi2GetReal", (a.fmi2GetReal)(n, vr.as_ptr(), 1, r.as_mut_ptr())),
+                (
+                    "fmi2GetInteger",
+                    (a.fmi2GetInteger)(n, vr.as_ptr(), 1, i.as_mut_ptr()),
+                ),
+                (
+                    "fmi2GetBoolean",
+                    (a.fmi2GetBoolean)(n, vr.as_ptr(), 1, b.as_mut_ptr()),
+                ),
+                (
+                    "fmi2GetString",
+                    (a.fmi2GetString)(n, vr.as_ptr(), 1, s.as_mut_ptr()),
+                ),
+                ("fmi2SetReal", (a.fmi2SetReal)(n, vr.as_ptr(), 1, r.as_ptr())),
+                (
+                    "fmi2SetInteger",
+                    (a.fmi2SetInteger)(n, vr.as_ptr(), 1, i.as_ptr()),
+                ),
+                (
+                    "fmi2SetBoolean",
+                    (a.fmi2SetBoolean)(n, vr.as_ptr(), 1, b.as_ptr()),
+                ),
+                (
+                    "fmi2SetString",
+                    (a.fmi2SetString)(n, vr.as_ptr(), 1, cat.as_ptr()),
+                ),
+                ("fmi2GetFMUstate", (a.fmi2GetFMUstate)(n, &mut state)),
+                ("fmi2SetFMUstate", (a.fmi2SetFMUstate)(n, state)),
+                ("fmi2FreeFMUstate", (a.fmi2FreeFMUstate)(n, &mut state)),
+                (
+                    "fmi2SerializedFMUstateSize",
+                    (a.fmi2SerializedFMUstateSize)(n, state, &mut size),
+                ),
+                (
+                    "fmi2SerializeFMUstate",
+                    (a.fmi2SerializeFMUstate)(n, state, bytes.as_mut_ptr(), bytes.len()),
+                ),
+                (
+                    "fmi2DeSerializeFMUstate",
+                    (a.fmi2DeSerializeFMUstate)(n, bytes.as_ptr(), bytes.len(), &mut state),
+                ),
+                (
+                    "fmi2GetDirectionalDerivative",
+                    (a.fmi2GetDirectionalDerivative)(
+                        n,
+                        vr.as_ptr(),
+                        1,
+                        vr.as_ptr(),
+                        1,
+                        r.as_ptr(),
+                        r.as_mut_ptr(),
+                    ),
+                ),
+                (
+                    "fmi2SetRealInputDerivatives",
+                    (a.fmi2SetRealInputDerivatives)(n, vr.as_ptr(), 1, order.as_ptr(), r.as_ptr()),
+                ),
+                (
+                    "fmi2GetRealOutputDerivatives",
+                    (a.fmi2GetRealOutputDerivatives)(n, vr.as_ptr(), 1, order.as_ptr(), r.as_mut_ptr()),
+                ),
+                ("fmi2DoStep", (a.fmi2DoStep)(n, T0, H, 1)),
+                ("fmi2CancelStep", (a.fmi2CancelStep)(n)),
+                ("fmi2GetStatus", (a.fmi2GetStatus)(n, 0, &mut st)),
+                (
+                    "fmi2GetRealStatus",
+                    (a.fmi2GetRealStatus)(n, FMI2_LAST_SUCCESSFUL_TIME, r.as_mut_ptr()),
+                ),
+                (
+                    "fmi2GetIntegerStatus",
+                    (a.fmi2GetIntegerStatus)(n, 0, i.as_mut_ptr()),
+                ),
+                (
+                    "fmi2GetBooleanStatus",
+                    (a.fmi2GetBooleanStatus)(n, 3, b.as_mut_ptr()),
+                ),
+                (
+                    "fmi2GetStringStatus",
+                    (a.fmi2GetStringStatus)(n, 0, s.as_mut_ptr()),
+                ),
+            ]
+        };
+        // Every function but the four that take no component (GetTypesPlatform,
+        // GetVersion, Instantiate, FreeInstance).
+        assert_eq!(results.len(), 30);
+        for (name, status) in results {
+            assert_eq!(
+                status, fmi2Error,
+                "{kind:?} {name}(NULL, ...) must return fmi2Error"
+            );
+        }
+        assert!(state.is_null(), "no state may be handed out for a NULL component");
+        // SAFETY: NULL is the argument under test; FMI 2.0 makes it a no-op.
+        unsafe { (a.fmi2FreeInstance)(ptr::null_mut()) };
+    }
+}
+
+#[test]
+fn instantiate_returns_null_and_logs_why_for_bad_arguments() {
+    for kind in Kind::ALL {
+        let fail = |o: Opts, needles: &[&str]| {
+            let log = match Inst::try_new(kind, &o) {
+                Ok(_) => panic!("{kind:?}: fmi2Instantiate with {o:?} must return NULL"),
+                Err(log) => log,
+            };
+            if o.functions && o.logger {
+                assert!(
+                    log.iter().any(|e| e.status == fmi2Error
+                        && e.category == "logStatusError"
+                        && needles.iter().all(|n| e.message.contains(n))),
+                    "{kind:?} {o:?}: expected a logged error containing {needles:?}, got {log:#?}"
+                );
+            } else {
+                assert!(log.is_empty());
+            }
+        };
+        let o = Opts::default();
+        fail(
+            Opts {
+                guid: Some("{00000000-0000-0000-0000-000000000000}".into()),
+                ..o.clone()
+            },
+            &[
+                "GUID",
+                "{00000000-0000-0000-0000-000000000000}",
+                &kind.desc().guid,
+            ],
+        );
+        fail(
+            Opts {
+                guid: Some(String::new()),
+                ..o.clone()
+            },
+            &["GUID"],
+        );
+        fail(
+            Opts {
+                fmu_type: FMI2_MODEL_EXCHANGE,
+                ..o.clone()
+            },
+            &["fmuType", "Co-Simulation"],
+        );
+        fail(
+            Opts {
+                fmu_type: 7,
+                ..o.clone()
+            },
+            &["fmuType 7"],
+        );
+        fail(
+            Opts {
+                name: None,
+                ..o.clone()
+            },
+            &["instanceName is NULL"],
+        );
+        // NULL functions: nobody to log to, but still NULL and no crash.
+        fail(
+            Opts {
+                functions: false,
+                ..o.clone()
+            },
+            &[],
+        );
+        // A callbacks struct without a logger.
+        fail(
+            Opts {
+                logger: false,
+                fmu_type: FMI2_MODEL_EXCHANGE,
+                ..o.clone()
+            },
+            &[],
+        );
+        fail(
+            Opts {
+                resource_uri: Some(Some("http://example.invalid/resources".into())),
+                ..o.clone()
+            },
+            &["not a file: URI"],
+        );
+        // The instance name of a failed instantiation reaches the logger.
+        let log = Inst::try_new(
+            kind,
+            &Opts {
+                fmu_type: FMI2_MODEL_EXCHANGE,
+                ..o.clone()
+            },
+        )
+        .err()
+        .expect("NULL");
+        assert!(log.iter().all(|e| e.instance == "inst"), "{log:#?}");
+        // The right arguments succeed.
+        let _ok = Inst::new(kind);
+    }
+    // The network cannot run without its graph.
+    let net = |uri: Option<String>, needles: &[&str]| {
+        let o = Opts {
+            resource_uri: Some(uri.clone()),
+            ..Opts::default()
+        };
+        match Inst::try_new(Kind::Network, &o) {
+            Ok(_) => panic!("network with resources {uri:?} must not instantiate"),
+            Err(log) => assert!(
+                log.iter()
+                    .any(|e| e.status == fmi2Error && needles.iter().all(|n| e.message.contains(n))),
+                "{uri:?}: expected {needles:?} in {log:#?}"
+            ),
+        }
+    };
+    net(None, &["resources"]);
+    net(Some(String::new()), &["resources"]);
+    let empty = tempfile::Builder::new().prefix("no graph ").tempdir().unwrap();
+    net(
+        Some(format!("file://{}", percent_encode(empty.path()))),
+        &["cannot read", "network.toml", "no graph "],
+    );
+}
+
+#[test]
+fn network_resource_uri_is_percent_decoded_in_both_file_forms() {
+    let res = Resources::paper();
+    assert!(
+        res.path().to_str().unwrap().contains(' '),
+        "the path must need decoding"
+    );
+    for uri in [
+        res.uri(),
+        res.uri_single_slash(),
+        format!("file://localhost{}", percent_encode(res.path())),
+    ] {
+        assert!(uri.contains("%20") && !uri.contains(' '), "{uri}");
+        let o = Opts {
+            resource_uri: Some(Some(uri.clone())),
+            ..Opts::default()
+        };
+        let inst = Inst::try_new(Kind::Network, &o).unwrap_or_else(|log| panic!("{uri}: {log:#?}"));
+        inst.init();
+        assert!(inst.step(T0, H) <= fmi2Warning, "{uri}: {:?}", inst.take_log());
+    }
+}
+
+#[test]
+fn calls_in_the_wrong_state_return_error_and_log_the_function() {
+    for kind in Kind::ALL {
+        let i = Inst::new(kind);
+        assert_eq!(i.step(T0, H), fmi2Error, "{kind:?}: DoStep before initialization");
+        i.assert_logged(&["fmi2DoStep", "illegal call"]);
+
+        let i = Inst::new(kind);
+        assert_eq!(i.setup(T0, None), fmi2OK);
+        assert_eq!(
+            i.exit(),
+            fmi2Error,
+            "{kind:?}: ExitInitializationMode before Enter"
+        );
+        i.assert_logged(&["fmi2ExitInitializationMode", "illegal call"]);
+
+        let i = Inst::new(kind);
+        assert_eq!(i.setup(T0, None), fmi2OK);
+        assert_eq!(i.enter(), fmi2OK);
+        assert_eq!(
+            i.setup(T0, None),
+            fmi2Error,
+            "{kind:?}: SetupExperiment after Enter"
+        );
+        i.assert_logged(&["fmi2SetupExperiment", "illegal call"]);
+
+        let i = Inst::new(kind);
+        assert_eq!(i.setup(T0, None), fmi2OK);
+        assert_eq!(i.enter(), fmi2OK);
+        assert_eq!(
+            i.step(T0, H),
+            fmi2Error,
+            "{kind:?}: DoStep in initialization mode"
+        );
+        i.assert_logged(&["fmi2DoStep"]);
+
+        let i = Inst::new(kind);
+        let (st, _) = i.get_real(&[kind.some_output()]);
+        assert_eq!(st, fmi2Error, "{kind:?}: GetReal before EnterInitializationMode");
+        i.assert_logged(&["fmi2GetReal", "illegal call"]);
+
+        let i = Inst::initialized(kind);
+        assert_eq!(i.enter(), fmi2Error, "{kind:?}: EnterInitializationMode twice");
+        i.assert_logged(&["fmi2EnterInitializationMode"]);
+
+        let i = Inst::initialized(kind);
+        assert!(i.step(T0, H) <= fmi2Warning);
+        assert_eq!(i.terminate(), fmi2OK);
+        assert_eq!(i.terminate(), fmi2Error, "{kind:?}: Terminate twice");
+        i.assert_logged(&["fmi2Terminate", "illegal call"]);
+
+        let i = Inst::initialized(kind);
+        assert_eq!(i.terminate(), fmi2OK);
+        assert_eq!(i.step(T0, H), fmi2Error, "{kind:?}: DoStep after Terminate");
+        i.assert_logged(&["fmi2DoStep"]);
+    }
+}
+
+#[test]
+fn after_an_error_getters_work_steps_fail_and_reset_recovers() {
+    for kind in Kind::ALL {
+        let fresh = Inst::initialized(kind);
+        let fresh_run = fresh.run(0, 5, 0.3);
+
+        let i = Inst::initialized(kind);
+        let before = i.run(0, 3, 0.3);
+        assert_eq!(i.step(tk(3), -H), fmi2Error);
+        i.assert_logged(&["fmi2DoStep", "communicationStepSize"]);
+        // Getters are allowed in the error state and see the last good values.
+        assert_eq!(&i.bits(&kind.reals()), before.last().unwrap(), "{kind:?}");
+        assert_eq!(i.last_successful_time(), tk(3));
+        assert_eq!(i.step(tk(3), H), fmi2Error, "{kind:?}: DoStep in the error state");
+        i.assert_logged(&["fmi2DoStep", "Error"]);
+        assert_eq!(
+            i.set_real(&[kind.some_input()], &[0.1]),
+            fmi2Error,
+            "{kind:?}: SetReal in the error state"
+        );
+        assert_eq!(i.terminate(), fmi2Error, "{kind:?}: Terminate in the error state");
+        // Reset gives a usable instance that behaves like a fresh one.
+        assert_eq!(i.reset(), fmi2OK, "{:?}", i.take_log());
+        i.init();
+        assert_eq!(
+            i.run(0, 5, 0.3),
+            fresh_run,
+            "{kind:?}: a reset instance must replay a fresh run"
+        );
+    }
+}
+
+#[test]
+fn unknown_and_mistyped_value_references_are_errors() {
+    for kind in Kind::ALL {
+        let i = Inst::initialized(kind);
+        assert_eq!(i.get_real(&[1_000_000]).0, fmi2Error);
+        i.assert_logged(&["fmi2GetReal", "unknown value reference 1000000"]);
+
+        let i = Inst::initialized(kind);
+        let before = i.real(kind.some_input());
+        assert_eq!(
+            i.set_real(&[kind.some_input(), 1_000_000], &[0.25, 0.5]),
+            fmi2Error
+        );
+        i.assert_logged(&["fmi2SetReal", "unknown value reference 1000000"]);
+        assert_eq!(
+            i.real(kind.some_input()),
+            before,
+            "{kind:?}: a rejected SetReal must change nothing"
+        );
+
+        let i = Inst::initialized(kind);
+        assert_eq!(
+            i.get_integer(&[kind.some_output()]).0,
+            fmi2Error,
+            "{kind:?}: Real vr to GetInteger"
+        );
+        i.assert_logged(&["fmi2GetInteger", "is a Real, not a Integer"]);
+
+        let i = Inst::initialized(kind);
+        assert_eq!(
+            i.set_integer(&[kind.some_input()], &[1]),
+            fmi2Error,
+            "{kind:?}: Real vr to SetInteger"
+        );
+        i.assert_logged(&["fmi2SetInteger"]);
+    }
+    // A mistyped Integer / String the other way round.
+    let net = Inst::initialized(Kind::Network);
+    assert_eq!(net.get_real(&[Kind::Network.vr("seed")]).0, fmi2Error);
+    net.assert_logged(&["is a Integer, not a Real"]);
+    let uav = Inst::initialized(Kind::Uav);
+    assert_eq!(
+        uav.get_string(Kind::Uav.vr("reference")),
+        (fmi2OK, Some("observer".into()))
+    );
+    assert_eq!(uav.get_real(&[Kind::Uav.vr("reference")]).0, fmi2Error);
+    uav.assert_logged(&["is a String, not a Real"]);
+}
+
+#[test]
+fn zero_length_calls_accept_null_arrays_and_nonzero_lengths_reject_them() {
+    for kind in Kind::ALL {
+        let i = Inst::initialized(kind);
+        let a = i.api;
+        let n = ptr::null_mut::<c_void>();
+        // SAFETY: nvr = 0, so no array is read or written (FMI-NOTES §3); `c` is live.
+        let zero: Vec<fmi2Status> = unsafe {
+            vec![
+                (a.fmi2GetReal)(i.c, ptr::null(), 0, n.cast()),
+                (a.fmi2GetInteger)(i.c, ptr::null(), 0, n.cast()),
+                (a.fmi2GetBoolean)(i.c, ptr::null(), 0, n.cast()),
+                (a.fmi2GetString)(i.c, ptr::null(), 0, n.cast()),
+                (a.fmi2SetReal)(i.c, ptr::null(), 0, ptr::null()),
+                (a.fmi2SetInteger)(i.c, ptr::null(), 0, ptr::null()),
+                (a.fmi2SetBoolean)(i.c, ptr::null(), 0, ptr::null()),
+                (a.fmi2SetString)(i.c, ptr::null(), 0, ptr::null()),
+                (a.fmi2SetDebugLogging)(i.c, 1, 0, ptr::null()),
+            ]
+        };
+        assert_eq!(
+            zero,
+            vec![fmi2OK; 9],
+            "{kind:?}: nvr = 0 with NULL arrays is legal"
+        );
+        assert!(
+            i.step(T0, H) <= fmi2Warning,
+            "{kind:?}: still usable: {:?}",
+            i.take_log()
+        );
+
+        let vr = [kind.some_input()];
+        let mut r = [0.0];
+        type Call = fn(&Inst, &[fmi2ValueReference; 1], &mut [f64; 1]) -> fmi2Status;
+        let calls: [(&str, Call); 6] = [
+            // SAFETY (all six): exactly one of the two arrays is NULL with nvr = 1, the misuse
+            // under test; the other holds one element.
+            ("fmi2GetReal", |i, _, r| unsafe {
+                (i.api.fmi2GetReal)(i.c, ptr::null(), 1, r.as_mut_ptr())
+            }),
+            ("fmi2GetReal", |i, vr, _| unsafe {
+                (i.api.fmi2GetReal)(i.c, vr.as_ptr(), 1, ptr::null_mut())
+            }),
+            ("fmi2SetReal", |i, _, r| unsafe {
+                (i.api.fmi2SetReal)(i.c, ptr::null(), 1, r.as_ptr())
+            }),
+            ("fmi2SetReal", |i, vr, _| unsafe {
+                (i.api.fmi2SetReal)(i.c, vr.as_ptr(), 1, ptr::null())
+            }),
+            ("fmi2GetInteger", |i, vr, _| unsafe {
+                (i.api.fmi2GetInteger)(i.c, vr.as_ptr(), 1, ptr::null_mut())
+            }),
+            ("fmi2SetDebugLogging", |i, _, _| unsafe {
+                (i.api.fmi2SetDebugLogging)(i.c, 1, 1, ptr::null())
+            }),
+        ];
+        for (name, call) in calls {
+            let i = Inst::initialized(kind);
+            assert_eq!(
+                call(&i, &vr, &mut r),
+                fmi2Error,
+                "{kind:?}: {name} with a NULL array and n = 1"
+            );
+            i.assert_logged(&[name, "NULL"]);
+        }
+    }
+}
+
+#[test]
+fn non_finite_values_for_an_input_are_rejected_and_leave_it_unchanged() {
+    for kind in Kind::ALL {
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let i = Inst::initialized(kind);
+            let vr = kind.some_input();
+            assert_eq!(i.set_real(&[vr], &[0.5]), fmi2OK);
+            assert_eq!(i.set_real(&[vr], &[bad]), fmi2Error, "{kind:?}: SetReal {bad}");
+            i.assert_logged(&["fmi2SetReal", "is not finite"]);
+            assert_eq!(i.real(vr), 0.5, "{kind:?}: the rejected {bad} must not be stored");
+        }
+        // In a batch the good values before the bad one are not written either.
+        let i = Inst::initialized(kind);
+        let ins = kind.inputs();
+        let (a, b) = (ins[0], ins[1]);
+        assert_eq!(i.set_real(&[a, b], &[0.125, f64::NAN]), fmi2Error);
+        assert_eq!(
+            i.get_real(&[a, b]).1,
+            vec![0.0, 0.0],
+            "{kind:?}: the batch must be rejected whole"
+        );
+        // Also before initialization.
+        let i = Inst::new(kind);
+        assert_eq!(
+            i.set_real(&[kind.some_input()], &[f64::NAN]),
+            fmi2Error,
+            "{kind:?}"
+        );
+    }
+}
+
+#[test]
+fn outputs_and_fixed_parameters_cannot_be_set_after_initialization() {
+    for kind in Kind::ALL {
+        let i = Inst::initialized(kind);
+        let out = kind.some_output();
+        let before = i.real(out);
+        assert_eq!(
+            i.set_real(&[out], &[1.0]),
+            fmi2Error,
+            "{kind:?}: setting an output"
+        );
+        i.assert_logged(&["fmi2SetReal", "causality output"]);
+        assert_eq!(i.real(out).to_bits(), before.to_bits());
+
+        let i = Inst::initialized(kind);
+        let p = kind.some_fixed_parameter();
+        assert_eq!(
+            kind.desc().vars.get(p as usize).unwrap().variability,
+            Variability::Fixed
+        );
+        let before = i.real(p);
+        assert_eq!(
+            i.set_real(&[p], &[before + 1.0]),
+            fmi2Error,
+            "{kind:?}: fixed parameter after init"
+        );
+        i.assert_logged(&["fmi2SetReal", "variability fixed", "StepComplete"]);
+        assert_eq!(i.real(p), before);
+
+        // Outputs are not settable in initialization mode either, parameters are.
+        let i = Inst::new(kind);
+        assert_eq!(i.setup(T0, None), fmi2OK);
+        assert_eq!(
+            i.set_real(&[p], &[before + 1.0]),
+            fmi2OK,
+            "{kind:?}: parameter before init"
+        );
+        assert_eq!(i.enter(), fmi2OK);
+        assert_eq!(
+            i.set_real(&[p], &[before + 2.0]),
+            fmi2OK,
+            "{kind:?}: parameter in init mode"
+        );
+        assert_eq!(
+            i.set_real(&[out], &[1.0]),
+            fmi2Error,
+            "{kind:?}: output in init mode"
+        );
+    }
+    // String parameter after init.
+    let uav = Inst::initialized(Kind::Uav);
+    assert_eq!(uav.set_string(Kind::Uav.vr("reference"), "leader"), fmi2Error);
+    uav.assert_logged(&["fmi2SetString", "reference"]);
+    // Out-of-range parameter before init.
+    let uav = Inst::new(Kind::Uav);
+    assert_eq!(uav.set_real(&[Kind::Uav.vr("m")], &[-1.0]), fmi2Error);
+    uav.assert_logged(&["m = -1 is outside"]);
+}
+
+#[test]
+fn do_step_rejects_bad_sizes_mismatched_points_and_steps_past_the_stop_time() {
+    for kind in Kind::ALL {
+        let cases: [(&str, f64, f64, &str); 7] = [
+            ("h = 0", T0, 0.0, "communicationStepSize"),
+            ("h < 0", T0, -H, "communicationStepSize"),
+            ("h = NaN", T0, f64::NAN, "communicationStepSize"),
+            ("h = inf", T0, f64::INFINITY, "communicationStepSize"),
+            ("t = NaN", f64::NAN, H, "communicationStepSize"),
+            ("t ahead", T0 + 0.5, H, "does not match the instance time"),
+            ("t behind", T0 - H, H, "does not match the instance time"),
+        ];
+        for (what, t, h, needle) in cases {
+            let i = Inst::initialized(kind);
+            assert_eq!(i.step(t, h), fmi2Error, "{kind:?}: DoStep with {what}");
+            i.assert_logged(&["fmi2DoStep", needle]);
+            assert_eq!(
+                i.last_successful_time(),
+                T0,
+                "{kind:?}: {what} must not advance time"
+            );
+        }
+        // A mismatch after some steps (the instance's time is t0 + k h).
+        let i = Inst::initialized(kind);
+        i.run(0, 10, 0.0);
+        assert_eq!(
+            i.step(tk(9), H),
+            fmi2Error,
+            "{kind:?}: repeating a communication point"
+        );
+        i.assert_logged(&["does not match"]);
+
+        // Stop time: stepping exactly onto it is fine, past it is not.
+        let stop = tk(5);
+        let i = Inst::new(kind);
+        i.init_with(Some(stop));
+        i.run(0, 5, 0.0);
+        assert_eq!(i.last_successful_time(), stop);
+        assert_eq!(i.step(stop, H), fmi2Error, "{kind:?}: step past the stop time");
+        i.assert_logged(&["past the stop time"]);
+        let i = Inst::new(kind);
+        i.init_with(Some(stop));
+        assert_eq!(
+            i.step(T0, 10.0 * H),
+            fmi2Error,
+            "{kind:?}: one big step past the stop time"
+        );
+        // A stop time before the start time is refused at setup.
+        let i = Inst::new(kind);
+        assert_eq!(i.setup(T0, Some(0.0)), fmi2Error);
+        i.assert_logged(&["stopTime"]);
+    }
+}
+
+#[test]
+fn debug_logging_rejects_unknown_categories_and_honours_known_ones() {
+    for kind in Kind::ALL {
+        let i = Inst::initialized(kind);
+        assert_eq!(i.set_debug_logging(true, &["logNoSuchThing"]), fmi2Error);
+        i.assert_logged(&[
+            "fmi2SetDebugLogging",
+            "unknown log category",
+            "logNoSuchThing",
+            "logCalls",
+        ]);
+
+        let i = Inst::initialized(kind);
+        for (name, _) in fmi2_slave::LOG_CATEGORIES {
+            assert_eq!(i.set_debug_logging(true, &[name]), fmi2OK, "{kind:?} {name}");
+        }
+        // Only logCalls on: a DoStep is logged under that category.
+        assert_eq!(i.set_debug_logging(false, &[]), fmi2OK);
+        assert_eq!(i.set_debug_logging(true, &["logCalls"]), fmi2OK);
+        i.take_log();
+        assert!(i.step(T0, H) <= fmi2Warning);
+        let log = i.take_log();
+        assert!(
+            log.iter()
+                .any(|e| e.category == "logCalls" && e.message == "fmi2DoStep" && e.status == fmi2OK),
+            "{kind:?}: {log:#?}"
+        );
+        // Logging off: OK calls are silent, errors are still reported.
+        assert_eq!(i.set_debug_logging(false, &[]), fmi2OK);
+        assert!(i.step(tk(1), H) <= fmi2Warning);
+        assert!(i.take_log().iter().all(|e| e.status >= fmi2Warning), "{kind:?}");
+        assert_eq!(i.step(tk(1), H), fmi2Error);
+        i.assert_logged(&["does not match"]);
+    }
+}
+
+#[test]
+fn logger_gets_percent_s_format_even_for_messages_with_percent_signs() {
+    for kind in Kind::ALL {
+        let i = Inst::initialized(kind);
+        let evil = "log%s%n%x%d%%";
+        assert_eq!(i.set_debug_logging(true, &[evil]), fmi2Error);
+        // `take` asserts the "%s" format of every message.
+        let log = i.take_log();
+        assert!(log.iter().any(|e| e.message.contains(evil)), "{kind:?}: {log:#?}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// 3. Several instances.
+
+/// What distinguishes the scenario runs: parameters set before initialization and the
+/// salt of the inputs.
+fn scenario(kind: Kind, n: usize) -> (Vec<(fmi2ValueReference, f64)>, f64) {
+    match (kind, n) {
+        (Kind::Uav, 0) => (vec![], 0.1),
+        (Kind::Uav, _) => (vec![(kind.vr("x0"), -2.0), (kind.vr("k_s_z"), 8.0)], 1.7),
+        (Kind::Network, 0) => (vec![], 0.4),
+        (Kind::Network, _) => (vec![(kind.vr("leader_vx"), 2.0)], 2.9),
+        (Kind::Ugv, _) => (vec![(kind.vr("y0"), 0.5 * n as f64)], 0.9 + n as f64),
+    }
+}
+
+fn start_scenario(kind: Kind, n: usize) -> Inst {
+    let (params, _) = scenario(kind, n);
+    let i = Inst::new(kind);
+    assert_eq!(i.setup(T0, None), fmi2OK);
+    for (vr, x) in params {
+        assert_eq!(i.set_real(&[vr], &[x]), fmi2OK, "{:?}", i.take_log());
+    }
+    assert_eq!(i.enter(), fmi2OK);
+    assert!(i.exit() <= fmi2Warning, "{:?}", i.take_log());
+    i
+}
+
+const STEPS: usize = 150;
+
+fn run_alone(kind: Kind, n: usize) -> Vec<Vec<u64>> {
+    let i = start_scenario(kind, n);
+    let mut rows = vec![i.bits(&kind.reals())];
+    rows.extend(i.run(0, STEPS, scenario(kind, n).1));
+    rows
+}
+
+#[test]
+fn interleaved_instances_match_the_same_runs_alone_bit_for_bit() {
+    let setups = [
+        (Kind::Uav, 0),
+        (Kind::Uav, 1),
+        (Kind::Network, 0),
+        (Kind::Network, 1),
+    ];
+    let insts: Vec<Inst> = setups.iter().map(|(k, n)| start_scenario(*k, *n)).collect();
+    let mut rows: Vec<Vec<Vec<u64>>> = insts.iter().map(|i| vec![i.bits(&i.kind.reals())]).collect();
+    for k in 0..STEPS {
+        for (j, i) in insts.iter().enumerate() {
+            rows[j].extend(i.run(k, 1, scenario(setups[j].0, setups[j].1).1));
+        }
+    }
+    drop(insts);
+    assert_ne!(
+        rows[0], rows[1],
+        "the two UAV scenarios must differ for the test to mean anything"
+    );
+    assert_ne!(rows[2], rows[3], "the two network scenarios must differ");
+    for (j, (kind, n)) in setups.iter().enumerate() {
+        assert!(
+            rows[j] == run_alone(*kind, *n),
+            "{kind:?} #{n}: interleaved run differs from the lone run"
+        );
+    }
+}
+
+#[test]
+fn instances_on_parallel_threads_match_sequential_runs() {
+    let setups = [
+        (Kind::Uav, 0),
+        (Kind::Uav, 1),
+        (Kind::Ugv, 0),
+        (Kind::Ugv, 1),
+        (Kind::Network, 0),
+        (Kind::Network, 1),
+    ];
+    let parallel: Vec<Vec<Vec<u64>>> = std::thread::scope(|s| {
+        let hs: Vec<_> = setups
+            .iter()
+            .map(|(k, n)| s.spawn(move || run_alone(*k, *n)))
+            .collect();
+        hs.into_iter().map(|h| h.join().expect("no panic")).collect()
+    });
+    for (j, (kind, n)) in setups.iter().enumerate() {
+        assert!(
+            parallel[j] == run_alone(*kind, *n),
+            "{kind:?} #{n}: threaded run differs"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// 4. FMU state.
+
+const K1: usize = 40;
+const N_AFTER: usize = 60;
+
+#[test]
+fn fmu_state_get_set_replays_bit_identical_outputs() {
+    for kind in Kind::ALL {
+        let i = Inst::initialized(kind);
+        i.run(0, K1, 0.6);
+        let mut s: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(i.get_state(&mut s), fmi2OK);
+        assert!(!s.is_null());
+        let first = i.run(K1, N_AFTER, 0.6);
+        assert_eq!(i.set_state(s), fmi2OK, "{:?}", i.take_log());
+        assert_eq!(
+            i.last_successful_time(),
+            tk(K1),
+            "{kind:?}: the state's time is restored"
+        );
+        assert!(
+            first == i.run(K1, N_AFTER, 0.6),
+            "{kind:?}: replay after fmi2SetFMUstate differs"
+        );
+        // Updating an existing state in place, then restoring it again.
+        assert_eq!(i.get_state(&mut s), fmi2OK);
+        let second = i.run(K1 + N_AFTER, 20, 0.6);
+        assert_eq!(i.set_state(s), fmi2OK);
+        assert!(
+            second == i.run(K1 + N_AFTER, 20, 0.6),
+            "{kind:?}: replay of an updated state differs"
+        );
+        let kept = s;
+        assert_eq!(i.free_state(&mut s), fmi2OK);
+        assert!(
+            s.is_null(),
+            "{kind:?}: fmi2FreeFMUstate must set the pointer to NULL"
+        );
+        assert_eq!(i.free_state(&mut s), fmi2OK, "{kind:?}: freeing NULL is a no-op");
+        // The freed pointer is no longer accepted (no use after free).
+        assert_eq!(i.set_state(kept), fmi2Error, "{kind:?}: a freed state");
+        i.assert_logged(&["fmi2SetFMUstate", "not a live state"]);
+    }
+}
+
+#[test]
+fn serialized_fmu_state_replays_in_the_same_and_in_a_fresh_instance() {
+    for kind in Kind::ALL {
+        let i = Inst::initialized(kind);
+        i.run(0, K1, 1.1);
+        let mut s: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(i.get_state(&mut s), fmi2OK);
+        let bytes = i.serialize(s);
+        assert_eq!(i.serialize(s), bytes, "{kind:?}: serialisation is deterministic");
+        let expected = i.run(K1, N_AFTER, 1.1);
+        assert_eq!(i.free_state(&mut s), fmi2OK);
+        assert!(s.is_null());
+
+        // Into the same instance.
+        let mut s2: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(
+            i.deserialize(&bytes, &mut s2),
+            fmi2OK,
+            "{kind:?}: {:?}",
+            i.take_log().last()
+        );
+        assert!(!s2.is_null());
+        assert_eq!(i.set_state(s2), fmi2OK);
+        assert!(
+            expected == i.run(K1, N_AFTER, 1.1),
+            "{kind:?}: deserialised replay differs (same instance)"
+        );
+        // Deserialising into an existing state overwrites it.
+        let before = s2;
+        assert_eq!(i.deserialize(&bytes, &mut s2), fmi2OK);
+        assert_eq!(s2, before, "{kind:?}: a live state is reused");
+        assert_eq!(i.set_state(s2), fmi2OK);
+        assert!(
+            expected == i.run(K1, N_AFTER, 1.1),
+            "{kind:?}: overwritten state replay differs"
+        );
+        assert_eq!(i.free_state(&mut s2), fmi2OK);
+
+        // Into a second, fresh instance that went through initialization.
+        let j = Inst::initialized(kind);
+        let mut s3: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(
+            j.deserialize(&bytes, &mut s3),
+            fmi2OK,
+            "{kind:?}: {:?}",
+            j.take_log().last()
+        );
+        assert_eq!(j.set_state(s3), fmi2OK);
+        assert_eq!(j.last_successful_time(), tk(K1));
+        assert!(
+            expected == j.run(K1, N_AFTER, 1.1),
+            "{kind:?}: deserialised replay differs (fresh instance)"
+        );
+        // A state of one instance is not a state of another.
+        let mut own: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(i.get_state(&mut own), fmi2OK);
+        assert_eq!(j.set_state(own), fmi2Error, "{kind:?}: another instance's state");
+        j.assert_logged(&["not a live state"]);
+        assert_eq!(i.free_state(&mut own), fmi2OK);
+        assert_eq!(j.free_state(&mut s3), fmi2OK);
+    }
+}
+
+#[test]
+fn corrupted_truncated_or_foreign_serialized_states_are_rejected() {
+    for kind in Kind::ALL {
+        let i = Inst::initialized(kind);
+        i.run(0, 5, 0.2);
+        let mut s: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(i.get_state(&mut s), fmi2OK);
+        let bytes = i.serialize(s);
+        let header = 8 + 4 + kind.desc().guid.len();
+        let mut bad_magic = bytes.clone();
+        bad_magic[0] ^= 0xff;
+        let mut bad_guid = bytes.clone();
+        bad_guid[13] ^= 0x01;
+        let mut bad_enum = bytes.clone();
+        bad_enum[header] = 0x7f; // FsmState has six variants
+        let cases: Vec<(&str, Vec<u8>)> = vec![
+            ("empty", vec![]),
+            ("magic only", bytes[..8].to_vec()),
+            ("header only", bytes[..header].to_vec()),
+            ("half", bytes[..bytes.len() / 2].to_vec()),
+            ("one byte short", bytes[..bytes.len() - 1].to_vec()),
+            ("bad magic", bad_magic),
+            ("bad GUID", bad_guid),
+            ("bad enum tag", bad_enum),
+        ];
+        for (what, buf) in cases {
+            let j = Inst::initialized(kind);
+            let mut t: fmi2FMUstate = ptr::null_mut();
+            let st = j.deserialize(&buf, &mut t);
+            assert_eq!(st, fmi2Error, "{kind:?}: DeSerialize of a {what} buffer");
+            assert!(t.is_null(), "{kind:?}: no state for a {what} buffer");
+            j.assert_logged(&["fmi2DeSerializeFMUstate"]);
+        }
+        // NULL buffer with a size.
+        let j = Inst::initialized(kind);
+        let mut t: fmi2FMUstate = ptr::null_mut();
+        // SAFETY: the NULL buffer with size 10 is the misuse under test.
+        let st = unsafe { (j.api.fmi2DeSerializeFMUstate)(j.c, ptr::null(), 10, &mut t) };
+        assert_eq!(st, fmi2Error);
+        // Too small a buffer for Serialize.
+        let mut small = vec![0u8; bytes.len() - 1];
+        // SAFETY: `small` has small.len() writable bytes, one fewer than the state needs.
+        let st = unsafe { (i.api.fmi2SerializeFMUstate)(i.c, s, small.as_mut_ptr().cast(), small.len()) };
+        assert_eq!(st, fmi2Error, "{kind:?}: Serialize into too small a buffer");
+        i.assert_logged(&["smaller than"]);
+    }
+    // A UAV state into a UGV: the GUID tells them apart.
+    let uav = Inst::initialized(Kind::Uav);
+    let mut s: fmi2FMUstate = ptr::null_mut();
+    assert_eq!(uav.get_state(&mut s), fmi2OK);
+    let bytes = uav.serialize(s);
+    let ugv = Inst::initialized(Kind::Ugv);
+    let mut t: fmi2FMUstate = ptr::null_mut();
+    assert_eq!(ugv.deserialize(&bytes, &mut t), fmi2Error);
+    ugv.assert_logged(&["another model"]);
+}
+
+#[test]
+fn bogus_fmu_state_pointers_are_rejected() {
+    for kind in Kind::ALL {
+        let mut dummy = [0u64; 64];
+        let bogus: Vec<fmi2FMUstate> = vec![
+            ptr::null_mut(),
+            0x1234 as fmi2FMUstate,
+            dummy.as_mut_ptr().cast(),
+            usize::MAX as fmi2FMUstate,
+        ];
+        for b in bogus {
+            let i = Inst::initialized(kind);
+            assert_eq!(i.set_state(b), fmi2Error, "{kind:?}: SetFMUstate({b:?})");
+            i.assert_logged(&["fmi2SetFMUstate", "not a live state"]);
+            let i = Inst::initialized(kind);
+            let mut size = 0usize;
+            // SAFETY: `b` is checked by the FMU before use; `size` is writable.
+            let st = unsafe { (i.api.fmi2SerializedFMUstateSize)(i.c, b, &mut size) };
+            assert_eq!(st, fmi2Error, "{kind:?}: SerializedFMUstateSize({b:?})");
+            if !b.is_null() {
+                let i = Inst::initialized(kind);
+                let mut slot = b;
+                assert_eq!(
+                    i.free_state(&mut slot),
+                    fmi2Error,
+                    "{kind:?}: FreeFMUstate({b:?})"
+                );
+                assert_eq!(slot, b, "a rejected pointer is left alone");
+                let i = Inst::initialized(kind);
+                let mut slot = b;
+                assert_eq!(
+                    i.get_state(&mut slot),
+                    fmi2Error,
+                    "{kind:?}: GetFMUstate into {b:?}"
+                );
+            }
+        }
+        // GetFMUstate with a NULL slot pointer.
+        let i = Inst::initialized(kind);
+        // SAFETY: the NULL slot is the misuse under test.
+        assert_eq!(
+            unsafe { (i.api.fmi2GetFMUstate)(i.c, ptr::null_mut()) },
+            fmi2Error
+        );
+    }
+}
+
+/// One kind's damaged-state run; the (DeSerialize, DoStep) statuses and their counts.
+fn damaged_states(kind: Kind) -> BTreeMap<(fmi2Status, fmi2Status), usize> {
+    let i = Inst::initialized(kind);
+    i.run(0, 3, 0.5);
+    let mut s: fmi2FMUstate = ptr::null_mut();
+    assert_eq!(i.get_state(&mut s), fmi2OK);
+    let bytes = i.serialize(s);
+    let header = 8 + 4 + kind.desc().guid.len();
+    let every = ((bytes.len() - header) / 200).max(1);
+    let mut outcomes = BTreeMap::new();
+    let mut j = Inst::initialized(kind);
+    for p in (header..bytes.len()).step_by(every) {
+        let mut buf = bytes.clone();
+        buf[p] ^= 0xa5;
+        let mut t: fmi2FMUstate = ptr::null_mut();
+        let d = j.deserialize(&buf, &mut t);
+        assert!((fmi2OK..=fmi2Fatal).contains(&d));
+        let step = if d == fmi2OK {
+            assert!(!t.is_null());
+            assert_eq!(j.set_state(t), fmi2OK);
+            let st = j.step(tk(3), H);
+            assert!((fmi2OK..=fmi2Fatal).contains(&st));
+            let _ = j.get_real(&kind.outputs());
+            assert_eq!(j.free_state(&mut t), fmi2OK);
+            st
+        } else {
+            assert!(t.is_null());
+            -1
+        };
+        *outcomes.entry((d, step)).or_default() += 1;
+        j.take_log();
+        // Back to a clean instance for the next try; a fatal one is replaced.
+        if j.reset() == fmi2OK {
+            j.init();
+        } else {
+            j = Inst::initialized(kind);
+        }
+    }
+    outcomes
+}
+
+#[test]
+fn damaged_but_decodable_serialized_states_never_crash_or_hang() {
+    // Flip about 200 bytes after the header in turn: whatever the FMU makes of the state,
+    // every call must return a status (no abort, no crash) within a minute per FMU.
+    for kind in Kind::ALL {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(damaged_states(kind));
+        });
+        match rx.recv_timeout(std::time::Duration::from_secs(60)) {
+            Ok(outcomes) => eprintln!("{kind:?}: (DeSerialize, DoStep) -> count: {outcomes:?}"),
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                panic!("{kind:?}: a damaged FMU state made a call run for more than 60 s")
+            }
+            Err(e) => panic!("{kind:?}: the damaged-state run failed: {e}"),
+        }
+    }
+}
+
+#[test]
+fn reset_restores_start_values_and_the_initial_outputs() {
+    for kind in Kind::ALL {
+        let fresh = Inst::initialized(kind);
+        let initial = fresh.bits(&kind.reals());
+
+        let i = Inst::new(kind);
+        let (params, salt) = scenario(kind, 1);
+        assert_eq!(i.setup(T0, None), fmi2OK);
+        for (vr, x) in &params {
+            assert_eq!(i.set_real(&[*vr], &[*x]), fmi2OK);
+        }
+        assert_eq!(i.enter(), fmi2OK);
+        assert!(i.exit() <= fmi2Warning);
+        i.run(0, 20, salt);
+        assert_ne!(i.bits(&kind.reals()), initial);
+        assert_eq!(i.reset(), fmi2OK, "{:?}", i.take_log());
+        // Back in the instantiated state: initialization is needed again.
+        assert_eq!(i.step(tk(20), H), fmi2Error);
+        assert_eq!(i.reset(), fmi2OK);
+        i.init();
+        assert!(
+            i.bits(&kind.reals()) == initial,
+            "{kind:?}: after Reset the values must equal a fresh instance's"
+        );
+        for (vr, _) in &params {
+            let start = match &kind.desc().vars.get(*vr as usize).unwrap().start {
+                Some(fmi2_slave::Start::Real(x)) => *x,
+                other => panic!("{other:?}"),
+            };
+            assert_eq!(i.real(*vr), start, "{kind:?}: parameter back at its start value");
+        }
+        // Reset from the terminated state too.
+        assert_eq!(i.terminate(), fmi2OK);
+        assert_eq!(i.reset(), fmi2OK);
+        i.init();
+        assert!(i.bits(&kind.reals()) == initial);
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// 5. Limits.
+
+#[test]
+fn uav_at_its_initial_position_with_zero_inputs_stays_finite_within_30_degrees_tilt() {
+    let kind = Kind::Uav;
+    let i = Inst::initialized(kind);
+    let tilt_max = 30f64.to_radians();
+    assert!((i.real(kind.vr("tilt_max")) - tilt_max).abs() < 1e-15);
+    let (phi, theta) = (kind.vr("phi"), kind.vr("theta"));
+    let outs = kind.outputs();
+    let steps = (2.0 / H).round() as usize;
+    let mut worst: f64 = 0.0;
+    for k in 0..steps {
+        let st = i.step(tk(k), H);
+        assert!(st <= fmi2Warning, "step {k}: {:?}", i.take_log());
+        let (st, v) = i.get_real(&outs);
+        assert_eq!(st, fmi2OK);
+        assert!(
+            v.iter().all(|x| x.is_finite()),
+            "non-finite output at t = {}",
+            tk(k + 1)
+        );
+        let (st, a) = i.get_real(&[phi, theta]);
+        assert_eq!(st, fmi2OK);
+        for x in a {
+            worst = worst.max(x.abs());
+            assert!(
+                x.abs() <= tilt_max + 1e-9,
+                "tilt {} deg at t = {}",
+                x.to_degrees(),
+                tk(k + 1)
+            );
+        }
+    }
+    eprintln!("UAV: largest |phi|, |theta| over 2 s: {} deg", worst.to_degrees());
+    assert!(
+        worst > 0.0,
+        "the UAV must actually move (or the test proves nothing)"
+    );
+}
+
+#[test]
+fn ugv_wheel_torques_never_exceed_0_1_n_m_over_5_s() {
+    let kind = Kind::Ugv;
+    let i = Inst::initialized(kind);
+    assert_eq!(i.real(kind.vr("torque_max")), 0.1);
+    let (t1, t2) = (kind.vr("T1"), kind.vr("T2"));
+    let outs = kind.outputs();
+    let steps = (5.0 / H).round() as usize;
+    let mut worst: f64 = 0.0;
+    for k in 0..steps {
+        let st = i.step(tk(k), H);
+        assert!(st <= fmi2Warning, "step {k}: {:?}", i.take_log());
+        let (st, v) = i.get_real(&outs);
+        assert_eq!(st, fmi2OK);
+        assert!(
+            v.iter().all(|x| x.is_finite()),
+            "non-finite output at t = {}",
+            tk(k + 1)
+        );
+        let (_, tq) = i.get_real(&[t1, t2]);
+        for x in tq {
+            worst = worst.max(x.abs());
+            assert!(x.abs() <= 0.1 + 1e-12, "|T| = {x} N·m at t = {}", tk(k + 1));
+        }
+    }
+    eprintln!("UGV: largest |T1|, |T2| over 5 s: {worst} N·m");
+    assert!(worst > 0.0, "the wheels must actually be driven");
+}
+
+// ---------------------------------------------------------------------------------------
+// 6. modelDescription.xml.
+
+#[derive(Debug, Default)]
+struct ParsedVar {
+    name: String,
+    vr: usize,
+    causality: String,
+    ty: String,
+    start: Option<String>,
+}
+
+#[derive(Debug, Default)]
+struct ParsedMd {
+    guid: String,
+    model_identifier: String,
+    once_per_process: String,
+    vars: Vec<ParsedVar>,
+    /// (index, dependencies attribute).
+    outputs: Vec<(usize, Option<String>)>,
+    initial_unknowns: Vec<usize>,
+}
+
+fn parse_md(xml: &str) -> ParsedMd {
+    use quick_xml::events::{BytesStart, Event};
+    fn attr(e: &BytesStart, key: &str) -> Option<String> {
+        e.try_get_attribute(key)
+            .expect("well-formed attribute")
+            .map(|a| a.unescape_value().expect("valid escapes").into_owned())
+    }
+    let mut md = ParsedMd::default();
+    let mut r = quick_xml::Reader::from_str(xml);
+    let mut stack: Vec<String> = Vec::new();
+    loop {
+        let ev = r.read_event().expect("well-formed XML");
+        let (e, empty) = match &ev {
+            Event::Start(e) => (e.clone(), false),
+            Event::Empty(e) => (e.clone(), true),
+            Event::End(_) => {
+                stack.pop();
+                continue;
+            }
+            Event::Eof => break,
+            _ => continue,
+        };
+        let name = String::from_utf8(e.name().as_ref().to_vec()).unwrap();
+        let parent = stack.last().map(String::as_str);
+        match (parent, name.as_str()) {
+            (None, "fmiModelDescription") => md.guid = attr(&e, "guid").expect("guid"),
+            (Some("fmiModelDescription"), "CoSimulation") => {
+                md.model_identifier = attr(&e, "modelIdentifier").expect("modelIdentifier");
+                md.once_per_process = attr(&e, "canBeInstantiatedOnlyOncePerProcess").unwrap_or_default();
+            }
+            (Some("ModelVariables"), "ScalarVariable") => md.vars.push(ParsedVar {
+                name: attr(&e, "name").expect("name"),
+                vr: attr(&e, "valueReference")
+                    .expect("valueReference")
+                    .parse()
+                    .expect("a number"),
+                causality: attr(&e, "causality").unwrap_or_else(|| "local".into()),
+                ..ParsedVar::default()
+            }),
+            (Some("ScalarVariable"), ty) => {
+                let v = md.vars.last_mut().expect("inside a ScalarVariable");
+                v.ty = ty.to_owned();
+                v.start = attr(&e, "start");
+            }
+            (Some("Outputs"), "Unknown") => md.outputs.push((
+                attr(&e, "index").expect("index").parse().expect("a number"),
+                attr(&e, "dependencies"),
+            )),
+            (Some("InitialUnknowns"), "Unknown") => md
+                .initial_unknowns
+                .push(attr(&e, "index").expect("index").parse().expect("a number")),
+            _ => {}
+        }
+        if !empty {
+            stack.push(name);
+        }
+    }
+    md
+}
+
+fn indices(deps: &str) -> Vec<usize> {
+    deps.split_whitespace()
+        .map(|s| s.parse().expect("an index"))
+        .collect()
+}
+
+#[test]
+fn model_description_names_refs_and_structure_are_consistent() {
+    for kind in Kind::ALL {
+        let desc = kind.desc();
+        let md = parse_md(&desc.to_xml());
+        let table = desc.vars.vars();
+        assert_eq!(md.model_identifier, kind.identifier());
+        assert_eq!(md.once_per_process, "false", "{kind:?}");
+        assert_eq!(md.vars.len(), table.len());
+        let names: BTreeSet<&str> = md.vars.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(
+            names.len(),
+            md.vars.len(),
+            "{kind:?}: variable names must be unique"
+        );
+        let vrs: BTreeSet<usize> = md.vars.iter().map(|v| v.vr).collect();
+        assert_eq!(
+            vrs.len(),
+            md.vars.len(),
+            "{kind:?}: value references must be unique"
+        );
+        for (pos, v) in md.vars.iter().enumerate() {
+            assert_eq!(
+                desc.vars.find(&v.name),
+                Some(v.vr),
+                "{kind:?}: {} has the binary's vr",
+                v.name
+            );
+            assert_eq!(v.ty, table[v.vr].ty.xml_name(), "{kind:?}: {}", v.name);
+            assert_eq!(
+                v.causality,
+                table[v.vr].causality.xml_name(),
+                "{kind:?}: {}",
+                v.name
+            );
+            // This layer writes variables in value-reference order.
+            assert_eq!(v.vr, pos, "{kind:?}: {}", v.name);
+        }
+        // Outputs: 1-based indices of every output variable, exactly once, in order.
+        let expected: Vec<usize> = (0..md.vars.len())
+            .filter(|p| md.vars[*p].causality == "output")
+            .map(|p| p + 1)
+            .collect();
+        let listed: Vec<usize> = md.outputs.iter().map(|o| o.0).collect();
+        assert!(!listed.is_empty());
+        assert_eq!(
+            listed, expected,
+            "{kind:?}: ModelStructure/Outputs must list the outputs by 1-based index"
+        );
+        for (index, deps) in &md.outputs {
+            let v = &md.vars[index - 1];
+            assert_eq!(
+                v.causality, "output",
+                "{kind:?}: Outputs index {index} is {}",
+                v.name
+            );
+            let declared = &table[index - 1].dependencies;
+            match (declared, deps) {
+                (Dependencies::None, Some(d)) => assert!(d.is_empty(), "{kind:?}: {}", v.name),
+                (Dependencies::All, None) => {}
+                (Dependencies::Inputs(list), Some(d)) => {
+                    let want: Vec<usize> = list.iter().map(|vr| vr + 1).collect();
+                    assert_eq!(indices(d), want, "{kind:?}: {}", v.name);
+                }
+                other => panic!("{kind:?}: {}: table and XML disagree: {other:?}", v.name),
+            }
+            for dep in indices(deps.as_deref().unwrap_or("")) {
+                assert!(
+                    (1..=md.vars.len()).contains(&dep) && md.vars[dep - 1].causality == "input",
+                    "{kind:?}: {} depends on index {dep}, which is not an input",
+                    v.name
+                );
+            }
+        }
+        // InitialUnknowns are 1-based too and name outputs (no calculated parameters here).
+        for index in &md.initial_unknowns {
+            assert_eq!(
+                md.vars[index - 1].causality,
+                "output",
+                "{kind:?}: InitialUnknown {index}"
+            );
+        }
+        // The network's xi outputs have feedthrough from inputs.
+        if kind == Kind::Network {
+            let xi: Vec<_> = md
+                .outputs
+                .iter()
+                .filter(|(i, _)| {
+                    ["_xi_p_", "_xi_v_"]
+                        .iter()
+                        .any(|x| md.vars[i - 1].name.contains(x))
+                })
+                .collect();
+            assert_eq!(
+                xi.len(),
+                2 * (9 + 9 + 5),
+                "xi_p and xi_v of 9 agents in x, y and 5 in z"
+            );
+            for (index, deps) in xi {
+                let d = indices(deps.as_deref().unwrap_or(""));
+                assert!(!d.is_empty(), "{} must list its inputs", md.vars[index - 1].name);
+            }
+        }
+        // The GUID in the XML is the one the binary expects.
+        assert_eq!(md.guid, desc.guid);
+        let inst = Inst::try_new(
+            kind,
+            &Opts {
+                guid: Some(md.guid.clone()),
+                ..Opts::default()
+            },
+        )
+        .unwrap_or_else(|log| panic!("{kind:?}: instantiate with the XML's GUID: {log:#?}"));
+        // Start values in the XML are what the instance holds in initialization mode.
+        assert_eq!(inst.setup(T0, None), fmi2OK);
+        assert_eq!(inst.enter(), fmi2OK);
+        for v in md.vars.iter().filter(|v| v.causality != "output") {
+            let Some(start) = &v.start else { continue };
+            let vr = v.vr as fmi2ValueReference;
+            match v.ty.as_str() {
+                "Real" => {
+                    let want = match start.as_str() {
+                        "INF" => f64::INFINITY,
+                        "-INF" => f64::NEG_INFINITY,
+                        s => s.parse::<f64>().expect("a Real start"),
+                    };
+                    assert_eq!(
+                        inst.real(vr).to_bits(),
+                        want.to_bits(),
+                        "{kind:?}: start of {}",
+                        v.name
+                    );
+                }
+                "Integer" => assert_eq!(inst.get_integer(&[vr]), (fmi2OK, vec![start.parse().unwrap()])),
+                "String" => assert_eq!(inst.get_string(vr), (fmi2OK, Some(start.clone()))),
+                other => panic!("{kind:?}: unexpected type {other} of {}", v.name),
+            }
+        }
+    }
+}
+
+#[test]
+fn declared_dependencies_match_the_observed_feedthrough() {
+    // After a step, change one input at a time and see which outputs move before the next
+    // step. An output may move only if it declares that input; the network's xi and L^T w
+    // outputs must move for every input they declare, and the agents (dependencies="")
+    // must not move at all.
+    for kind in Kind::ALL {
+        let desc = kind.desc();
+        let table = desc.vars.vars();
+        let i = Inst::initialized(kind);
+        i.run(0, 3, 0.8);
+        let outs = kind.outputs();
+        let ins = kind.inputs();
+        let base_in = i.get_real(&ins).1;
+        let base = i.bits(&outs);
+        let mut observed: BTreeMap<fmi2ValueReference, BTreeSet<usize>> = BTreeMap::new();
+        for (k, vr) in ins.iter().enumerate() {
+            assert_eq!(i.set_real(&[*vr], &[base_in[k] + 0.75]), fmi2OK);
+            let now = i.bits(&outs);
+            for (o, (a, b)) in outs.iter().zip(base.iter().zip(&now)) {
+                if a != b {
+                    observed.entry(*o).or_default().insert(*vr as usize);
+                }
+            }
+            assert_eq!(i.set_real(&[*vr], &[base_in[k]]), fmi2OK);
+        }
+        assert!(
+            i.bits(&outs) == base,
+            "{kind:?}: restoring the inputs restores the outputs"
+        );
+        for o in &outs {
+            let v = &table[*o as usize];
+            let seen = observed.remove(o).unwrap_or_default();
+            match &v.dependencies {
+                Dependencies::None => {
+                    assert!(
+                        seen.is_empty(),
+                        "{kind:?}: {} declares dependencies=\"\" but follows {seen:?}",
+                        v.name
+                    )
+                }
+                Dependencies::All => {}
+                Dependencies::Inputs(list) => {
+                    let declared: BTreeSet<usize> = list.iter().copied().collect();
+                    assert!(
+                        seen.is_subset(&declared),
+                        "{kind:?}: {} follows undeclared inputs {:?}",
+                        v.name,
+                        seen.difference(&declared).collect::<Vec<_>>()
+                    );
+                    if ["_xi_p_", "_xi_v_", "_lt_w_"].iter().any(|x| v.name.contains(x)) {
+                        assert_eq!(
+                            seen, declared,
+                            "{kind:?}: {} must follow every declared input",
+                            v.name
+                        );
+                    }
+                }
+            }
+        }
+        if kind == Kind::Network {
+            assert!(
+                outs.iter()
+                    .filter(|o| !matches!(table[**o as usize].dependencies, Dependencies::None))
+                    .count()
+                    > 0
+            );
+        }
+    }
+}
