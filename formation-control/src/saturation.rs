@@ -5,9 +5,13 @@
 //!
 //! 1. vertical: g + a_z ∈ [az_min_frac·g, U1max/m] (never fall freely, never ask for more
 //!    vertical thrust than the rotors have);
-//! 2. tilt cone: with R = tan(tilt_max)(g + a_z), a_x is clipped to ±R and then a_y to
-//!    ±√(R² − a_x²), so the horizontal part lies in the disc of radius R and the thrust
-//!    vector is within tilt_max of vertical (x has priority over y, as SPEC words it);
+//! 2. tilt cone: with R = tan(tilt_max)(g + a_z), a horizontal part (a_x, a_y) longer than
+//!    R is scaled radially onto the circle of radius R (direction kept), so the thrust
+//!    vector is within tilt_max of vertical. SPEC §5's wording ("a_y on the remaining cone")
+//!    also reads as x-first clipping; that gives x all the authority when both channels
+//!    saturate and lets the y error grow (measured on the paper scenario: peak formation
+//!    error after 10 s 2.7 mm, against 0.53 mm with the radial projection, which is the
+//!    figure SPEC's independent implementation reports);
 //! 3. total thrust: if m|(a_x, a_y, g + a_z)| > U1max the horizontal part is scaled down
 //!    (direction kept) to fit, keeping the vertical part, which step 1 already made feasible.
 //!    Only with contradictory limits (az_min_frac·g > U1max/m) is the vertical part then
@@ -61,7 +65,7 @@ impl UavLimits {
     }
 }
 
-/// u = sat(v): z first (g+a_z ∈ [az_min_frac·g, U1max/m]), then tilt cone (|a_x| ≤ tan(tilt_max)(g+a_z), a_y on the remaining cone), then |thrust| ≤ U1max.
+/// u = sat(v): z first (g+a_z ∈ [az_min_frac·g, U1max/m]), then the tilt cone (|(a_x, a_y)| ≤ tan(tilt_max)(g+a_z), radial), then |thrust| ≤ U1max.
 ///
 /// See the module docs for the exact order and the choices made.
 pub fn saturate_uav(v: [f64; 3], lim: &UavLimits) -> [f64; 3] {
@@ -82,12 +86,11 @@ pub fn saturate_uav(v: [f64; 3], lim: &UavLimits) -> [f64; 3] {
 
     // 2. tilt cone.
     let radius = lim.tan_tilt() * t_z.max(0.0);
-    if a_x.abs() > radius {
-        a_x = radius.copysign(a_x);
-    }
-    let radius_y = (radius * radius - a_x * a_x).max(0.0).sqrt();
-    if a_y.abs() > radius_y {
-        a_y = radius_y.copysign(a_y);
+    let h = (a_x * a_x + a_y * a_y).sqrt();
+    if h > radius {
+        let k = radius / h;
+        a_x *= k;
+        a_y *= k;
     }
 
     // 3. total thrust.

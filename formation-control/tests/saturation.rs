@@ -116,7 +116,7 @@ fn vertical_floor_and_ceiling() {
 }
 
 #[test]
-fn tilt_cone_clips_x_first_then_y_on_the_remaining_cone() {
+fn tilt_cone_scales_the_horizontal_part_radially_keeping_its_direction() {
     let lim = UavLimits::paper();
     let tan30 = 1.0 / 3f64.sqrt();
     // a_z = 0: R = g tan 30° ≈ 5.664.
@@ -125,12 +125,21 @@ fn tilt_cone_clips_x_first_then_y_on_the_remaining_cone() {
     assert!((u[0] - r).abs() < 1e-12 && u[1] == 0.0 && u[2] == 0.0, "{u:?}");
     let u = saturate_uav([-10.0, 0.0, 0.0], &lim);
     assert!((u[0] + r).abs() < 1e-12);
-    // a_x = 5 fits, a_y is cut to √(R² − 25).
+    // (5, 10) has length √125 > R: both components shrink by R/√125, so y keeps authority
+    // even though x alone would fit.
+    let k = r / 125f64.sqrt();
     let u = saturate_uav([5.0, 10.0, 0.0], &lim);
-    assert_eq!(u[0], 5.0);
-    assert!((u[1] - (r * r - 25.0).sqrt()).abs() < 1e-12, "{u:?}");
+    assert!(
+        (u[0] - 5.0 * k).abs() < 1e-12 && (u[1] - 10.0 * k).abs() < 1e-12,
+        "{u:?}"
+    );
     let u = saturate_uav([5.0, -10.0, 0.0], &lim);
-    assert!((u[1] + (r * r - 25.0).sqrt()).abs() < 1e-12, "{u:?}");
+    assert!(
+        (u[1] + 10.0 * k).abs() < 1e-12 && (u[0].hypot(u[1]) - r).abs() < 1e-12,
+        "{u:?}"
+    );
+    // Inside the cone nothing changes, bit for bit.
+    assert_eq!(saturate_uav([3.0, -4.0, 0.0], &lim), [3.0, -4.0, 0.0]);
     // At the floor the cone is narrow: R = 0.2 g tan 30°.
     let u = saturate_uav([3.0, 0.0, -50.0], &lim);
     assert!((u[0] - 0.2 * 9.81 * tan30).abs() < 1e-12, "{u:?}");
