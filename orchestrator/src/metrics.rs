@@ -455,8 +455,7 @@ impl MetricsAccumulator {
             .filter(|a| !a.is_uav)
             .map(|a| a.instance.clone())
             .collect();
-        let xy =
-            |a: &AgentCols| -> Option<(usize, usize)> { Some((a.dims[0].pos?, a.dims[1].pos?)) };
+        let xy = |a: &AgentCols| -> Option<(usize, usize)> { Some((a.dims[0].pos?, a.dims[1].pos?)) };
         let uav_xy: Option<Vec<_>> = agents.iter().filter(|a| a.is_uav).map(xy).collect();
         let ugv_xy: Option<Vec<_>> = agents.iter().filter(|a| !a.is_uav).map(xy).collect();
         let hull = match (uav_xy, ugv_xy) {
@@ -543,8 +542,7 @@ impl MetricsAccumulator {
                         upd_max(&mut acc.est_max, &mut acc.est_n, (z - l).abs() / rho);
                     }
                 }
-                if let (Some(e), Some(lo), Some(hi)) =
-                    (get(row, d.form_err), get(row, d.lo), get(row, d.hi))
+                if let (Some(e), Some(lo), Some(hi)) = (get(row, d.form_err), get(row, d.lo), get(row, d.hi))
                 {
                     // Negated so that NaN counts as a violation.
                     if !(lo < e && e < hi) {
@@ -634,13 +632,8 @@ impl MetricsAccumulator {
 
         for a in &self.agents {
             let names = dim_names(a.is_uav);
-            let ratios: Vec<Option<f64>> = a
-                .acc
-                .iter()
-                .map(|d| opt_max(d.ratio_max, d.ratio_n))
-                .collect();
-            let ests: Vec<Option<f64>> =
-                a.acc.iter().map(|d| opt_max(d.est_max, d.est_n)).collect();
+            let ratios: Vec<Option<f64>> = a.acc.iter().map(|d| opt_max(d.ratio_max, d.ratio_n)).collect();
+            let ests: Vec<Option<f64>> = a.acc.iter().map(|d| opt_max(d.est_max, d.est_n)).collect();
             for &r in &ratios {
                 combine(&mut observer_max, r);
             }
@@ -650,9 +643,7 @@ impl MetricsAccumulator {
             observer_per.insert(a.instance.clone(), ratios);
             est_per.insert(a.instance.clone(), ests);
 
-            let viol = a
-                .has_vppb
-                .then(|| a.acc.iter().map(|d| d.viol).sum::<u64>());
+            let viol = a.has_vppb.then(|| a.acc.iter().map(|d| d.viol).sum::<u64>());
             if let Some(v) = viol {
                 *viol_total.get_or_insert(0) += v;
             }
@@ -672,14 +663,12 @@ impl MetricsAccumulator {
             peak_per.insert(a.instance.clone(), p);
         }
 
-        let (hull_inside, hull_snapshot_t, hull_fraction, hull_min, hull_min_per) = match &self.hull
-        {
+        let (hull_inside, hull_snapshot_t, hull_fraction, hull_min, hull_min_per) = match &self.hull {
             None => (None, None, None, None, None),
             Some(h) => {
                 let mut inside = BTreeMap::new();
                 let mut snap_t = BTreeMap::new();
-                for ((key, snap), snap_inside) in HULL_KEYS.iter().zip(&h.snap).zip(&h.snap_inside)
-                {
+                for ((key, snap), snap_inside) in HULL_KEYS.iter().zip(&h.snap).zip(&h.snap_inside) {
                     inside.insert(key.to_string(), snap.map(|_| snap_inside.clone()));
                     snap_t.insert(key.to_string(), *snap);
                 }
@@ -767,8 +756,7 @@ impl MetricsAccumulator {
             claims_pass: false,
         };
         report.claims = build_claims(&report);
-        report.claims_pass =
-            !report.claims.is_empty() && report.claims.iter().all(|c| c.evaluated && c.pass);
+        report.claims_pass = !report.claims.is_empty() && report.claims.iter().all(|c| c.evaluated && c.pass);
         report
     }
 }
@@ -821,8 +809,7 @@ fn build_claims(r: &MetricsReport) -> Vec<Claim> {
 
 impl HullState {
     fn observe(&mut self, t: f64, row: &[f64]) {
-        let want_snap =
-            (0..HULL_TIMES.len()).any(|k| self.snap[k].is_none() && t >= HULL_TIMES[k] - T_EPS);
+        let want_snap = (0..HULL_TIMES.len()).any(|k| self.snap[k].is_none() && t >= HULL_TIMES[k] - T_EPS);
         let in_range = t >= HULL_RANGE.0 - T_EPS && t <= HULL_RANGE.1 + T_EPS;
         if !want_snap && !in_range {
             return;
@@ -1004,11 +991,7 @@ impl MetricsReport {
             self.wall_time_s,
             fmt_opt(self.real_time_factor, 1.0, 1)
         );
-        let _ = writeln!(
-            s,
-            "{:<40} {:>14} {:>12}  result",
-            "metric", "value", "threshold"
-        );
+        let _ = writeln!(s, "{:<40} {:>14} {:>12}  result", "metric", "value", "threshold");
         let _ = writeln!(s, "{}", "-".repeat(76));
         let mut row = |name: &str, value: String, threshold: &str, result: &str| {
             let _ = writeln!(s, "{name:<40} {value:>14} {threshold:>12}  {result}");
@@ -1035,8 +1018,7 @@ impl MetricsReport {
         );
         row(
             "VPPB violations (points x dims)",
-            self.vppb_violations
-                .map_or("n/a".to_string(), |v| v.to_string()),
+            self.vppb_violations.map_or("n/a".to_string(), |v| v.to_string()),
             "== 0",
             verdict(claim("vppb_violations")),
         );
@@ -1122,12 +1104,7 @@ impl MetricsReport {
             "",
             "",
         );
-        row(
-            "max thrust U1 [N]",
-            fmt_opt(self.max_thrust_n, 1.0, 3),
-            "",
-            "",
-        );
+        row("max thrust U1 [N]", fmt_opt(self.max_thrust_n, 1.0, 3), "", "");
         row(
             "max wheel torque [N m]",
             fmt_opt(self.max_wheel_torque_nm, 1.0, 4),
@@ -1219,11 +1196,7 @@ mod tests {
 
     impl Synth {
         fn new(cols: &[String]) -> Self {
-            let index = cols
-                .iter()
-                .enumerate()
-                .map(|(i, c)| (c.clone(), i))
-                .collect();
+            let index = cols.iter().enumerate().map(|(i, c)| (c.clone(), i)).collect();
             Synth {
                 columns: cols.to_vec(),
                 index,
@@ -1261,9 +1234,7 @@ mod tests {
         for a in agents {
             let i = &a.instance;
             for l in dim_names(a.is_uav) {
-                for v in [
-                    "pos", "h_p", "zeta_p", "form_err", "vppb_lo", "vppb_hi", "v", "u",
-                ] {
+                for v in ["pos", "h_p", "zeta_p", "form_err", "vppb_lo", "vppb_hi", "v", "u"] {
                     c.push(format!("{i}.{v}_{l}"));
                 }
                 c.push(format!("network.a{}_xi_p_{l}", a.network_index));
@@ -1356,10 +1327,7 @@ mod tests {
         assert_eq!(r.observer_max_ratio, Some(0.7));
         let uav = &r.observer_max_ratio_per_agent["uav1"];
         assert_eq!(uav, &vec![Some(0.5), Some(0.7), Some(0.1)]);
-        assert_eq!(
-            r.observer_max_ratio_per_agent["ugv6"],
-            vec![Some(0.0), Some(0.3)]
-        );
+        assert_eq!(r.observer_max_ratio_per_agent["ugv6"], vec![Some(0.0), Some(0.3)]);
         assert_eq!(r.observer_max_estimate_ratio, Some(0.25));
         assert_eq!(r.points_observed, 2);
         let c = &r.claims[0];
@@ -1409,11 +1377,7 @@ mod tests {
         assert_eq!(r.vppb_violations, Some(3));
         assert_eq!(r.vppb_violations_per_agent["uav1"], Some(2));
         assert_eq!(r.vppb_violations_per_agent["ugv6"], Some(1));
-        let c = r
-            .claims
-            .iter()
-            .find(|c| c.name == "vppb_violations")
-            .unwrap();
+        let c = r.claims.iter().find(|c| c.name == "vppb_violations").unwrap();
         assert!(c.evaluated && !c.pass);
         assert_eq!(c.value, Some(3.0));
 
@@ -1531,10 +1495,7 @@ mod tests {
             [-1.0, -1.0],
         ];
         convex_hull_into(&mut pts, &mut hull);
-        assert_eq!(
-            hull,
-            vec![[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]
-        );
+        assert_eq!(hull, vec![[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]);
         assert!((signed_margin(&hull, [0.0, 0.0]) - 1.0).abs() < 1e-12);
         assert!((signed_margin(&hull, [0.0, 0.9]) - 0.1).abs() < 1e-12);
         assert!((signed_margin(&hull, [4.0, 5.0]) + 5.0).abs() < 1e-12);
@@ -1639,13 +1600,10 @@ mod tests {
         let out = ((0.002f64.powi(2) + 0.001f64.powi(2)) / 4.0).sqrt();
         assert!((r.formation_rms_outside_faults_m.unwrap() - out).abs() < 1e-12);
         // after 10 s: 5 points × 2 agents = 10 samples
-        let all = ((0.05f64.powi(2)
-            + 0.01f64.powi(2)
-            + 0.002f64.powi(2)
-            + 0.02f64.powi(2)
-            + 0.001f64.powi(2))
-            / 10.0)
-            .sqrt();
+        let all =
+            ((0.05f64.powi(2) + 0.01f64.powi(2) + 0.002f64.powi(2) + 0.02f64.powi(2) + 0.001f64.powi(2))
+                / 10.0)
+                .sqrt();
         assert!((r.formation_rms_after_10s_m.unwrap() - all).abs() < 1e-12);
         assert!((r.formation_peak_after_10s_m.unwrap() - 0.05).abs() < 1e-12);
         assert!((r.formation_peak_after_10s_per_agent_m["ugv6"].unwrap() - 0.02).abs() < 1e-12);
@@ -1716,9 +1674,7 @@ mod tests {
             sim_duration_s: 10.999,
         });
         assert_eq!(r.observer_max_ratio, None);
-        assert!(r.observer_max_ratio_per_agent["uav1"]
-            .iter()
-            .all(Option::is_none));
+        assert!(r.observer_max_ratio_per_agent["uav1"].iter().all(Option::is_none));
         assert_eq!(r.vppb_violations, None);
         assert_eq!(r.formation_peak_after_10s_m, None);
         assert_eq!(r.formation_rms_fault_windows_m, None);
@@ -1738,10 +1694,7 @@ mod tests {
         assert_eq!(j["complete"], serde_json::Value::Bool(false));
         assert_eq!(j["reason"], "uav3 failed at t = 11");
         let text = r.summary();
-        assert!(
-            text.contains("INCOMPLETE") && text.contains("n/a"),
-            "{text}"
-        );
+        assert!(text.contains("INCOMPLETE") && text.contains("n/a"), "{text}");
     }
 
     #[test]
@@ -1826,10 +1779,7 @@ mod tests {
             2
         );
         assert!(j["vppb_violations"].is_u64());
-        assert_eq!(
-            j["formation_rms_fault_windows_m"].as_array().unwrap().len(),
-            1
-        );
+        assert_eq!(j["formation_rms_fault_windows_m"].as_array().unwrap().len(), 1);
         for k in ["10", "20", "30"] {
             assert_eq!(
                 j["hull_inside"][k],

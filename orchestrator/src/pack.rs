@@ -35,7 +35,10 @@ pub fn library_dir() -> anyhow::Result<PathBuf> {
         }
     }
     for dir in &candidates {
-        if ["uav", "ugv", "network"].iter().all(|m| dir.join(format!("lib{m}.so")).is_file()) {
+        if ["uav", "ugv", "network"]
+            .iter()
+            .all(|m| dir.join(format!("lib{m}.so")).is_file())
+        {
             return Ok(dir.clone());
         }
     }
@@ -48,7 +51,8 @@ pub fn library_dir() -> anyhow::Result<PathBuf> {
 /// Writes `uav.fmu`, `ugv.fmu` and `network.fmu` (for `network`) into `out_dir`.
 pub fn pack_builtin(out_dir: &Path, network: &NetworkConfig) -> anyhow::Result<PackedFmus> {
     let lib = library_dir()?;
-    std::fs::create_dir_all(out_dir).with_context(|| format!("cannot create the output folder {}", out_dir.display()))?;
+    std::fs::create_dir_all(out_dir)
+        .with_context(|| format!("cannot create the output folder {}", out_dir.display()))?;
     let (uav_desc, _) = fmu_uav::describe();
     let (ugv_desc, _) = fmu_ugv::describe();
     let (net_desc, _) = fmu_network::describe(network).map_err(|e| anyhow::anyhow!("network graph: {e}"))?;
@@ -59,13 +63,25 @@ pub fn pack_builtin(out_dir: &Path, network: &NetworkConfig) -> anyhow::Result<P
             &net_desc,
             "network",
             fmu_network::documentation(network),
-            vec![(fmu_network::RESOURCE_FILE.to_string(), network.to_toml_string().into_bytes())],
+            vec![(
+                fmu_network::RESOURCE_FILE.to_string(),
+                network.to_toml_string().into_bytes(),
+            )],
         ),
     ];
     for (desc, name, documentation, resources) in packs {
         let binary = lib.join(format!("lib{name}.so"));
-        let pkg = FmuPackage { desc, binary: &binary, documentation, resources };
+        let pkg = FmuPackage {
+            desc,
+            binary: &binary,
+            documentation,
+            resources,
+        };
         write_fmu(&pkg, &out_dir.join(format!("{name}.fmu"))).map_err(anyhow::Error::msg)?;
     }
-    Ok(PackedFmus { uav: out_dir.join("uav.fmu"), ugv: out_dir.join("ugv.fmu"), network: out_dir.join("network.fmu") })
+    Ok(PackedFmus {
+        uav: out_dir.join("uav.fmu"),
+        ugv: out_dir.join("ugv.fmu"),
+        network: out_dir.join("network.fmu"),
+    })
 }

@@ -1,0 +1,134 @@
+//! Error classes of the orchestrator and the exit codes they map to.
+//!
+//! Every fallible function of the library returns [`anyhow::Result`]. Errors caused by what
+//! the user gave us (a scenario file, an FMU, a command-line value, an output folder) carry
+//! an [`InputError`] somewhere in their chain and make the CLI exit with code 2; a run that
+//! started and then failed (an FMU returned `fmi2Error`, the user pressed Ctrl-C) carries a
+//! [`SimulationError`] and exits with code 1. Anything else (an I/O error while writing
+//! results, a bug) also exits with 1.
+//!
+//! The message of an error always says which file and which field it is about and how to
+//! fix it; it never contains a backtrace.
+
+use std::fmt;
+
+/// A problem with the user's input: exit code 2.
+#[derive(Debug, Clone)]
+pub struct InputError(pub String);
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for InputError {}
+
+/// A simulation that started and failed: exit code 1.
+#[derive(Debug, Clone)]
+pub struct SimulationError(pub String);
+
+impl fmt::Display for SimulationError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for SimulationError {}
+
+/// Exit code for usage and input errors.
+pub const EXIT_INPUT: i32 = 2;
+/// Exit code for simulation failures (and anything unexpected).
+pub const EXIT_SIMULATION: i32 = 1;
+
+/// The process exit code for an error: 2 when the chain holds an [`InputError`], else 1.
+pub fn exit_code(err: &anyhow::Error) -> i32 {
+    if err.chain().any(|e| e.is::<SimulationError>()) {
+        EXIT_SIMULATION
+    } else if err.chain().any(|e| e.is::<InputError>()) {
+        EXIT_INPUT
+    } else {
+        EXIT_SIMULATION
+    }
+}
+
+/// Builds an [`InputError`] as an [`anyhow::Error`].
+pub fn input(msg: impl Into<String>) -> anyhow::Error {
+    anyhow::Error::new(InputError(msg.into()))
+}
+
+/// Builds a [`SimulationError`] as an [`anyhow::Error`].
+pub fn simulation(msg: impl Into<String>) -> anyhow::Error {
+    anyhow::Error::new(SimulationError(msg.into()))
+}
+
+/// `bail!` with an [`InputError`].
+#[macro_export]
+macro_rules! input_bail {
+    ($($arg:tt)*) => {
+        return Err($crate::error::input(format!($($arg)*)))
+    };
+}
+
+/// Levenshtein distance, for "did you mean" suggestions.
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.chars().collect();
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    let mut cur = vec![0; b.len() + 1];
+    for (i, ca) in a.iter().enumerate() {
+        cur[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != cb);
+            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    prev[b.len()]
+}
+
+/// The candidate closest to `word`, if it is a plausible typo of it.
+pub fn suggest<'a, I>(word: &str, candidates: I) -> Option<&'a str>
+where
+    I: IntoIterator<Item = &'a str>,
+{
+    let limit = (word.chars().count() / 3).max(2);
+    candidates
+        .into_iter()
+        .map(|c| (edit_distance(&word.to_lowercase(), &c.to_lowercase()), c))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+/// `" (did you mean `x`?)"` or an empty string.
+pub fn did_you_mean<'a, I>(word: &str, candidates: I) -> String
+where
+    I: IntoIterator<Item = &'a str>,
+{
+    match suggest(word, candidates) {
+        Some(s) => format!(" (did you mean `{s}`?)"),
+        None => String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_and_suggestion() {
+        assert_eq!(edit_distance("stop", "stpo"), 2);
+        assert_eq!(edit_distance("", "abc"), 3);
+        assert_eq!(suggest("stpo", ["start", "stop", "step"]), Some("stop"));
+        assert_eq!(suggest("zzzzzz", ["start", "stop"]), None);
+    }
+
+    #[test]
+    fn exit_codes() {
+        assert_eq!(exit_code(&input("x")), 2);
+        assert_eq!(exit_code(&simulation("x")), 1);
+        assert_eq!(exit_code(&input("x").context("while loading")), 2);
+        assert_eq!(exit_code(&anyhow::anyhow!("io")), 1);
+    }
+}

@@ -1,0 +1,300 @@
+//! `orchestrator`: the command-line interface (a thin layer over the library).
+//!
+//! Exit codes: 0 success, 1 simulation failure (an FMU failed, Ctrl-C), 2 usage or input
+//! error (bad scenario, bad FMU, bad option, unwritable output folder).
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::Arc;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+use orchestrator::error::{input, simulation};
+use orchestrator::{exit_code, Algorithm, RunOptions, Scenario, SimulateOptions, StartValue};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "orchestrator",
+    version,
+    about = "FMI 2.0 co-simulation of the fault-tolerant UAV–UGV formation (and of any FMI 2.0 \
+             co-simulation FMUs)"
+)]
+struct Cli {
+    /// Only print errors (no progress bar, no summary).
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a scenario (default: the embedded paper scenario) and write results.csv,
+    /// metrics.json and scenario.toml to the output folder.
+    Run {
+        /// Scenario file (TOML); default: the embedded scenarios/paper.toml.
+        scenario: Option<PathBuf>,
+        /// Output folder (overrides [output] dir).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Master algorithm: gauss-seidel or jacobi.
+        #[arg(long, value_parser = parse_algorithm)]
+        algorithm: Option<Algorithm>,
+        /// Communication step in seconds.
+        #[arg(long)]
+        step: Option<f64>,
+        /// Stop time in seconds.
+        #[arg(long)]
+        stop: Option<f64>,
+        /// Start value: instance.variable=value (repeatable).
+        #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
+        set: Vec<String>,
+        /// Pass loggingOn to the FMUs (their messages show with RUST_LOG=info).
+        #[arg(long)]
+        fmu_logging: bool,
+    },
+    /// Simulate one FMU on its own, like `fmpy simulate` (co-simulation).
+    Simulate {
+        /// The .fmu file.
+        fmu: PathBuf,
+        /// Start time (default: the FMU's default experiment, else 0).
+        #[arg(long = "start-time")]
+        start_time: Option<f64>,
+        /// Stop time (default: the FMU's default experiment, else start + 1).
+        #[arg(long)]
+        stop: Option<f64>,
+        /// Communication step (default: the FMU's default experiment, else fmpy's
+        /// automatic interval).
+        #[arg(long)]
+        step: Option<f64>,
+        /// Start values: name=value ...
+        #[arg(long = "start-values", value_name = "NAME=VALUE", num_args = 1..)]
+        start_values: Vec<String>,
+        /// Input table: CSV with `time,<input>,...`.
+        #[arg(long)]
+        input: Option<PathBuf>,
+        /// Result file (default: <fmu stem>_out.csv).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Pass loggingOn to the FMU.
+        #[arg(long)]
+        fmu_logging: bool,
+    },
+    /// Show an FMU's variables, capabilities and default experiment.
+    Info {
+        /// The .fmu file.
+        fmu: PathBuf,
+    },
+    /// Pack the project's FMUs (uav.fmu, ugv.fmu, network.fmu) from this build.
+    Pack {
+        /// Output folder.
+        #[arg(long, default_value = "out/fmus")]
+        out: PathBuf,
+        /// Take the network from this scenario's [network] (default: the paper's).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+    },
+}
+
+fn parse_algorithm(s: &str) -> Result<Algorithm, String> {
+    s.parse()
+}
+
+fn split_assignment(s: &str, option: &str, example: &str) -> Result<(String, StartValue)> {
+    match s.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_owned(), StartValue::parse_cli(v))),
+        _ => Err(input(format!(
+            "{option} {s:?}: expected NAME=VALUE, e.g. {option} {example}"
+        ))),
+    }
+}
+
+/// Sets a flag on the first Ctrl-C; a second one ends the process at once.
+fn install_interrupt() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let count = Arc::new(AtomicU32::new(0));
+    let f = flag.clone();
+    let handler = ctrlc::set_handler(move || {
+        if count.fetch_add(1, Ordering::SeqCst) >= 1 {
+            eprintln!("\ninterrupted twice: exiting without cleanup");
+            std::process::exit(130);
+        }
+        eprintln!("\ninterrupt: stopping at the next communication point (Ctrl-C again to abort)");
+        f.store(true, Ordering::SeqCst);
+    });
+    if let Err(e) = handler {
+        log::warn!("cannot install the Ctrl-C handler: {e}");
+    }
+    flag
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            algorithm,
+            step,
+            stop,
+            set,
+            fmu_logging,
+        } => {
+            let mut sc = match &scenario {
+                Some(p) => Scenario::from_file(p)?,
+                None => Scenario::paper()?,
+            };
+            if let Some(a) = algorithm {
+                sc.experiment.algorithm = a;
+            }
+            if let Some(h) = step {
+                sc.experiment.step = h;
+                if let Some(iv) = sc.record.interval {
+                    // keep the record interval a multiple of the new step
+                    let m = (iv / h).round();
+                    if m < 1.0 || (m * h - iv).abs() > 1e-9 * iv {
+                        log::warn!(
+                            "--step {h}: record.interval {iv} is not a multiple of it; \
+                             recording every step"
+                        );
+                        sc.record.interval = None;
+                    }
+                }
+            }
+            if let Some(t) = stop {
+                sc.experiment.stop = t;
+            }
+            for s in &set {
+                let (k, v) = split_assignment(s, "--set", "uav1.k1=2.5")?;
+                sc.set_start(&k, v)?;
+            }
+            let opts = RunOptions {
+                out_dir: out,
+                progress: !cli.quiet,
+                cancel: Some(install_interrupt()),
+                fmu_logging,
+            };
+            let outcome = orchestrator::run_scenario(&sc, &opts)?;
+            if !cli.quiet {
+                println!("{}", outcome.summary());
+                println!(
+                    "results: {} ({} rows), metrics: {}, scenario: {}",
+                    outcome.results_csv.display(),
+                    outcome.rows_written,
+                    outcome.metrics_json.display(),
+                    outcome.scenario_toml.display()
+                );
+            }
+            match outcome.reason {
+                None => Ok(()),
+                Some(r) => Err(simulation(format!(
+                    "the run stopped early: {r}; the results up to t = {} s are in {}",
+                    outcome.t_end_reached,
+                    outcome.out_dir.display()
+                ))),
+            }
+        }
+        Command::Simulate {
+            fmu,
+            start_time,
+            stop,
+            step,
+            start_values,
+            input: table,
+            out,
+            fmu_logging,
+        } => {
+            let start_values = start_values
+                .iter()
+                .map(|s| split_assignment(s, "--start-values", "k=2.5"))
+                .collect::<Result<Vec<_>>>()?;
+            let opts = SimulateOptions {
+                start_time,
+                stop_time: stop,
+                step,
+                start_values,
+                input: table,
+                output: out,
+                cancel: Some(install_interrupt()),
+                fmu_logging,
+            };
+            let o = orchestrator::simulate_fmu(&fmu, &opts)?;
+            if !cli.quiet {
+                println!("wrote {} ({} rows)", o.output.display(), o.rows);
+            }
+            match o.reason {
+                None => Ok(()),
+                Some(r) => Err(simulation(format!(
+                    "the simulation stopped early: {r}; the rows up to t = {} s are in {}",
+                    o.t_end_reached,
+                    o.output.display()
+                ))),
+            }
+        }
+        Command::Info { fmu } => {
+            print!("{}", orchestrator::info::fmu_info(&fmu)?);
+            Ok(())
+        }
+        Command::Pack { out, scenario } => {
+            let net = match &scenario {
+                Some(p) => Scenario::from_file(p)?.network_config(),
+                None => fmu_network::topology::NetworkConfig::paper(),
+            };
+            std::fs::create_dir_all(&out).map_err(|e| {
+                input(format!(
+                    "cannot create the folder {}: {e}; choose another with --out",
+                    out.display()
+                ))
+            })?;
+            let p = orchestrator::pack::pack_builtin(&out, &net)?;
+            if !cli.quiet {
+                println!(
+                    "{}\n{}\n{}",
+                    p.uav.display(),
+                    p.ugv.display(),
+                    p.network.display()
+                );
+            }
+            Ok(())
+        }
+    }
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let default_level = if cli.quiet { "error" } else { "warn" };
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(default_level))
+        .format(|buf, record| {
+            use std::io::Write as _;
+            let level = record.level().as_str().to_lowercase();
+            // The fmi crate forwards FMU log messages with the instance name as target.
+            if record.module_path() == Some("logger") {
+                writeln!(buf, "{level}: [{}] {}", record.target(), record.args())
+            } else {
+                writeln!(buf, "{level}: {}", record.args())
+            }
+        })
+        .init();
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_owned())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        log::debug!("panic{at}: {msg}");
+        eprintln!("orchestrator: internal error: {msg}{at}");
+    }));
+    let code = match run(cli) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            exit_code(&e)
+        }
+    };
+    std::process::exit(code);
+}

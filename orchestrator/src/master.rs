@@ -1,0 +1,779 @@
+//! Fixed-step co-simulation master: Gauss–Seidel and Jacobi.
+//!
+//! # Data layout
+//! Every value the master reads from an FMU lives in one flat `store: Vec<f64>` (Integer,
+//! Enumeration and Boolean values are stored exactly as f64). Each instance ([`Unit`]) reads
+//! its Real outputs with **one** `fmi2GetReal` call per step straight into its contiguous
+//! slice of the store (Integer and Boolean outputs, when there are any, with one call each),
+//! and sets its connected inputs with one `fmi2SetReal` (…Integer, …Boolean) call from a
+//! gather buffer filled from the store. Nothing on the per-step path allocates, and the work
+//! per step is O(connections + recorded values).
+//!
+//! # Algorithms (t_k = t0 + k·h, computed by multiplication)
+//! Setup: every instance is instantiated (co-simulation), `fmi2SetupExperiment(t0, stop)`,
+//! `fmi2EnterInitializationMode`, start values (in ModelVariables order, batched per type),
+//! `fmi2ExitInitializationMode`; then every instance's outputs are read and an *initial
+//! exchange* is done in the Gauss–Seidel order: each instance with direct feedthrough gets
+//! its connected inputs and its outputs are read again, so that the connection values of t0
+//! are consistent for both algorithms.
+//!
+//! * **gauss-seidel**: at t_k, for each instance in the order (default: instances with
+//!   direct feedthrough first, then the others, each group in scenario order): set its
+//!   connected inputs from the current connection values; if it has feedthrough, read its
+//!   outputs now (values at t_k for the inputs just set); `fmi2DoStep(t_k, h)`; if it has no
+//!   feedthrough, read its outputs after the step (values at t_{k+1}).
+//! * **jacobi**: at t_k every instance sets its inputs from the connection values of t_k
+//!   and steps (instance order); then every instance's outputs are read (values at t_{k+1}).
+//!
+//! # What a row holds
+//! The row of t_k holds, for every column, the connection value *as the algorithm used it
+//! at t_k*: for Gauss–Seidel, an instance's values are taken at its turn, after its inputs
+//! are set (and, with feedthrough, its outputs read) and before it steps; for Jacobi, before
+//! anyone steps. A recorded input that is connected shows the value of its source. The row
+//! of the stop time (and of an interrupt) is taken after a final exchange like the initial
+//! one (Gauss–Seidel) or as the values read after the last step (Jacobi).
+//!
+//! # Status
+//! `fmi2Warning` is logged (the first few per instance); `fmi2Discard`, `fmi2Error`,
+//! `fmi2Fatal` stop the run with a [`Failure`] naming the instance, the call and the time.
+//! [`Master::shutdown`] then terminates every instance that can still be terminated;
+//! dropping the master frees all of them.
+
+use std::ffi::CString;
+
+use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::fmi2::{Fmi2Error, Fmi2Res};
+
+use crate::fmu::FmuFile;
+use crate::md::{Causality, ModelDescription, Value, VarType};
+use crate::scenario::{Algorithm, Grid, Wiring};
+
+/// An FMU call that did not succeed.
+#[derive(Clone, Debug)]
+pub struct Failure {
+    pub instance: String,
+    pub call: &'static str,
+    pub time: f64,
+    pub status: &'static str,
+    /// Extra context (e.g. which start value).
+    pub detail: Option<String>,
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "instance '{}' returned {} from {} at t = {} s",
+            self.instance, self.status, self.call, self.time
+        )?;
+        if let Some(d) = &self.detail {
+            write!(f, " ({d})")?;
+        }
+        Ok(())
+    }
+}
+
+fn status_name(e: &Fmi2Error) -> &'static str {
+    match e {
+        Fmi2Error::Discard => "fmi2Discard",
+        Fmi2Error::Error => "fmi2Error",
+        Fmi2Error::Fatal => "fmi2Fatal",
+        Fmi2Error::TypesPlatformMismatch(_) => "a types-platform mismatch",
+    }
+}
+
+/// Health of an instance, for shutting down.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Health {
+    Ok,
+    /// Returned fmi2Discard: may still be terminated.
+    Discarded,
+    /// Returned fmi2Error or fmi2Fatal: only freed.
+    Broken,
+}
+
+const MAX_WARNINGS_LOGGED: u32 = 5;
+
+/// A typed group of value references read or written with one FMI call.
+#[derive(Debug, Default)]
+struct IntGroup {
+    vrs: Vec<u32>,
+    buf: Vec<i32>,
+    /// Store slot (get) or source store slot (set), per entry.
+    slots: Vec<usize>,
+}
+
+/// One FMU instance with its wiring.
+pub struct Unit {
+    pub name: String,
+    inst: InstanceCS,
+    pub feedthrough: bool,
+    health: Health,
+    /// Exited initialization mode (fmi2Terminate is only legal from then on).
+    initialized: bool,
+    warnings: u32,
+    // outputs read each step: Reals straight into store[real_off..real_off + n]
+    real_vrs: Vec<u32>,
+    real_off: usize,
+    get_int: IntGroup,
+    get_bool: IntGroup,
+    // connected inputs
+    in_real_vrs: Vec<u32>,
+    in_real_vals: Vec<f64>,
+    in_real_src: Vec<usize>,
+    set_int: IntGroup,
+    set_bool: IntGroup,
+    // (row index, store index) of the columns this unit owns
+    snap: Vec<(usize, usize)>,
+}
+
+impl Unit {
+    fn check(&mut self, r: Result<Fmi2Res, Fmi2Error>, call: &'static str, time: f64) -> Result<(), Failure> {
+        match r {
+            Ok(Fmi2Res::OK) => Ok(()),
+            Ok(Fmi2Res::Warning) => {
+                self.warnings += 1;
+                if self.warnings <= MAX_WARNINGS_LOGGED {
+                    log::warn!(
+                        "instance '{}': {call} at t = {time} s returned fmi2Warning{}",
+                        self.name,
+                        if self.warnings == MAX_WARNINGS_LOGGED {
+                            " (further warnings of this instance are counted, not logged)"
+                        } else {
+                            ""
+                        }
+                    );
+                }
+                Ok(())
+            }
+            Ok(Fmi2Res::Pending) => {
+                self.health = Health::Broken;
+                Err(Failure {
+                    instance: self.name.clone(),
+                    call,
+                    time,
+                    status: "fmi2Pending",
+                    detail: Some("asynchronous stepping is not supported".into()),
+                })
+            }
+            Err(e) => {
+                self.health = match e {
+                    Fmi2Error::Discard => Health::Discarded,
+                    _ => Health::Broken,
+                };
+                Err(Failure {
+                    instance: self.name.clone(),
+                    call,
+                    time,
+                    status: status_name(&e),
+                    detail: None,
+                })
+            }
+        }
+    }
+
+    /// Sets the connected inputs from the store (one call per type).
+    #[inline]
+    fn set_inputs(&mut self, store: &[f64], time: f64) -> Result<(), Failure> {
+        if !self.in_real_vrs.is_empty() {
+            for (v, &s) in self.in_real_vals.iter_mut().zip(&self.in_real_src) {
+                *v = store[s];
+            }
+            let r = self.inst.set_real(&self.in_real_vrs, &self.in_real_vals);
+            self.check(r, "fmi2SetReal", time)?;
+        }
+        if !self.set_int.vrs.is_empty() {
+            for (v, &s) in self.set_int.buf.iter_mut().zip(&self.set_int.slots) {
+                *v = store[s] as i32;
+            }
+            let r = self.inst.set_integer(&self.set_int.vrs, &self.set_int.buf);
+            self.check(r, "fmi2SetInteger", time)?;
+        }
+        if !self.set_bool.vrs.is_empty() {
+            for (v, &s) in self.set_bool.buf.iter_mut().zip(&self.set_bool.slots) {
+                *v = i32::from(store[s] != 0.0);
+            }
+            let r = self.inst.set_boolean(&self.set_bool.vrs, &self.set_bool.buf);
+            self.check(r, "fmi2SetBoolean", time)?;
+        }
+        Ok(())
+    }
+
+    /// Reads the outputs (and other fetched variables) into the store.
+    #[inline]
+    fn fetch(&mut self, store: &mut [f64], time: f64) -> Result<(), Failure> {
+        if !self.real_vrs.is_empty() {
+            let n = self.real_vrs.len();
+            let r = self
+                .inst
+                .get_real(&self.real_vrs, &mut store[self.real_off..self.real_off + n]);
+            self.check(r, "fmi2GetReal", time)?;
+        }
+        if !self.get_int.vrs.is_empty() {
+            let r = self.inst.get_integer(&self.get_int.vrs, &mut self.get_int.buf);
+            self.check(r, "fmi2GetInteger", time)?;
+            for (&v, &s) in self.get_int.buf.iter().zip(&self.get_int.slots) {
+                store[s] = f64::from(v);
+            }
+        }
+        if !self.get_bool.vrs.is_empty() {
+            let r = self.inst.get_boolean(&self.get_bool.vrs, &mut self.get_bool.buf);
+            self.check(r, "fmi2GetBoolean", time)?;
+            for (&v, &s) in self.get_bool.buf.iter().zip(&self.get_bool.slots) {
+                store[s] = if v != 0 { 1.0 } else { 0.0 };
+            }
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn snapshot(&self, store: &[f64], row: &mut [f64]) {
+        for &(r, s) in &self.snap {
+            row[r] = store[s];
+        }
+    }
+
+    #[inline]
+    fn do_step(&mut self, t: f64, h: f64) -> Result<(), Failure> {
+        let r = self.inst.do_step(t, h, true);
+        self.check(r, "fmi2DoStep", t)
+    }
+
+    fn apply_start_values(
+        &mut self,
+        desc: &ModelDescription,
+        starts: &[(usize, Value)],
+        t0: f64,
+    ) -> Result<(), Failure> {
+        let mut rv = (Vec::new(), Vec::new());
+        let mut iv = (Vec::new(), Vec::new());
+        let mut bv = (Vec::new(), Vec::new());
+        let mut sv = (Vec::new(), Vec::new());
+        for (vi, val) in starts {
+            let vr = desc.variables[*vi].vr;
+            match val {
+                Value::Real(x) => {
+                    rv.0.push(vr);
+                    rv.1.push(*x);
+                }
+                Value::Integer(x) => {
+                    iv.0.push(vr);
+                    iv.1.push(*x);
+                }
+                Value::Boolean(x) => {
+                    bv.0.push(vr);
+                    bv.1.push(i32::from(*x));
+                }
+                Value::String(s) => {
+                    sv.0.push(vr);
+                    sv.1.push(CString::new(s.as_bytes()).unwrap_or_default());
+                }
+            }
+        }
+        let detail = |vrs: &[u32]| {
+            let names: Vec<&str> = starts
+                .iter()
+                .map(|(vi, _)| &desc.variables[*vi])
+                .filter(|v| vrs.contains(&v.vr))
+                .map(|v| v.name.as_str())
+                .collect();
+            format!("setting start values of {}", names.join(", "))
+        };
+        let with = |mut f: Failure, d: String| {
+            f.detail = Some(d);
+            f
+        };
+        if !rv.0.is_empty() {
+            let r = self.inst.set_real(&rv.0, &rv.1);
+            self.check(r, "fmi2SetReal", t0)
+                .map_err(|f| with(f, detail(&rv.0)))?;
+        }
+        if !iv.0.is_empty() {
+            let r = self.inst.set_integer(&iv.0, &iv.1);
+            self.check(r, "fmi2SetInteger", t0)
+                .map_err(|f| with(f, detail(&iv.0)))?;
+        }
+        if !bv.0.is_empty() {
+            let r = self.inst.set_boolean(&bv.0, &bv.1);
+            self.check(r, "fmi2SetBoolean", t0)
+                .map_err(|f| with(f, detail(&bv.0)))?;
+        }
+        if !sv.0.is_empty() {
+            let r = self.inst.set_string(&sv.0, &sv.1).map(|()| Fmi2Res::OK);
+            self.check(r, "fmi2SetString", t0)
+                .map_err(|f| with(f, detail(&sv.0)))?;
+        }
+        Ok(())
+    }
+}
+
+/// Where a column's value comes from.
+#[derive(Clone, Copy, Debug)]
+struct ColumnSource {
+    owner: usize,
+    store: usize,
+}
+
+/// The set of instances and their wiring, ready to step.
+///
+/// Field order matters: the units (instances) are dropped, i.e. freed, before the FMU files
+/// whose unpacked folders they use.
+pub struct Master {
+    units: Vec<Unit>,
+    store: Vec<f64>,
+    row: Vec<f64>,
+    columns: Vec<String>,
+    order: Vec<usize>,
+    algorithm: Algorithm,
+    grid: Grid,
+    /// Per instance: index into `fmus`.
+    instance_fmu: Vec<usize>,
+    starts: Vec<Vec<(usize, Value)>>,
+    fmus: Vec<FmuFile>,
+}
+
+/// How to name the columns of the row.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColumnNames {
+    /// `instance.variable`
+    Qualified,
+    /// bare variable names (single FMU, like fmpy)
+    Bare,
+}
+
+/// What the master is built from.
+pub struct MasterSpec<'a> {
+    pub fmus: Vec<FmuFile>,
+    /// Per instance: its name and the index of its FMU in `fmus`.
+    pub instances: Vec<(String, usize)>,
+    pub wiring: &'a Wiring,
+    /// Row columns (instance, variable index).
+    pub columns: Vec<(usize, usize)>,
+    pub names: ColumnNames,
+    /// External signals: (instance, variable index) inputs fed from store slots that the
+    /// caller writes through [`Master::external_mut`] (e.g. an input table).
+    pub external: Vec<(usize, usize)>,
+    pub logging_on: bool,
+}
+
+/// The default columns: every output (not String) of every instance, in instance order and
+/// then ModelVariables order.
+pub fn all_outputs(models: &[&ModelDescription]) -> Vec<(usize, usize)> {
+    let mut cols = Vec::new();
+    for (i, md) in models.iter().enumerate() {
+        for (vi, v) in md.variables.iter().enumerate() {
+            if v.causality == Causality::Output && v.ty != VarType::String {
+                cols.push((i, vi));
+            }
+        }
+    }
+    cols
+}
+
+impl Master {
+    /// Instantiates every instance and lays out the store. Errors here are input errors
+    /// (the binary refused to instantiate).
+    pub fn new(spec: MasterSpec<'_>) -> anyhow::Result<Master> {
+        let MasterSpec {
+            fmus,
+            instances,
+            wiring,
+            columns,
+            names,
+            external,
+            logging_on,
+        } = spec;
+        let n = instances.len();
+        let desc = |i: usize| fmus[instances[i].1].desc();
+
+        for (fi, f) in fmus.iter().enumerate() {
+            let once = f
+                .desc()
+                .co_simulation
+                .as_ref()
+                .is_some_and(|c| c.can_be_instantiated_only_once_per_process);
+            let users: Vec<&str> = instances
+                .iter()
+                .filter(|(_, k)| *k == fi)
+                .map(|(n, _)| n.as_str())
+                .collect();
+            if once && users.len() > 1 {
+                return Err(crate::error::input(format!(
+                    "{} declares canBeInstantiatedOnlyOncePerProcess=\"true\", but the scenario \
+                     instantiates it {} times ({}); use one instance of it",
+                    f.path().display(),
+                    users.len(),
+                    users.join(", ")
+                )));
+            }
+        }
+
+        // Which variables each instance must read: its outputs, the connection sources,
+        // and every column that is not a connected input.
+        let mut connected_input: std::collections::HashMap<(usize, usize), (usize, usize)> =
+            std::collections::HashMap::new();
+        for c in &wiring.connections {
+            connected_input.insert(c.to, c.from);
+        }
+        let mut wanted: Vec<Vec<bool>> = (0..n).map(|i| vec![false; desc(i).variables.len()]).collect();
+        for &(i, vi) in &columns {
+            if !connected_input.contains_key(&(i, vi)) {
+                wanted[i][vi] = true;
+            }
+        }
+        for c in &wiring.connections {
+            wanted[c.from.0][c.from.1] = true;
+        }
+        let fetch: Vec<Vec<usize>> = wanted
+            .iter()
+            .map(|w| {
+                w.iter()
+                    .enumerate()
+                    .filter(|(_, &b)| b)
+                    .map(|(vi, _)| vi)
+                    .collect()
+            })
+            .collect();
+
+        // Store layout: per instance, Reals contiguous, then Integers, then Booleans;
+        // external signals at the end.
+        let mut slot_of: std::collections::HashMap<(usize, usize), usize> = std::collections::HashMap::new();
+        let mut next = 0usize;
+        let mut layouts = Vec::with_capacity(n);
+        for (i, f) in fetch.iter().enumerate() {
+            let d = desc(i);
+            let mut real_vrs = Vec::new();
+            let real_off = next;
+            for &vi in f {
+                if d.variables[vi].ty == VarType::Real {
+                    real_vrs.push(d.variables[vi].vr);
+                    slot_of.insert((i, vi), next);
+                    next += 1;
+                }
+            }
+            let mut get_int = IntGroup::default();
+            let mut get_bool = IntGroup::default();
+            for &vi in f {
+                let v = &d.variables[vi];
+                let g = match v.ty {
+                    VarType::Integer | VarType::Enumeration => &mut get_int,
+                    VarType::Boolean => &mut get_bool,
+                    _ => continue,
+                };
+                g.vrs.push(v.vr);
+                g.buf.push(0);
+                g.slots.push(next);
+                slot_of.insert((i, vi), next);
+                next += 1;
+            }
+            layouts.push((real_vrs, real_off, get_int, get_bool));
+        }
+        for &(i, vi) in &external {
+            slot_of.insert((i, vi), next);
+            next += 1;
+        }
+        let store = vec![0.0; next];
+
+        // inputs
+        let mut inputs: Vec<(Vec<u32>, Vec<usize>, IntGroup, IntGroup)> =
+            (0..n).map(|_| Default::default()).collect();
+        let mut feeds: Vec<((usize, usize), usize)> = wiring
+            .connections
+            .iter()
+            .map(|c| (c.to, slot_of[&c.from]))
+            .chain(external.iter().map(|e| (*e, slot_of[e])))
+            .collect();
+        feeds.sort_by_key(|((i, vi), _)| (*i, *vi));
+        for ((i, vi), src) in feeds {
+            let v = &desc(i).variables[vi];
+            let entry = &mut inputs[i];
+            match v.ty {
+                VarType::Real => {
+                    entry.0.push(v.vr);
+                    entry.1.push(src);
+                }
+                VarType::Integer | VarType::Enumeration => {
+                    entry.2.vrs.push(v.vr);
+                    entry.2.buf.push(0);
+                    entry.2.slots.push(src);
+                }
+                VarType::Boolean => {
+                    entry.3.vrs.push(v.vr);
+                    entry.3.buf.push(0);
+                    entry.3.slots.push(src);
+                }
+                VarType::String => {}
+            }
+        }
+
+        // columns
+        let mut col_names = Vec::with_capacity(columns.len());
+        let mut sources = Vec::with_capacity(columns.len());
+        for &(i, vi) in &columns {
+            let v = &desc(i).variables[vi];
+            col_names.push(match names {
+                ColumnNames::Qualified => format!("{}.{}", instances[i].0, v.name),
+                ColumnNames::Bare => v.name.clone(),
+            });
+            let store_idx = match connected_input.get(&(i, vi)) {
+                Some(src) => slot_of[src],
+                None => slot_of[&(i, vi)],
+            };
+            sources.push(ColumnSource {
+                owner: i,
+                store: store_idx,
+            });
+        }
+
+        let mut snaps: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
+        for (r, src) in sources.iter().enumerate() {
+            snaps[src.owner].push((r, src.store));
+        }
+
+        // instantiate
+        let mut units = Vec::with_capacity(n);
+        for (i, ((real_vrs, real_off, get_int, get_bool), inp)) in layouts.into_iter().zip(inputs).enumerate()
+        {
+            let (name, fi) = &instances[i];
+            let inst = fmus[*fi].instantiate(name, logging_on)?;
+            let snap = std::mem::take(&mut snaps[i]);
+            let (in_real_vrs, in_real_src, set_int, set_bool) = inp;
+            units.push(Unit {
+                name: name.clone(),
+                inst,
+                feedthrough: wiring.feedthrough[i],
+                health: Health::Ok,
+                initialized: false,
+                warnings: 0,
+                in_real_vals: vec![0.0; in_real_vrs.len()],
+                real_vrs,
+                real_off,
+                get_int,
+                get_bool,
+                in_real_vrs,
+                in_real_src,
+                set_int,
+                set_bool,
+                snap,
+            });
+        }
+        let row = vec![0.0; col_names.len()];
+        Ok(Master {
+            units,
+            store,
+            row,
+            columns: col_names,
+            order: wiring.order.clone(),
+            algorithm: wiring.algorithm,
+            grid: wiring.grid,
+            instance_fmu: instances.iter().map(|(_, f)| *f).collect(),
+            starts: wiring.starts.clone(),
+            fmus,
+        })
+    }
+
+    /// Column names of [`Master::row`].
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// The current row.
+    pub fn row(&self) -> &[f64] {
+        &self.row
+    }
+
+    /// The time grid.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// The model description of instance `i`.
+    pub fn desc(&self, i: usize) -> &ModelDescription {
+        self.fmus[self.instance_fmu[i]].desc()
+    }
+
+    /// Store slots of the external signals, in the order given to [`Master::new`].
+    pub fn external_mut(&mut self, n_external: usize) -> &mut [f64] {
+        let len = self.store.len();
+        &mut self.store[len - n_external..]
+    }
+
+    /// Setup experiment, initialization mode, start values, exit initialization, initial
+    /// read of all outputs and the initial exchange.
+    pub fn initialize(&mut self) -> Result<(), Failure> {
+        self.initialize_begin()?;
+        self.initialize_end(false)
+    }
+
+    /// `fmi2SetupExperiment`, `fmi2EnterInitializationMode` and the start values.
+    pub fn initialize_begin(&mut self) -> Result<(), Failure> {
+        let t0 = self.grid.t0;
+        let stop = self.grid.stop;
+        for i in 0..self.units.len() {
+            let desc = self.fmus[self.instance_fmu[i]].desc();
+            let u = &mut self.units[i];
+            let r = u.inst.setup_experiment(None, t0, Some(stop));
+            u.check(r, "fmi2SetupExperiment", t0)?;
+            let r = u.inst.enter_initialization_mode();
+            u.check(r, "fmi2EnterInitializationMode", t0)?;
+            u.apply_start_values(desc, &self.starts[i], t0)?;
+        }
+        Ok(())
+    }
+
+    /// Optionally sets the connected/external inputs in initialization mode (the
+    /// single-FMU simulate does, like fmpy), exits initialization mode, reads every
+    /// instance's outputs and does the initial exchange.
+    pub fn initialize_end(&mut self, set_inputs_in_init: bool) -> Result<(), Failure> {
+        let t0 = self.grid.t0;
+        let Master { units, store, .. } = self;
+        if set_inputs_in_init {
+            for u in units.iter_mut() {
+                u.set_inputs(store, t0)?;
+            }
+        }
+        for u in units.iter_mut() {
+            let r = u.inst.exit_initialization_mode();
+            u.check(r, "fmi2ExitInitializationMode", t0)?;
+            u.initialized = true;
+        }
+        for u in units.iter_mut() {
+            u.fetch(store, t0)?;
+        }
+        self.exchange(t0)
+    }
+
+    /// Feedthrough instances, in order: set inputs, read outputs.
+    fn exchange(&mut self, t: f64) -> Result<(), Failure> {
+        let Master {
+            units, store, order, ..
+        } = self;
+        for &i in order.iter() {
+            let u = &mut units[i];
+            if u.feedthrough {
+                u.set_inputs(store, t)?;
+                u.fetch(store, t)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// One communication step from t_k; afterwards [`Master::row`] holds the row of t_k.
+    pub fn step(&mut self, k: u64) -> Result<(), Failure> {
+        let t = self.grid.t(k);
+        let t_next = self.grid.t(k + 1);
+        let h = self.grid.h;
+        let Master {
+            units,
+            store,
+            row,
+            order,
+            algorithm,
+            ..
+        } = self;
+        match algorithm {
+            Algorithm::GaussSeidel => {
+                for &i in order.iter() {
+                    let u = &mut units[i];
+                    u.set_inputs(store, t)?;
+                    if u.feedthrough {
+                        u.fetch(store, t)?;
+                    }
+                    u.snapshot(store, row);
+                    u.do_step(t, h)?;
+                    if !u.feedthrough {
+                        u.fetch(store, t_next)?;
+                    }
+                }
+            }
+            Algorithm::Jacobi => {
+                for u in units.iter_mut() {
+                    u.set_inputs(store, t)?;
+                    u.snapshot(store, row);
+                }
+                for u in units.iter_mut() {
+                    u.do_step(t, h)?;
+                }
+                for u in units.iter_mut() {
+                    u.fetch(store, t_next)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The row of t_k at the end of a run (k = N) or at an interrupt.
+    pub fn final_row(&mut self, k: u64) -> Result<(), Failure> {
+        let t = self.grid.t(k);
+        if self.algorithm == Algorithm::GaussSeidel {
+            self.exchange(t)?;
+        }
+        let Master {
+            units, store, row, ..
+        } = self;
+        for u in units.iter() {
+            u.snapshot(store, row);
+        }
+        Ok(())
+    }
+
+    /// Snapshot of every column without any FMI call (the simulate command records the
+    /// values read after each step, like fmpy).
+    pub fn snapshot_all(&mut self) {
+        let Master {
+            units, store, row, ..
+        } = self;
+        for u in units.iter() {
+            u.snapshot(store, row);
+        }
+    }
+
+    /// Single-FMU stepping in fmpy's order: set inputs (from the store), step, read.
+    pub fn step_simple(&mut self, k: u64) -> Result<(), Failure> {
+        let t = self.grid.t(k);
+        let t_next = self.grid.t(k + 1);
+        let h = self.grid.h;
+        let Master { units, store, .. } = self;
+        for u in units.iter_mut() {
+            u.set_inputs(store, t)?;
+        }
+        for u in units.iter_mut() {
+            u.do_step(t, h)?;
+        }
+        for u in units.iter_mut() {
+            u.fetch(store, t_next)?;
+        }
+        Ok(())
+    }
+
+    /// Terminates every instance that can still be terminated. Instances are freed when the
+    /// master is dropped.
+    pub fn shutdown(&mut self) {
+        for u in self.units.iter_mut() {
+            if u.health == Health::Broken || !u.initialized {
+                continue;
+            }
+            if let Err(e) = u.inst.terminate() {
+                log::warn!(
+                    "instance '{}': fmi2Terminate returned {}",
+                    u.name,
+                    status_name(&e)
+                );
+            }
+        }
+    }
+
+    /// Instance names.
+    pub fn instance_names(&self) -> impl Iterator<Item = &str> {
+        self.units.iter().map(|u| u.name.as_str())
+    }
+
+    /// Number of fmi2Warning statuses seen per instance.
+    pub fn warning_counts(&self) -> Vec<(String, u32)> {
+        self.units
+            .iter()
+            .filter(|u| u.warnings > 0)
+            .map(|u| (u.name.clone(), u.warnings))
+            .collect()
+    }
+}

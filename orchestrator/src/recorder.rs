@@ -1,0 +1,193 @@
+//! Streaming CSV results.
+//!
+//! The header (`time,` then the column names; a name is quoted only if it contains a comma,
+//! a double quote or a line break) is written and flushed when the file is created. Rows are
+//! formatted into a reusable byte buffer — [`write_f64`]: Rust's `{}` of f64 (the shortest
+//! text that reads back to the same number), or `{:e}` for magnitudes below 1e-5 or from
+//! 1e16 up (where `{}` would print dozens of zeros); both round-trip exactly and are
+//! deterministic — and the buffer is written
+//! to the file, whole rows at a time, whenever it holds 64 KiB or half a second has passed
+//! since the last write, and at the end. The file is never left with a partial row by the
+//! orchestrator itself: a kill at any moment leaves the header and complete rows (at most
+//! the last batch is lost). Memory stays constant however long the run is.
+
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+
+const BATCH_BYTES: usize = 64 * 1024;
+const BATCH_TIME: Duration = Duration::from_millis(500);
+
+/// Writes `v` so that it reads back exactly: `{}`, or `{:e}` for very small or large
+/// magnitudes. NaN and infinities print as `NaN`, `inf`, `-inf`.
+#[inline]
+pub fn write_f64(buf: &mut Vec<u8>, v: f64) {
+    let a = v.abs();
+    // Writing to a Vec<u8> cannot fail.
+    let _ = if a != 0.0 && a.is_finite() && !(1e-5..1e16).contains(&a) {
+        write!(buf, "{v:e}")
+    } else {
+        write!(buf, "{v}")
+    };
+}
+
+/// A CSV results file being written.
+pub struct CsvRecorder {
+    file: File,
+    path: PathBuf,
+    buf: Vec<u8>,
+    /// Row indices of the columns written (None: the whole row).
+    projection: Option<Vec<usize>>,
+    rows: u64,
+    last_write: Instant,
+}
+
+/// Quotes a CSV field if it needs it.
+pub fn csv_field(name: &str) -> String {
+    if name.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", name.replace('"', "\"\""))
+    } else {
+        name.to_owned()
+    }
+}
+
+impl CsvRecorder {
+    /// Creates `path` and writes the header `time,<names>` (`names` of the written columns).
+    pub fn create(path: &Path, names: &[&str], projection: Option<Vec<usize>>) -> Result<Self> {
+        let mut file = File::create(path).map_err(|e| {
+            crate::error::input(format!(
+                "cannot create the results file {}: {e}; choose another output folder with \
+                 --out or [output] dir",
+                path.display()
+            ))
+        })?;
+        let mut header = String::from("time");
+        for n in names {
+            header.push(',');
+            header.push_str(&csv_field(n));
+        }
+        header.push('\n');
+        file.write_all(header.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        Ok(CsvRecorder {
+            file,
+            path: path.to_owned(),
+            buf: Vec::with_capacity(BATCH_BYTES * 2),
+            projection,
+            rows: 0,
+            last_write: Instant::now(),
+        })
+    }
+
+    /// Appends the row of time `t`.
+    pub fn write_row(&mut self, t: f64, row: &[f64]) -> Result<()> {
+        write_f64(&mut self.buf, t);
+        match &self.projection {
+            None => {
+                for &v in row {
+                    self.buf.push(b',');
+                    write_f64(&mut self.buf, v);
+                }
+            }
+            Some(p) => {
+                for &i in p {
+                    self.buf.push(b',');
+                    write_f64(&mut self.buf, row[i]);
+                }
+            }
+        }
+        self.buf.push(b'\n');
+        self.rows += 1;
+        if self.buf.len() >= BATCH_BYTES || self.last_write.elapsed() >= BATCH_TIME {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Writes the buffered rows to the file.
+    pub fn flush(&mut self) -> Result<()> {
+        if !self.buf.is_empty() {
+            self.file
+                .write_all(&self.buf)
+                .with_context(|| format!("writing {}", self.path.display()))?;
+            self.buf.clear();
+        }
+        self.last_write = Instant::now();
+        Ok(())
+    }
+
+    /// Rows written so far.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Flushes and syncs.
+    pub fn finish(mut self) -> Result<u64> {
+        self.flush()?;
+        self.file
+            .sync_data()
+            .with_context(|| format!("syncing {}", self.path.display()))?;
+        Ok(self.rows)
+    }
+}
+
+impl Drop for CsvRecorder {
+    fn drop(&mut self) {
+        let _ = self.flush();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_round_trip() {
+        for v in [
+            0.0,
+            -0.0,
+            1.0,
+            0.1 + 0.2,
+            1.3296e-20,
+            -2.5e300,
+            1e16,
+            9.99e15,
+            1e-5,
+            123.456,
+            f64::MIN_POSITIVE,
+        ] {
+            let mut b = Vec::new();
+            write_f64(&mut b, v);
+            let s = String::from_utf8(b).unwrap();
+            assert!(s.len() <= 24, "{s}");
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), v.to_bits(), "{s}");
+        }
+    }
+
+    #[test]
+    fn header_quoting_and_round_trip() {
+        assert_eq!(csv_field("a.b"), "a.b");
+        assert_eq!(csv_field("x[1,2]"), "\"x[1,2]\"");
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("r.csv");
+        let mut r = CsvRecorder::create(&p, &["a", "b"], Some(vec![1, 0])).unwrap();
+        let x = 0.1 + 0.2;
+        r.write_row(0.001, &[x, 1.0]).unwrap();
+        assert_eq!(r.finish().unwrap(), 1);
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert_eq!(text, format!("time,a,b\n0.001,1,{x}\n"));
+        let back: f64 = text
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .nth(2)
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(back.to_bits(), x.to_bits());
+    }
+}

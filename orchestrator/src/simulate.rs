@@ -1,0 +1,471 @@
+//! One FMU on its own, like `fmpy simulate` (co-simulation): [`simulate_fmu`].
+//!
+//! # Conventions (chosen to match fmpy's `simulate_fmu` for a co-simulation FMU)
+//! * Times: start = `--start-time`, else DefaultExperiment startTime, else 0; stop =
+//!   `--stop`, else DefaultExperiment stopTime, else start + 1; step = `--step`, else
+//!   DefaultExperiment stepSize, else fmpy's `auto_interval(stop - start)` (500–1000
+//!   steps). The step must divide stop − start; t_k = start + k·h.
+//! * Sequence: instantiate, `fmi2SetupExperiment(start, stop)`, enter initialization mode,
+//!   start values (`--start-values name=value`), inputs at the start time, exit
+//!   initialization mode; then for k = 0 … N−1: record the row of t_k, apply the inputs at
+//!   t_k, `fmi2DoStep(t_k, h)`; finally record the row of t_N.
+//! * A row of t_k holds the values read after the step that ended at t_k (at t0: after
+//!   initialization). An output with direct feedthrough therefore shows the input applied at
+//!   t_{k−1} (fmpy records before it applies the inputs of t_k).
+//! * Input table (`--input FILE.csv`): a header `time,<name>,...` (the first column is the
+//!   time, whatever its name) and one row per sample, times non-decreasing; a repeated time
+//!   is a discontinuity. Columns must name inputs or tunable parameters. At t_k the value is
+//!   computed exactly as fmpy's `Input.apply(t_k)`: continuous Real variables are linearly
+//!   interpolated between the samples around t_k; discrete ones (Real with variability
+//!   discrete or tunable, Integer, Enumeration, Boolean) take the sample *before* t_k (at a
+//!   sample time, the previous sample's value); before the first sample the first value and
+//!   after the last the last value are held; at a repeated time the value before the
+//!   discontinuity is used. Booleans are written `true`/`false` or `1`/`0`.
+//! * Output CSV: `time` then the outputs, bare variable names (not `instance.variable`), in
+//!   fmpy's order — Real outputs, then Integer/Enumeration, then Boolean, each in
+//!   ModelVariables order; String outputs are left out. Values round-trip exactly
+//!   ([`crate::recorder::write_f64`]), Booleans as 0/1. The file is streamed like
+//!   `results.csv` (complete rows only).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::Result;
+
+use crate::error::{did_you_mean, input};
+use crate::fmu::FmuFile;
+use crate::master::{ColumnNames, Master, MasterSpec};
+use crate::md::{Causality, ModelDescription, VarType, Variability};
+use crate::recorder::CsvRecorder;
+use crate::scenario::{check_start, make_grid, Algorithm, StartValue, Wiring};
+
+/// Options of [`simulate_fmu`].
+#[derive(Clone, Debug, Default)]
+pub struct SimulateOptions {
+    pub start_time: Option<f64>,
+    pub stop_time: Option<f64>,
+    pub step: Option<f64>,
+    /// `name = value` start values.
+    pub start_values: Vec<(String, StartValue)>,
+    /// Input table (CSV).
+    pub input: Option<PathBuf>,
+    /// Result file; default `<fmu file stem>_out.csv` in the current folder.
+    pub output: Option<PathBuf>,
+    pub cancel: Option<Arc<AtomicBool>>,
+    pub fmu_logging: bool,
+}
+
+/// What [`simulate_fmu`] produced.
+#[derive(Clone, Debug)]
+pub struct SimulateOutcome {
+    pub output: PathBuf,
+    pub rows: u64,
+    pub columns: Vec<String>,
+    pub complete: bool,
+    pub reason: Option<String>,
+    pub t_end_reached: f64,
+}
+
+/// fmpy's `auto_interval`: a round step that divides `t` into 500–1000 steps.
+pub fn auto_interval(t: f64) -> f64 {
+    let e = t.log10().round_ties_even() - 3.0;
+    let mut h = if e >= 0.0 {
+        10f64.powi(e as i32)
+    } else {
+        1.0 / 10f64.powi((-e) as i32)
+    };
+    let n = t / h;
+    if n >= 2500.0 {
+        h *= 5.0;
+    } else if n >= 2000.0 {
+        h *= 4.0;
+    } else if n >= 1000.0 {
+        h *= 2.0;
+    } else if n <= 200.0 {
+        h /= 5.0;
+    } else if n <= 250.0 {
+        h /= 4.0;
+    } else if n <= 500.0 {
+        h /= 2.0;
+    }
+    h
+}
+
+/// An input table read from CSV.
+#[derive(Clone, Debug)]
+pub struct InputTable {
+    pub names: Vec<String>,
+    pub time: Vec<f64>,
+    /// Per column, one value per row.
+    pub values: Vec<Vec<f64>>,
+}
+
+fn split_csv_line(line: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out.into_iter().map(|s| s.trim().to_owned()).collect()
+}
+
+impl InputTable {
+    /// Reads `time,<name>,...` CSV.
+    pub fn read(path: &Path) -> Result<InputTable> {
+        let shown = path.display();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| input(format!("cannot read the input table {shown}: {e}")))?;
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+        let Some((_, header)) = lines.next() else {
+            return Err(input(format!(
+                "input table {shown} is empty; it needs a header `time,<input>,...` and rows"
+            )));
+        };
+        let head = split_csv_line(header);
+        if head.len() < 2 {
+            return Err(input(format!(
+                "input table {shown}, line 1: the header has no input column; write \
+                 `time,<input name>,...`"
+            )));
+        }
+        let names: Vec<String> = head[1..].to_vec();
+        let mut time = Vec::new();
+        let mut values = vec![Vec::new(); names.len()];
+        for (ln, line) in lines {
+            let cells = split_csv_line(line);
+            if cells.len() != head.len() {
+                return Err(input(format!(
+                    "input table {shown}, line {}: {} values, but the header has {} columns",
+                    ln + 1,
+                    cells.len(),
+                    head.len()
+                )));
+            }
+            let num = |s: &str, col: &str| -> Result<f64> {
+                match s {
+                    "true" | "True" => Ok(1.0),
+                    "false" | "False" => Ok(0.0),
+                    _ => s.parse::<f64>().map_err(|_| {
+                        input(format!(
+                            "input table {shown}, line {}, column {col:?}: {s:?} is not a number",
+                            ln + 1
+                        ))
+                    }),
+                }
+            };
+            let t = num(&cells[0], &head[0])?;
+            if !t.is_finite() {
+                return Err(input(format!(
+                    "input table {shown}, line {}: time {t} is not finite",
+                    ln + 1
+                )));
+            }
+            if let Some(&prev) = time.last() {
+                if t < prev {
+                    return Err(input(format!(
+                        "input table {shown}, line {}: time {t} is before the previous row's \
+                         {prev}; times must not decrease",
+                        ln + 1
+                    )));
+                }
+            }
+            time.push(t);
+            for (j, cell) in cells[1..].iter().enumerate() {
+                values[j].push(num(cell, &names[j])?);
+            }
+        }
+        if time.is_empty() {
+            return Err(input(format!("input table {shown} has a header but no rows")));
+        }
+        Ok(InputTable { names, time, values })
+    }
+
+    /// fmpy's `Input.interpolate(time, t, table, discrete, after_event=False)` for column j.
+    pub fn value_at(&self, j: usize, time: f64, discrete: bool) -> f64 {
+        let t = &self.time;
+        let v = &self.values[j];
+        let n = t.len();
+        let i0 = t.partition_point(|&x| x < time);
+        if i0 == 0 {
+            return v[0];
+        }
+        if i0 == n {
+            return v[n - 1];
+        }
+        if time == t[i0] && i0 < n - 1 && t[i0] == t[i0 + 1] {
+            return v[i0];
+        }
+        let i0 = i0 - 1;
+        let i1 = i0 + 1;
+        if discrete {
+            return v[i0];
+        }
+        let w0 = (t[i1] - time) / (t[i1] - t[i0]);
+        let w1 = 1.0 - w0;
+        w0 * v[i0] + w1 * v[i1]
+    }
+}
+
+/// Columns of a single-FMU result in fmpy's order.
+pub fn fmpy_output_columns(md: &ModelDescription) -> Vec<usize> {
+    let outs = |pred: &dyn Fn(VarType) -> bool| -> Vec<usize> {
+        md.variables
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.causality == Causality::Output && pred(v.ty))
+            .map(|(i, _)| i)
+            .collect()
+    };
+    let mut cols = outs(&|t| t == VarType::Real);
+    cols.extend(outs(&|t| t.is_integer_like()));
+    cols.extend(outs(&|t| t == VarType::Boolean));
+    cols
+}
+
+/// Simulates one FMU (see the module documentation).
+pub fn simulate_fmu(fmu: &Path, opts: &SimulateOptions) -> Result<SimulateOutcome> {
+    let file = FmuFile::load(fmu)?;
+    let md = file.desc().clone();
+    let de = md.default_experiment.clone().unwrap_or_default();
+    let start = opts.start_time.or(de.start_time).unwrap_or(0.0);
+    let stop = opts.stop_time.or(de.stop_time).unwrap_or(start + 1.0);
+    let step = match opts.step.or(de.step_size) {
+        Some(h) => h,
+        None => auto_interval(stop - start),
+    };
+    let grid = make_grid(start, stop, step, None).map_err(|m| {
+        input(
+            m.replace("experiment.start", "--start-time")
+                .replace("experiment.stop", "--stop")
+                .replace("experiment.step", "--step")
+                .replace("change stop", "change --stop"),
+        )
+    })?;
+
+    let mut starts = Vec::new();
+    for (name, sv) in &opts.start_values {
+        let Some(vi) = md.index_of(name) else {
+            return Err(input(format!(
+                "--start-values {name}={sv}: {} has no variable {name:?}{}",
+                fmu.display(),
+                did_you_mean(name, md.variables.iter().map(|v| v.name.as_str()))
+            )));
+        };
+        let value = check_start(&md.variables[vi], sv)
+            .map_err(|m| input(format!("--start-values {name}={sv}: {m}")))?;
+        starts.push((vi, value));
+    }
+    starts.sort_by_key(|(vi, _)| *vi);
+
+    // input table
+    let table = match &opts.input {
+        Some(p) => Some(InputTable::read(p)?),
+        None => None,
+    };
+    let mut external = Vec::new();
+    let mut discrete = Vec::new();
+    if let Some(t) = &table {
+        let shown = opts
+            .input
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        for name in &t.names {
+            let Some(vi) = md.index_of(name) else {
+                return Err(input(format!(
+                    "input table {shown}: column {name:?} is not a variable of {}{}",
+                    fmu.display(),
+                    did_you_mean(
+                        name,
+                        md.variables
+                            .iter()
+                            .filter(|v| v.causality == Causality::Input)
+                            .map(|v| v.name.as_str())
+                    )
+                )));
+            };
+            let v = &md.variables[vi];
+            if v.causality != Causality::Input && v.variability != Variability::Tunable {
+                return Err(input(format!(
+                    "input table {shown}: column {name:?} is {} {} variable; only inputs and \
+                     tunable parameters can be driven by the table",
+                    v.variability, v.causality
+                )));
+            }
+            if v.ty == VarType::String {
+                return Err(input(format!(
+                    "input table {shown}: column {name:?} is a String variable; only numbers \
+                     and booleans can be driven"
+                )));
+            }
+            if external.contains(&(0, vi)) {
+                return Err(input(format!(
+                    "input table {shown}: column {name:?} appears twice"
+                )));
+            }
+            external.push((0, vi));
+            discrete.push(
+                v.ty != VarType::Real
+                    || matches!(v.variability, Variability::Discrete | Variability::Tunable),
+            );
+        }
+        for v in md.variables.iter().filter(|v| v.causality == Causality::Input) {
+            if !t.names.contains(&v.name) {
+                log::warn!("input table {shown} has no column for input {:?}", v.name);
+            }
+        }
+    }
+
+    let wiring = Wiring {
+        grid,
+        connections: Vec::new(),
+        starts: vec![starts],
+        record: Vec::new(),
+        order: vec![0],
+        feedthrough: vec![md.has_feedthrough()],
+        algorithm: Algorithm::GaussSeidel,
+    };
+    let columns: Vec<(usize, usize)> = fmpy_output_columns(&md).into_iter().map(|vi| (0, vi)).collect();
+    let instance = md.model_name.clone();
+    let n_ext = external.len();
+    let mut master = Master::new(MasterSpec {
+        fmus: vec![file],
+        instances: vec![(instance, 0)],
+        wiring: &wiring,
+        columns,
+        names: ColumnNames::Bare,
+        external,
+        logging_on: opts.fmu_logging,
+    })?;
+
+    let output = opts.output.clone().unwrap_or_else(|| {
+        let stem = fmu
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "fmu".into());
+        PathBuf::from(format!("{stem}_out.csv"))
+    });
+    if let Some(parent) = output.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| {
+            input(format!(
+                "cannot create the folder {} for --out: {e}",
+                parent.display()
+            ))
+        })?;
+    }
+    let names: Vec<String> = master.columns().to_vec();
+    let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
+    let mut recorder = CsvRecorder::create(&output, &name_refs, None)?;
+
+    let apply = |master: &mut Master, t: f64| {
+        if let Some(tab) = &table {
+            let ext = master.external_mut(n_ext);
+            for (j, slot) in ext.iter_mut().enumerate() {
+                *slot = tab.value_at(j, t, discrete[j]);
+            }
+        }
+    };
+    let n = grid.n_steps;
+    let mut t_end = grid.t0;
+    let mut io_error = None;
+    let result = crate::fmu::guarded(|| -> Result<(), String> {
+        master.initialize_begin().map_err(|f| f.to_string())?;
+        apply(&mut master, grid.t0);
+        master.initialize_end(true).map_err(|f| f.to_string())?;
+        for k in 0..=n {
+            master.snapshot_all();
+            let t = grid.t(k);
+            if let Err(e) = recorder.write_row(t, master.row()) {
+                io_error = Some(e);
+                return Err("writing the result file failed".into());
+            }
+            t_end = t;
+            if k == n {
+                break;
+            }
+            if opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
+                return Err(format!("interrupted by the user (Ctrl-C) at t = {t} s"));
+            }
+            apply(&mut master, t);
+            master.step_simple(k).map_err(|f| f.to_string())?;
+        }
+        Ok(())
+    });
+    let reason = match result {
+        Ok(Ok(())) => None,
+        Ok(Err(r)) => Some(r),
+        Err(p) => Some(format!("an FMU call failed unexpectedly ({p})")),
+    };
+    master.shutdown();
+    drop(master);
+    let rows = recorder.rows();
+    let flushed = recorder.finish();
+    if let Some(e) = io_error {
+        return Err(e);
+    }
+    flushed?;
+    Ok(SimulateOutcome {
+        output,
+        rows,
+        columns: names,
+        complete: reason.is_none(),
+        reason,
+        t_end_reached: t_end,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table() -> InputTable {
+        InputTable {
+            names: vec!["u".into()],
+            time: vec![0.0, 1.0, 2.0, 2.0, 3.0],
+            values: vec![vec![0.0, 1.0, 1.0, 5.0, 6.0]],
+        }
+    }
+
+    #[test]
+    fn interpolation_matches_fmpy() {
+        let t = table();
+        assert_eq!(t.value_at(0, -1.0, false), 0.0); // hold first
+        assert_eq!(t.value_at(0, 0.5, false), 0.5); // linear
+        assert_eq!(t.value_at(0, 1.0, false), 1.0); // at a sample
+        assert_eq!(t.value_at(0, 2.0, false), 1.0); // before the discontinuity
+        assert_eq!(t.value_at(0, 2.5, false), 5.5);
+        assert_eq!(t.value_at(0, 9.0, false), 6.0); // hold last
+                                                    // discrete: previous sample, also at a sample time
+        assert_eq!(t.value_at(0, 0.5, true), 0.0);
+        assert_eq!(t.value_at(0, 1.0, true), 0.0);
+        assert_eq!(t.value_at(0, 1.5, true), 1.0);
+        assert_eq!(t.value_at(0, 2.5, true), 5.0);
+    }
+
+    #[test]
+    fn auto_interval_like_fmpy() {
+        assert_eq!(auto_interval(1.0), 0.002);
+        assert_eq!(auto_interval(10.0), 0.02);
+        assert_eq!(auto_interval(3.0), 0.005);
+    }
+
+    #[test]
+    fn csv_split() {
+        assert_eq!(split_csv_line("time, \"a,b\" ,c"), vec!["time", "a,b", "c"]);
+    }
+}
