@@ -21,6 +21,7 @@
 pub mod elf;
 pub mod error;
 pub mod fmu;
+pub mod generate;
 pub mod info;
 pub mod master;
 pub mod md;

@@ -53,6 +53,14 @@ enum Command {
         /// Pass loggingOn to the FMUs (their messages show with RUST_LOG=info).
         #[arg(long)]
         fmu_logging: bool,
+        /// Skip the figures and the report.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Redraw the figures and the report of an existing run folder.
+    Plot {
+        /// A folder written by `orchestrator run` (results.csv, metrics.json).
+        dir: PathBuf,
     },
     /// Simulate one FMU on its own, like `fmpy simulate` (co-simulation).
     Simulate {
@@ -86,6 +94,11 @@ enum Command {
         /// The .fmu file.
         fmu: PathBuf,
     },
+    /// Write a scenario file: the paper's study, or a generated swarm.
+    Scenario {
+        #[command(subcommand)]
+        kind: ScenarioKind,
+    },
     /// Pack the project's FMUs (uav.fmu, ugv.fmu, network.fmu) from this build.
     Pack {
         /// Output folder.
@@ -95,6 +108,61 @@ enum Command {
         #[arg(long)]
         scenario: Option<PathBuf>,
     },
+}
+
+#[derive(Subcommand, Debug)]
+enum ScenarioKind {
+    /// The seed paper's study (the embedded default, scenarios/paper.toml).
+    Paper {
+        /// Scenario file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// A swarm: a generated directed graph with a spanning tree rooted at the leader,
+    /// formation offsets on concentric rings and link faults on a fraction of the edges.
+    /// The network FMU for its graph is packed next to the file.
+    Swarm {
+        /// Number of UAVs.
+        #[arg(long)]
+        uavs: usize,
+        /// Number of UGVs.
+        #[arg(long, default_value_t = 0)]
+        ugvs: usize,
+        /// Average in-degree of the graph.
+        #[arg(long, default_value_t = 1.5)]
+        degree: f64,
+        /// Seed of the graph, the initial positions and the faults.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Fraction of the edges with a link fault.
+        #[arg(long, default_value_t = 0.1)]
+        fault_fraction: f64,
+        /// Stop time of the scenario, s.
+        #[arg(long, default_value_t = 40.0)]
+        stop: f64,
+        /// Scenario file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+fn write_scenario(sc: &Scenario, out: &std::path::Path) -> Result<()> {
+    let text = sc.to_toml_string()?;
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| {
+            input(format!(
+                "cannot create {}: {e}; choose another --out",
+                dir.display()
+            ))
+        })?;
+    }
+    std::fs::write(out, text).map_err(|e| {
+        input(format!(
+            "cannot write {}: {e}; choose another --out",
+            out.display()
+        ))
+    })?;
+    Ok(())
 }
 
 fn parse_algorithm(s: &str) -> Result<Algorithm, String> {
@@ -139,6 +207,7 @@ fn run(cli: Cli) -> Result<()> {
             stop,
             set,
             fmu_logging,
+            no_plots,
         } => {
             let mut sc = match &scenario {
                 Some(p) => Scenario::from_file(p)?,
@@ -175,6 +244,17 @@ fn run(cli: Cli) -> Result<()> {
                 fmu_logging,
             };
             let outcome = orchestrator::run_scenario(&sc, &opts)?;
+            if !no_plots && outcome.rows_written > 0 {
+                let name = scenario
+                    .as_ref()
+                    .and_then(|p| p.file_stem())
+                    .map_or("paper".into(), |s| s.to_string_lossy().into_owned());
+                match orchestrator::plots::plot_run(&outcome.out_dir, &name, Some(outcome.wall_time_s)) {
+                    Ok(s) if !cli.quiet => println!("figures and report in {:.2} s", s),
+                    Ok(_) => {}
+                    Err(e) => log::warn!("the figures could not be drawn: {e:#}"),
+                }
+            }
             if !cli.quiet {
                 println!("{}", outcome.summary());
                 println!(
@@ -231,8 +311,64 @@ fn run(cli: Cli) -> Result<()> {
                 ))),
             }
         }
+        Command::Plot { dir } => {
+            let name = dir
+                .file_name()
+                .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+            let s = orchestrator::plots::plot_run(&dir, &name, None)?;
+            if !cli.quiet {
+                println!(
+                    "figures in {}, report {} ({s:.2} s)",
+                    dir.join("figures").display(),
+                    dir.join("report.html").display()
+                );
+            }
+            Ok(())
+        }
         Command::Info { fmu } => {
             print!("{}", orchestrator::info::fmu_info(&fmu)?);
+            Ok(())
+        }
+        Command::Scenario { kind } => {
+            let (sc, out) = match kind {
+                ScenarioKind::Paper { out } => (orchestrator::generate::paper(), out),
+                ScenarioKind::Swarm {
+                    uavs,
+                    ugvs,
+                    degree,
+                    seed,
+                    fault_fraction,
+                    stop,
+                    out,
+                } => {
+                    let spec = orchestrator::generate::SwarmSpec {
+                        uavs,
+                        ugvs,
+                        degree,
+                        seed,
+                        fault_fraction,
+                        stop,
+                    };
+                    let sc = orchestrator::generate::swarm(&spec).map_err(input)?;
+                    (sc, out)
+                }
+            };
+            write_scenario(&sc, &out)?;
+            if let Some(net) = &sc.network {
+                let dir = out
+                    .parent()
+                    .filter(|d| !d.as_os_str().is_empty())
+                    .unwrap_or(std::path::Path::new("."));
+                let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("swarm");
+                let fmus = dir.join(format!("{stem}-fmus"));
+                let p = orchestrator::pack::pack_builtin(&fmus, net)?;
+                if !cli.quiet {
+                    println!("network FMU for this graph: {}", p.network.display());
+                }
+            }
+            if !cli.quiet {
+                println!("wrote {}", out.display());
+            }
             Ok(())
         }
         Command::Pack { out, scenario } => {

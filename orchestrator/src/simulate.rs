@@ -195,11 +195,18 @@ impl InputTable {
         Ok(InputTable { names, time, values })
     }
 
-    /// fmpy's `Input.interpolate(time, t, table, discrete, after_event=False)` for column j.
-    pub fn value_at(&self, j: usize, time: f64, discrete: bool) -> f64 {
+    /// fmpy's `Input.interpolate(time, t, table, discrete, after_event)` for column j
+    /// (fmpy 0.3): `after_event` takes the right-hand value at a repeated time (fmpy applies
+    /// inputs that way before every step, and with `after_event = False` in initialization).
+    pub fn value_at(&self, j: usize, time: f64, discrete: bool, after_event: bool) -> f64 {
+        // Python's math.isclose with its defaults.
+        let isclose = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
         let t = &self.time;
         let v = &self.values[j];
         let n = t.len();
+        if n < 2 {
+            return v[0];
+        }
         let i0 = t.partition_point(|&x| x < time);
         if i0 == 0 {
             return v[0];
@@ -207,14 +214,25 @@ impl InputTable {
         if i0 == n {
             return v[n - 1];
         }
-        if time == t[i0] && i0 < n - 1 && t[i0] == t[i0 + 1] {
-            return v[i0];
-        }
-        let i0 = i0 - 1;
-        let i1 = i0 + 1;
         if discrete {
-            return v[i0];
+            let mut i = i0 - 1;
+            if after_event {
+                while i + 1 < n && (t[i + 1] < time || isclose(time, t[i + 1])) {
+                    i += 1;
+                }
+            }
+            return v[i];
         }
+        if isclose(time, t[i0]) && i0 < n - 1 && isclose(t[i0], t[i0 + 1]) {
+            let mut i = i0;
+            if after_event {
+                while i < n - 1 && isclose(t[i], t[i + 1]) {
+                    i += 1;
+                }
+            }
+            return v[i];
+        }
+        let (i0, i1) = (i0 - 1, i0);
         let w0 = (t[i1] - time) / (t[i1] - t[i0]);
         let w1 = 1.0 - w0;
         w0 * v[i0] + w1 * v[i1]
@@ -372,11 +390,11 @@ pub fn simulate_fmu(fmu: &Path, opts: &SimulateOptions) -> Result<SimulateOutcom
     let name_refs: Vec<&str> = names.iter().map(String::as_str).collect();
     let mut recorder = CsvRecorder::create(&output, &name_refs, None)?;
 
-    let apply = |master: &mut Master, t: f64| {
+    let apply = |master: &mut Master, t: f64, after_event: bool| {
         if let Some(tab) = &table {
             let ext = master.external_mut(n_ext);
             for (j, slot) in ext.iter_mut().enumerate() {
-                *slot = tab.value_at(j, t, discrete[j]);
+                *slot = tab.value_at(j, t, discrete[j], after_event);
             }
         }
     };
@@ -385,7 +403,7 @@ pub fn simulate_fmu(fmu: &Path, opts: &SimulateOptions) -> Result<SimulateOutcom
     let mut io_error = None;
     let result = crate::fmu::guarded(|| -> Result<(), String> {
         master.initialize_begin().map_err(|f| f.to_string())?;
-        apply(&mut master, grid.t0);
+        apply(&mut master, grid.t0, false);
         master.initialize_end(true).map_err(|f| f.to_string())?;
         for k in 0..=n {
             master.snapshot_all();
@@ -401,7 +419,7 @@ pub fn simulate_fmu(fmu: &Path, opts: &SimulateOptions) -> Result<SimulateOutcom
             if opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
                 return Err(format!("interrupted by the user (Ctrl-C) at t = {t} s"));
             }
-            apply(&mut master, t);
+            apply(&mut master, t, true);
             master.step_simple(k).map_err(|f| f.to_string())?;
         }
         Ok(())
@@ -444,17 +462,22 @@ mod tests {
     #[test]
     fn interpolation_matches_fmpy() {
         let t = table();
-        assert_eq!(t.value_at(0, -1.0, false), 0.0); // hold first
-        assert_eq!(t.value_at(0, 0.5, false), 0.5); // linear
-        assert_eq!(t.value_at(0, 1.0, false), 1.0); // at a sample
-        assert_eq!(t.value_at(0, 2.0, false), 1.0); // before the discontinuity
-        assert_eq!(t.value_at(0, 2.5, false), 5.5);
-        assert_eq!(t.value_at(0, 9.0, false), 6.0); // hold last
-                                                    // discrete: previous sample, also at a sample time
-        assert_eq!(t.value_at(0, 0.5, true), 0.0);
-        assert_eq!(t.value_at(0, 1.0, true), 0.0);
-        assert_eq!(t.value_at(0, 1.5, true), 1.0);
-        assert_eq!(t.value_at(0, 2.5, true), 5.0);
+        let at = |x, d, e| t.value_at(0, x, d, e);
+        assert_eq!(at(-1.0, false, false), 0.0); // hold first
+        assert_eq!(at(0.5, false, false), 0.5); // linear
+        assert_eq!(at(1.0, false, false), 1.0); // at a sample
+        assert_eq!(at(2.0, false, false), 1.0); // before the discontinuity
+        assert_eq!(at(2.0, false, true), 5.0); // after it, as fmpy applies inputs before a step
+        assert_eq!(at(2.0 - 1e-12, false, true), 5.0); // times compared with math.isclose
+        assert_eq!(at(2.5, false, false), 5.5);
+        assert_eq!(at(9.0, false, false), 6.0); // hold last
+                                                // discrete: previous sample, also at a sample time, unless after the event
+        assert_eq!(at(0.5, true, false), 0.0);
+        assert_eq!(at(1.0, true, false), 0.0);
+        assert_eq!(at(1.0, true, true), 1.0);
+        assert_eq!(at(1.5, true, false), 1.0);
+        assert_eq!(at(2.0, true, true), 5.0);
+        assert_eq!(at(2.5, true, false), 5.0);
     }
 
     #[test]

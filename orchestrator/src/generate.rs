@@ -1,0 +1,411 @@
+//! Scenario generators: the paper's study (the source of `scenarios/paper.toml`) and
+//! swarms of any size for scale studies (`orchestrator scenario swarm`).
+//!
+//! A generated scenario is an ordinary scenario file: the graph goes in its `[network]`
+//! table (packed into `network.fmu` by `run`), every agent is an instance of the built-in
+//! UAV or UGV FMU, and the connections wire agent i to the network's `a<i>_*` variables.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::f64::consts::PI;
+
+use fmu_network::topology::{
+    AgentKind, AgentSpec, EdgeSpec, FaultKind, FaultSpec, LinkRef, NetworkConfig, PinSpec,
+};
+use formation_control::trajectory::{FormationOffset, PAPER_UAV_INITIAL, PAPER_UGV_INITIAL};
+
+use crate::scenario::{Algorithm, Experiment, InstanceSpec, Output, Record, Scenario, StartValue};
+
+/// Instance name of agent `id` (SPEC §8: `uav1` … `ugv9`).
+pub fn instance_name(kind: AgentKind, id: usize) -> String {
+    format!("{}{id}", kind.name())
+}
+
+/// The connections between every agent of `cfg` and the instance `network` (SPEC §6).
+pub fn agent_connections(cfg: &NetworkConfig, network: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for a in &cfg.agents {
+        let name = a.name.clone().unwrap_or_else(|| instance_name(a.kind, a.id));
+        let i = a.id;
+        for d in a.kind.dims() {
+            let l = d.name();
+            for v in ["xi_p", "xi_v", "linv_xi", "lt_w"] {
+                out.push(format!("{network}.a{i}_{v}_{l} -> {name}.{v}_{l}"));
+            }
+            for v in ["leader_p", "leader_v", "leader_a"] {
+                out.push(format!("{network}.{v}_{l} -> {name}.{v}_{l}"));
+            }
+            for v in ["zeta_p", "zeta_v", "w"] {
+                out.push(format!("{name}.{v}_{l} -> {network}.a{i}_{v}_{l}"));
+            }
+        }
+    }
+    out
+}
+
+fn agent_start(kind: AgentKind, pos: &[f64], h: &FormationOffset) -> BTreeMap<String, StartValue> {
+    let mut s = BTreeMap::new();
+    let names: &[&str] = match kind {
+        AgentKind::Uav => &["x0", "y0", "z0"],
+        AgentKind::Ugv => &["x0", "y0"],
+    };
+    for (n, p) in names.iter().zip(pos) {
+        s.insert((*n).to_owned(), StartValue::Float(*p));
+    }
+    if kind == AgentKind::Ugv {
+        s.insert("heading0".into(), StartValue::Float(0.0));
+    }
+    s.insert("h_radius".into(), StartValue::Float(h.radius));
+    s.insert("h_omega".into(), StartValue::Float(h.omega));
+    s.insert("h_phase".into(), StartValue::Float(h.phase));
+    s
+}
+
+fn scenario(cfg: NetworkConfig, starts: Vec<BTreeMap<String, StartValue>>, stop: f64, dir: &str) -> Scenario {
+    let mut instances = vec![InstanceSpec {
+        name: "network".into(),
+        fmu: "network".into(),
+        start: BTreeMap::new(),
+    }];
+    for (a, start) in cfg.agents.iter().zip(starts) {
+        instances.push(InstanceSpec {
+            name: a.name.clone().unwrap_or_else(|| instance_name(a.kind, a.id)),
+            fmu: a.kind.name().into(),
+            start,
+        });
+    }
+    let fmus = ["uav", "ugv", "network"]
+        .iter()
+        .map(|f| ((*f).to_owned(), format!("builtin:{f}")))
+        .collect();
+    Scenario {
+        connections: agent_connections(&cfg, "network"),
+        experiment: Experiment {
+            start: 0.001,
+            stop,
+            step: 0.001,
+            algorithm: Algorithm::GaussSeidel,
+            order: None,
+        },
+        record: Record {
+            interval: Some(0.01),
+            variables: Vec::new(),
+        },
+        output: Output {
+            dir: Some(dir.into()),
+        },
+        fmus,
+        instances,
+        network: Some(cfg),
+        origin: Default::default(),
+    }
+}
+
+/// The paper's study (SPEC §1).
+pub fn paper() -> Scenario {
+    let cfg = NetworkConfig::paper();
+    let mut starts = Vec::new();
+    for a in &cfg.agents {
+        let (pos, h): (Vec<f64>, _) = match a.kind {
+            AgentKind::Uav => (
+                PAPER_UAV_INITIAL[a.id - 1].to_vec(),
+                FormationOffset::paper_uav(a.id),
+            ),
+            AgentKind::Ugv => (
+                PAPER_UGV_INITIAL[a.id - 6].to_vec(),
+                FormationOffset::paper_ugv(a.id),
+            ),
+        };
+        starts.push(agent_start(a.kind, &pos, &h));
+    }
+    let mut sc = scenario(cfg, starts, 40.0, "out/paper");
+    // The graph is the network FMU's own default; the file need not repeat it.
+    sc.network = None;
+    sc
+}
+
+/// Parameters of a generated swarm.
+#[derive(Clone, Debug)]
+pub struct SwarmSpec {
+    pub uavs: usize,
+    pub ugvs: usize,
+    /// Average in-degree (edges per agent, spanning-tree edge included).
+    pub degree: f64,
+    pub seed: u64,
+    /// Fraction of the edges that get a link fault.
+    pub fault_fraction: f64,
+    pub stop: f64,
+}
+
+impl Default for SwarmSpec {
+    fn default() -> Self {
+        SwarmSpec {
+            uavs: 5,
+            ugvs: 4,
+            degree: 1.5,
+            seed: 1,
+            fault_fraction: 0.1,
+            stop: 40.0,
+        }
+    }
+}
+
+/// A small deterministic generator (splitmix64), so that a swarm is the same on every
+/// machine for the same seed.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in 0..n (n > 0).
+    fn below(&mut self, n: usize) -> usize {
+        (self.unit() * n as f64) as usize % n
+    }
+}
+
+/// Ring layout: ring k holds `per_ring·(k+1)` agents at radius `r0·(k+1)`, all moving at
+/// the same tangential speed `speed`.
+fn ring_offsets(n: usize, per_ring: usize, r0: f64, speed: f64) -> Vec<FormationOffset> {
+    let mut out = Vec::with_capacity(n);
+    let mut k = 0;
+    while out.len() < n {
+        let slots = per_ring * (k + 1);
+        let radius = r0 * (k + 1) as f64;
+        let count = slots.min(n - out.len());
+        for s in 0..count {
+            out.push(FormationOffset {
+                radius,
+                omega: speed / radius,
+                phase: 2.0 * PI * s as f64 / slots as f64 + 0.3 * k as f64,
+                offset: [0.0; 3],
+            });
+        }
+        k += 1;
+    }
+    out
+}
+
+/// A swarm: agents 1..=uavs are UAVs, then the UGVs. The directed graph is acyclic (each
+/// agent listens to agents with smaller ids, so every nominal Laplacian is triangular),
+/// holds a spanning tree rooted at the leader in every dimension (each UAV's tree parent is
+/// a UAV or the leader, each UGV's any earlier agent), and has about `degree` in-edges per
+/// agent, with each agent's in-weights normalised to sum to 1; faults hit `fault_fraction`
+/// of the edges in the paper's two windows.
+pub fn swarm(spec: &SwarmSpec) -> Result<Scenario, String> {
+    if spec.uavs == 0 {
+        return Err("a swarm needs at least one UAV (--uavs): the leader's z is tracked by UAVs".into());
+    }
+    if !(spec.degree >= 1.0 && spec.degree.is_finite()) {
+        return Err(format!(
+            "--degree {} must be at least 1 (the spanning tree)",
+            spec.degree
+        ));
+    }
+    if !(0.0..=1.0).contains(&spec.fault_fraction) {
+        return Err(format!(
+            "--fault-fraction {} must be in [0, 1]",
+            spec.fault_fraction
+        ));
+    }
+    let n = spec.uavs + spec.ugvs;
+    let mut rng = Rng(spec.seed ^ 0x5157_4152_4D00_0000);
+    let kind = |id: usize| {
+        if id <= spec.uavs {
+            AgentKind::Uav
+        } else {
+            AgentKind::Ugv
+        }
+    };
+    let agents: Vec<AgentSpec> = (1..=n)
+        .map(|id| AgentSpec {
+            id,
+            kind: kind(id),
+            name: Some(instance_name(kind(id), id)),
+        })
+        .collect();
+    // Pins: agent 1 and about one UAV in twenty.
+    let mut pins = vec![PinSpec {
+        agent: 1,
+        weight: 1.0,
+    }];
+    for id in 2..=spec.uavs {
+        if rng.unit() < 0.05 {
+            pins.push(PinSpec {
+                agent: id,
+                weight: 1.0,
+            });
+        }
+    }
+    let pinned: BTreeSet<usize> = pins.iter().map(|p| p.agent).collect();
+    let mut edges = BTreeSet::new();
+    for id in 2..=n {
+        if pinned.contains(&id) {
+            continue;
+        }
+        // Tree parent among the previous few agents, which keeps neighbourhoods local as in
+        // a real swarm. A UAV's parent is then a UAV (UAVs come first), as its z needs; a
+        // UGV may listen to anyone, every agent has x and y.
+        let parent = id - 1 - rng.below((id - 1).min(8));
+        edges.insert((parent, id));
+    }
+    let target = ((spec.degree * n as f64).round() as usize).max(edges.len() + pins.len());
+    let mut guard = 0;
+    while edges.len() + pins.len() < target && guard < 50 * n {
+        guard += 1;
+        let to = 2 + rng.below(n - 1);
+        let from = 1 + rng.below(to - 1);
+        if to > from && to - from <= 32 {
+            edges.insert((from, to));
+        }
+    }
+    // Each agent's in-weights (pin included) sum to 1: the diagonal of every nominal
+    // Laplacian is then 1, as for the paper's single-neighbour agents. With unit weights an
+    // agent hearing five neighbours has a five times faster observer loop (about
+    // 5·k1/ρ∞² = 1000 rad/s), which a 1 ms zero-order-hold coupling cannot keep stable.
+    let mut indeg = vec![0usize; n + 1];
+    for &(_, to) in &edges {
+        indeg[to] += 1;
+    }
+    for p in &pins {
+        indeg[p.agent] += 1;
+    }
+    for p in &mut pins {
+        p.weight = 1.0 / indeg[p.agent] as f64;
+    }
+    let edges: Vec<EdgeSpec> = edges
+        .into_iter()
+        .map(|(from, to)| EdgeSpec {
+            from,
+            to,
+            weight: 1.0 / indeg[to] as f64,
+        })
+        .collect();
+    let mut faults = Vec::new();
+    for e in &edges {
+        if rng.unit() < spec.fault_fraction {
+            let (start, end) = if faults.len() % 2 == 0 {
+                (10.0, 15.0)
+            } else {
+                (20.0, 25.0)
+            };
+            faults.push(FaultSpec {
+                link: LinkRef::Edge {
+                    from: e.from,
+                    to: e.to,
+                },
+                start,
+                end,
+                amplitude: 0.5,
+                tau: 0.01,
+                kind: FaultKind::SinRand,
+            });
+        }
+    }
+    if spec.fault_fraction > 0.0 {
+        faults.push(FaultSpec {
+            link: LinkRef::Pin { agent: 1 },
+            start: 20.0,
+            end: 25.0,
+            amplitude: 0.5,
+            tau: 0.01,
+            kind: FaultKind::SinRand,
+        });
+    }
+    let cfg = NetworkConfig {
+        agents,
+        edges,
+        pins,
+        faults,
+        seed: spec.seed,
+        leader: Default::default(),
+    };
+    cfg.validate()?;
+    let uav_h = ring_offsets(spec.uavs, 5, 3.0, 1.5);
+    let ugv_h = ring_offsets(spec.ugvs, 4, 2.0, 0.6);
+    let mut starts = Vec::with_capacity(n);
+    for a in &cfg.agents {
+        let h = match a.kind {
+            AgentKind::Uav => uav_h[a.id - 1],
+            AgentKind::Ugv => ugv_h[a.id - 1 - spec.uavs],
+        };
+        // Start near the formation slot around the leader's rest position, on the ground.
+        let p = h.eval(0.0).h_p;
+        let jitter = |r: &mut Rng| (r.unit() - 0.5) * 1.0;
+        let pos: Vec<f64> = match a.kind {
+            AgentKind::Uav => vec![p[0] + jitter(&mut rng), p[1] + jitter(&mut rng), 0.0],
+            AgentKind::Ugv => vec![p[0] + jitter(&mut rng), p[1] + jitter(&mut rng)],
+        };
+        starts.push(agent_start(a.kind, &pos, &h));
+    }
+    let dir = format!("out/swarm-{}x{}", spec.uavs, spec.ugvs);
+    Ok(scenario(cfg, starts, spec.stop, &dir))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_generated_paper_scenario_is_the_embedded_one() {
+        let embedded = Scenario::paper().unwrap();
+        let generated = paper();
+        assert_eq!(generated.connections, embedded.connections);
+        assert_eq!(generated.instances, embedded.instances);
+        assert_eq!(generated.experiment, embedded.experiment);
+        assert_eq!(generated.fmus, embedded.fmus);
+    }
+
+    #[test]
+    fn swarms_are_valid_acyclic_and_near_the_requested_degree() {
+        for (uavs, ugvs) in [(5, 4), (50, 40), (500, 400)] {
+            let spec = SwarmSpec {
+                uavs,
+                ugvs,
+                degree: 2.0,
+                ..Default::default()
+            };
+            let sc = swarm(&spec).unwrap();
+            let cfg = sc.network.as_ref().unwrap();
+            cfg.validate().unwrap();
+            assert!(cfg.edges.iter().all(|e| e.from < e.to), "acyclic");
+            let n = (uavs + ugvs) as f64;
+            let deg = (cfg.edges.len() + cfg.pins.len()) as f64 / n;
+            assert!((deg - 2.0).abs() < 0.25, "average in-degree {deg}");
+            assert_eq!(sc.instances.len(), uavs + ugvs + 1);
+        }
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_swarm_and_another_seed_another() {
+        let a = swarm(&SwarmSpec {
+            uavs: 30,
+            ugvs: 20,
+            ..Default::default()
+        })
+        .unwrap();
+        let b = swarm(&SwarmSpec {
+            uavs: 30,
+            ugvs: 20,
+            ..Default::default()
+        })
+        .unwrap();
+        let c = swarm(&SwarmSpec {
+            uavs: 30,
+            ugvs: 20,
+            seed: 2,
+            ..Default::default()
+        })
+        .unwrap();
+        assert_eq!(a, b);
+        assert_ne!(a.network, c.network);
+    }
+}
