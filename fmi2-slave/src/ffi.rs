@@ -676,7 +676,9 @@ pub unsafe fn do_step<M: Model>(c: fmi2Component, t: f64, h: f64, _no_set_prior:
 }
 
 /// `fmi2GetStatus` family: only the last successful time and the terminated flag apply to
-/// a synchronous FMU; other kinds answer `fmi2Discard` as FMI 2.0 prescribes.
+/// a synchronous FMU; other kinds answer `fmi2Discard` as FMI 2.0 prescribes. Before
+/// initialization is done the call is illegal (`fmi2Error`), see
+/// [`Instance::check_status_call`].
 pub unsafe fn get_real_status<M: Model>(
     c: fmi2Component,
     kind: fmi2StatusKind,
@@ -685,6 +687,9 @@ pub unsafe fn get_real_status<M: Model>(
     const F: &str = "fmi2GetRealStatus";
     unsafe {
         with::<M>(c, F, |comp| {
+            if let Err(s) = comp.inst.check_status_call(F) {
+                return s;
+            }
             if value.is_null() {
                 return comp.inst.fail(F, "value is NULL");
             }
@@ -706,6 +711,9 @@ pub unsafe fn get_boolean_status<M: Model>(
     const F: &str = "fmi2GetBooleanStatus";
     unsafe {
         with::<M>(c, F, |comp| {
+            if let Err(s) = comp.inst.check_status_call(F) {
+                return s;
+            }
             if value.is_null() {
                 return comp.inst.fail(F, "value is NULL");
             }
@@ -720,7 +728,12 @@ pub unsafe fn get_boolean_status<M: Model>(
 }
 
 pub unsafe fn get_other_status<M: Model>(c: fmi2Component, func: &str) -> fmi2Status {
-    unsafe { with::<M>(c, func, |_| Status::Discard) }
+    unsafe {
+        with::<M>(c, func, |comp| match comp.inst.check_status_call(func) {
+            Ok(()) => Status::Discard,
+            Err(s) => s,
+        })
+    }
 }
 
 /// Expands to the 34 FMI 2.0 Co-Simulation exports for model `$m`. Use once, in the

@@ -84,6 +84,8 @@ pub struct Instance<M: Model> {
     categories: Vec<bool>,
     log: Vec<LogMessage>,
     ctx: Ctx,
+    /// Value references of the Real outputs, checked for finiteness after every step.
+    real_outputs: Vec<usize>,
 }
 
 /// Tolerance for matching a communication point against the instance's time.
@@ -101,6 +103,14 @@ impl<M: Model> Instance<M> {
         logging_on: bool,
     ) -> Self {
         let values = desc.vars.start_values();
+        let real_outputs = desc
+            .vars
+            .vars()
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.ty == VarType::Real && v.causality == Causality::Output)
+            .map(|(i, _)| i)
+            .collect();
         Self {
             name: name.to_owned(),
             fresh_model: model.clone(),
@@ -120,6 +130,7 @@ impl<M: Model> Instance<M> {
             categories: vec![true; LOG_CATEGORIES.len()],
             log: Vec::new(),
             ctx: Ctx::default(),
+            real_outputs,
         }
     }
 
@@ -307,6 +318,13 @@ impl<M: Model> Instance<M> {
         self.flush_ctx();
         match r {
             Ok(()) => {
+                if let Some(name) = self.non_finite_output() {
+                    // e.g. direct feedthrough of huge inputs: refuse it here, at the source,
+                    // rather than hand the value to the next FMU
+                    let msg =
+                        format!("output {name} is not finite at t = {t}; check the inputs and parameters");
+                    return Err(self.fail(func, msg));
+                }
                 self.cur.dirty = false;
                 Ok(())
             }
@@ -364,17 +382,11 @@ impl<M: Model> Instance<M> {
     }
 
     fn non_finite_output(&self) -> Option<&str> {
-        self.desc
-            .vars
-            .vars()
+        let real = &self.cur.values.real;
+        self.real_outputs
             .iter()
-            .enumerate()
-            .find(|(i, v)| {
-                v.ty == VarType::Real
-                    && v.causality == Causality::Output
-                    && !self.cur.values.real[*i].is_finite()
-            })
-            .map(|(_, v)| v.name.as_str())
+            .find(|&&i| !real[i].is_finite())
+            .map(|&i| self.desc.vars.vars()[i].name.as_str())
     }
 
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
@@ -414,6 +426,12 @@ impl<M: Model> Instance<M> {
         }
         if let Some(name) = self.non_finite_output() {
             let msg = format!("output {name} became non-finite in the step from t = {t} to {t_next}");
+            return self.fail(F, msg);
+        }
+        // A state that is not an output can go non-finite first; stop there too rather than
+        // hand out finite outputs computed from it on the next step.
+        if let Err(e) = self.cur.model.check_state(&self.st) {
+            let msg = format!("the model state became non-finite in the step from t = {t} to {t_next}: {e}");
             return self.fail(F, msg);
         }
         self.cur.time = t_next;
@@ -643,6 +661,14 @@ impl<M: Model> Instance<M> {
     /// Allowed states for FMU state handling.
     pub fn check_state_call(&mut self, func: &str) -> Result<(), Status> {
         self.allow(func, INSTANTIATED | INIT | STEP | TERMINATED | ERROR)
+    }
+
+    /// Allowed states for the `fmi2Get*Status` functions. FMI 2.0 allows them once the
+    /// instance can step (stepComplete, terminated), not before initialization is done; the
+    /// error state is accepted too, like the getters, so that a master can still read
+    /// `fmi2LastSuccessfulTime` after a failed step.
+    pub fn check_status_call(&mut self, func: &str) -> Result<(), Status> {
+        self.allow(func, STEP | TERMINATED | ERROR)
     }
 
     pub fn snapshot(&self) -> Snapshot<M> {

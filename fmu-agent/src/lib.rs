@@ -337,7 +337,8 @@ pub fn declare(t: &mut VarTable, dims: &[&str], d: &AgentDefaults) -> AgentVars 
 /// Everything the agent's channels need, read from the parameter values once per call.
 #[derive(Clone, Debug)]
 pub struct AgentParams {
-    pub channels: Vec<ChannelParams>,
+    /// Per dimension (the unused trailing entries of a UGV repeat its x channel).
+    pub channels: [ChannelParams; 3],
     pub offset: FormationOffset,
     pub max_internal_step: f64,
 }
@@ -368,10 +369,10 @@ impl AgentVars {
             rho_inf: r[self.rho_eps_inf],
             t_conv: r[self.t_conv_eps],
         };
-        let channels = self
-            .dims
-            .iter()
-            .map(|d| ChannelParams {
+        // An array, not a Vec: this runs twice per step and must not allocate.
+        let channels = std::array::from_fn(|l| {
+            let d = &self.dims[l.min(self.dims.len() - 1)];
+            ChannelParams {
                 obs,
                 vppb: VppbGains {
                     delta1: r[self.delta1],
@@ -383,8 +384,8 @@ impl AgentVars {
                 perf,
                 perf_eps,
                 mode,
-            })
-            .collect();
+            }
+        });
         let mut offset = [0.0; 3];
         for (o, d) in offset.iter_mut().zip(&self.dims) {
             *o = r[d.offset];

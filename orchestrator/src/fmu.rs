@@ -310,18 +310,24 @@ impl FmuFile {
         if name.contains('\0') {
             return Err(input(format!("instance name {name:?} contains a NUL character")));
         }
+        take_fmu_errors(name); // forget what an earlier instance of that name said
         let res = guarded(|| self.import.instantiate_cs(name, false, logging_on)).map_err(|panic| {
             input(format!(
                 "instance '{name}' of {shown}: instantiation failed: {panic}"
             ))
         })?;
+        let said = fmu_error_detail(name);
         res.map_err(|e| match e {
             fmi::Error::Instantiation => input(format!(
                 "instance '{name}': fmi2Instantiate of {shown} returned NULL: the binary rejected \
-                 the GUID/instantiation (the GUID in modelDescription.xml is {}); the FMU's log \
-                 above says why; if the GUIDs differ, the binary and modelDescription.xml come \
-                 from different builds: re-export the FMU",
-                self.desc.guid
+                 the GUID/instantiation (the GUID in modelDescription.xml is {}); {}; if the GUIDs \
+                 differ, the binary and modelDescription.xml come from different builds: \
+                 re-export the FMU",
+                self.desc.guid,
+                said.as_deref().map_or_else(
+                    || "the FMU's log says why".to_owned(),
+                    |m| format!("the FMU said: {m}")
+                )
             )),
             fmi::Error::LibLoading { source } => input(format!(
                 "instance '{name}': cannot load the binary of {shown}: {source}; a library it \
@@ -330,6 +336,99 @@ impl FmuFile {
             other => input(format!("instance '{name}' of {shown}: {other}")),
         })
     }
+}
+
+// ---------------------------------------------------------------------------------------
+// What the FMUs say when they fail.
+
+/// Most FMU error messages kept per thread (the oldest are dropped).
+const MAX_FMU_ERRORS: usize = 16;
+/// Longest FMU error message kept, in bytes.
+const MAX_FMU_ERROR_LEN: usize = 400;
+
+thread_local! {
+    /// (instance name, message) of the error-level messages FMUs logged on this thread.
+    /// The FMU calls its logger on the thread that called it, and the master checks a
+    /// call's status on that same thread, so a failure finds what its own FMU said even
+    /// when instances are stepped on several threads or several runs share the process.
+    static FMU_ERRORS: std::cell::RefCell<Vec<(String, String)>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Remembers an error message of FMU instance `instance`; normally called by
+/// [`FmuLogCapture`].
+pub fn record_fmu_error(instance: &str, message: &str) {
+    let mut msg = message.trim().to_owned();
+    if msg.len() > MAX_FMU_ERROR_LEN {
+        let mut end = MAX_FMU_ERROR_LEN;
+        while !msg.is_char_boundary(end) {
+            end -= 1;
+        }
+        msg.truncate(end);
+        msg.push('…');
+    }
+    FMU_ERRORS.with(|e| {
+        let mut e = e.borrow_mut();
+        if e.len() >= MAX_FMU_ERRORS {
+            e.remove(0);
+        }
+        e.push((instance.to_owned(), msg));
+    });
+}
+
+/// The error messages instance `instance` logged on this thread since the last call, oldest
+/// first; they are forgotten.
+pub fn take_fmu_errors(instance: &str) -> Vec<String> {
+    FMU_ERRORS.with(|e| {
+        let mut e = e.borrow_mut();
+        let (mine, rest): (Vec<_>, Vec<_>) = e.drain(..).partition(|(i, _)| i == instance);
+        *e = rest;
+        mine.into_iter().map(|(_, m)| m).collect()
+    })
+}
+
+/// [`take_fmu_errors`] joined with `"; "`, or `None`.
+pub fn fmu_error_detail(instance: &str) -> Option<String> {
+    let msgs = take_fmu_errors(instance);
+    (!msgs.is_empty()).then(|| msgs.join("; "))
+}
+
+/// A `log` backend wrapper that remembers the error-level messages the FMUs log (the `fmi`
+/// crate forwards them with module path `logger` and the instance name as target), so that
+/// a failure can say what the FMU reported, and passes every record on to `inner`. The
+/// `fmi` crate calls the logger directly, past the `log` crate's level filter, so the
+/// messages are captured whatever the verbosity.
+pub struct FmuLogCapture<L> {
+    pub inner: L,
+}
+
+impl<L: log::Log> log::Log for FmuLogCapture<L> {
+    fn enabled(&self, metadata: &log::Metadata<'_>) -> bool {
+        self.inner.enabled(metadata)
+    }
+
+    fn log(&self, record: &log::Record<'_>) {
+        if record.module_path() == Some("logger") && record.level() == log::Level::Error {
+            record_fmu_error(record.target(), &record.args().to_string());
+        }
+        if self.inner.enabled(record.metadata()) {
+            self.inner.log(record);
+        }
+    }
+
+    fn flush(&self) {
+        self.inner.flush();
+    }
+}
+
+/// Installs `inner` wrapped in [`FmuLogCapture`] as the `log` backend (the CLI does this
+/// with its env_logger); `max_level` is the verbosity of `inner`. Returns false if a
+/// logger was installed already.
+pub fn install_logger<L: log::Log + 'static>(inner: L, max_level: log::LevelFilter) -> bool {
+    let ok = log::set_boxed_logger(Box::new(FmuLogCapture { inner })).is_ok();
+    if ok {
+        log::set_max_level(max_level);
+    }
+    ok
 }
 
 /// Runs `f`, turning a panic inside it (the `fmi` crate panics on some malformed input) into

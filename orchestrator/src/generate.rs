@@ -344,10 +344,32 @@ pub fn swarm(spec: &SwarmSpec) -> Result<Scenario, String> {
             AgentKind::Uav => vec![p[0] + jitter(&mut rng), p[1] + jitter(&mut rng), 0.0],
             AgentKind::Ugv => vec![p[0] + jitter(&mut rng), p[1] + jitter(&mut rng)],
         };
-        starts.push(agent_start(a.kind, &pos, &h));
+        let mut start = agent_start(a.kind, &pos, &h);
+        // Each agent's first guess of the leader is where its own formation slot puts it:
+        // its position minus its offset. Starting the observers at the agents' positions
+        // instead (as the paper's five UAVs do) makes neighbours on rings metres apart
+        // disagree by more than the observer's start-up transient can absorb within ρ(t).
+        start.insert("zeta_p0_offset_x".into(), StartValue::Float(-p[0]));
+        start.insert("zeta_p0_offset_y".into(), StartValue::Float(-p[1]));
+        starts.push(start);
     }
     let dir = format!("out/swarm-{}x{}", spec.uavs, spec.ugvs);
-    Ok(scenario(cfg, starts, spec.stop, &dir))
+    let mut sc = scenario(cfg, starts, spec.stop, &dir);
+    // results.csv keeps the trajectories (every output of a big swarm would be ~40 columns
+    // per agent); the metrics still see every output at every step.
+    let cfg = sc.network.as_ref().expect("set above");
+    let mut vars: Vec<String> = ["x", "y", "z"]
+        .iter()
+        .map(|l| format!("network.leader_p_{l}"))
+        .collect();
+    for a in &cfg.agents {
+        let name = a.name.clone().unwrap_or_else(|| instance_name(a.kind, a.id));
+        for d in a.kind.dims() {
+            vars.push(format!("{name}.pos_{}", d.name()));
+        }
+    }
+    sc.record.variables = vars;
+    Ok(sc)
 }
 
 #[cfg(test)]

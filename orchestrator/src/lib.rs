@@ -18,11 +18,13 @@
 //! No global state: everything a run needs lives in the values it creates, so several runs
 //! may go on in one process (each FMU instance is used by one thread at a time).
 
+pub mod bench;
 pub mod elf;
 pub mod error;
 pub mod fmu;
 pub mod generate;
 pub mod info;
+pub mod inprocess;
 pub mod master;
 pub mod md;
 pub mod metrics;
@@ -33,6 +35,7 @@ pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod simulate;
+pub mod ssp;
 
 pub use error::{exit_code, InputError, SimulationError};
 pub use runner::{run_scenario, RunOptions, RunOutcome};

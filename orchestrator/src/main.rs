@@ -33,7 +33,8 @@ enum Command {
     /// Run a scenario (default: the embedded paper scenario) and write results.csv,
     /// metrics.json and scenario.toml to the output folder.
     Run {
-        /// Scenario file (TOML); default: the embedded scenarios/paper.toml.
+        /// Scenario file (TOML) or SSP 1.0 archive (.ssp); default: the embedded
+        /// scenarios/paper.toml.
         scenario: Option<PathBuf>,
         /// Output folder (overrides [output] dir).
         #[arg(long)]
@@ -56,6 +57,11 @@ enum Command {
         /// Skip the figures and the report.
         #[arg(long)]
         no_plots: bool,
+        /// Worker threads for stepping independent FMU instances (default: one per core;
+        /// results are identical for any number; use 1 for FMUs that share state between
+        /// instances).
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// Redraw the figures and the report of an existing run folder.
     Plot {
@@ -94,6 +100,40 @@ enum Command {
         /// The .fmu file.
         fmu: PathBuf,
     },
+    /// Measure speed and scale: the paper scenario through the FMUs against the in-process
+    /// lower bound and the fmpy master, and swarms of 9, 90 and 900 agents.
+    Bench {
+        /// Print one JSON object instead of the table.
+        #[arg(long)]
+        json: bool,
+        /// Repetitions of the paper-scenario measurements (medians are reported).
+        #[arg(long, default_value_t = 5)]
+        reps: usize,
+        /// Swarm sizes in agents (half UAVs, rounded up, the rest UGVs).
+        #[arg(long, value_delimiter = ',', default_values_t = [9usize, 90, 900])]
+        swarms: Vec<usize>,
+        /// Simulated seconds per swarm run.
+        #[arg(long, default_value_t = 5.0)]
+        swarm_stop: f64,
+        /// Worker threads for the swarms (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Python with fmpy for the fmpy-master comparison (default: .venv/bin/python).
+        #[arg(long)]
+        python: Option<PathBuf>,
+        /// Scratch folder.
+        #[arg(long, default_value = "out/bench")]
+        work_dir: PathBuf,
+    },
+    /// One measured run for `bench` (prints JSON).
+    #[command(hide = true)]
+    BenchChild {
+        scenario: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        threads: usize,
+    },
     /// Write a scenario file: the paper's study, or a generated swarm.
     Scenario {
         #[command(subcommand)]
@@ -107,6 +147,15 @@ enum Command {
         /// Take the network from this scenario's [network] (default: the paper's).
         #[arg(long)]
         scenario: Option<PathBuf>,
+    },
+    /// Export a scenario as an SSP 1.0 archive: SystemStructure.ssd and the FMUs under
+    /// resources/ (`run FILE.ssp` imports one).
+    ExportSsp {
+        /// Scenario file (TOML); default: the embedded scenarios/paper.toml.
+        scenario: Option<PathBuf>,
+        /// The .ssp file to write (default: <scenario stem>.ssp).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -208,8 +257,12 @@ fn run(cli: Cli) -> Result<()> {
             set,
             fmu_logging,
             no_plots,
+            threads,
         } => {
             let mut sc = match &scenario {
+                Some(p) if orchestrator::ssp::is_ssp(p) => {
+                    orchestrator::ssp::import_for_run(p, out.as_deref(), step, stop)?
+                }
                 Some(p) => Scenario::from_file(p)?,
                 None => Scenario::paper()?,
             };
@@ -242,6 +295,7 @@ fn run(cli: Cli) -> Result<()> {
                 progress: !cli.quiet,
                 cancel: Some(install_interrupt()),
                 fmu_logging,
+                threads,
             };
             let outcome = orchestrator::run_scenario(&sc, &opts)?;
             if !no_plots && outcome.rows_written > 0 {
@@ -329,6 +383,48 @@ fn run(cli: Cli) -> Result<()> {
             print!("{}", orchestrator::info::fmu_info(&fmu)?);
             Ok(())
         }
+        Command::Bench {
+            json,
+            reps,
+            swarms,
+            swarm_stop,
+            threads,
+            python,
+            work_dir,
+        } => {
+            let opts = orchestrator::bench::BenchOptions {
+                reps: reps.max(1),
+                swarms: swarms
+                    .iter()
+                    .map(|&n| (n.div_ceil(2).max(1), n - n.div_ceil(2).min(n)))
+                    .collect(),
+                swarm_stop,
+                python,
+                work_dir,
+                threads: threads.unwrap_or_else(orchestrator::runner::default_threads),
+            };
+            let quiet = cli.quiet || json;
+            let report = orchestrator::bench::run(&opts, &mut |what| {
+                if !quiet {
+                    eprintln!("bench: {what}");
+                }
+            })?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", report.summary());
+            }
+            Ok(())
+        }
+        Command::BenchChild {
+            scenario,
+            out,
+            threads,
+        } => {
+            let r = orchestrator::bench::child_run(&scenario, &out, threads)?;
+            println!("{}", serde_json::to_string(&r)?);
+            Ok(())
+        }
         Command::Scenario { kind } => {
             let (sc, out) = match kind {
                 ScenarioKind::Paper { out } => (orchestrator::generate::paper(), out),
@@ -393,13 +489,25 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::ExportSsp { scenario, out } => {
+            let sc = match &scenario {
+                Some(p) => Scenario::from_file(p)?,
+                None => Scenario::paper()?,
+            };
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("{}.ssp", sc.origin.stem)));
+            let summary = orchestrator::ssp::export_ssp(&sc, &out)?;
+            if !cli.quiet {
+                println!("{}", summary.summary());
+            }
+            Ok(())
+        }
     }
 }
 
 fn main() {
     let cli = Cli::parse();
     let default_level = if cli.quiet { "error" } else { "warn" };
-    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(default_level))
+    let logger = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(default_level))
         .format(|buf, record| {
             use std::io::Write as _;
             let level = record.level().as_str().to_lowercase();
@@ -410,7 +518,10 @@ fn main() {
                 writeln!(buf, "{level}: {}", record.args())
             }
         })
-        .init();
+        .build();
+    // FMU error messages also go into failure reasons (results' metrics.json).
+    let max_level = logger.filter();
+    orchestrator::fmu::install_logger(logger, max_level);
     std::panic::set_hook(Box::new(|info| {
         let msg = info
             .payload()

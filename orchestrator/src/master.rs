@@ -125,7 +125,22 @@ pub struct Unit {
     set_bool: IntGroup,
     // (row index, store index) of the columns this unit owns
     snap: Vec<(usize, usize)>,
+    /// The outcome of a `fmi2DoStep` run on a worker thread, checked in order afterwards.
+    step_result: Option<Failure>,
 }
+
+// SAFETY: `InstanceCS` is not `Send` because it holds the raw `fmi2Component` pointer and
+// the library's function pointers. Moving a unit to another thread is sound because
+// (1) a `Unit` is only ever reached through `&mut` (rayon's `par_iter_mut` hands each
+// unit to exactly one worker, and the master's own calls are sequential), so no two
+// threads call one instance at the same time, which is what FMI 2.0 requires of an
+// environment; (2) the instance's callbacks (the fmi crate's logger, forwarding to the
+// thread-safe `log` crate; calloc/free) may run on any thread; (3) stepping *different*
+// instances of one FMU at the same time assumes the FMU keeps no mutable state shared
+// between instances, as FMI 2.0 implies for `canBeInstantiatedOnlyOncePerProcess="false"`
+// (true of this project's FMUs, which have no global state); for a foreign FMU that breaks
+// this, run with `--threads 1`, which never leaves the calling thread.
+unsafe impl Send for Unit {}
 
 impl Unit {
     fn check(&mut self, r: Result<Fmi2Res, Fmi2Error>, call: &'static str, time: f64) -> Result<(), Failure> {
@@ -166,7 +181,8 @@ impl Unit {
                     call,
                     time,
                     status: status_name(&e),
-                    detail: None,
+                    // what the FMU logged about it (e.g. which variable became non-finite)
+                    detail: crate::fmu::fmu_error_detail(&self.name),
                 })
             }
         }
@@ -280,7 +296,10 @@ impl Unit {
             format!("setting start values of {}", names.join(", "))
         };
         let with = |mut f: Failure, d: String| {
-            f.detail = Some(d);
+            f.detail = Some(match f.detail.take() {
+                Some(said) => format!("{d}: {said}"),
+                None => d,
+            });
             f
         };
         if !rv.0.is_empty() {
@@ -320,6 +339,10 @@ struct ColumnSource {
 /// whose unpacked folders they use.
 pub struct Master {
     units: Vec<Unit>,
+    /// Worker threads for `fmi2DoStep` of independent instances; `None`: all on this thread.
+    pool: Option<rayon::ThreadPool>,
+    /// The Gauss–Seidel order cut into stages (see [`Stage`]).
+    stages: Vec<Stage>,
     store: Vec<f64>,
     row: Vec<f64>,
     columns: Vec<String>,
@@ -330,6 +353,122 @@ pub struct Master {
     instance_fmu: Vec<usize>,
     starts: Vec<Vec<(usize, Value)>>,
     fmus: Vec<FmuFile>,
+}
+
+/// A piece of the Gauss–Seidel order. A run of consecutive instances without direct
+/// feedthrough of which none reads what another of the run writes (its inputs, its recorded
+/// columns) steps in parallel: setting their inputs, stepping them and reading their
+/// outputs in three passes gives exactly the values of one instance after the other.
+#[derive(Clone, Debug)]
+enum Stage {
+    One(usize),
+    Many { members: Vec<usize>, mask: Vec<bool> },
+}
+
+/// Cuts `order` into stages for `units` (slots each unit writes and reads).
+fn stages(order: &[usize], units: &[Unit]) -> Vec<Stage> {
+    let writes = |u: &Unit| -> Vec<usize> {
+        let mut w: Vec<usize> = (u.real_off..u.real_off + u.real_vrs.len()).collect();
+        w.extend(&u.get_int.slots);
+        w.extend(&u.get_bool.slots);
+        w
+    };
+    let reads = |u: &Unit| -> Vec<usize> {
+        let mut r = u.in_real_src.clone();
+        r.extend(&u.set_int.slots);
+        r.extend(&u.set_bool.slots);
+        r.extend(u.snap.iter().map(|(_, s)| *s));
+        r
+    };
+    let mut out = Vec::new();
+    let mut run: Vec<usize> = Vec::new();
+    let mut written: std::collections::HashSet<usize> = std::collections::HashSet::new();
+    let mut read: std::collections::HashSet<usize> = std::collections::HashSet::new();
+    let flush = |run: &mut Vec<usize>, out: &mut Vec<Stage>| match run.len() {
+        0 => {}
+        1 => out.push(Stage::One(run[0])),
+        _ => {
+            let mut mask = vec![false; units.len()];
+            for &i in run.iter() {
+                mask[i] = true;
+            }
+            out.push(Stage::Many {
+                members: std::mem::take(run),
+                mask,
+            });
+        }
+    };
+    for &i in order {
+        let u = &units[i];
+        if u.feedthrough {
+            flush(&mut run, &mut out);
+            written.clear();
+            read.clear();
+            out.push(Stage::One(i));
+            continue;
+        }
+        let (w, r) = (writes(u), reads(u));
+        // Independent of the run so far: reads nothing the run writes, writes nothing the
+        // run reads.
+        let conflict = r.iter().any(|s| written.contains(s)) || w.iter().any(|s| read.contains(s));
+        if conflict {
+            flush(&mut run, &mut out);
+            written.clear();
+            read.clear();
+        }
+        written.extend(w);
+        read.extend(r);
+        run.push(i);
+    }
+    flush(&mut run, &mut out);
+    out
+}
+
+/// Fewest instances per worker thread for which a stage is stepped on the pool: waking the
+/// workers costs a few microseconds a step, about one agent's `fmi2DoStep`, so the paper's
+/// nine agents are stepped faster on one thread.
+const MIN_UNITS_PER_THREAD: usize = 8;
+
+/// Steps the units selected by `mask` (`count` of them) on the pool, or here when there is
+/// no pool or too little work for it; each records its outcome in `step_result`.
+fn step_masked(
+    pool: &Option<rayon::ThreadPool>,
+    units: &mut [Unit],
+    mask: Option<&[bool]>,
+    count: usize,
+    t: f64,
+    h: f64,
+) {
+    let step = |(i, u): (usize, &mut Unit)| {
+        if mask.is_none_or(|m| m[i]) {
+            u.step_result = u.do_step(t, h).err();
+        }
+    };
+    match pool {
+        Some(p) if count >= MIN_UNITS_PER_THREAD * p.current_num_threads() => {
+            use rayon::prelude::*;
+            // One contiguous chunk per thread keeps the scheduling overhead per step fixed.
+            let chunk = units.len().div_ceil(p.current_num_threads()).max(1);
+            p.install(|| {
+                units
+                    .par_iter_mut()
+                    .enumerate()
+                    .with_min_len(chunk)
+                    .for_each(step)
+            });
+        }
+        _ => units.iter_mut().enumerate().for_each(step),
+    }
+}
+
+/// The first failure of a parallel step, in `order`.
+fn first_failure(units: &mut [Unit], order: impl Iterator<Item = usize>) -> Result<(), Failure> {
+    for i in order {
+        if let Some(f) = units[i].step_result.take() {
+            return Err(f);
+        }
+    }
+    Ok(())
 }
 
 /// How to name the columns of the row.
@@ -354,6 +493,8 @@ pub struct MasterSpec<'a> {
     /// caller writes through [`Master::external_mut`] (e.g. an input table).
     pub external: Vec<(usize, usize)>,
     pub logging_on: bool,
+    /// Worker threads for stepping independent instances (1: no worker threads).
+    pub threads: usize,
 }
 
 /// The default columns: every output (not String) of every instance, in instance order and
@@ -382,6 +523,7 @@ impl Master {
             names,
             external,
             logging_on,
+            threads,
         } = spec;
         let n = instances.len();
         let desc = |i: usize| fmus[instances[i].1].desc();
@@ -555,11 +697,29 @@ impl Master {
                 set_int,
                 set_bool,
                 snap,
+                step_result: None,
             });
         }
         let row = vec![0.0; col_names.len()];
+        let pool = if threads > 1 && n > 1 {
+            let p = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .thread_name(|i| format!("fmu-step-{i}"))
+                .build()
+                .map_err(|e| {
+                    crate::error::input(format!(
+                        "cannot start {threads} worker threads: {e}; use --threads 1"
+                    ))
+                })?;
+            Some(p)
+        } else {
+            None
+        };
+        let stages = stages(&wiring.order, &units);
         Ok(Master {
             units,
+            pool,
+            stages,
             store,
             row,
             columns: col_names,
@@ -667,22 +827,39 @@ impl Master {
             units,
             store,
             row,
-            order,
+            stages,
+            pool,
             algorithm,
             ..
         } = self;
         match algorithm {
             Algorithm::GaussSeidel => {
-                for &i in order.iter() {
-                    let u = &mut units[i];
-                    u.set_inputs(store, t)?;
-                    if u.feedthrough {
-                        u.fetch(store, t)?;
-                    }
-                    u.snapshot(store, row);
-                    u.do_step(t, h)?;
-                    if !u.feedthrough {
-                        u.fetch(store, t_next)?;
+                for stage in stages.iter() {
+                    match stage {
+                        Stage::One(i) => {
+                            let u = &mut units[*i];
+                            u.set_inputs(store, t)?;
+                            if u.feedthrough {
+                                u.fetch(store, t)?;
+                            }
+                            u.snapshot(store, row);
+                            u.do_step(t, h)?;
+                            if !u.feedthrough {
+                                u.fetch(store, t_next)?;
+                            }
+                        }
+                        Stage::Many { members, mask } => {
+                            for &i in members {
+                                let u = &mut units[i];
+                                u.set_inputs(store, t)?;
+                                u.snapshot(store, row);
+                            }
+                            step_masked(pool, units, Some(mask), members.len(), t, h);
+                            first_failure(units, members.iter().copied())?;
+                            for &i in members {
+                                units[i].fetch(store, t_next)?;
+                            }
+                        }
                     }
                 }
             }
@@ -691,9 +868,9 @@ impl Master {
                     u.set_inputs(store, t)?;
                     u.snapshot(store, row);
                 }
-                for u in units.iter_mut() {
-                    u.do_step(t, h)?;
-                }
+                let n = units.len();
+                step_masked(pool, units, None, n, t, h);
+                first_failure(units, 0..n)?;
                 for u in units.iter_mut() {
                     u.fetch(store, t_next)?;
                 }

@@ -293,12 +293,20 @@ struct SimpleType {
 pub fn parse(xml: &str) -> Result<ModelDescription, String> {
     let mut reader = Reader::from_str(xml);
     reader.config_mut().trim_text(true);
+    // Line numbers for messages, counted incrementally: the reader only moves forward, so
+    // counting from the start of the file for every element would make parsing quadratic
+    // (a 900-agent network's modelDescription has ~40 000 elements).
+    let counted = std::cell::Cell::new((0usize, 1usize));
     let line_at = |pos: usize| {
-        xml.as_bytes()[..pos.min(xml.len())]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
-            + 1
+        let pos = pos.min(xml.len());
+        let (at, line) = counted.get();
+        if pos >= at {
+            let more = xml.as_bytes()[at..pos].iter().filter(|&&b| b == b'\n').count();
+            counted.set((pos, line + more));
+            line + more
+        } else {
+            xml.as_bytes()[..pos].iter().filter(|&&b| b == b'\n').count() + 1
+        }
     };
 
     let mut md = ModelDescription::default();

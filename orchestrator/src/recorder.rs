@@ -2,17 +2,17 @@
 //!
 //! The header (`time,` then the column names; a name is quoted only if it contains a comma,
 //! a double quote or a line break) is written and flushed when the file is created. Rows are
-//! formatted into a reusable byte buffer — [`write_f64`]: Rust's `{}` of f64 (the shortest
-//! text that reads back to the same number), or `{:e}` for magnitudes below 1e-5 or from
-//! 1e16 up (where `{}` would print dozens of zeros); both round-trip exactly and are
-//! deterministic — and the buffer is written
+//! formatted into a reusable byte buffer — [`write_f64`]: the shortest text that reads back
+//! to the same number (Ryū; exponent notation for very small or large magnitudes), exact
+//! and deterministic — and the buffer is written
 //! to the file, whole rows at a time, whenever it holds 64 KiB or half a second has passed
 //! since the last write, and at the end. The file is never left with a partial row by the
 //! orchestrator itself: a kill at any moment leaves the header and complete rows (at most
-//! the last batch is lost). Memory stays constant however long the run is.
+//! the last batch is lost), and a write that fails part-way (a full disk) is cut back to
+//! the last complete row. Memory stays constant however long the run is.
 
 use std::fs::File;
-use std::io::Write;
+use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -21,17 +21,20 @@ use anyhow::{Context, Result};
 const BATCH_BYTES: usize = 64 * 1024;
 const BATCH_TIME: Duration = Duration::from_millis(500);
 
-/// Writes `v` so that it reads back exactly: `{}`, or `{:e}` for very small or large
-/// magnitudes. NaN and infinities print as `NaN`, `inf`, `-inf`.
+/// Writes `v` as the shortest decimal that reads back exactly (Ryū: `0.3`, `100.0`,
+/// `1.25e-7`), about three times faster than `{}`, which matters when a run records tens
+/// of millions of values. NaN and infinities print as `NaN`, `inf`, `-inf`.
 #[inline]
 pub fn write_f64(buf: &mut Vec<u8>, v: f64) {
-    let a = v.abs();
-    // Writing to a Vec<u8> cannot fail.
-    let _ = if a != 0.0 && a.is_finite() && !(1e-5..1e16).contains(&a) {
-        write!(buf, "{v:e}")
+    if v.is_finite() {
+        buf.extend_from_slice(ryu::Buffer::new().format_finite(v).as_bytes());
+    } else if v.is_nan() {
+        buf.extend_from_slice(b"NaN");
+    } else if v > 0.0 {
+        buf.extend_from_slice(b"inf");
     } else {
-        write!(buf, "{v}")
-    };
+        buf.extend_from_slice(b"-inf");
+    }
 }
 
 /// A CSV results file being written.
@@ -43,6 +46,8 @@ pub struct CsvRecorder {
     projection: Option<Vec<usize>>,
     rows: u64,
     last_write: Instant,
+    /// Bytes of the file that hold the header and complete rows.
+    committed: u64,
 }
 
 /// Quotes a CSV field if it needs it.
@@ -79,6 +84,7 @@ impl CsvRecorder {
             projection,
             rows: 0,
             last_write: Instant::now(),
+            committed: header.len() as u64,
         })
     }
 
@@ -107,12 +113,23 @@ impl CsvRecorder {
         Ok(())
     }
 
-    /// Writes the buffered rows to the file.
+    /// Writes the buffered rows to the file. If the write fails part-way (a full disk, a
+    /// file-size limit), the file is cut back to its last complete row and the buffered
+    /// rows are dropped, so that the file never ends inside a row.
     pub fn flush(&mut self) -> Result<()> {
         if !self.buf.is_empty() {
-            self.file
-                .write_all(&self.buf)
-                .with_context(|| format!("writing {}", self.path.display()))?;
+            if let Err(e) = self.file.write_all(&self.buf) {
+                self.buf.clear();
+                let _ = self.file.set_len(self.committed);
+                let _ = self.file.seek(SeekFrom::Start(self.committed));
+                return Err(e).with_context(|| {
+                    format!(
+                        "writing {} (it keeps the rows written before this error)",
+                        self.path.display()
+                    )
+                });
+            }
+            self.committed += self.buf.len() as u64;
             self.buf.clear();
         }
         self.last_write = Instant::now();
@@ -178,7 +195,7 @@ mod tests {
         r.write_row(0.001, &[x, 1.0]).unwrap();
         assert_eq!(r.finish().unwrap(), 1);
         let text = std::fs::read_to_string(&p).unwrap();
-        assert_eq!(text, format!("time,a,b\n0.001,1,{x}\n"));
+        assert_eq!(text, format!("time,a,b\n0.001,1.0,{x}\n"));
         let back: f64 = text
             .lines()
             .nth(1)

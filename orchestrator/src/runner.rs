@@ -36,6 +36,14 @@ pub struct RunOptions {
     pub cancel: Option<Arc<AtomicBool>>,
     /// Pass loggingOn = true to the FMUs (their messages go to the `log` crate).
     pub fmu_logging: bool,
+    /// Worker threads for stepping independent instances; `None`: one per core. Results
+    /// are byte-identical for any number.
+    pub threads: Option<usize>,
+}
+
+/// One worker thread per core.
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 /// What a run produced.
@@ -209,6 +217,23 @@ pub fn metrics_info(sc: &Scenario, models: &[&ModelDescription]) -> MetricsInfo 
     }
 }
 
+/// Puts an input error of [`Master::new`] (an FMU refused to instantiate) in the scenario's
+/// terms: the file, and the line of the instance it names.
+fn instantiation_error(sc: &Scenario, e: anyhow::Error) -> anyhow::Error {
+    if !e.chain().any(|c| c.is::<crate::error::InputError>()) {
+        return e;
+    }
+    let msg = format!("{e:#}");
+    match sc
+        .instances
+        .iter()
+        .position(|i| msg.contains(&format!("instance '{}'", i.name)))
+    {
+        Some(k) => sc.field_error(&[Seg::Key("instances"), Seg::Index(k), Seg::Key("fmu")], msg),
+        None => sc.field_error(&[Seg::Key("instances")], msg),
+    }
+}
+
 /// Creates the output folder (input error if that is impossible).
 pub fn prepare_out_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| {
@@ -233,7 +258,11 @@ pub fn prepare_out_dir(dir: &Path) -> Result<()> {
 pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutcome> {
     sc.check_static()?;
     let out_dir = opts.out_dir.clone().unwrap_or_else(|| sc.output_dir());
-    prepare_out_dir(&out_dir)?;
+    prepare_out_dir(&out_dir).map_err(|e| match (&opts.out_dir, &sc.output.dir) {
+        // the folder came from the scenario: say where
+        (None, Some(_)) => sc.field_error(&[Seg::Key("output"), Seg::Key("dir")], format!("{e:#}")),
+        _ => e,
+    })?;
     let loaded = load_fmus(sc, &out_dir)?;
     let models: Vec<&ModelDescription> = loaded
         .instance_file
@@ -285,7 +314,9 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutcome> {
         names: ColumnNames::Qualified,
         external: Vec::new(),
         logging_on: opts.fmu_logging,
-    })?;
+        threads: opts.threads.unwrap_or_else(default_threads),
+    })
+    .map_err(|e| instantiation_error(sc, e))?;
 
     let results_csv = out_dir.join("results.csv");
     let metrics_json = out_dir.join("metrics.json");

@@ -847,7 +847,9 @@ impl Scenario {
                 return Err(self.field_error(
                     &here,
                     format!(
-                        "connection {c:?}: type mismatch: `{}.{}` is {} but `{}.{}` is {}",
+                        "connection {c:?}: type mismatch: `{}.{}` is {} but `{}.{}` is {}; connect \
+                         variables of the same type (Real to Real, Integer or Enumeration to Integer \
+                         or Enumeration, Boolean to Boolean)",
                         spec.from_instance,
                         spec.from_variable,
                         from.ty,
@@ -1178,6 +1180,10 @@ fn toml_error(origin: &Origin, text: &str, e: &toml::de::Error) -> anyhow::Error
                 out.push_str("; remove it or fix its spelling");
             }
         }
+    }
+    if e.span().is_some() && !msg.starts_with("unknown ") && !msg.starts_with("missing ") {
+        // a syntax error (or a value of the wrong type): say what to do
+        out.push_str("; fix the TOML at that line (https://toml.io)");
     }
     if let Some((n, l)) = src_line {
         out.push_str(&format!("\n  {n} | {l}"));

@@ -369,6 +369,7 @@ pub fn simulate_fmu(fmu: &Path, opts: &SimulateOptions) -> Result<SimulateOutcom
         names: ColumnNames::Bare,
         external,
         logging_on: opts.fmu_logging,
+        threads: 1,
     })?;
 
     let output = opts.output.clone().unwrap_or_else(|| {

@@ -110,9 +110,10 @@ fn simulate_with_an_input_table_follows_fmpy() {
     assert!(o.complete, "{:?}", o.reason);
     let (header, rows) = read_csv(&out);
     let (ix, iy, in_out) = (col(&header, "x"), col(&header, "y"), col(&header, "n_out"));
-    // reference: u(t) linear (continuous Real), n_in previous sample (discrete Integer)
+    // reference: u(t) linear (continuous Real), n_in the last sample at or before t
+    // (discrete Integer; fmpy applies inputs before a step with after_event = True)
     let u_at = |t: f64| if t <= 1.0 { 2.0 * t } else { 2.0 };
-    let n_at = |t: f64| if t <= 1.0 { 0 } else { 5 };
+    let n_at = |t: f64| if t < 1.0 - 1e-9 { 0 } else { 5 };
     let (k_rate, d) = (1.0f64, 0.5);
     let e = (-k_rate * h).exp();
     let mut x = 1.0;

@@ -220,3 +220,32 @@ fn two_runs_of_the_same_scenario_give_byte_identical_results() {
     assert!(x.len() > 1000);
     assert!(x == y, "results.csv differs between two identical runs");
 }
+
+/// The benchmark's lower bound runs the same model code without FMI: its trajectories must
+/// be the co-simulation's, bit for bit, or the comparison would be meaningless.
+#[test]
+fn the_in_process_reference_has_the_co_simulations_numerics() {
+    let d = tempfile::tempdir().unwrap();
+    let sc = short(3.001, 0.001, Algorithm::GaussSeidel);
+    let out = run(&sc, d.path());
+    let (header, rows) = read_csv(&out.results_csv);
+    let last = rows.last().unwrap();
+    let mut reference = orchestrator::inprocess::InProcess::new(&sc).unwrap();
+    reference.initialize().unwrap();
+    reference.run().unwrap();
+    let mut compared = 0;
+    for (c, name) in header.iter().enumerate().skip(1) {
+        let (inst, var) = name.split_once('.').unwrap();
+        if var.starts_with("pos_") || var.starts_with("zeta_p_") {
+            let v = reference.value(inst, var).unwrap();
+            assert_eq!(
+                v.to_bits(),
+                last[c].to_bits(),
+                "{name}: {v} in-process, {} co-simulated",
+                last[c]
+            );
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 46);
+}

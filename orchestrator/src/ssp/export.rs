@@ -1,0 +1,433 @@
+//! Writing a scenario as an SSP 1.0 archive (see the module documentation of
+//! [`crate::ssp`] for the layout).
+
+use std::collections::{BTreeMap, HashSet};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use quick_xml::events::{BytesDecl, BytesText, Event};
+use quick_xml::Writer;
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, DateTime, ZipWriter};
+
+use super::{
+    xs_double, ANNOTATION_TYPE, FMU_MIME, NS_COSIM, NS_SSB, NS_SSC, NS_SSD, NS_SSM, NS_SSV, SSD_ENTRY,
+};
+use crate::error::input;
+use crate::md::{Causality, ModelDescription, Value, VarType};
+use crate::scenario::{parse_connection, Builtin, FmuSource, Scenario, Wiring};
+
+/// What [`export_ssp`] wrote.
+#[derive(Clone, Debug)]
+pub struct ExportSummary {
+    pub path: PathBuf,
+    pub components: usize,
+    pub connectors: usize,
+    pub connections: usize,
+    /// Start values written as parameter bindings.
+    pub parameters: usize,
+    /// Archive entries of the FMUs (`resources/<fmu>.fmu`).
+    pub resources: Vec<String>,
+}
+
+impl ExportSummary {
+    /// One line for the CLI.
+    pub fn summary(&self) -> String {
+        format!(
+            "wrote {}: {} components, {} connectors, {} connections, {} parameter values; {}",
+            self.path.display(),
+            self.components,
+            self.connectors,
+            self.connections,
+            self.parameters,
+            self.resources.join(", ")
+        )
+    }
+}
+
+/// `resources/<key>.fmu`, with characters outside `[A-Za-z0-9_.-]` replaced by `_`.
+fn resource_name(key: &str, taken: &mut HashSet<String>) -> String {
+    let clean: String = key
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let clean = if clean.is_empty() || clean.starts_with('.') {
+        format!("fmu{clean}")
+    } else {
+        clean
+    };
+    let mut name = format!("resources/{clean}.fmu");
+    let mut n = 2;
+    while !taken.insert(name.clone()) {
+        name = format!("resources/{clean}-{n}.fmu");
+        n += 1;
+    }
+    name
+}
+
+/// Writes `sc` as an SSP 1.0 archive at `out` (see [`crate::ssp`]). The scenario is checked
+/// against its FMUs first (the same checks as before a run), so an exported SSP runs.
+pub fn export_ssp(sc: &Scenario, out: &Path) -> Result<ExportSummary> {
+    sc.check_static()?;
+    let tmp = tempfile::Builder::new()
+        .prefix("orchestrator-ssp-export-")
+        .tempdir()
+        .context("creating a temporary folder")?;
+
+    // the FMU files the instances use, by [fmus] key
+    let keys: Vec<&String> = sc
+        .fmus
+        .keys()
+        .filter(|k| sc.instances.iter().any(|i| &i.fmu == *k))
+        .collect();
+    let mut sources = Vec::new();
+    for k in &keys {
+        sources.push(sc.fmu_source(k)?);
+    }
+    let packed = if sources.iter().any(|s| matches!(s, FmuSource::Builtin(_))) {
+        Some(
+            crate::pack::pack_builtin(tmp.path(), &sc.network_config())
+                .context("packing the builtin FMUs")?,
+        )
+    } else {
+        None
+    };
+    let mut taken = HashSet::new();
+    let mut files: BTreeMap<&str, (PathBuf, String, ModelDescription)> = BTreeMap::new();
+    for (k, src) in keys.iter().zip(&sources) {
+        let path = match (src, &packed) {
+            (FmuSource::Path(p), _) => p.clone(),
+            (FmuSource::Builtin(b), Some(p)) => match b {
+                Builtin::Uav => p.uav.clone(),
+                Builtin::Ugv => p.ugv.clone(),
+                Builtin::Network => p.network.clone(),
+            },
+            (FmuSource::Builtin(_), None) => unreachable!("packed above"),
+        };
+        let (md, _) = crate::fmu::inspect(&path).with_context(|| format!("FMU {k:?} of the scenario"))?;
+        if md.co_simulation.is_none() {
+            return Err(input(format!(
+                "{}: the FMU has no <CoSimulation> element; an SSP for the orchestrator needs \
+                 co-simulation FMUs",
+                path.display()
+            )));
+        }
+        files.insert(k.as_str(), (path, resource_name(k, &mut taken), md));
+    }
+    let models: Vec<&ModelDescription> = sc.instances.iter().map(|i| &files[i.fmu.as_str()].2).collect();
+    let wiring = sc.resolve(&models)?;
+    let resource_of: Vec<&str> = sc
+        .instances
+        .iter()
+        .map(|i| files[i.fmu.as_str()].1.as_str())
+        .collect();
+
+    let (xml, counts) = write_ssd(sc, &models, &resource_of, &wiring)
+        .map_err(|e| anyhow::anyhow!("writing SystemStructure.ssd: {e}"))?;
+
+    // the archive, written next to `out` and renamed into place
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| input(format!("cannot create the folder {}: {e}", dir.display())))?;
+    }
+    let partial = out.with_extension("ssp.partial");
+    let file = std::fs::File::create(&partial).map_err(|e| {
+        input(format!(
+            "cannot create {}: {e}; choose another --out",
+            partial.display()
+        ))
+    })?;
+    let mut zip = ZipWriter::new(file);
+    let deflate = SimpleFileOptions::default()
+        .compression_method(CompressionMethod::Deflated)
+        .last_modified_time(DateTime::default())
+        .unix_permissions(0o644);
+    // FMUs are zip archives already
+    let stored = deflate.compression_method(CompressionMethod::Stored);
+    let write = |zip: &mut ZipWriter<std::fs::File>, name: &str, bytes: &[u8], o| -> Result<()> {
+        zip.start_file(name, o)
+            .and_then(|()| zip.write_all(bytes).map_err(Into::into))
+            .with_context(|| format!("writing {name} into {}", partial.display()))
+    };
+    write(&mut zip, SSD_ENTRY, xml.as_bytes(), deflate)?;
+    let mut resources = Vec::new();
+    for (path, entry, _) in files.values() {
+        let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+        write(&mut zip, entry, &bytes, stored)?;
+        resources.push(entry.clone());
+    }
+    zip.finish()
+        .with_context(|| format!("finishing {}", partial.display()))?;
+    std::fs::rename(&partial, out)
+        .with_context(|| format!("renaming {} to {}", partial.display(), out.display()))?;
+
+    Ok(ExportSummary {
+        path: out.to_owned(),
+        components: sc.instances.len(),
+        connectors: counts.0,
+        connections: sc.connections.len(),
+        parameters: counts.1,
+        resources,
+    })
+}
+
+fn connector_kind(c: Causality) -> Option<&'static str> {
+    match c {
+        Causality::Input => Some("input"),
+        Causality::Output => Some("output"),
+        Causality::Parameter => Some("parameter"),
+        Causality::CalculatedParameter => Some("calculatedParameter"),
+        Causality::Local | Causality::Independent => None,
+    }
+}
+
+type W = Writer<Vec<u8>>;
+type IoResult = std::io::Result<()>;
+
+/// The SSD text, with (connectors, parameter values) counts.
+fn write_ssd(
+    sc: &Scenario,
+    models: &[&ModelDescription],
+    resource_of: &[&str],
+    wiring: &Wiring,
+) -> std::io::Result<(String, (usize, usize))> {
+    let mut w: W = Writer::new_with_indent(Vec::new(), b' ', 2);
+    w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
+    let name = if sc.origin.stem.is_empty() {
+        "scenario"
+    } else {
+        sc.origin.stem.as_str()
+    };
+    let tool = format!("orchestrator {}", env!("CARGO_PKG_VERSION"));
+    let description = format!("exported from {}", sc.origin.name);
+    let mut n_connectors = 0;
+    let mut n_parameters = 0;
+    w.create_element("ssd:SystemStructureDescription")
+        .with_attributes([
+            ("xmlns:ssd", NS_SSD),
+            ("xmlns:ssc", NS_SSC),
+            ("xmlns:ssv", NS_SSV),
+            ("xmlns:ssb", NS_SSB),
+            ("xmlns:ssm", NS_SSM),
+            ("version", "1.0"),
+            ("name", name),
+            ("generationTool", tool.as_str()),
+        ])
+        .write_inner_content(|w| {
+            w.create_element("ssd:System")
+                .with_attributes([("name", name), ("description", description.as_str())])
+                .write_inner_content(|w| {
+                    w.create_element("ssd:Elements").write_inner_content(|w| {
+                        for (i, inst) in sc.instances.iter().enumerate() {
+                            let (c, p) = write_component(
+                                w,
+                                inst.name.as_str(),
+                                resource_of[i],
+                                models[i],
+                                &wiring.starts[i],
+                            )?;
+                            n_connectors += c;
+                            n_parameters += p;
+                        }
+                        Ok(())
+                    })?;
+                    if !sc.connections.is_empty() {
+                        w.create_element("ssd:Connections").write_inner_content(|w| {
+                            for c in &sc.connections {
+                                let c =
+                                    parse_connection(c).unwrap_or_else(|| unreachable!("checked by resolve"));
+                                w.create_element("ssd:Connection")
+                                    .with_attributes([
+                                        ("startElement", c.from_instance.as_str()),
+                                        ("startConnector", c.from_variable.as_str()),
+                                        ("endElement", c.to_instance.as_str()),
+                                        ("endConnector", c.to_variable.as_str()),
+                                    ])
+                                    .write_empty()?;
+                            }
+                            Ok(())
+                        })?;
+                    }
+                    Ok(())
+                })?;
+            let start = xs_double(sc.experiment.start);
+            let stop = xs_double(sc.experiment.stop);
+            w.create_element("ssd:DefaultExperiment")
+                .with_attributes([("startTime", start.as_str()), ("stopTime", stop.as_str())])
+                .write_inner_content(|w| {
+                    w.create_element("ssd:Annotations").write_inner_content(|w| {
+                        w.create_element("ssc:Annotation")
+                            .with_attribute(("type", ANNOTATION_TYPE))
+                            .write_inner_content(|w| write_annotation(w, sc))?;
+                        Ok(())
+                    })?;
+                    Ok(())
+                })?;
+            Ok(())
+        })?;
+    let mut bytes = w.into_inner();
+    bytes.push(b'\n');
+    let text = String::from_utf8(bytes).map_err(|e| std::io::Error::other(e.to_string()))?;
+    Ok((text, (n_connectors, n_parameters)))
+}
+
+/// One `ssd:Component`; returns (connectors, parameter values) written.
+fn write_component(
+    w: &mut W,
+    name: &str,
+    source: &str,
+    md: &ModelDescription,
+    starts: &[(usize, Value)],
+) -> std::io::Result<(usize, usize)> {
+    let mut n = 0;
+    w.create_element("ssd:Component")
+        .with_attributes([
+            ("name", name),
+            ("type", FMU_MIME),
+            ("source", source),
+            ("implementation", "CoSimulation"),
+        ])
+        .write_inner_content(|w| {
+            let connectors: Vec<_> = md
+                .variables
+                .iter()
+                .filter_map(|v| connector_kind(v.causality).map(|k| (v, k)))
+                .collect();
+            n = connectors.len();
+            if !connectors.is_empty() {
+                w.create_element("ssd:Connectors").write_inner_content(|w| {
+                    for (v, kind) in &connectors {
+                        let el = w
+                            .create_element("ssd:Connector")
+                            .with_attributes([("name", v.name.as_str()), ("kind", *kind)]);
+                        let ty = match v.ty {
+                            VarType::Real => Some("ssc:Real"),
+                            VarType::Integer => Some("ssc:Integer"),
+                            VarType::Boolean => Some("ssc:Boolean"),
+                            VarType::String => Some("ssc:String"),
+                            // ssc:Enumeration names an ssd:Enumerations entry, which would
+                            // need the FMU's enumeration items: left untyped
+                            VarType::Enumeration => None,
+                        };
+                        match ty {
+                            Some(t) => {
+                                el.write_inner_content(|w| {
+                                    w.create_element(t).write_empty()?;
+                                    Ok(())
+                                })?;
+                            }
+                            None => {
+                                el.write_empty()?;
+                            }
+                        }
+                    }
+                    Ok(())
+                })?;
+            }
+            if !starts.is_empty() {
+                w.create_element("ssd:ParameterBindings")
+                    .write_inner_content(|w| {
+                        w.create_element("ssd:ParameterBinding")
+                            .write_inner_content(|w| {
+                                w.create_element("ssd:ParameterValues")
+                                    .write_inner_content(|w| write_parameter_set(w, name, md, starts))?;
+                                Ok(())
+                            })?;
+                        Ok(())
+                    })?;
+            }
+            Ok(())
+        })?;
+    Ok((n, starts.len()))
+}
+
+fn write_parameter_set(w: &mut W, name: &str, md: &ModelDescription, starts: &[(usize, Value)]) -> IoResult {
+    w.create_element("ssv:ParameterSet")
+        .with_attributes([("version", "1.0"), ("name", name)])
+        .write_inner_content(|w| {
+            w.create_element("ssv:Parameters").write_inner_content(|w| {
+                for (vi, value) in starts {
+                    let (ty, text) = match value {
+                        Value::Real(x) => ("ssv:Real", xs_double(*x)),
+                        Value::Integer(i) => ("ssv:Integer", i.to_string()),
+                        Value::Boolean(b) => ("ssv:Boolean", b.to_string()),
+                        Value::String(s) => ("ssv:String", s.clone()),
+                    };
+                    w.create_element("ssv:Parameter")
+                        .with_attribute(("name", md.variables[*vi].name.as_str()))
+                        .write_inner_content(|w| {
+                            w.create_element(ty)
+                                .with_attribute(("value", text.as_str()))
+                                .write_empty()?;
+                            Ok(())
+                        })?;
+                }
+                Ok(())
+            })?;
+            Ok(())
+        })?;
+    Ok(())
+}
+
+/// The content of our `ssc:Annotation`: step, algorithm, record interval, order, recorded
+/// variables and the network configuration.
+fn write_annotation(w: &mut W, sc: &Scenario) -> IoResult {
+    let step = xs_double(sc.experiment.step);
+    let mut attrs = vec![
+        ("xmlns:fc", NS_COSIM.to_owned()),
+        ("version", "1".to_owned()),
+        ("stepSize", step),
+        ("algorithm", sc.experiment.algorithm.name().to_owned()),
+    ];
+    if let Some(iv) = sc.record.interval {
+        attrs.push(("recordInterval", xs_double(iv)));
+    }
+    let network = if sc.network.is_some() || sc.fmus.values().any(|v| v.trim() == "builtin:network") {
+        Some(sc.network_config().to_toml_string())
+    } else {
+        None
+    };
+    let el = w
+        .create_element("fc:CoSimulation")
+        .with_attributes(attrs.iter().map(|(k, v)| (*k, v.as_str())));
+    if sc.experiment.order.is_none() && sc.record.variables.is_empty() && network.is_none() {
+        el.write_empty()?;
+        return Ok(());
+    }
+    el.write_inner_content(|w| {
+        if let Some(order) = &sc.experiment.order {
+            w.create_element("fc:Order").write_inner_content(|w| {
+                for n in order {
+                    w.create_element("fc:Instance")
+                        .with_attribute(("name", n.as_str()))
+                        .write_empty()?;
+                }
+                Ok(())
+            })?;
+        }
+        if !sc.record.variables.is_empty() {
+            w.create_element("fc:Record").write_inner_content(|w| {
+                for v in &sc.record.variables {
+                    w.create_element("fc:Variable")
+                        .with_attribute(("name", v.trim()))
+                        .write_empty()?;
+                }
+                Ok(())
+            })?;
+        }
+        if let Some(text) = &network {
+            w.create_element("fc:Network")
+                .with_attribute(("format", "toml"))
+                .write_text_content(BytesText::from_escaped(quick_xml::escape::partial_escape(text)))?;
+        }
+        Ok(())
+    })?;
+    Ok(())
+}

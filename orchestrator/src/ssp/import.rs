@@ -1,0 +1,1143 @@
+//! Reading an SSP 1.0 archive into a [`Scenario`] (see the module documentation of
+//! [`crate::ssp`] for what is read and what is refused).
+
+use std::collections::{BTreeMap, HashMap, HashSet};
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::Result;
+use fmu_network::topology::NetworkConfig;
+
+use super::dom::{self, Node};
+use super::{ANNOTATION_TYPE, FMU_MIME, NS_COSIM, NS_SSC, NS_SSD, NS_SSV, SSD_ENTRY, SSV_MIME};
+use crate::error::{did_you_mean, input};
+use crate::md::{parse_xs_double, Causality, ModelDescription, VarType};
+use crate::scenario::{
+    make_grid, Algorithm, Experiment, InstanceSpec, Origin, Output, Record, Scenario, StartValue,
+};
+
+/// How to import an SSP.
+#[derive(Clone, Debug, Default)]
+pub struct ImportOptions {
+    /// Folder the FMUs are extracted into (as `<extract_dir>/resources/<fmu>.fmu`, the path
+    /// the SSD gives); the scenario's FMU paths point there, so it must outlive the run.
+    pub extract_dir: PathBuf,
+    /// Communication step: takes precedence over the SSP's (the `--step` option); required
+    /// when the SSP gives none.
+    pub step: Option<f64>,
+    /// Stop time: takes precedence over the SSD's `DefaultExperiment stopTime`; required when
+    /// the SSD has none.
+    pub stop: Option<f64>,
+}
+
+/// Whether `path` names an SSP (extension `.ssp`, any case).
+pub fn is_ssp(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.to_string_lossy().eq_ignore_ascii_case("ssp"))
+}
+
+/// Imports `path` for `orchestrator run`: the FMUs go to `<out>/ssp/` where `<out>` is
+/// `out` or the default output folder `out/<ssp stem>`, which is where the run writes.
+pub fn import_for_run(
+    path: &Path,
+    out: Option<&Path>,
+    step: Option<f64>,
+    stop: Option<f64>,
+) -> Result<Scenario> {
+    let stem = stem_of(path);
+    let out_dir = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("out").join(&stem));
+    import_ssp(
+        path,
+        &ImportOptions {
+            extract_dir: out_dir.join("ssp"),
+            step,
+            stop,
+        },
+    )
+}
+
+fn stem_of(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "ssp".into())
+}
+
+/// A parameter value of an SSV parameter set.
+#[derive(Clone, Debug)]
+struct Param {
+    name: String,
+    value: StartValue,
+    unit: Option<String>,
+    /// Where it was given, for messages.
+    at: String,
+}
+
+/// A parsed `ssd:Connector`.
+#[derive(Clone, Debug)]
+struct Connector {
+    name: String,
+    kind: String,
+    /// Local name of the type element (`Real`, `Integer`, …).
+    ty: Option<String>,
+    unit: Option<String>,
+    line: usize,
+}
+
+/// A parsed `ssd:Component`.
+struct Component<'a> {
+    node: &'a Node,
+    name: String,
+    source: String,
+    connectors: Vec<Connector>,
+    bindings: Vec<&'a Node>,
+}
+
+/// What our annotation says.
+#[derive(Default)]
+struct Ours {
+    step: Option<f64>,
+    algorithm: Option<Algorithm>,
+    record_interval: Option<f64>,
+    order: Option<Vec<String>>,
+    record: Vec<String>,
+    network: Option<NetworkConfig>,
+}
+
+struct Importer {
+    shown: String,
+    zip: zip::ZipArchive<std::fs::File>,
+    /// SSP features the orchestrator does not support, by name and place.
+    unsupported: Vec<String>,
+    /// Inconsistencies (names that do not exist, wrong kinds, malformed values).
+    problems: Vec<String>,
+}
+
+fn at(n: &Node) -> String {
+    match n.attr("name") {
+        Some(name) => format!("<{} name=\"{name}\">, line {}", n.qname, n.line),
+        None => format!("<{}>, line {}", n.qname, n.line),
+    }
+}
+
+/// The archive entry a relative URI names, or why it cannot be one.
+fn uri_to_entry(uri: &str) -> Result<String, &'static str> {
+    let uri = uri.trim();
+    if uri.contains('#') {
+        return Err("a fragment identifier");
+    }
+    if let Some(colon) = uri.find(':') {
+        let scheme = &uri[..colon];
+        if !scheme.is_empty()
+            && !scheme.contains('/')
+            && scheme
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '+' | '-' | '.'))
+        {
+            return Err("a URI scheme (only paths relative to the SSD are supported)");
+        }
+    }
+    if uri.starts_with('/') {
+        return Err("an absolute path");
+    }
+    let mut decoded = Vec::with_capacity(uri.len());
+    let b = uri.as_bytes();
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' && i + 2 < b.len() {
+            let hex = std::str::from_utf8(&b[i + 1..i + 3]).ok();
+            if let Some(v) = hex.and_then(|h| u8::from_str_radix(h, 16).ok()) {
+                decoded.push(v);
+                i += 3;
+                continue;
+            }
+        }
+        decoded.push(b[i]);
+        i += 1;
+    }
+    let decoded = String::from_utf8(decoded).map_err(|_| "a malformed percent-encoding")?;
+    let mut parts = Vec::new();
+    for p in decoded.split('/') {
+        match p {
+            "" | "." => {}
+            ".." => return Err("a path that leaves the archive (..)"),
+            other => parts.push(other),
+        }
+    }
+    if parts.is_empty() {
+        return Err("an empty path");
+    }
+    Ok(parts.join("/"))
+}
+
+impl Importer {
+    fn unsupported(&mut self, feature: impl Into<String>, node: &Node) {
+        self.unsupported
+            .push(format!("{} ({})", feature.into(), at(node)));
+    }
+
+    fn problem(&mut self, msg: impl Into<String>) {
+        self.problems.push(msg.into());
+    }
+
+    fn read_entry(&mut self, name: &str) -> Result<Option<Vec<u8>>> {
+        let mut entry = match self.zip.by_name(name) {
+            Ok(e) => e,
+            Err(zip::result::ZipError::FileNotFound) => return Ok(None),
+            Err(e) => return Err(input(format!("{}: cannot read {name}: {e}", self.shown))),
+        };
+        let mut bytes = Vec::new();
+        entry
+            .read_to_end(&mut bytes)
+            .map_err(|e| input(format!("{}: cannot read {name}: {e}", self.shown)))?;
+        Ok(Some(bytes))
+    }
+
+    fn ssv_from_text(&mut self, text: &str, shown: &str) -> Result<Vec<Param>> {
+        let root = dom::parse(text).map_err(|m| input(format!("{}: {shown}: {m}", self.shown)))?;
+        if !root.is(NS_SSV, "ParameterSet") {
+            return Err(input(format!(
+                "{}: {shown}: the root element is <{}> (namespace {}), expected ssv:ParameterSet \
+                 of {NS_SSV}",
+                self.shown,
+                root.qname,
+                root.ns.as_deref().unwrap_or("none")
+            )));
+        }
+        Ok(self.parameter_set(&root, shown))
+    }
+
+    /// The parameters of an `ssv:ParameterSet`.
+    fn parameter_set(&mut self, set: &Node, file: &str) -> Vec<Param> {
+        if let Some(v) = set.attr("version") {
+            if !v.starts_with("1.") {
+                log::warn!(
+                    "{}: {file}: parameter set version {v:?} (expected 1.x); reading it anyway",
+                    self.shown
+                );
+            }
+        }
+        let mut out = Vec::new();
+        for params in set.children_named(NS_SSV, "Parameters") {
+            for p in params.children_named(NS_SSV, "Parameter") {
+                let Some(name) = p.attr("name") else {
+                    self.problem(format!("{file}: {}: a parameter without a name", at(p)));
+                    continue;
+                };
+                let here = format!("{file}, line {}", p.line);
+                let Some(typed) = p
+                    .children
+                    .iter()
+                    .find(|c| c.ns.as_deref() == Some(NS_SSV) && c.name != "Annotations")
+                else {
+                    self.problem(format!("{here}: parameter {name:?} has no value element"));
+                    continue;
+                };
+                let raw = typed.attr("value").unwrap_or_default();
+                let value = match typed.name.as_str() {
+                    "Real" => match parse_xs_double(raw) {
+                        Some(x) => StartValue::Float(x),
+                        None => {
+                            self.problem(format!("{here}: parameter {name:?}: value {raw:?} is not a Real"));
+                            continue;
+                        }
+                    },
+                    "Integer" => match raw.trim().parse::<i64>() {
+                        Ok(i) => StartValue::Int(i),
+                        Err(_) => {
+                            self.problem(format!(
+                                "{here}: parameter {name:?}: value {raw:?} is not an Integer"
+                            ));
+                            continue;
+                        }
+                    },
+                    "Boolean" => match raw.trim() {
+                        "true" | "1" => StartValue::Bool(true),
+                        "false" | "0" => StartValue::Bool(false),
+                        _ => {
+                            self.problem(format!(
+                                "{here}: parameter {name:?}: value {raw:?} is not a Boolean"
+                            ));
+                            continue;
+                        }
+                    },
+                    "String" => StartValue::Str(raw.to_owned()),
+                    "Enumeration" | "Binary" => {
+                        self.unsupported(
+                            format!(
+                                "{} parameter values (ssv:{}, parameter {name:?} in {file})",
+                                typed.name, typed.name
+                            ),
+                            typed,
+                        );
+                        continue;
+                    }
+                    other => {
+                        self.problem(format!(
+                            "{here}: parameter {name:?}: unknown value element ssv:{other}"
+                        ));
+                        continue;
+                    }
+                };
+                out.push(Param {
+                    name: name.to_owned(),
+                    value,
+                    unit: typed.attr("unit").map(str::to_owned),
+                    at: here,
+                });
+            }
+        }
+        out
+    }
+
+    /// The (prefixed) parameters of one `ssd:ParameterBinding`. `fmu` is the extracted FMU
+    /// of the component that owns the binding (for `sourceBase="component"`).
+    fn binding(&mut self, b: &Node, fmu: Option<&Path>) -> Result<Vec<Param>> {
+        let ty = b.attr("type").unwrap_or(SSV_MIME);
+        if ty != SSV_MIME {
+            self.unsupported(format!("parameter bindings of type {ty:?} (only {SSV_MIME})"), b);
+            return Ok(Vec::new());
+        }
+        for m in b.children_named(NS_SSD, "ParameterMapping") {
+            self.unsupported("parameter mappings (ssd:ParameterMapping)", m);
+        }
+        let prefix = b.attr("prefix").unwrap_or("").to_owned();
+        let inline = b.child(NS_SSD, "ParameterValues");
+        let mut params = Vec::new();
+        match (b.attr("source"), inline) {
+            (Some(_), Some(_)) => {
+                self.problem(format!(
+                    "SystemStructure.ssd, {}: a parameter binding has both a source and inline \
+                     ParameterValues; give one of them",
+                    at(b)
+                ));
+            }
+            (Some(src), None) => {
+                let entry = match uri_to_entry(src) {
+                    Ok(e) => e,
+                    Err(why) => {
+                        self.unsupported(format!("parameter sources given by {why} ({src:?})"), b);
+                        return Ok(Vec::new());
+                    }
+                };
+                let from_component = b.attr("sourceBase") == Some("component");
+                let bytes = if from_component {
+                    match fmu {
+                        Some(f) => read_zip_entry(f, &entry)
+                            .map_err(|e| input(format!("{}: {}: {e}", self.shown, f.display())))?,
+                        None => {
+                            self.problem(format!(
+                                "SystemStructure.ssd, {}: sourceBase=\"component\" on a system-level binding",
+                                at(b)
+                            ));
+                            return Ok(Vec::new());
+                        }
+                    }
+                } else {
+                    self.read_entry(&entry)?
+                };
+                let Some(bytes) = bytes else {
+                    self.problem(format!(
+                        "SystemStructure.ssd, {}: the parameter source {src:?} is not in the {}",
+                        at(b),
+                        if from_component { "component's FMU" } else { "SSP" }
+                    ));
+                    return Ok(Vec::new());
+                };
+                let text = String::from_utf8(bytes)
+                    .map_err(|_| input(format!("{}: {entry} is not UTF-8 text", self.shown)))?;
+                params = self.ssv_from_text(&text, &entry)?;
+            }
+            (None, Some(values)) => {
+                for c in &values.children {
+                    if c.is(NS_SSV, "ParameterSet") {
+                        let mut ps = self.parameter_set(c, "SystemStructure.ssd");
+                        params.append(&mut ps);
+                    } else {
+                        self.unsupported(
+                            format!(
+                                "inline parameter values other than ssv:ParameterSet (<{}>)",
+                                c.qname
+                            ),
+                            c,
+                        );
+                    }
+                }
+            }
+            (None, None) => {}
+        }
+        for p in &mut params {
+            p.name = format!("{prefix}{}", p.name);
+        }
+        Ok(params)
+    }
+
+    fn connectors(&mut self, element: &Node) -> Vec<Connector> {
+        let mut out = Vec::new();
+        for cs in element.children_named(NS_SSD, "Connectors") {
+            for c in cs.children_named(NS_SSD, "Connector") {
+                let name = c.attr("name").unwrap_or_default().to_owned();
+                let kind = c.attr("kind").unwrap_or_default().to_owned();
+                if kind == "inout" {
+                    self.unsupported("inout connectors (kind=\"inout\")", c);
+                }
+                let typed = c.children.iter().find(|t| {
+                    t.ns.as_deref() == Some(NS_SSC)
+                        && matches!(
+                            t.name.as_str(),
+                            "Real" | "Integer" | "Boolean" | "String" | "Enumeration" | "Binary"
+                        )
+                });
+                if let Some(t) = typed.filter(|t| t.name == "Binary") {
+                    self.unsupported("Binary connectors (ssc:Binary)", t);
+                }
+                out.push(Connector {
+                    name,
+                    kind,
+                    ty: typed.map(|t| t.name.clone()),
+                    unit: typed.and_then(|t| t.attr("unit")).map(str::to_owned),
+                    line: c.line,
+                });
+            }
+        }
+        out
+    }
+
+    /// Our annotation, or a `FixedStepMaster stepSize` from another tool's.
+    fn annotations(
+        &mut self,
+        lists: &[&Node],
+        ours: &mut Option<Ours>,
+        foreign_step: &mut Option<(f64, String)>,
+    ) {
+        for list in lists {
+            for a in list.children_named(NS_SSC, "Annotation") {
+                let ty = a.attr("type").unwrap_or_default();
+                if ty != ANNOTATION_TYPE {
+                    let step = a
+                        .descendants()
+                        .into_iter()
+                        .find(|d| d.name == "FixedStepMaster" && d.attr("stepSize").is_some())
+                        .and_then(|d| parse_xs_double(d.attr("stepSize").unwrap_or_default()));
+                    match step {
+                        Some(h) if foreign_step.is_none() => {
+                            *foreign_step = Some((h, ty.to_owned()));
+                        }
+                        _ => log::info!(
+                            "{}: ignoring the annotation of type {ty:?} (line {})",
+                            self.shown,
+                            a.line
+                        ),
+                    }
+                    continue;
+                }
+                let Some(c) = a.child(NS_COSIM, "CoSimulation") else {
+                    self.problem(format!(
+                        "SystemStructure.ssd, line {}: the {ANNOTATION_TYPE} annotation has no \
+                         CoSimulation element of namespace {NS_COSIM}",
+                        a.line
+                    ));
+                    continue;
+                };
+                if ours.is_some() {
+                    log::warn!(
+                        "{}: a second {ANNOTATION_TYPE} annotation (line {}) is ignored",
+                        self.shown,
+                        a.line
+                    );
+                    continue;
+                }
+                if c.attr("version").is_some_and(|v| v != "1") {
+                    log::warn!(
+                        "{}: {ANNOTATION_TYPE} annotation version {:?}; reading it as version 1",
+                        self.shown,
+                        c.attr("version").unwrap_or_default()
+                    );
+                }
+                let mut o = Ours::default();
+                let num = |key: &str, me: &mut Self| -> Option<f64> {
+                    let s = c.attr(key)?;
+                    let v = parse_xs_double(s);
+                    if v.is_none() {
+                        me.problem(format!(
+                            "SystemStructure.ssd, line {}: {ANNOTATION_TYPE} annotation: {key}={s:?} is \
+                             not a number",
+                            c.line
+                        ));
+                    }
+                    v
+                };
+                o.step = num("stepSize", self);
+                o.record_interval = num("recordInterval", self);
+                if let Some(a) = c.attr("algorithm") {
+                    match a.parse::<Algorithm>() {
+                        Ok(alg) => o.algorithm = Some(alg),
+                        Err(m) => self.problem(format!(
+                            "SystemStructure.ssd, line {}: {ANNOTATION_TYPE} annotation: {m}",
+                            c.line
+                        )),
+                    }
+                }
+                if let Some(order) = c.child(NS_COSIM, "Order") {
+                    o.order = Some(
+                        order
+                            .children_named(NS_COSIM, "Instance")
+                            .filter_map(|i| i.attr("name").map(str::to_owned))
+                            .collect(),
+                    );
+                }
+                for r in c.children_named(NS_COSIM, "Record") {
+                    o.record.extend(
+                        r.children_named(NS_COSIM, "Variable")
+                            .filter_map(|v| v.attr("name").map(str::to_owned)),
+                    );
+                }
+                if let Some(n) = c.child(NS_COSIM, "Network") {
+                    match NetworkConfig::from_toml_str(&n.text) {
+                        Ok(cfg) => o.network = Some(cfg),
+                        Err(e) => self.problem(format!(
+                            "SystemStructure.ssd, line {}: {ANNOTATION_TYPE} annotation: the network \
+                             configuration does not parse: {e}",
+                            n.line
+                        )),
+                    }
+                }
+                *ours = Some(o);
+            }
+        }
+    }
+}
+
+fn read_zip_entry(archive: &Path, name: &str) -> Result<Option<Vec<u8>>, String> {
+    let f = std::fs::File::open(archive).map_err(|e| e.to_string())?;
+    let mut z = zip::ZipArchive::new(f).map_err(|e| e.to_string())?;
+    let mut entry = match z.by_name(name) {
+        Ok(e) => e,
+        Err(zip::result::ZipError::FileNotFound) => return Ok(None),
+        Err(e) => return Err(e.to_string()),
+    };
+    let mut bytes = Vec::new();
+    entry.read_to_end(&mut bytes).map_err(|e| e.to_string())?;
+    Ok(Some(bytes))
+}
+
+fn causality_of_kind(kind: &str) -> Option<Causality> {
+    match kind {
+        "input" => Some(Causality::Input),
+        "output" => Some(Causality::Output),
+        "parameter" => Some(Causality::Parameter),
+        "calculatedParameter" => Some(Causality::CalculatedParameter),
+        _ => None,
+    }
+}
+
+fn type_matches(ty: &str, v: VarType) -> bool {
+    matches!(
+        (ty, v),
+        ("Real", VarType::Real)
+            | ("Integer", VarType::Integer)
+            | ("Boolean", VarType::Boolean)
+            | ("String", VarType::String)
+            | ("Enumeration", VarType::Enumeration)
+            | ("Integer", VarType::Enumeration)
+    )
+}
+
+/// Imports an SSP 1.0 archive (see [`crate::ssp`]). The FMUs are extracted into
+/// `opts.extract_dir`; the returned scenario is checked against them.
+pub fn import_ssp(path: &Path, opts: &ImportOptions) -> Result<Scenario> {
+    let shown = path.display().to_string();
+    let file = match std::fs::File::open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(input(format!("SSP file {shown} does not exist; check the path")))
+        }
+        Err(e) => return Err(input(format!("cannot open SSP file {shown}: {e}"))),
+    };
+    let zip = zip::ZipArchive::new(file).map_err(|e| {
+        input(format!(
+            "{shown} is not an SSP: it is not a zip archive ({e}); an SSP is a zip file with \
+             SystemStructure.ssd at its root"
+        ))
+    })?;
+    let mut im = Importer {
+        shown: shown.clone(),
+        zip,
+        unsupported: Vec::new(),
+        problems: Vec::new(),
+    };
+    let others: Vec<String> = im
+        .zip
+        .file_names()
+        .filter(|n| n.ends_with(".ssd") && *n != SSD_ENTRY)
+        .map(str::to_owned)
+        .collect();
+    let Some(bytes) = im.read_entry(SSD_ENTRY)? else {
+        return Err(input(format!(
+            "{shown} has no {SSD_ENTRY} at the root of the archive{}; every SSP needs one",
+            if others.is_empty() {
+                String::new()
+            } else {
+                format!(" (it has {})", others.join(", "))
+            }
+        )));
+    };
+    if !others.is_empty() {
+        log::info!(
+            "{shown}: using {SSD_ENTRY}; the variants {} are not read",
+            others.join(", ")
+        );
+    }
+    let text = String::from_utf8(bytes).map_err(|_| {
+        input(format!(
+            "{shown}: {SSD_ENTRY} is not valid UTF-8; save it as UTF-8"
+        ))
+    })?;
+    let root = dom::parse(&text).map_err(|m| input(format!("{shown}: {SSD_ENTRY}: {m}")))?;
+    if !root.is(NS_SSD, "SystemStructureDescription") {
+        return Err(input(format!(
+            "{shown}: {SSD_ENTRY}: the root element is <{}> in namespace {}; an SSP 1.0 SSD has \
+             ssd:SystemStructureDescription in namespace {NS_SSD}",
+            root.qname,
+            root.ns.as_deref().unwrap_or("(none)")
+        )));
+    }
+    if let Some(v) = root.attr("version") {
+        if !v.starts_with("1.") {
+            im.unsupported(format!("SSD version {v:?} (this importer reads SSP 1.x)"), &root);
+        }
+    }
+    let Some(system) = root.child(NS_SSD, "System") else {
+        return Err(input(format!("{shown}: {SSD_ENTRY} has no ssd:System element")));
+    };
+
+    // --- the system's structure
+    let mut components: Vec<Component<'_>> = Vec::new();
+    let mut connections: Vec<&Node> = Vec::new();
+    let mut system_bindings: Vec<&Node> = Vec::new();
+    let mut annotation_lists: Vec<&Node> = Vec::new();
+    let system_connectors = im.connectors(system);
+    for child in &system.children {
+        if child.ns.as_deref() != Some(NS_SSD) {
+            log::warn!(
+                "{shown}: ignoring <{}> in the system (line {})",
+                child.qname,
+                child.line
+            );
+            continue;
+        }
+        match child.name.as_str() {
+            "Connectors" | "ElementGeometry" | "SystemGeometry" | "GraphicalElements" => {}
+            "ParameterBindings" => system_bindings.extend(child.children_named(NS_SSD, "ParameterBinding")),
+            "Elements" => {
+                for e in &child.children {
+                    match (e.ns.as_deref() == Some(NS_SSD), e.name.as_str()) {
+                        (true, "Component") => {
+                            let ty = e.attr("type").unwrap_or(FMU_MIME);
+                            if ty != FMU_MIME {
+                                let what = match ty {
+                                    "application/x-ssp-definition" => " (a nested SSD)",
+                                    "application/x-ssp-package" => " (a nested SSP)",
+                                    _ => "",
+                                };
+                                im.unsupported(format!("components of type {ty:?}{what}"), e);
+                            }
+                            if e.attr("implementation") == Some("ModelExchange") {
+                                im.unsupported(
+                                    "Model Exchange components (implementation=\"ModelExchange\")",
+                                    e,
+                                );
+                            }
+                            let connectors = im.connectors(e);
+                            let bindings = e
+                                .children_named(NS_SSD, "ParameterBindings")
+                                .flat_map(|b| b.children_named(NS_SSD, "ParameterBinding"))
+                                .collect();
+                            let (Some(name), Some(source)) = (e.attr("name"), e.attr("source")) else {
+                                im.problem(format!(
+                                    "{SSD_ENTRY}, {}: a component needs name and source",
+                                    at(e)
+                                ));
+                                continue;
+                            };
+                            components.push(Component {
+                                node: e,
+                                name: name.to_owned(),
+                                source: source.to_owned(),
+                                connectors,
+                                bindings,
+                            });
+                        }
+                        (true, "System") => {
+                            im.unsupported("nested systems (ssd:System inside ssd:Elements)", e)
+                        }
+                        (true, "SignalDictionaryReference") => {
+                            im.unsupported("signal dictionaries (ssd:SignalDictionaryReference)", e)
+                        }
+                        _ => im.unsupported(format!("elements of kind <{}>", e.qname), e),
+                    }
+                }
+            }
+            "Connections" => connections.extend(child.children_named(NS_SSD, "Connection")),
+            "SignalDictionaries" => im.unsupported("signal dictionaries (ssd:SignalDictionaries)", child),
+            "Annotations" => annotation_lists.push(child),
+            other => log::warn!(
+                "{shown}: ignoring ssd:{other} in the system (line {})",
+                child.line
+            ),
+        }
+    }
+    if components.is_empty() && im.unsupported.is_empty() {
+        return Err(input(format!("{shown}: the system has no components")));
+    }
+
+    // --- default experiment and annotations
+    let mut start = 0.0;
+    let mut stop = None;
+    if let Some(de) = root.child(NS_SSD, "DefaultExperiment") {
+        if let Some(s) = de.attr("startTime") {
+            match parse_xs_double(s) {
+                Some(v) => start = v,
+                None => im.problem(format!(
+                    "{SSD_ENTRY}, line {}: startTime={s:?} is not a number",
+                    de.line
+                )),
+            }
+        }
+        if let Some(s) = de.attr("stopTime") {
+            match parse_xs_double(s) {
+                Some(v) => stop = Some(v),
+                None => im.problem(format!(
+                    "{SSD_ENTRY}, line {}: stopTime={s:?} is not a number",
+                    de.line
+                )),
+            }
+        }
+        annotation_lists.extend(de.children_named(NS_SSD, "Annotations"));
+    }
+    annotation_lists.extend(root.children_named(NS_SSD, "Annotations"));
+    let mut ours = None;
+    let mut foreign_step = None;
+    im.annotations(&annotation_lists, &mut ours, &mut foreign_step);
+    let ours = ours.unwrap_or_default();
+
+    // --- FMUs: extracted once per source
+    let mut fmus: BTreeMap<String, String> = BTreeMap::new();
+    let mut key_of_source: HashMap<String, String> = HashMap::new();
+    let mut models: HashMap<String, ModelDescription> = HashMap::new();
+    let mut keys_taken = HashSet::new();
+    for c in &components {
+        if key_of_source.contains_key(&c.source) {
+            continue;
+        }
+        let entry = match uri_to_entry(&c.source) {
+            Ok(e) => e,
+            Err(why) => {
+                im.unsupported(
+                    format!(
+                        "component sources given by {why} ({:?}); the FMU must be in the SSP",
+                        c.source
+                    ),
+                    c.node,
+                );
+                continue;
+            }
+        };
+        let Some(bytes) = im.read_entry(&entry)? else {
+            return Err(input(format!(
+                "{shown}: component {:?} has source {:?}, but the SSP has no {entry}",
+                c.name, c.source
+            )));
+        };
+        let dest = opts.extract_dir.join(&entry);
+        if let Some(dir) = dest.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| {
+                input(format!(
+                    "cannot create {} to extract the FMUs of {shown}: {e}; choose another output \
+                     folder with --out",
+                    dir.display()
+                ))
+            })?;
+        }
+        std::fs::write(&dest, &bytes).map_err(|e| input(format!("cannot write {}: {e}", dest.display())))?;
+        let (md, _) = crate::fmu::inspect(&dest)
+            .map_err(|e| input(format!("{shown}: component {:?} ({}): {e:#}", c.name, c.source)))?;
+        if md.co_simulation.is_none() {
+            im.unsupported(
+                format!("Model Exchange FMUs ({} has no <CoSimulation>)", c.source),
+                c.node,
+            );
+        }
+        let stem = Path::new(&entry)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "fmu".into());
+        let mut key = stem.clone();
+        let mut n = 2;
+        while !keys_taken.insert(key.clone()) {
+            key = format!("{stem}-{n}");
+            n += 1;
+        }
+        fmus.insert(key.clone(), entry);
+        key_of_source.insert(c.source.clone(), key.clone());
+        models.insert(key, md);
+    }
+    let md_of = |name: &str| -> Option<&ModelDescription> {
+        let c = components.iter().find(|c| c.name == name)?;
+        models.get(key_of_source.get(&c.source)?)
+    };
+
+    // --- connectors against the FMUs
+    for c in &components {
+        let Some(md) = md_of(&c.name) else { continue };
+        for k in &c.connectors {
+            let Some(v) = md.variable(&k.name) else {
+                im.problem(format!(
+                    "{SSD_ENTRY}, line {}: component {:?} has a connector {:?}, but its FMU has no \
+                     such variable{}",
+                    k.line,
+                    c.name,
+                    k.name,
+                    did_you_mean(&k.name, md.variables.iter().map(|v| v.name.as_str()))
+                ));
+                continue;
+            };
+            if let Some(want) = causality_of_kind(&k.kind) {
+                if want != v.causality {
+                    im.problem(format!(
+                        "{SSD_ENTRY}, line {}: connector {}.{} has kind={:?}, but the FMU variable \
+                         is {} {}",
+                        k.line,
+                        c.name,
+                        k.name,
+                        k.kind,
+                        if v.causality.name().starts_with(['a', 'e', 'i', 'o', 'u']) {
+                            "an"
+                        } else {
+                            "a"
+                        },
+                        v.causality
+                    ));
+                }
+            }
+            if let Some(ty) = &k.ty {
+                if ty != "Binary" && !type_matches(ty, v.ty) {
+                    im.problem(format!(
+                        "{SSD_ENTRY}, line {}: connector {}.{} is ssc:{ty}, but the FMU variable is {}",
+                        k.line, c.name, k.name, v.ty
+                    ));
+                }
+            }
+            if let (Some(u), Some(vu)) = (&k.unit, &v.unit) {
+                if u != vu {
+                    im.unsupported.push(format!(
+                        "unit conversions (connector {}.{} has unit {u:?}, its FMU variable {vu:?}; \
+                         line {})",
+                        c.name, k.name, k.line
+                    ));
+                }
+            }
+        }
+    }
+
+    // --- connections, oriented output -> input
+    let mut conn_strings = Vec::new();
+    let connector_of = |comp: &str, name: &str| -> Option<&Connector> {
+        components
+            .iter()
+            .find(|c| c.name == comp)?
+            .connectors
+            .iter()
+            .find(|k| k.name == name)
+    };
+    for c in &connections {
+        let (Some(sc_), Some(ec)) = (c.attr("startConnector"), c.attr("endConnector")) else {
+            im.problem(format!(
+                "{SSD_ENTRY}, {}: a connection needs startConnector and endConnector",
+                at(c)
+            ));
+            continue;
+        };
+        let (Some(se), Some(ee)) = (c.attr("startElement"), c.attr("endElement")) else {
+            let uses: Vec<&str> = [
+                c.attr("startElement").map(|_| ec),
+                c.attr("endElement").map(|_| sc_),
+            ]
+            .into_iter()
+            .flatten()
+            .collect();
+            im.unsupported(
+                format!(
+                    "connections to the system's own connectors (system inputs/outputs: {})",
+                    if uses.is_empty() {
+                        format!("{sc_} → {ec}")
+                    } else {
+                        uses.join(", ")
+                    }
+                ),
+                c,
+            );
+            continue;
+        };
+        for t in c.children.iter().filter(|t| t.ns.as_deref() == Some(NS_SSC)) {
+            im.unsupported(format!("connection transformations (ssc:{})", t.name), t);
+        }
+        let mut ends = Vec::new();
+        for (el, con) in [(se, sc_), (ee, ec)] {
+            let Some(md) = md_of(el) else {
+                if !components.iter().any(|k| k.name == el) {
+                    im.problem(format!(
+                        "{SSD_ENTRY}, line {}: connection {se}.{sc_} → {ee}.{ec}: there is no component {el:?}{}",
+                        c.line,
+                        did_you_mean(el, components.iter().map(|k| k.name.as_str()))
+                    ));
+                }
+                break;
+            };
+            let Some(v) = md.variable(con) else {
+                im.problem(format!(
+                    "{SSD_ENTRY}, line {}: connection {se}.{sc_} → {ee}.{ec}: the FMU of {el:?} has \
+                     no variable {con:?}{}",
+                    c.line,
+                    did_you_mean(con, md.variables.iter().map(|v| v.name.as_str()))
+                ));
+                break;
+            };
+            if connector_of(el, con).is_none() {
+                log::warn!(
+                    "{shown}: connection {se}.{sc_} → {ee}.{ec} (line {}) uses {el}.{con}, which \
+                     component {el:?} does not declare as a connector",
+                    c.line
+                );
+            }
+            ends.push((el, con, v.causality));
+        }
+        let [a, b] = ends.as_slice() else { continue };
+        let (from, to) = match (a.2, b.2) {
+            (Causality::Output, Causality::Input) => (a, b),
+            (Causality::Input, Causality::Output) => (b, a),
+            (Causality::Output, Causality::Parameter | Causality::CalculatedParameter)
+            | (Causality::Parameter | Causality::CalculatedParameter, Causality::Output)
+            | (Causality::Parameter | Causality::CalculatedParameter, Causality::Input)
+            | (Causality::Input, Causality::Parameter | Causality::CalculatedParameter)
+            | (Causality::Parameter, Causality::Parameter) => {
+                im.unsupported(
+                    format!("connections to or from parameters ({se}.{sc_} → {ee}.{ec})"),
+                    c,
+                );
+                continue;
+            }
+            (x, y) => {
+                im.problem(format!(
+                    "{SSD_ENTRY}, line {}: connection {se}.{sc_} → {ee}.{ec} joins {x} {} and {y} {}; \
+                     a connection goes from an output to an input",
+                    c.line, a.1, b.1
+                ));
+                continue;
+            }
+        };
+        let suppress = matches!(c.attr("suppressUnitConversion"), Some("true" | "1"));
+        if !suppress {
+            let unit = |el: &str, con: &str| {
+                connector_of(el, con).and_then(|k| k.unit.clone()).or_else(|| {
+                    md_of(el)
+                        .and_then(|m| m.variable(con))
+                        .and_then(|v| v.unit.clone())
+                })
+            };
+            if let (Some(u1), Some(u2)) = (unit(from.0, from.1), unit(to.0, to.1)) {
+                if u1 != u2 {
+                    im.unsupported(
+                        format!(
+                            "unit conversions ({}.{} in {u1:?} → {}.{} in {u2:?})",
+                            from.0, from.1, to.0, to.1
+                        ),
+                        c,
+                    );
+                }
+            }
+        }
+        conn_strings.push(format!("{}.{} -> {}.{}", from.0, from.1, to.0, to.1));
+    }
+
+    if !system_connectors.is_empty() && conn_strings.len() == connections.len() {
+        log::warn!(
+            "{shown}: the system declares connectors of its own ({}); nothing connects them, \
+             they are ignored",
+            system_connectors
+                .iter()
+                .map(|k| k.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+
+    // --- parameter bindings: the component's, then the system's (which take precedence)
+    let mut starts: Vec<BTreeMap<String, StartValue>> = vec![BTreeMap::new(); components.len()];
+    let apply = |im: &mut Importer,
+                 ci: usize,
+                 var: &str,
+                 p: &Param,
+                 starts: &mut Vec<BTreeMap<String, StartValue>>| {
+        let comp = &components[ci];
+        let Some(md) = md_of(&comp.name) else { return };
+        let Some(v) = md.variable(var) else {
+            im.problem(format!(
+                "{}: parameter {:?} is bound to component {:?}, whose FMU has no variable {var:?}{}",
+                p.at,
+                p.name,
+                comp.name,
+                did_you_mean(var, md.variables.iter().map(|v| v.name.as_str()))
+            ));
+            return;
+        };
+        if let (Some(u), Some(vu)) = (&p.unit, &v.unit) {
+            if u != vu {
+                im.unsupported.push(format!(
+                    "unit conversions of parameter values ({}.{var} given in {u:?}, the FMU uses {vu:?}; {})",
+                    comp.name, p.at
+                ));
+                return;
+            }
+        }
+        starts[ci].insert(var.to_owned(), p.value.clone());
+    };
+    for (ci, comp) in components.iter().enumerate() {
+        let fmu = key_of_source
+            .get(&comp.source)
+            .and_then(|k| fmus.get(k))
+            .map(|e| opts.extract_dir.join(e));
+        for b in &comp.bindings {
+            let params = im.binding(b, fmu.as_deref())?;
+            for p in &params {
+                apply(&mut im, ci, &p.name.clone(), p, &mut starts);
+            }
+        }
+    }
+    for b in &system_bindings {
+        let params = im.binding(b, None)?;
+        for p in &params {
+            match p.name.split_once('.') {
+                Some((comp, var)) if components.iter().any(|c| c.name == comp) => {
+                    let ci = components.iter().position(|c| c.name == comp).unwrap_or_default();
+                    apply(&mut im, ci, var, p, &mut starts);
+                }
+                Some((comp, _)) => im.problem(format!(
+                    "{}: system-level parameter {:?}: there is no component {comp:?}{}",
+                    p.at,
+                    p.name,
+                    did_you_mean(comp, components.iter().map(|c| c.name.as_str()))
+                )),
+                None => im.unsupported.push(format!(
+                    "parameters of the system's own connectors ({:?}; {})",
+                    p.name, p.at
+                )),
+            }
+        }
+    }
+
+    // --- the time grid
+    let step = opts.step.or(ours.step).or(foreign_step.as_ref().map(|(h, _)| *h));
+    if opts.step.is_none() && ours.step.is_none() {
+        if let Some((h, ty)) = &foreign_step {
+            log::info!("{shown}: taking the communication step {h} s from the {ty:?} annotation");
+        }
+    }
+    let stop = opts.stop.or(stop);
+
+    // --- report what cannot be honoured
+    if !im.unsupported.is_empty() || !im.problems.is_empty() {
+        let mut msg = String::new();
+        if !im.unsupported.is_empty() {
+            msg.push_str(&format!(
+                "{shown} uses SSP features the orchestrator does not support:\n{}",
+                im.unsupported
+                    .iter()
+                    .map(|u| format!("  - {u}"))
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            ));
+            msg.push_str(
+                "\nflatten the system into FMU components wired output to input, with the parameter \
+                 values given directly (no mappings, transformations or unit conversions)",
+            );
+        }
+        if !im.problems.is_empty() {
+            if !msg.is_empty() {
+                msg.push('\n');
+            }
+            msg.push_str(&format!(
+                "{shown}: {SSD_ENTRY} does not match its FMUs:\n{}",
+                im.problems
+                    .iter()
+                    .map(|u| format!("  - {u}"))
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            ));
+        }
+        return Err(input(msg));
+    }
+    let Some(step) = step else {
+        return Err(input(format!(
+            "{shown}: the SSP does not give the communication step (it has no {ANNOTATION_TYPE} \
+             annotation with stepSize, and no FixedStepMaster stepSize in another tool's \
+             annotation); give it with --step SECONDS"
+        )));
+    };
+    let Some(stop) = stop else {
+        return Err(input(format!(
+            "{shown}: the SSD has no DefaultExperiment stopTime; give the stop time with --stop \
+             SECONDS"
+        )));
+    };
+    let mut interval = ours.record_interval;
+    if let (Some(iv), Some(h)) = (interval, opts.step) {
+        if make_grid(start, stop, h, Some(iv)).is_err() && make_grid(start, stop, h, None).is_ok() {
+            log::warn!(
+                "--step {h}: the SSP's record interval {iv} is not a multiple of it; recording \
+                 every step"
+            );
+            interval = None;
+        }
+    }
+
+    let instances = components
+        .iter()
+        .zip(starts)
+        .map(|(c, start)| InstanceSpec {
+            name: c.name.clone(),
+            fmu: key_of_source.get(&c.source).cloned().unwrap_or_default(),
+            start,
+        })
+        .collect();
+    let sc = Scenario {
+        connections: conn_strings,
+        experiment: Experiment {
+            start,
+            stop,
+            step,
+            algorithm: ours.algorithm.unwrap_or_default(),
+            order: ours.order,
+        },
+        record: Record {
+            interval,
+            variables: ours.record,
+        },
+        output: Output::default(),
+        fmus,
+        instances,
+        network: ours.network,
+        origin: Origin {
+            name: format!("{shown} (SSP)"),
+            dir: opts.extract_dir.clone(),
+            stem: stem_of(path),
+            text: None,
+        },
+    };
+    sc.check_static()?;
+    let per_instance: Vec<&ModelDescription> = sc.instances.iter().map(|i| &models[&i.fmu]).collect();
+    sc.resolve(&per_instance)?;
+    Ok(sc)
+}

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Memory-safety check of the FMUs' C ABI: runs the test binaries of tests/abi (abi.rs, the
+# C-ABI suite, and fuzz.rs, the call-sequence fuzzer) under valgrind memcheck. The run fails
+# on any invalid read or write, use of uninitialised memory, invalid free, or definitely
+# lost block (every instance is freed with fmi2FreeInstance, often with FMU states still
+# allocated, so a leak there shows up as "definitely lost").
+#
+#   scripts/valgrind.sh                 # the whole suite, 500 fuzz sequences per FMU
+#   VALGRIND_FUZZ_SEQUENCES=2000 scripts/valgrind.sh
+#   scripts/valgrind.sh fuzz_network    # extra arguments go to the test binaries (a filter)
+#
+# Installs valgrind when it is missing (Debian/Ubuntu, as root or with sudo). Takes about
+# two minutes on two cores.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if ! command -v valgrind >/dev/null 2>&1; then
+  echo "installing valgrind" >&2
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq valgrind >/dev/null
+fi
+
+# The cdylibs under test (cargo test does not build them) and the test executables.
+cargo build --release -p fmu-uav-export -p fmu-ugv-export -p fmu-network-export
+mapfile -t bins < <(
+  cargo test --release -p abi-tests --no-run --message-format=json 2>/dev/null |
+    python3 -c '
+import json, sys
+for line in sys.stdin:
+    try:
+        m = json.loads(line)
+    except ValueError:
+        continue
+    if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["kind"] == ["test"]:
+        print(m["executable"])
+'
+)
+if [ ${#bins[@]} -eq 0 ]; then
+  echo "valgrind.sh: no test executable of abi-tests found" >&2
+  exit 1
+fi
+
+export FUZZ_SEQUENCES="${VALGRIND_FUZZ_SEQUENCES:-500}"
+start=$(date +%s)
+status=0
+for bin in "${bins[@]}"; do
+  echo "== valgrind $(basename "$bin") (FUZZ_SEQUENCES=$FUZZ_SEQUENCES)" >&2
+  valgrind --tool=memcheck --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
+    --show-leak-kinds=definite --quiet \
+    "$bin" --test-threads=1 "$@" || status=1
+done
+echo "valgrind.sh: $([ $status -eq 0 ] && echo clean || echo FAILED) in $(($(date +%s) - start)) s" >&2
+exit $status

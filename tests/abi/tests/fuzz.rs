@@ -1,0 +1,1761 @@
+//! Seeded FMI 2.0 call-sequence fuzzing of `libuav.so`, `libugv.so` and `libnetwork.so`
+//! through their C ABI (the libraries are loaded as in `abi.rs`; build them first, see there).
+//!
+//! Each sequence (its own splitmix64 stream, derived from the seed, the FMU and the sequence
+//! number) drives one to four instances of one FMU, interleaved, with 5 to 80 calls drawn
+//! from all the fmi2 functions but `fmi2GetTypesPlatform`/`fmi2GetVersion`: lifecycle calls
+//! in legal and illegal orders; getters and setters with valid, mistyped, duplicate, huge
+//! (`u32::MAX`) value references and lengths from 0 to 40 against buffers of exactly that
+//! length, with NULL arrays; NaN, ±inf, out-of-range and huge values; `fmi2DoStep` with the
+//! right, slightly-off and wrong communication points, zero, negative, NaN, infinite,
+//! subnormal and huge step sizes (the layer refuses a step needing more than 10⁷ internal
+//! steps), very large start times; FMU-state get/set/free/serialize/deserialize with live,
+//! freed, foreign and NULL pointers and truncated or garbage buffers; debug-logging
+//! categories; the status functions; the unsupported functions; NULL components; bad
+//! `fmi2Instantiate` arguments; `fmi2FreeInstance` at any point (states still allocated).
+//!
+//! A shadow of the FMI state machine predicts whether each call is legal. Properties checked
+//! on every call:
+//! * the process never aborts, every call returns a status in 0..=4, never `fmi2Fatal` (which
+//!   this layer only returns for a caught panic);
+//! * a call the shadow deems illegal returns `fmi2Error` and logs, through a `"%s"` format, an
+//!   error that starts with the function's name and names the instance;
+//! * after an error only what FMI 2.0 allows succeeds: getters, `fmi2Reset`,
+//!   `fmi2FreeInstance`, FMU-state handling, `fmi2SetDebugLogging` (and, as a documented
+//!   leniency of the layer, the `fmi2Get*Status` functions, so that `fmi2LastSuccessfulTime`
+//!   can be read after a failed step); everything else returns `fmi2Error`;
+//! * every instance has a *twin* that receives only the legal calls, in the same order: a
+//!   clean reference run. Both return the same statuses, and every getter and every
+//!   serialized state is bit-identical between them whenever the fuzzed instance has not
+//!   been through an illegal call since its last `fmi2Reset` or `fmi2SetFMUstate` of a
+//!   clean state; `fmi2LastSuccessfulTime` is the shadow's time to the bit.
+//!
+//! Environment:
+//! * `FUZZ_SEQUENCES` — sequences per FMU (default 10 000: the CI mode; in release on two
+//!   cores about 3 s each for the UAV and the UGV and 12 s for the network, whose
+//!   instantiation builds its graph); the long mode is e.g.
+//!   `FUZZ_SEQUENCES=1000000 cargo test --release -p abi-tests --test fuzz -- --nocapture`
+//!   (some 5, 4 and 20 minutes); `scripts/valgrind.sh` runs 500 per FMU under memcheck;
+//! * `FUZZ_SEED` — base seed (decimal or 0x-hex; default [`DEFAULT_SEED`]); a failure prints
+//!   the seed, the FMU, the sequence number and the trace of that sequence;
+//! * `FUZZ_ONLY` — run just this sequence number (with `--nocapture`, its trace is printed).
+
+mod common;
+
+use std::ffi::{c_char, CString};
+use std::ptr;
+use std::time::Instant;
+
+use common::*;
+use fmi2_slave::ffi::{
+    fmi2Boolean, fmi2Byte, fmi2Component, fmi2Discard, fmi2Error, fmi2FMUstate, fmi2Fatal, fmi2Integer,
+    fmi2OK, fmi2Real, fmi2Status, fmi2String, fmi2ValueReference,
+};
+use fmi2_slave::{Causality, Start, VarType, Variable};
+
+/// Sequences per FMU when `FUZZ_SEQUENCES` is not set.
+const DEFAULT_SEQUENCES: u64 = 10_000;
+/// Base seed when `FUZZ_SEED` is not set.
+const DEFAULT_SEED: u64 = 0x00f1_2e55_5eed_2026;
+/// Most instances alive at once in a sequence.
+const MAX_SLOTS: usize = 4;
+/// Most FMU states kept per instance.
+const MAX_STATES: usize = 6;
+const NAMES: [&str; 8] = ["fz0", "fz1", "fz2", "fz3", "fz4", "fz5", "fz6", "fz7"];
+const TWIN_NAMES: [&str; 8] = ["tw0", "tw1", "tw2", "tw3", "tw4", "tw5", "tw6", "tw7"];
+const CATEGORIES: [&str; 5] = [
+    "logEvents",
+    "logStatusWarning",
+    "logStatusError",
+    "logStatusFatal",
+    "logCalls",
+];
+
+// ---------------------------------------------------------------------------------------
+// Configuration and the generator.
+
+fn env_u64(name: &str) -> Option<u64> {
+    let v = std::env::var(name).ok()?;
+    let t = v.trim().replace('_', "");
+    let parsed = match t.strip_prefix("0x") {
+        Some(hex) => u64::from_str_radix(hex, 16),
+        None => t.parse(),
+    };
+    Some(parsed.unwrap_or_else(|_| panic!("{name}={v:?} is not a number")))
+}
+
+/// splitmix64: tiny, fast, and good enough to drive a fuzzer deterministically.
+struct Rng(u64);
+
+impl Rng {
+    fn new(seed: u64) -> Rng {
+        let mut r = Rng(seed);
+        r.next_u64();
+        r
+    }
+
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+
+    fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    fn chance(&mut self, p: f64) -> bool {
+        self.unit() < p
+    }
+
+    fn pick<T: Copy>(&mut self, xs: &[T]) -> T {
+        xs[self.below(xs.len())]
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// What the fuzzer knows about an FMU.
+
+struct Vars {
+    kind: Kind,
+    n: u32,
+    reals: Vec<fmi2ValueReference>,
+    inputs: Vec<fmi2ValueReference>,
+    outputs: Vec<fmi2ValueReference>,
+    /// Real parameters, without `max_internal_step` (see [`Vars::max_step`]).
+    params: Vec<fmi2ValueReference>,
+    /// `max_internal_step` is only set to values that keep every step cheap.
+    max_step: Option<fmi2ValueReference>,
+    ints: Vec<fmi2ValueReference>,
+    bools: Vec<fmi2ValueReference>,
+    strings: Vec<fmi2ValueReference>,
+}
+
+impl Vars {
+    fn new(kind: Kind) -> Vars {
+        let max_step = kind.desc().vars.find("max_internal_step").map(|v| v as u32);
+        let params = kind.vrs_where(|v| v.ty == VarType::Real && v.causality == Causality::Parameter);
+        Vars {
+            kind,
+            n: kind.desc().vars.len() as u32,
+            reals: kind.reals(),
+            inputs: kind.inputs(),
+            outputs: kind.outputs(),
+            params: params.into_iter().filter(|v| Some(*v) != max_step).collect(),
+            max_step,
+            ints: kind.vrs_where(|v| v.ty == VarType::Integer),
+            bools: kind.vrs_where(|v| v.ty == VarType::Boolean),
+            strings: kind.vrs_where(|v| v.ty == VarType::String),
+        }
+    }
+
+    fn var(&self, vr: fmi2ValueReference) -> Option<&'static Variable> {
+        self.kind.desc().vars.get(vr as usize)
+    }
+
+    fn of_type(&self, ty: VarType) -> &[fmi2ValueReference] {
+        match ty {
+            VarType::Real => &self.reals,
+            VarType::Integer => &self.ints,
+            VarType::Boolean => &self.bools,
+            VarType::String => &self.strings,
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The shadow state machine.
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Fsm {
+    Instantiated,
+    Init,
+    Step,
+    Terminated,
+    Error,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Shadow {
+    fsm: Fsm,
+    time: f64,
+    stop: Option<f64>,
+    /// The fuzzed instance went through an illegal call that its twin did not get: their
+    /// values are not comparable until a reset or the restore of a clean state.
+    diverged: bool,
+}
+
+impl Shadow {
+    fn fresh() -> Shadow {
+        Shadow {
+            fsm: Fsm::Instantiated,
+            time: 0.0,
+            stop: None,
+            diverged: false,
+        }
+    }
+
+    fn gettable(&self) -> bool {
+        matches!(self.fsm, Fsm::Init | Fsm::Step | Fsm::Terminated | Fsm::Error)
+    }
+
+    fn settable_state(&self) -> bool {
+        matches!(self.fsm, Fsm::Instantiated | Fsm::Init | Fsm::Step)
+    }
+}
+
+/// The tolerance of the layer for matching a communication point (instance.rs).
+fn tol(t: f64) -> f64 {
+    1e-9 * t.abs().max(1.0)
+}
+
+fn settable(v: &Variable, fsm: Fsm) -> bool {
+    match fsm {
+        Fsm::Instantiated | Fsm::Init => v.settable_before_init(),
+        Fsm::Step => v.settable_after_init(),
+        _ => false,
+    }
+}
+
+fn in_range(v: &Variable, x: f64) -> bool {
+    !(v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m))
+}
+
+// ---------------------------------------------------------------------------------------
+// One sequence.
+
+/// An FMU state of the fuzzed instance, its twin's counterpart, and what restoring it means.
+struct StatePair {
+    f: fmi2FMUstate,
+    t: fmi2FMUstate,
+    snap: Shadow,
+}
+
+struct Slot {
+    name: &'static str,
+    fuzz: Inst,
+    twin: Inst,
+    sh: Shadow,
+    states: Vec<StatePair>,
+}
+
+/// A serialized state of the fuzzed instance and of its twin.
+struct Blob {
+    f: Vec<u8>,
+    t: Vec<u8>,
+    snap: Shadow,
+}
+
+#[derive(Default, Clone, Copy)]
+struct Stats {
+    sequences: u64,
+    calls: u64,
+    illegal: u64,
+    legal_errors: u64,
+    compared: u64,
+}
+
+struct Seq<'a> {
+    vars: &'a Vars,
+    rng: Rng,
+    res_uri: &'a str,
+    slots: Vec<Slot>,
+    blobs: Vec<Blob>,
+    /// Pointers that are not states of a given instance: freed states, states of freed
+    /// instances, and an address that was never a state. The FMU only compares them.
+    stale: Vec<fmi2FMUstate>,
+    bogus: Box<u64>,
+    next_name: usize,
+    trace: Option<Vec<String>>,
+    stats: Stats,
+}
+
+macro_rules! ensure {
+    ($cond:expr, $($arg:tt)*) => {
+        if !$cond {
+            return Err(format!($($arg)*));
+        }
+    };
+}
+
+macro_rules! trace {
+    ($s:expr, $($arg:tt)*) => {
+        if let Some(t) = $s.trace.as_mut() {
+            t.push(format!($($arg)*));
+        }
+    };
+}
+
+/// The entries logged since the last drain, checking the `"%s"` format of each.
+fn drain(i: &Inst) -> Result<Vec<LogEntry>, String> {
+    let entries = std::mem::take(&mut *i.sink.lock().unwrap_or_else(|e| e.into_inner()));
+    for e in &entries {
+        ensure!(
+            e.format == "%s",
+            "a message was logged with format {:?}: {e:?}",
+            e.format
+        );
+    }
+    Ok(entries)
+}
+
+fn check_status(func: &str, st: fmi2Status) -> Result<(), String> {
+    ensure!(
+        (0..=4).contains(&st),
+        "{func} returned {st}, which is not an fmi2Status"
+    );
+    ensure!(
+        st != fmi2Fatal,
+        "{func} returned fmi2Fatal: the layer caught a panic"
+    );
+    Ok(())
+}
+
+fn nullable<T>(v: &[T], null: bool) -> *const T {
+    if null {
+        ptr::null()
+    } else {
+        v.as_ptr()
+    }
+}
+
+fn nullable_mut<T>(v: &mut [T], null: bool) -> *mut T {
+    if null {
+        ptr::null_mut()
+    } else {
+        v.as_mut_ptr()
+    }
+}
+
+/// Arguments of one getter or setter call.
+#[derive(Clone, Debug)]
+struct Access {
+    vrs: Vec<fmi2ValueReference>,
+    null_vr: bool,
+    null_value: bool,
+}
+
+impl<'a> Seq<'a> {
+    fn new(vars: &'a Vars, seed: u64, res_uri: &'a str, trace: bool) -> Seq<'a> {
+        Seq {
+            vars,
+            rng: Rng::new(seed),
+            res_uri,
+            slots: Vec::new(),
+            blobs: Vec::new(),
+            stale: Vec::new(),
+            bogus: Box::new(0),
+            next_name: 0,
+            trace: trace.then(Vec::new),
+            stats: Stats::default(),
+        }
+    }
+
+    fn kind(&self) -> Kind {
+        self.vars.kind
+    }
+
+    fn opts(&self, name: &'static str) -> Opts {
+        Opts {
+            name: Some(name),
+            resource_uri: Some((self.kind() == Kind::Network).then(|| self.res_uri.to_owned())),
+            logging_on: true,
+            ..Opts::default()
+        }
+    }
+
+    // --- checking outcomes ---------------------------------------------------------------
+
+    /// The fuzzed instance logged an error about `func`.
+    fn logged_error(&self, si: usize, func: &str) -> Result<(), String> {
+        let slot = &self.slots[si];
+        let log = drain(&slot.fuzz)?;
+        ensure!(
+            log.iter().any(|e| e.status >= fmi2Error
+                && e.instance == slot.name
+                && e.category == "logStatusError"
+                && e.message.starts_with(func)
+                && e.message.len() > func.len() + 2),
+            "{func} returned fmi2Error without logging why (an error message starting with {func:?} \
+             for instance {}); the log: {log:#?}",
+            slot.name
+        );
+        Ok(())
+    }
+
+    /// An illegal call (only the fuzzed instance got it) must return fmi2Error and log why.
+    fn illegal(&mut self, si: usize, func: &str, st: fmi2Status) -> Result<(), String> {
+        self.stats.calls += 1;
+        self.stats.illegal += 1;
+        check_status(func, st)?;
+        ensure!(
+            st == fmi2Error,
+            "{func}: an illegal call (shadow state {:?}) returned {st}, expected fmi2Error (3)",
+            self.slots[si].sh
+        );
+        self.logged_error(si, func)?;
+        let sh = &mut self.slots[si].sh;
+        if sh.fsm != Fsm::Error {
+            sh.fsm = Fsm::Error;
+            sh.diverged = true;
+        }
+        Ok(())
+    }
+
+    /// A legal call; `twin` is the twin's status when it got the call too. Returns whether
+    /// it succeeded (status below fmi2Error); on fmi2Error both are in the error state.
+    fn legal(
+        &mut self,
+        si: usize,
+        func: &str,
+        st: fmi2Status,
+        twin: Option<fmi2Status>,
+    ) -> Result<bool, String> {
+        self.stats.calls += 1;
+        check_status(func, st)?;
+        if let Some(tw) = twin {
+            check_status(func, tw)?;
+            ensure!(
+                st == tw,
+                "{func}: the fuzzed instance returned {st}, its clean twin {tw} (shadow {:?})",
+                self.slots[si].sh
+            );
+            drain(&self.slots[si].twin)?;
+        }
+        if st == fmi2Error {
+            self.stats.legal_errors += 1;
+            self.logged_error(si, func)?;
+            self.slots[si].sh.fsm = Fsm::Error;
+            return Ok(false);
+        }
+        drain(&self.slots[si].fuzz)?;
+        Ok(true)
+    }
+
+    // --- argument generators --------------------------------------------------------------
+
+    fn time_point(&mut self, time: f64) -> f64 {
+        match self.rng.below(40) {
+            0 => time + 0.5,
+            1 => time - H,
+            2 => f64::NAN,
+            3 => f64::INFINITY,
+            4 => -time - 1.0,
+            5 => time + 0.4 * tol(time),
+            6 => time + 3.0 * tol(time),
+            _ => time,
+        }
+    }
+
+    fn step_size(&mut self) -> f64 {
+        match self.rng.below(40) {
+            0 => 0.0,
+            1 => -H,
+            2 => f64::NAN,
+            3 => f64::INFINITY,
+            4 => f64::NEG_INFINITY,
+            5 => 1e5,
+            6 => 1e9,
+            7 => 1e300,
+            8 => f64::MAX,
+            9 => 5e-324,
+            10 => 2.0 * H,
+            11 => 5.0 * H,
+            12 => 0.01,
+            13 => 0.1,
+            _ => H,
+        }
+    }
+
+    fn count(&mut self) -> usize {
+        match self.rng.below(20) {
+            0 => 0,
+            1 => 40,
+            2..=4 => 1,
+            _ => 1 + self.rng.below(5),
+        }
+    }
+
+    /// Value references: mostly from `pool`, some of another type, unknown or huge.
+    fn vrs(&mut self, pool: &[fmi2ValueReference], n: usize, ty: VarType) -> Vec<fmi2ValueReference> {
+        let n_vars = self.vars.n;
+        (0..n)
+            .map(|_| match self.rng.below(40) {
+                0 => n_vars,
+                1 => u32::MAX,
+                2 => 1_000_000,
+                3 | 4 => self.rng.below(n_vars as usize) as u32,
+                5 if ty != VarType::Real => self.rng.pick(&self.vars.reals.clone()),
+                _ if pool.is_empty() => self.rng.below(n_vars as usize) as u32,
+                _ => pool[self.rng.below(pool.len())],
+            })
+            .collect()
+    }
+
+    fn access(&mut self, pool: &[fmi2ValueReference], ty: VarType) -> Access {
+        let n = self.count();
+        Access {
+            vrs: self.vrs(pool, n, ty),
+            null_vr: self.rng.chance(0.04),
+            null_value: self.rng.chance(0.04),
+        }
+    }
+
+    fn real_value(&mut self, vr: fmi2ValueReference) -> f64 {
+        let v = self.vars.var(vr);
+        if Some(vr) == self.vars.max_step {
+            return self.rng.pick(&[1e-3, 1e-3, 2e-3, 1e9, 0.0, -1.0, f64::NAN]);
+        }
+        let start = match v.and_then(|v| v.start.as_ref()) {
+            Some(Start::Real(x)) => *x,
+            _ => 0.0,
+        };
+        let min = v.and_then(|v| v.min);
+        let max = v.and_then(|v| v.max);
+        match self.rng.below(40) {
+            0 => f64::NAN,
+            1 => f64::INFINITY,
+            2 => f64::NEG_INFINITY,
+            3 => min.map_or(-1e300, |m| m - 1.0),
+            4 => max.filter(|m| m.is_finite()).map_or(1e300, |m| m + 1.0),
+            5 => min.unwrap_or(0.0),
+            6 => -start,
+            7..=19 if v.is_some_and(|v| v.causality == Causality::Parameter) => {
+                start * (0.5 + 1.5 * self.rng.unit())
+            }
+            _ => (self.rng.unit() - 0.5) * self.rng.pick(&[0.02, 0.2, 2.0, 20.0]),
+        }
+    }
+
+    fn string_value(&mut self) -> &'static str {
+        self.rng.pick(&[
+            "observer",
+            "observer",
+            "leader",
+            "observer_naive",
+            "bogus",
+            "",
+            "%s%n%x",
+        ])
+    }
+
+    /// A pointer that is not a live state of `si` (or, by chance of address reuse, is).
+    fn foreign_state(&mut self, si: usize) -> fmi2FMUstate {
+        let mut options: Vec<fmi2FMUstate> = self.stale.clone();
+        options.push(&mut *self.bogus as *mut u64 as fmi2FMUstate);
+        for (j, s) in self.slots.iter().enumerate() {
+            if j != si {
+                options.extend(s.states.iter().map(|p| p.f));
+            }
+        }
+        self.rng.pick(&options)
+    }
+
+    fn live_index(&self, si: usize, p: fmi2FMUstate) -> Option<usize> {
+        self.slots[si].states.iter().position(|s| s.f == p)
+    }
+
+    // --- the operations --------------------------------------------------------------------
+
+    fn op_instantiate(&mut self) -> Result<(), String> {
+        if self.slots.len() >= MAX_SLOTS {
+            return Ok(());
+        }
+        let k = self.next_name % NAMES.len();
+        self.next_name += 1;
+        let kind = self.kind();
+        let mut o = self.opts(NAMES[k]);
+        o.logging_on = self.rng.chance(0.7);
+        let fuzz = Inst::try_new(kind, &o).map_err(|log| format!("fmi2Instantiate failed: {log:#?}"))?;
+        o.name = Some(TWIN_NAMES[k]);
+        let twin =
+            Inst::try_new(kind, &o).map_err(|log| format!("fmi2Instantiate (twin) failed: {log:#?}"))?;
+        trace!(self, "instantiate {} (loggingOn {})", NAMES[k], o.logging_on);
+        self.slots.push(Slot {
+            name: NAMES[k],
+            fuzz,
+            twin,
+            sh: Shadow::fresh(),
+            states: Vec::new(),
+        });
+        self.stats.calls += 1;
+        if self.rng.chance(0.6) {
+            let si = self.slots.len() - 1;
+            let stop = self
+                .rng
+                .chance(0.3)
+                .then(|| T0 + H * (1 + self.rng.below(200)) as f64);
+            self.setup(si, T0, stop, 0)?;
+            self.enter(si)?;
+            self.exit(si)?;
+        }
+        Ok(())
+    }
+
+    fn op_bad_instantiate(&mut self) -> Result<(), String> {
+        let kind = self.kind();
+        let base = self.opts("bad");
+        let variant = self.rng.below(8);
+        let o = match variant {
+            0 => Opts { name: None, ..base },
+            1 => Opts {
+                guid: Some("{00000000-0000-0000-0000-000000000000}".into()),
+                ..base
+            },
+            2 => Opts {
+                guid: Some(String::new()),
+                ..base
+            },
+            3 => Opts { fmu_type: 0, ..base },
+            4 => Opts { fmu_type: 7, ..base },
+            5 => Opts {
+                functions: false,
+                ..base
+            },
+            6 => Opts {
+                logger: false,
+                fmu_type: 0,
+                ..base
+            },
+            _ => Opts {
+                resource_uri: Some(Some("http://example.invalid/resources".into())),
+                ..base
+            },
+        };
+        trace!(self, "bad fmi2Instantiate variant {variant}");
+        self.stats.calls += 1;
+        match Inst::try_new(kind, &o) {
+            Ok(_) => Err(format!(
+                "fmi2Instantiate with bad arguments (variant {variant}: {o:?}) returned an instance"
+            )),
+            Err(log) => {
+                for e in &log {
+                    ensure!(e.format == "%s", "format {:?}", e.format);
+                }
+                if o.functions && o.logger {
+                    ensure!(
+                        log.iter()
+                            .any(|e| e.status == fmi2Error && e.message.starts_with("fmi2Instantiate: ")),
+                        "fmi2Instantiate returned NULL without logging why (variant {variant}): {log:#?}"
+                    );
+                } else {
+                    ensure!(log.is_empty(), "logged without a logger?");
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn op_free(&mut self, si: usize) -> Result<(), String> {
+        trace!(
+            self,
+            "{}: fmi2FreeInstance ({} states still allocated)",
+            self.slots[si].name,
+            self.slots[si].states.len()
+        );
+        let slot = self.slots.swap_remove(si);
+        self.stale.extend(slot.states.iter().map(|p| p.f));
+        drop(slot); // fmi2FreeInstance of both
+        self.stats.calls += 1;
+        Ok(())
+    }
+
+    fn op_null_component(&mut self) -> Result<(), String> {
+        let a = self.kind().api();
+        let n: fmi2Component = ptr::null_mut();
+        let which = self.rng.below(8);
+        let vr = [0u32];
+        let mut r = [0.0];
+        let mut state: fmi2FMUstate = ptr::null_mut();
+        // SAFETY: a NULL component is the misuse under test; every other pointer is valid for
+        // the length passed with it.
+        let st = unsafe {
+            match which {
+                0 => (a.fmi2DoStep)(n, T0, H, 1),
+                1 => (a.fmi2GetReal)(n, vr.as_ptr(), 1, r.as_mut_ptr()),
+                2 => (a.fmi2SetReal)(n, vr.as_ptr(), 1, r.as_ptr()),
+                3 => (a.fmi2Reset)(n),
+                4 => (a.fmi2GetFMUstate)(n, &mut state),
+                5 => (a.fmi2SetupExperiment)(n, 0, 0.0, T0, 0, 0.0),
+                6 => (a.fmi2GetRealStatus)(n, 2, r.as_mut_ptr()),
+                _ => {
+                    (a.fmi2FreeInstance)(n);
+                    fmi2Error
+                }
+            }
+        };
+        trace!(self, "NULL component, call {which}");
+        self.stats.calls += 1;
+        ensure!(
+            st == fmi2Error,
+            "call {which} with a NULL component returned {st}"
+        );
+        ensure!(state.is_null(), "a state was handed out for a NULL component");
+        Ok(())
+    }
+
+    fn setup(
+        &mut self,
+        si: usize,
+        start: f64,
+        stop: Option<f64>,
+        tol_defined: fmi2Boolean,
+    ) -> Result<(), String> {
+        const F: &str = "fmi2SetupExperiment";
+        let sh = self.slots[si].sh;
+        let legal = sh.fsm == Fsm::Instantiated
+            && start.is_finite()
+            && stop.is_none_or(|s| s.is_finite() && s >= start);
+        trace!(
+            self,
+            "{}: {F}(start {start}, stop {stop:?}) legal {legal}",
+            self.slots[si].name
+        );
+        let stop_defined = if stop.is_some() {
+            self.rng.pick(&[1, 2, -1])
+        } else {
+            0
+        };
+        let stop_v = stop.unwrap_or(f64::NAN);
+        let call = |i: &Inst| {
+            // SAFETY: `c` is a live instance of this library.
+            unsafe { (i.api.fmi2SetupExperiment)(i.c, tol_defined, f64::NAN, start, stop_defined, stop_v) }
+        };
+        let slot = &self.slots[si];
+        if legal {
+            let (a, b) = (call(&slot.fuzz), call(&slot.twin));
+            if self.legal(si, F, a, Some(b))? {
+                let sh = &mut self.slots[si].sh;
+                sh.time = start;
+                sh.stop = stop;
+            }
+            Ok(())
+        } else {
+            let a = call(&slot.fuzz);
+            self.illegal(si, F, a)
+        }
+    }
+
+    fn op_setup(&mut self, si: usize) -> Result<(), String> {
+        let start = self
+            .rng
+            .pick(&[T0, T0, T0, 0.25, 1e6, 1e300, 0.0, -1.0, f64::NAN, f64::INFINITY]);
+        let stop = match self.rng.below(10) {
+            0..=4 => None,
+            5 => Some(start - 1.0),
+            6 => Some(f64::NAN),
+            7 => Some(f64::INFINITY),
+            8 => Some(start),
+            _ => Some(start + H * (1 + self.rng.below(100)) as f64),
+        };
+        let tol_defined = self.rng.pick(&[0, 1]);
+        self.setup(si, start, stop, tol_defined)
+    }
+
+    /// A lifecycle call without arguments; `from` is the state where it is legal.
+    fn lifecycle(&mut self, si: usize, func: &'static str, from: &[Fsm], to: Fsm) -> Result<(), String> {
+        let api = self.kind().api();
+        let f = match func {
+            "fmi2EnterInitializationMode" => api.fmi2EnterInitializationMode,
+            "fmi2ExitInitializationMode" => api.fmi2ExitInitializationMode,
+            "fmi2Terminate" => api.fmi2Terminate,
+            "fmi2Reset" => api.fmi2Reset,
+            _ => api.fmi2CancelStep,
+        };
+        let sh = self.slots[si].sh;
+        let legal = from.contains(&sh.fsm);
+        trace!(
+            self,
+            "{}: {func} legal {legal} (shadow {sh:?})",
+            self.slots[si].name
+        );
+        let slot = &self.slots[si];
+        // SAFETY: `c` is a live instance of this library.
+        let a = unsafe { f(slot.fuzz.c) };
+        if !legal {
+            return self.illegal(si, func, a);
+        }
+        // A reset is legal for the twin in any state, the others only when it is in step.
+        let twin = if !sh.diverged || func == "fmi2Reset" {
+            // SAFETY: as above.
+            Some(unsafe { f(slot.twin.c) })
+        } else {
+            None
+        };
+        let ok = self.legal(si, func, a, twin)?;
+        if ok {
+            let sh = &mut self.slots[si].sh;
+            if func == "fmi2Reset" {
+                *sh = Shadow::fresh();
+            } else {
+                sh.fsm = to;
+            }
+        }
+        Ok(())
+    }
+
+    fn enter(&mut self, si: usize) -> Result<(), String> {
+        self.lifecycle(si, "fmi2EnterInitializationMode", &[Fsm::Instantiated], Fsm::Init)
+    }
+
+    fn exit(&mut self, si: usize) -> Result<(), String> {
+        self.lifecycle(si, "fmi2ExitInitializationMode", &[Fsm::Init], Fsm::Step)
+    }
+
+    fn op_reset(&mut self, si: usize) -> Result<(), String> {
+        let all = [
+            Fsm::Instantiated,
+            Fsm::Init,
+            Fsm::Step,
+            Fsm::Terminated,
+            Fsm::Error,
+        ];
+        self.lifecycle(si, "fmi2Reset", &all, Fsm::Instantiated)
+    }
+
+    fn op_step(&mut self, si: usize) -> Result<(), String> {
+        const F: &str = "fmi2DoStep";
+        let sh = self.slots[si].sh;
+        let t = self.time_point(sh.time);
+        let h = self.step_size();
+        let no_prior = self.rng.pick(&[0, 1, 7]);
+        let legal = sh.fsm == Fsm::Step
+            && t.is_finite()
+            && h.is_finite()
+            && h > 0.0
+            && (t - sh.time).abs() <= tol(sh.time)
+            && sh.stop.is_none_or(|s| t + h <= s + tol(s));
+        trace!(
+            self,
+            "{}: {F}({t}, {h}) legal {legal} (shadow {sh:?})",
+            self.slots[si].name
+        );
+        let slot = &self.slots[si];
+        // SAFETY: `c` is a live instance of this library.
+        let call = |i: &Inst| unsafe { (i.api.fmi2DoStep)(i.c, t, h, no_prior) };
+        let a = call(&slot.fuzz);
+        if !legal {
+            return self.illegal(si, F, a);
+        }
+        let b = call(&slot.twin);
+        if self.legal(si, F, a, Some(b))? {
+            self.slots[si].sh.time = t + h;
+        }
+        Ok(())
+    }
+
+    /// fmi2Get{Real,Integer,Boolean,String}; compares with the twin where that means
+    /// something.
+    fn get(&mut self, si: usize, ty: VarType, acc: &Access) -> Result<(), String> {
+        let func = match ty {
+            VarType::Real => "fmi2GetReal",
+            VarType::Integer => "fmi2GetInteger",
+            VarType::Boolean => "fmi2GetBoolean",
+            VarType::String => "fmi2GetString",
+        };
+        let sh = self.slots[si].sh;
+        let n = acc.vrs.len();
+        let nulls = n > 0 && (acc.null_vr || acc.null_value);
+        let valid = acc
+            .vrs
+            .iter()
+            .all(|vr| self.vars.var(*vr).is_some_and(|v| v.ty == ty));
+        let legal = !nulls && sh.gettable() && valid;
+        trace!(
+            self,
+            "{}: {func}({:?}, null vr {}, null value {}) legal {legal}",
+            self.slots[si].name,
+            acc.vrs,
+            acc.null_vr,
+            acc.null_value
+        );
+        let call = |i: &Inst| -> (fmi2Status, Vec<u64>) {
+            let vr = nullable(&acc.vrs, acc.null_vr);
+            // SAFETY: `vr` and the value array are NULL (the misuse under test) or hold
+            // exactly `n` elements; `c` is a live instance of this library.
+            unsafe {
+                match ty {
+                    VarType::Real => {
+                        let mut out = vec![0.0f64; n];
+                        let st = (i.api.fmi2GetReal)(i.c, vr, n, nullable_mut(&mut out, acc.null_value));
+                        (st, out.iter().map(|x| x.to_bits()).collect())
+                    }
+                    VarType::Integer => {
+                        let mut out = vec![0 as fmi2Integer; n];
+                        let st = (i.api.fmi2GetInteger)(i.c, vr, n, nullable_mut(&mut out, acc.null_value));
+                        (st, out.iter().map(|x| *x as u64).collect())
+                    }
+                    VarType::Boolean => {
+                        let mut out = vec![0 as fmi2Boolean; n];
+                        let st = (i.api.fmi2GetBoolean)(i.c, vr, n, nullable_mut(&mut out, acc.null_value));
+                        (st, out.iter().map(|x| *x as u64).collect())
+                    }
+                    VarType::String => {
+                        let mut out: Vec<fmi2String> = vec![ptr::null(); n];
+                        let st = (i.api.fmi2GetString)(i.c, vr, n, nullable_mut(&mut out, acc.null_value));
+                        // The strings stay valid until the next call on this instance: read
+                        // them now; a hash of the text stands for the value.
+                        let texts = out
+                            .iter()
+                            .map(|p| {
+                                if p.is_null() {
+                                    u64::MAX
+                                } else {
+                                    c_text(*p).bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+                                        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+                                    })
+                                }
+                            })
+                            .collect();
+                        (st, texts)
+                    }
+                }
+            }
+        };
+        let slot = &self.slots[si];
+        let (a, va) = call(&slot.fuzz);
+        if !legal {
+            return self.illegal(si, func, a);
+        }
+        if sh.diverged {
+            self.legal(si, func, a, None)?;
+            ensure!(
+                a == fmi2OK,
+                "{func} in the error state returned {a}, expected fmi2OK"
+            );
+            return Ok(());
+        }
+        let (b, vb) = call(&slot.twin);
+        if self.legal(si, func, a, Some(b))? {
+            if ty == VarType::String {
+                ensure!(va.iter().all(|h| *h != u64::MAX), "{func} returned a NULL string");
+            }
+            self.stats.compared += 1;
+            ensure!(
+                va == vb,
+                "{func}({:?}): the fuzzed instance and its clean twin differ (shadow {sh:?})",
+                acc.vrs
+            );
+        }
+        Ok(())
+    }
+
+    fn op_get(&mut self, si: usize) -> Result<(), String> {
+        let ty = self.rng.pick(&[
+            VarType::Real,
+            VarType::Real,
+            VarType::Real,
+            VarType::Integer,
+            VarType::Boolean,
+            VarType::String,
+        ]);
+        let pool = match (ty, self.rng.below(3)) {
+            (VarType::Real, 0) => self.vars.outputs.clone(),
+            (VarType::Real, 1) => self.vars.inputs.clone(),
+            _ => self.vars.of_type(ty).to_vec(),
+        };
+        let acc = self.access(&pool, ty);
+        self.get(si, ty, &acc)
+    }
+
+    /// Every Real, Integer and String of the instance, compared with the twin.
+    fn op_check(&mut self, si: usize) -> Result<(), String> {
+        if !self.slots[si].sh.gettable() {
+            return Ok(());
+        }
+        for ty in [VarType::Real, VarType::Integer, VarType::String] {
+            let acc = Access {
+                vrs: self.vars.of_type(ty).to_vec(),
+                null_vr: false,
+                null_value: false,
+            };
+            self.get(si, ty, &acc)?;
+        }
+        Ok(())
+    }
+
+    /// fmi2SetReal with random inputs or parameters.
+    fn op_set_real(&mut self, si: usize) -> Result<(), String> {
+        const F: &str = "fmi2SetReal";
+        let pool = if self.rng.chance(0.6) {
+            self.vars.inputs.clone()
+        } else if self.rng.chance(0.15) {
+            self.vars.outputs.clone()
+        } else {
+            let mut p = self.vars.params.clone();
+            p.extend(self.vars.max_step);
+            p
+        };
+        let acc = self.access(&pool, VarType::Real);
+        let vals: Vec<f64> = acc
+            .vrs
+            .clone()
+            .into_iter()
+            .map(|vr| self.real_value(vr))
+            .collect();
+        let sh = self.slots[si].sh;
+        let n = acc.vrs.len();
+        let nulls = n > 0 && (acc.null_vr || acc.null_value);
+        let entries_ok = acc.vrs.iter().zip(&vals).all(|(vr, x)| {
+            self.vars.var(*vr).is_some_and(|v| {
+                v.ty == VarType::Real && settable(v, sh.fsm) && x.is_finite() && in_range(v, *x)
+            })
+        });
+        let legal = !nulls && sh.settable_state() && entries_ok;
+        trace!(
+            self,
+            "{}: {F}({:?} = {vals:?}, nulls {nulls}) legal {legal}",
+            self.slots[si].name,
+            acc.vrs
+        );
+        let call = |i: &Inst| {
+            // SAFETY: both arrays are NULL (the misuse under test) or hold exactly n elements.
+            unsafe {
+                (i.api.fmi2SetReal)(
+                    i.c,
+                    nullable(&acc.vrs, acc.null_vr),
+                    n,
+                    nullable(&vals, acc.null_value),
+                )
+            }
+        };
+        self.set_call(si, F, legal, &call)
+    }
+
+    fn set_call(
+        &mut self,
+        si: usize,
+        func: &str,
+        legal: bool,
+        call: &dyn Fn(&Inst) -> fmi2Status,
+    ) -> Result<(), String> {
+        let slot = &self.slots[si];
+        let a = call(&slot.fuzz);
+        if !legal {
+            return self.illegal(si, func, a);
+        }
+        let b = call(&slot.twin);
+        self.legal(si, func, a, Some(b))?;
+        Ok(())
+    }
+
+    fn op_set_other(&mut self, si: usize) -> Result<(), String> {
+        let sh = self.slots[si].sh;
+        let ty = self
+            .rng
+            .pick(&[VarType::Integer, VarType::Boolean, VarType::String]);
+        let pool = self.vars.of_type(ty).to_vec();
+        let acc = self.access(&pool, ty);
+        let n = acc.vrs.len();
+        let nulls = n > 0 && (acc.null_vr || acc.null_value);
+        let vars = self.vars;
+        let ok = |vr: &fmi2ValueReference, x: Option<f64>| {
+            vars.var(*vr)
+                .is_some_and(|v| v.ty == ty && settable(v, sh.fsm) && x.is_none_or(|x| in_range(v, x)))
+        };
+        match ty {
+            VarType::Integer => {
+                let vals: Vec<i32> = (0..n)
+                    .map(|_| self.rng.pick(&[0, 1, 7, 42, -1, i32::MAX, i32::MIN]))
+                    .collect();
+                let legal = !nulls
+                    && sh.settable_state()
+                    && acc
+                        .vrs
+                        .iter()
+                        .zip(&vals)
+                        .all(|(vr, x)| ok(vr, Some(f64::from(*x))));
+                trace!(
+                    self,
+                    "{}: fmi2SetInteger({:?} = {vals:?}) legal {legal}",
+                    self.slots[si].name,
+                    acc.vrs
+                );
+                let call = |i: &Inst| {
+                    // SAFETY: both arrays are NULL or hold exactly n elements.
+                    unsafe {
+                        (i.api.fmi2SetInteger)(
+                            i.c,
+                            nullable(&acc.vrs, acc.null_vr),
+                            n,
+                            nullable(&vals, acc.null_value),
+                        )
+                    }
+                };
+                self.set_call(si, "fmi2SetInteger", legal, &call)
+            }
+            VarType::Boolean => {
+                let vals: Vec<fmi2Boolean> = (0..n).map(|_| self.rng.pick(&[0, 1, 2, -1])).collect();
+                let legal = !nulls && sh.settable_state() && acc.vrs.iter().all(|vr| ok(vr, None));
+                trace!(
+                    self,
+                    "{}: fmi2SetBoolean({:?}) legal {legal}",
+                    self.slots[si].name,
+                    acc.vrs
+                );
+                let call = |i: &Inst| {
+                    // SAFETY: both arrays are NULL or hold exactly n elements.
+                    unsafe {
+                        (i.api.fmi2SetBoolean)(
+                            i.c,
+                            nullable(&acc.vrs, acc.null_vr),
+                            n,
+                            nullable(&vals, acc.null_value),
+                        )
+                    }
+                };
+                self.set_call(si, "fmi2SetBoolean", legal, &call)
+            }
+            _ => {
+                let texts: Vec<CString> = (0..n).map(|_| cstring(self.string_value())).collect();
+                let null_entry = n > 0 && self.rng.chance(0.05);
+                let mut ptrs: Vec<*const c_char> = texts.iter().map(|c| c.as_ptr()).collect();
+                if null_entry {
+                    let k = self.rng.below(n);
+                    ptrs[k] = ptr::null();
+                }
+                let legal =
+                    !nulls && !null_entry && sh.settable_state() && acc.vrs.iter().all(|vr| ok(vr, None));
+                trace!(
+                    self,
+                    "{}: fmi2SetString({:?} = {texts:?}, NULL entry {null_entry}) legal {legal}",
+                    self.slots[si].name,
+                    acc.vrs
+                );
+                let call = |i: &Inst| {
+                    // SAFETY: both arrays are NULL or hold exactly n elements; every entry is a
+                    // valid C string or NULL.
+                    unsafe {
+                        (i.api.fmi2SetString)(
+                            i.c,
+                            nullable(&acc.vrs, acc.null_vr),
+                            n,
+                            nullable(&ptrs, acc.null_value),
+                        )
+                    }
+                };
+                self.set_call(si, "fmi2SetString", legal, &call)
+            }
+        }
+    }
+
+    fn op_get_state(&mut self, si: usize) -> Result<(), String> {
+        const F: &str = "fmi2GetFMUstate";
+        let slot = &self.slots[si];
+        let choice = self.rng.below(10);
+        let (mut slot_f, null_arg) = match choice {
+            0 => (ptr::null_mut(), true),
+            1 => (self.foreign_state(si), false),
+            2..=4 if !slot.states.is_empty() => (slot.states[self.rng.below(slot.states.len())].f, false),
+            _ => (ptr::null_mut(), false),
+        };
+        if slot_f.is_null() && !null_arg && self.slots[si].states.len() >= MAX_STATES {
+            slot_f = self.slots[si].states[0].f;
+        }
+        let live = self.live_index(si, slot_f);
+        let legal = !null_arg && (slot_f.is_null() || live.is_some());
+        trace!(
+            self,
+            "{}: {F}(*state = {slot_f:?}, NULL arg {null_arg}) legal {legal}",
+            self.slots[si].name
+        );
+        let slot = &self.slots[si];
+        let get = |i: &Inst, p: &mut fmi2FMUstate| {
+            // SAFETY: `p` is a writable slot (or the NULL under test); the FMU only compares
+            // its content with the states it handed out.
+            unsafe { (i.api.fmi2GetFMUstate)(i.c, if null_arg { ptr::null_mut() } else { p }) }
+        };
+        let mut pf = slot_f;
+        let a = get(&slot.fuzz, &mut pf);
+        if !legal {
+            ensure!(pf == slot_f, "{F} changed *state on an illegal call");
+            return self.illegal(si, F, a);
+        }
+        let mut pt = live.map_or(ptr::null_mut(), |k| slot.states[k].t);
+        let b = get(&slot.twin, &mut pt);
+        let sh = slot.sh;
+        ensure!(a == fmi2OK && b == fmi2OK, "{F}: {a} / twin {b}");
+        self.legal(si, F, a, Some(b))?;
+        match live {
+            Some(k) => {
+                ensure!(pf == slot_f, "{F} moved an existing state");
+                self.slots[si].states[k].snap = sh;
+            }
+            None => {
+                ensure!(!pf.is_null() && !pt.is_null(), "{F} returned OK and no state");
+                self.slots[si].states.push(StatePair {
+                    f: pf,
+                    t: pt,
+                    snap: sh,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn op_set_state(&mut self, si: usize) -> Result<(), String> {
+        const F: &str = "fmi2SetFMUstate";
+        let slot = &self.slots[si];
+        let p = if !slot.states.is_empty() && self.rng.chance(0.8) {
+            slot.states[self.rng.below(slot.states.len())].f
+        } else if self.rng.chance(0.2) {
+            ptr::null_mut()
+        } else {
+            self.foreign_state(si)
+        };
+        let live = self.live_index(si, p);
+        trace!(self, "{}: {F}({p:?}) live {live:?}", self.slots[si].name);
+        let slot = &self.slots[si];
+        // SAFETY: the FMU checks `p` against the states it handed out before using it.
+        let a = unsafe { (slot.fuzz.api.fmi2SetFMUstate)(slot.fuzz.c, p) };
+        let Some(k) = live else {
+            return self.illegal(si, F, a);
+        };
+        let pair = &slot.states[k];
+        // SAFETY: as above; `pair.t` is a live state of the twin.
+        let b = unsafe { (slot.twin.api.fmi2SetFMUstate)(slot.twin.c, pair.t) };
+        let snap = pair.snap;
+        ensure!(a == fmi2OK, "{F} of a live state returned {a}");
+        self.legal(si, F, a, Some(b))?;
+        self.slots[si].sh = snap;
+        Ok(())
+    }
+
+    fn op_free_state(&mut self, si: usize) -> Result<(), String> {
+        const F: &str = "fmi2FreeFMUstate";
+        let slot = &self.slots[si];
+        let (p, null_arg) = match self.rng.below(10) {
+            0 => (ptr::null_mut(), true),
+            1 => (ptr::null_mut(), false),
+            2 | 3 => (self.foreign_state(si), false),
+            _ if !slot.states.is_empty() => (slot.states[self.rng.below(slot.states.len())].f, false),
+            _ => (ptr::null_mut(), false),
+        };
+        let live = self.live_index(si, p);
+        trace!(
+            self,
+            "{}: {F}(*state = {p:?}, NULL arg {null_arg}) live {live:?}",
+            self.slots[si].name
+        );
+        let slot = &self.slots[si];
+        let mut pf = p;
+        // SAFETY: `pf` is a writable slot (or the NULL under test); the FMU checks its content
+        // against the states it handed out before freeing.
+        let a = unsafe {
+            (slot.fuzz.api.fmi2FreeFMUstate)(slot.fuzz.c, if null_arg { ptr::null_mut() } else { &mut pf })
+        };
+        if null_arg || p.is_null() {
+            ensure!(a == fmi2OK, "{F} of NULL must be a no-op, returned {a}");
+            return self.legal(si, F, a, None).map(|_| ());
+        }
+        let Some(k) = live else {
+            ensure!(pf == p, "{F} changed *state on an illegal call");
+            return self.illegal(si, F, a);
+        };
+        let mut pt = slot.states[k].t;
+        // SAFETY: as above; `pt` is a live state of the twin.
+        let b = unsafe { (slot.twin.api.fmi2FreeFMUstate)(slot.twin.c, &mut pt) };
+        ensure!(
+            a == fmi2OK && pf.is_null() && pt.is_null(),
+            "{F}: {a}, *state = {pf:?}"
+        );
+        self.legal(si, F, a, Some(b))?;
+        self.slots[si].states.swap_remove(k);
+        self.stale.push(p);
+        Ok(())
+    }
+
+    fn serialize_one(i: &Inst, s: fmi2FMUstate) -> Result<Vec<u8>, String> {
+        let mut size = 0usize;
+        // SAFETY: `s` is a live state of `i`; one writable usize.
+        let st = unsafe { (i.api.fmi2SerializedFMUstateSize)(i.c, s, &mut size) };
+        ensure!(
+            st == fmi2OK && size > 0,
+            "fmi2SerializedFMUstateSize: {st}, size {size}"
+        );
+        let mut buf = vec![0 as fmi2Byte; size];
+        // SAFETY: `buf` holds `size` writable bytes.
+        let st = unsafe { (i.api.fmi2SerializeFMUstate)(i.c, s, buf.as_mut_ptr(), size) };
+        ensure!(st == fmi2OK, "fmi2SerializeFMUstate: {st}");
+        Ok(buf.into_iter().map(|b| b as u8).collect())
+    }
+
+    fn op_serialize(&mut self, si: usize) -> Result<(), String> {
+        let slot = &self.slots[si];
+        if slot.states.is_empty() || self.rng.chance(0.15) {
+            // A pointer that is not a state of this instance, or a NULL size.
+            let p = self.foreign_state(si);
+            let null_size = self.rng.chance(0.3);
+            let live = self.live_index(si, p);
+            trace!(
+                self,
+                "{}: fmi2SerializedFMUstateSize({p:?}, NULL size {null_size}) live {live:?}",
+                self.slots[si].name
+            );
+            let slot = &self.slots[si];
+            let mut size = 0usize;
+            // SAFETY: the FMU checks `p` before use; the size slot is writable or NULL.
+            let a = unsafe {
+                (slot.fuzz.api.fmi2SerializedFMUstateSize)(
+                    slot.fuzz.c,
+                    p,
+                    if null_size { ptr::null_mut() } else { &mut size },
+                )
+            };
+            if live.is_some() && !null_size {
+                return self.legal(si, "fmi2SerializedFMUstateSize", a, None).map(|_| ());
+            }
+            return self.illegal(si, "fmi2SerializedFMUstateSize", a);
+        }
+        let k = self.rng.below(slot.states.len());
+        let pair = &slot.states[k];
+        let (pf, pt, snap) = (pair.f, pair.t, pair.snap);
+        let mode = self.rng.below(8);
+        trace!(self, "{}: serialize state {k} (mode {mode})", self.slots[si].name);
+        let slot = &self.slots[si];
+        let f = Self::serialize_one(&slot.fuzz, pf)?;
+        if mode == 0 || mode == 1 {
+            // A buffer one byte too small, or a NULL buffer.
+            let mut small = vec![0 as fmi2Byte; f.len() - 1];
+            let (buf, size) = if mode == 0 {
+                (small.as_mut_ptr(), small.len())
+            } else {
+                (ptr::null_mut(), f.len())
+            };
+            // SAFETY: `buf` holds `size` writable bytes, or is the NULL under test; the FMU
+            // must refuse both without writing.
+            let a = unsafe { (slot.fuzz.api.fmi2SerializeFMUstate)(slot.fuzz.c, pf, buf, size) };
+            self.stats.calls += 2;
+            return self.illegal(si, "fmi2SerializeFMUstate", a);
+        }
+        let t = Self::serialize_one(&slot.twin, pt)?;
+        self.stats.calls += 4;
+        if !snap.diverged {
+            self.stats.compared += 1;
+            ensure!(
+                f == t,
+                "the serialized states of the fuzzed instance and its twin differ"
+            );
+        }
+        drain(&self.slots[si].fuzz)?;
+        drain(&self.slots[si].twin)?;
+        if self.blobs.len() >= 8 {
+            self.blobs.swap_remove(0);
+        }
+        self.blobs.push(Blob { f, t, snap });
+        Ok(())
+    }
+
+    fn op_deserialize(&mut self, si: usize) -> Result<(), String> {
+        const F: &str = "fmi2DeSerializeFMUstate";
+        if self.blobs.is_empty() {
+            return self.op_serialize(si);
+        }
+        let b = self.rng.below(self.blobs.len());
+        let mode = self.rng.below(12);
+        let target = self.rng.below(3);
+        let slot = &self.slots[si];
+        let existing = match target {
+            0 if !slot.states.is_empty() => slot.states[self.rng.below(slot.states.len())].f,
+            1 => self.foreign_state(si),
+            _ => ptr::null_mut(),
+        };
+        let live = self.live_index(si, existing);
+        let blob = &self.blobs[b];
+        let mut bytes: Vec<fmi2Byte> = blob.f.iter().map(|x| *x as fmi2Byte).collect();
+        let mut legal = true;
+        let mut null_buf = false;
+        let mut null_state = false;
+        match mode {
+            0 => {
+                bytes.truncate(bytes.len() - 1);
+                legal = false;
+            }
+            1 => {
+                bytes.truncate(bytes.len() / 2);
+                legal = false;
+            }
+            2 => {
+                bytes[0] ^= 0x20;
+                legal = false;
+            }
+            3 => {
+                null_buf = true;
+                legal = false;
+            }
+            4 => {
+                null_state = true;
+                legal = false;
+            }
+            5 => {
+                bytes.clear();
+                legal = false;
+            }
+            _ => {}
+        }
+        trace!(
+            self,
+            "{}: {F}(blob {b}, mode {mode}, *state = {existing:?}) legal {legal}",
+            self.slots[si].name
+        );
+        let slot = &self.slots[si];
+        let mut pf = existing;
+        let buf = if null_buf { ptr::null() } else { bytes.as_ptr() };
+        let size = if null_buf { 16 } else { bytes.len() };
+        // SAFETY: `buf` holds `size` readable bytes or is the NULL under test; the state slot
+        // is writable or the NULL under test.
+        let a = unsafe {
+            (slot.fuzz.api.fmi2DeSerializeFMUstate)(
+                slot.fuzz.c,
+                buf,
+                size,
+                if null_state { ptr::null_mut() } else { &mut pf },
+            )
+        };
+        if !legal {
+            ensure!(pf == existing, "{F} changed *state on an illegal call");
+            return self.illegal(si, F, a);
+        }
+        let tbytes: Vec<fmi2Byte> = self.blobs[b].t.iter().map(|x| *x as fmi2Byte).collect();
+        let snap = self.blobs[b].snap;
+        let mut pt = live.map_or(ptr::null_mut(), |k| slot.states[k].t);
+        // SAFETY: as above, with the twin's own serialized state.
+        let bt = unsafe {
+            (slot.twin.api.fmi2DeSerializeFMUstate)(slot.twin.c, tbytes.as_ptr(), tbytes.len(), &mut pt)
+        };
+        ensure!(
+            a == fmi2OK,
+            "{F} of a valid state returned {a}: {:?}",
+            drain(&self.slots[si].fuzz)
+        );
+        self.legal(si, F, a, Some(bt))?;
+        match live {
+            Some(k) => {
+                ensure!(pf == existing, "{F} moved an existing state");
+                self.slots[si].states[k].snap = snap;
+            }
+            None => {
+                ensure!(!pf.is_null() && !pt.is_null(), "{F} returned no new state");
+                self.slots[si].states.push(StatePair { f: pf, t: pt, snap });
+            }
+        }
+        Ok(())
+    }
+
+    fn op_debug_logging(&mut self, si: usize) -> Result<(), String> {
+        const F: &str = "fmi2SetDebugLogging";
+        let n = self.rng.below(4);
+        let mut cats: Vec<CString> = (0..n).map(|_| cstring(self.rng.pick(&CATEGORIES))).collect();
+        let unknown = n > 0 && self.rng.chance(0.1);
+        if unknown {
+            cats[0] = cstring(self.rng.pick(&["logNoSuchThing", "", "LOGCALLS", "%s%s%n"]));
+        }
+        let mut ptrs: Vec<fmi2String> = cats.iter().map(|c| c.as_ptr()).collect();
+        let null_entry = n > 0 && self.rng.chance(0.05);
+        if null_entry {
+            ptrs[n - 1] = ptr::null();
+        }
+        let null_array = n > 0 && self.rng.chance(0.05);
+        let on = self.rng.pick(&[0, 1, 1, 5]);
+        let legal = !unknown && !null_entry && !null_array;
+        trace!(
+            self,
+            "{}: {F}(on {on}, {cats:?}, NULL entry {null_entry}, NULL array {null_array}) legal {legal}",
+            self.slots[si].name
+        );
+        let call = |i: &Inst| {
+            // SAFETY: `ptrs` holds n valid C strings (or NULL entries under test) or is the
+            // NULL array under test.
+            unsafe { (i.api.fmi2SetDebugLogging)(i.c, on, n, nullable(&ptrs, null_array)) }
+        };
+        let slot = &self.slots[si];
+        let a = call(&slot.fuzz);
+        if !legal {
+            return self.illegal(si, F, a);
+        }
+        let b = (!slot.sh.diverged).then(|| call(&slot.twin));
+        ensure!(a == fmi2OK, "{F} with known categories returned {a}");
+        self.legal(si, F, a, b).map(|_| ())
+    }
+
+    fn op_status(&mut self, si: usize) -> Result<(), String> {
+        let which = self.rng.below(5);
+        let kind = self.rng.pick(&[0, 1, 2, 2, 3, 3, 4, -1, 99]);
+        let null_value = self.rng.chance(0.1);
+        let sh = self.slots[si].sh;
+        let state_ok = matches!(sh.fsm, Fsm::Step | Fsm::Terminated | Fsm::Error);
+        let slot = &self.slots[si];
+        let (i, a) = (&slot.fuzz, slot.fuzz.api);
+        let mut r = f64::NAN;
+        let mut b: fmi2Boolean = 7;
+        let mut st_v: fmi2Status = 0;
+        let mut iv: fmi2Integer = 0;
+        let mut sv: fmi2String = ptr::null();
+        // SAFETY: every value pointer is writable for one element, or the NULL under test
+        // (only for the Real and Boolean variants, whose value the FMU writes).
+        let (func, st) = unsafe {
+            match which {
+                0 => (
+                    "fmi2GetRealStatus",
+                    (a.fmi2GetRealStatus)(i.c, kind, if null_value { ptr::null_mut() } else { &mut r }),
+                ),
+                1 => (
+                    "fmi2GetBooleanStatus",
+                    (a.fmi2GetBooleanStatus)(i.c, kind, if null_value { ptr::null_mut() } else { &mut b }),
+                ),
+                2 => ("fmi2GetStatus", (a.fmi2GetStatus)(i.c, kind, &mut st_v)),
+                3 => (
+                    "fmi2GetIntegerStatus",
+                    (a.fmi2GetIntegerStatus)(i.c, kind, &mut iv),
+                ),
+                _ => ("fmi2GetStringStatus", (a.fmi2GetStringStatus)(i.c, kind, &mut sv)),
+            }
+        };
+        let needs_value = which <= 1;
+        let legal = state_ok && !(needs_value && null_value);
+        trace!(
+            self,
+            "{}: {func}(kind {kind}, NULL value {null_value}) legal {legal}",
+            self.slots[si].name
+        );
+        if !legal {
+            return self.illegal(si, func, st);
+        }
+        self.legal(si, func, st, None)?;
+        match which {
+            0 if kind == 2 => {
+                ensure!(st == fmi2OK, "fmi2LastSuccessfulTime: {st}");
+                ensure!(
+                    r.to_bits() == sh.time.to_bits(),
+                    "fmi2LastSuccessfulTime = {r}, the shadow says {}",
+                    sh.time
+                );
+            }
+            1 if kind == 3 => ensure!(st == fmi2OK && b == 0, "fmi2Terminated: {st}, value {b}"),
+            _ => ensure!(
+                st == fmi2Discard,
+                "{func}(kind {kind}) returned {st}, expected fmi2Discard"
+            ),
+        }
+        Ok(())
+    }
+
+    fn op_unsupported(&mut self, si: usize) -> Result<(), String> {
+        let slot = &self.slots[si];
+        let (i, a) = (&slot.fuzz, slot.fuzz.api);
+        let vr = [0u32];
+        let order = [1 as fmi2Integer];
+        let mut v = [0.0 as fmi2Real];
+        let which = self.rng.below(4);
+        // SAFETY: every array holds the one element its length says.
+        let (func, st) = unsafe {
+            match which {
+                0 => (
+                    "fmi2GetDirectionalDerivative",
+                    (a.fmi2GetDirectionalDerivative)(
+                        i.c,
+                        vr.as_ptr(),
+                        1,
+                        vr.as_ptr(),
+                        1,
+                        v.as_ptr(),
+                        v.as_mut_ptr(),
+                    ),
+                ),
+                1 => (
+                    "fmi2SetRealInputDerivatives",
+                    (a.fmi2SetRealInputDerivatives)(i.c, vr.as_ptr(), 1, order.as_ptr(), v.as_ptr()),
+                ),
+                2 => (
+                    "fmi2GetRealOutputDerivatives",
+                    (a.fmi2GetRealOutputDerivatives)(i.c, vr.as_ptr(), 1, order.as_ptr(), v.as_mut_ptr()),
+                ),
+                _ => ("fmi2CancelStep", (a.fmi2CancelStep)(i.c)),
+            }
+        };
+        trace!(self, "{}: {func} (unsupported)", self.slots[si].name);
+        self.illegal(si, func, st)
+    }
+
+    /// The next call of a legal start-up, for instances that are not stepping yet.
+    fn op_advance(&mut self, si: usize) -> Result<(), String> {
+        match self.slots[si].sh.fsm {
+            Fsm::Instantiated => {
+                let stop = self
+                    .rng
+                    .chance(0.3)
+                    .then(|| T0 + H * (1 + self.rng.below(200)) as f64);
+                self.setup(si, T0, stop, 0)?;
+                self.enter(si)
+            }
+            Fsm::Init => {
+                if self.rng.chance(0.5) {
+                    self.op_set_real(si)?;
+                }
+                self.exit(si)
+            }
+            Fsm::Step => self.op_step(si),
+            Fsm::Terminated | Fsm::Error => self.op_reset(si),
+        }
+    }
+
+    fn op(&mut self) -> Result<(), String> {
+        if self.slots.is_empty() {
+            return self.op_instantiate();
+        }
+        let si = self.rng.below(self.slots.len());
+        if self.slots[si].sh.fsm != Fsm::Step && self.rng.chance(0.3) {
+            return self.op_advance(si);
+        }
+        match self.rng.below(100) {
+            0..=24 => self.op_step(si),
+            25..=36 => self.op_set_real(si),
+            37..=44 => self.op_check(si),
+            45..=52 => self.op_get(si),
+            53..=56 => self.op_set_other(si),
+            57..=59 => self.op_setup(si),
+            60..=61 => self.enter(si),
+            62..=63 => self.exit(si),
+            64..=65 => self.lifecycle(si, "fmi2Terminate", &[Fsm::Step], Fsm::Terminated),
+            66..=68 => self.op_reset(si),
+            69..=71 => self.op_get_state(si),
+            72..=74 => self.op_set_state(si),
+            75..=76 => self.op_free_state(si),
+            77..=79 => self.op_serialize(si),
+            80..=82 => self.op_deserialize(si),
+            83..=84 => self.op_debug_logging(si),
+            85..=87 => self.op_status(si),
+            88 => self.op_unsupported(si),
+            89 => self.op_null_component(),
+            90..=93 => self.op_instantiate(),
+            94..=95 => self.op_bad_instantiate(),
+            _ => self.op_free(si),
+        }
+    }
+
+    fn run(&mut self) -> Result<(), String> {
+        let n_slots = 1 + self.rng.below(3);
+        for _ in 0..n_slots {
+            self.op_instantiate()?;
+        }
+        let n_ops = 5 + self.rng.below(76);
+        for _ in 0..n_ops {
+            self.op()?;
+        }
+        for si in 0..self.slots.len() {
+            self.op_check(si)?;
+        }
+        while !self.slots.is_empty() {
+            let si = self.rng.below(self.slots.len());
+            self.op_free(si)?;
+        }
+        self.stats.sequences += 1;
+        Ok(())
+    }
+}
+
+fn sequence_seed(base: u64, kind: Kind, k: u64) -> u64 {
+    let mut r = Rng::new(base ^ (kind as u64 + 1).wrapping_mul(0xa076_1d64_78bd_642f));
+    r.next_u64() ^ k.wrapping_mul(0xe703_7ed1_a0b4_28db)
+}
+
+fn fuzz(kind: Kind) {
+    let sequences = env_u64("FUZZ_SEQUENCES").unwrap_or(DEFAULT_SEQUENCES);
+    let seed = env_u64("FUZZ_SEED").unwrap_or(DEFAULT_SEED);
+    let only = env_u64("FUZZ_ONLY");
+    let vars = Vars::new(kind);
+    let res = Resources::paper();
+    let uri = res.uri();
+    let started = Instant::now();
+    let mut stats = Stats::default();
+    let range = match only {
+        Some(k) => k..k + 1,
+        None => 0..sequences,
+    };
+    for k in range {
+        let s = sequence_seed(seed, kind, k);
+        let mut seq = Seq::new(&vars, s, &uri, only.is_some());
+        let r = seq.run();
+        if let Some(t) = &seq.trace {
+            eprintln!("{kind:?} sequence {k}:\n  {}", t.join("\n  "));
+        }
+        if let Err(e) = r {
+            drop(seq);
+            // Run it again with a trace (the generator is deterministic).
+            let mut again = Seq::new(&vars, s, &uri, true);
+            let _ = again.run();
+            let trace = again.trace.take().unwrap_or_default();
+            drop(again);
+            panic!(
+                "{kind:?}: sequence {k} failed: {e}\nreproduce with FUZZ_SEED={seed:#x} FUZZ_ONLY={k} cargo test \
+                 --release -p abi-tests --test fuzz fuzz_{} -- --nocapture\ntrace ({} calls):\n  {}",
+                kind.identifier(),
+                trace.len(),
+                trace.join("\n  ")
+            );
+        }
+        let st = seq.stats;
+        stats.sequences += st.sequences;
+        stats.calls += st.calls;
+        stats.illegal += st.illegal;
+        stats.legal_errors += st.legal_errors;
+        stats.compared += st.compared;
+    }
+    eprintln!(
+        "fuzz {}: {} sequences (seed {seed:#x}), {} calls ({} illegal, {} legal calls that failed in the model, \
+         {} comparisons with the clean twin) in {:.2} s",
+        kind.identifier(),
+        stats.sequences,
+        stats.calls,
+        stats.illegal,
+        stats.legal_errors,
+        stats.compared,
+        started.elapsed().as_secs_f64()
+    );
+    assert!(
+        only.is_some() || (stats.illegal > 0 && stats.compared > 0 && stats.legal_errors > 0),
+        "the fuzzer must reach illegal calls, comparisons and failing legal calls"
+    );
+}
+
+#[test]
+fn fuzz_uav() {
+    fuzz(Kind::Uav);
+}
+
+#[test]
+fn fuzz_ugv() {
+    fuzz(Kind::Ugv);
+}
+
+#[test]
+fn fuzz_network() {
+    fuzz(Kind::Network);
+}
+
+#[test]
+fn the_generator_is_deterministic_and_spreads() {
+    let a: Vec<u64> = {
+        let mut r = Rng::new(1);
+        (0..4).map(|_| r.next_u64()).collect()
+    };
+    let b: Vec<u64> = {
+        let mut r = Rng::new(1);
+        (0..4).map(|_| r.next_u64()).collect()
+    };
+    assert_eq!(a, b);
+    assert_ne!(sequence_seed(1, Kind::Uav, 0), sequence_seed(1, Kind::Ugv, 0));
+    assert_ne!(sequence_seed(1, Kind::Uav, 0), sequence_seed(1, Kind::Uav, 1));
+    let mut r = Rng::new(7);
+    let mut hits = [0usize; 10];
+    for _ in 0..10_000 {
+        hits[r.below(10)] += 1;
+    }
+    assert!(hits.iter().all(|h| (800..1200).contains(h)), "{hits:?}");
+}
