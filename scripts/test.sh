@@ -9,3 +9,5 @@ tests/setup_venv.sh
 cargo build --release --workspace
 cargo test --release --workspace
 .venv/bin/python -m pytest -q tests
+# The C-ABI tests and a short fuzzing run under valgrind memcheck.
+scripts/valgrind.sh

@@ -413,6 +413,8 @@ impl<M: Model> Instance<M> {
                 return self.fail(F, format!("step to {t_next} goes past the stop time {stop}"));
             }
         }
+        // Outputs left stale by new inputs are computed (and checked) first, so that a
+        // non-finite value is reported by the call that steps past it.
         if let Err(s) = self.refresh_outputs(F) {
             return s;
         }
@@ -423,6 +425,12 @@ impl<M: Model> Instance<M> {
         let st = self.flush_ctx();
         if let Err(e) = r {
             return self.fail(F, format!("at t = {t}: {e}"));
+        }
+        if M::LAZY_OUTPUTS {
+            // Outputs of t_next are computed by the next read (checked for finiteness there).
+            self.cur.time = t_next;
+            self.cur.dirty = true;
+            return st;
         }
         if let Some(name) = self.non_finite_output() {
             let msg = format!("output {name} became non-finite in the step from t = {t} to {t_next}");

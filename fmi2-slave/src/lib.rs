@@ -117,6 +117,12 @@ pub trait Model: Clone + serde::Serialize + serde::de::DeserializeOwned + 'stati
     /// Immutable data of one instance.
     type Static: 'static;
 
+    /// The outputs are algebraic in the inputs, the parameters and the time (no state):
+    /// `fmi2DoStep` then only advances the time, and the outputs are computed by
+    /// [`Model::update_outputs`] when next read. A master that sets new inputs before
+    /// reading (Gauss–Seidel) so pays for one evaluation per step instead of two.
+    const LAZY_OUTPUTS: bool = false;
+
     /// Builds the model description, the static data and a fresh state; `resources` is the
     /// unpacked `resources/` folder when the importer gave one.
     #[allow(clippy::type_complexity)]

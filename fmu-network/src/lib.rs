@@ -431,6 +431,7 @@ pub fn load_resources(resources: Option<&Path>) -> Result<NetworkConfig, String>
 impl Model for Network {
     const MODEL_IDENTIFIER: &'static str = MODEL_IDENTIFIER;
     type Static = NetStatic;
+    const LAZY_OUTPUTS: bool = true;
 
     fn instantiate(
         resources: Option<&Path>,
@@ -450,15 +451,17 @@ impl Model for Network {
         self.evaluate(st, v, t0)
     }
 
+    /// Nothing to integrate: the outputs of t + h are evaluated when next read
+    /// (`LAZY_OUTPUTS`).
     fn do_step(
         &mut self,
-        st: &NetStatic,
-        v: &mut Values,
+        _st: &NetStatic,
+        _v: &mut Values,
         _ctx: &mut Ctx,
-        t: f64,
-        h: f64,
+        _t: f64,
+        _h: f64,
     ) -> Result<(), String> {
-        self.evaluate(st, v, t + h)
+        Ok(())
     }
 
     fn update_outputs(

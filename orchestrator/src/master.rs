@@ -125,8 +125,10 @@ pub struct Unit {
     set_bool: IntGroup,
     // (row index, store index) of the columns this unit owns
     snap: Vec<(usize, usize)>,
-    /// The outcome of a `fmi2DoStep` run on a worker thread, checked in order afterwards.
+    /// The outcome of a step run on a worker thread, checked in order afterwards.
     step_result: Option<Failure>,
+    /// Real outputs read on a worker thread, before they are published to the store.
+    out_real: Vec<f64>,
 }
 
 // SAFETY: `InstanceCS` is not `Send` because it holds the raw `fmi2Component` pointer and
@@ -240,6 +242,41 @@ impl Unit {
             }
         }
         Ok(())
+    }
+
+    /// Like [`Unit::fetch`], into the unit's own buffers (on a worker thread, where the
+    /// store is shared read-only); [`Unit::publish`] copies them into the store afterwards.
+    fn fetch_local(&mut self, time: f64) -> Result<(), Failure> {
+        if !self.real_vrs.is_empty() {
+            let r = self.inst.get_real(&self.real_vrs, &mut self.out_real);
+            self.check(r, "fmi2GetReal", time)?;
+        }
+        if !self.get_int.vrs.is_empty() {
+            let r = self.inst.get_integer(&self.get_int.vrs, &mut self.get_int.buf);
+            self.check(r, "fmi2GetInteger", time)?;
+        }
+        if !self.get_bool.vrs.is_empty() {
+            let r = self.inst.get_boolean(&self.get_bool.vrs, &mut self.get_bool.buf);
+            self.check(r, "fmi2GetBoolean", time)?;
+        }
+        Ok(())
+    }
+
+    fn publish(&self, store: &mut [f64]) {
+        store[self.real_off..self.real_off + self.out_real.len()].copy_from_slice(&self.out_real);
+        for (&v, &s) in self.get_int.buf.iter().zip(&self.get_int.slots) {
+            store[s] = f64::from(v);
+        }
+        for (&v, &s) in self.get_bool.buf.iter().zip(&self.get_bool.slots) {
+            store[s] = if v != 0 { 1.0 } else { 0.0 };
+        }
+    }
+
+    /// Set inputs, step, read outputs locally: one instance's share of a parallel stage.
+    fn advance(&mut self, store: &[f64], t: f64, h: f64, t_next: f64) -> Result<(), Failure> {
+        self.set_inputs(store, t)?;
+        self.do_step(t, h)?;
+        self.fetch_local(t_next)
     }
 
     #[inline]
@@ -429,31 +466,37 @@ fn stages(order: &[usize], units: &[Unit]) -> Vec<Stage> {
 /// nine agents are stepped faster on one thread.
 const MIN_UNITS_PER_THREAD: usize = 8;
 
-/// Steps the units selected by `mask` (`count` of them) on the pool, or here when there is
-/// no pool or too little work for it; each records its outcome in `step_result`.
-fn step_masked(
+/// Advances the units selected by `mask` (`count` of them: set inputs from the store, step,
+/// read outputs into their own buffers) on the pool, or here when there is no pool or too
+/// little work for it; each records its outcome in `step_result`. The store is only read.
+#[allow(clippy::too_many_arguments)]
+fn advance_masked(
     pool: &Option<rayon::ThreadPool>,
     units: &mut [Unit],
+    store: &[f64],
     mask: Option<&[bool]>,
     count: usize,
     t: f64,
     h: f64,
+    t_next: f64,
 ) {
     let step = |(i, u): (usize, &mut Unit)| {
         if mask.is_none_or(|m| m[i]) {
-            u.step_result = u.do_step(t, h).err();
+            u.step_result = u.advance(store, t, h, t_next).err();
         }
     };
     match pool {
         Some(p) if count >= MIN_UNITS_PER_THREAD * p.current_num_threads() => {
             use rayon::prelude::*;
-            // One contiguous chunk per thread keeps the scheduling overhead per step fixed.
-            let chunk = units.len().div_ceil(p.current_num_threads()).max(1);
+            // A few contiguous pieces per thread: few enough that scheduling costs little per
+            // step, enough that idle threads can steal from busy ones (UAVs cost more than
+            // UGVs, and they come first).
+            let piece = (units.len() / (16 * p.current_num_threads())).max(4);
             p.install(|| {
                 units
                     .par_iter_mut()
                     .enumerate()
-                    .with_min_len(chunk)
+                    .with_min_len(piece)
                     .for_each(step)
             });
         }
@@ -680,6 +723,7 @@ impl Master {
             let inst = fmus[*fi].instantiate(name, logging_on)?;
             let snap = std::mem::take(&mut snaps[i]);
             let (in_real_vrs, in_real_src, set_int, set_bool) = inp;
+            let n_real = real_vrs.len();
             units.push(Unit {
                 name: name.clone(),
                 inst,
@@ -698,6 +742,7 @@ impl Master {
                 set_bool,
                 snap,
                 step_result: None,
+                out_real: vec![0.0; n_real],
             });
         }
         let row = vec![0.0; col_names.len()];
@@ -716,6 +761,16 @@ impl Master {
             None
         };
         let stages = stages(&wiring.order, &units);
+        log::debug!(
+            "stages: {:?}",
+            stages
+                .iter()
+                .map(|s| match s {
+                    Stage::One(i) => format!("{i}"),
+                    Stage::Many { members, .. } => format!("{}..x{}", members[0], members.len()),
+                })
+                .collect::<Vec<_>>()
+        );
         Ok(Master {
             units,
             pool,
@@ -849,30 +904,31 @@ impl Master {
                             }
                         }
                         Stage::Many { members, mask } => {
+                            // Nobody in the stage reads what another writes, so the row can be
+                            // taken first and the outputs published after everyone stepped.
                             for &i in members {
-                                let u = &mut units[i];
-                                u.set_inputs(store, t)?;
-                                u.snapshot(store, row);
+                                units[i].snapshot(store, row);
                             }
-                            step_masked(pool, units, Some(mask), members.len(), t, h);
+                            advance_masked(pool, units, store, Some(mask), members.len(), t, h, t_next);
                             first_failure(units, members.iter().copied())?;
                             for &i in members {
-                                units[i].fetch(store, t_next)?;
+                                units[i].publish(store);
                             }
                         }
                     }
                 }
             }
             Algorithm::Jacobi => {
-                for u in units.iter_mut() {
-                    u.set_inputs(store, t)?;
+                // Everyone reads the values of t_k: outputs are published only after all
+                // instances stepped.
+                for u in units.iter() {
                     u.snapshot(store, row);
                 }
                 let n = units.len();
-                step_masked(pool, units, None, n, t, h);
+                advance_masked(pool, units, store, None, n, t, h, t_next);
                 first_failure(units, 0..n)?;
-                for u in units.iter_mut() {
-                    u.fetch(store, t_next)?;
+                for u in units.iter() {
+                    u.publish(store);
                 }
             }
         }
