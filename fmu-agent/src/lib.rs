@@ -473,6 +473,25 @@ pub fn internal_steps(h: f64, max_internal_step: f64) -> Result<(usize, f64), St
     Ok((n, dt))
 }
 
+/// Integrates `x` over the communication step [t, t + h] with the inputs held: equal RK4
+/// steps of at most `max_internal_step`, each evaluating piecewise signals on the branch
+/// of its midpoint (SPEC §2). `f(t, branch_t, x, dx)` is the agent's right-hand side.
+pub fn integrate<const N: usize>(
+    x: &mut [f64; N],
+    t: f64,
+    h: f64,
+    max_internal_step: f64,
+    mut f: impl FnMut(f64, f64, &[f64; N], &mut [f64; N]),
+) -> Result<(), String> {
+    let (n, dt) = internal_steps(h, max_internal_step)?;
+    for k in 0..n {
+        let ts = t + k as f64 * dt;
+        let branch_t = ts + 0.5 * dt;
+        formation_control::integrate::rk4_step(x, ts, dt, |tt, xx, dx| f(tt, branch_t, xx, dx));
+    }
+    Ok(())
+}
+
 /// A restored state must be finite (a damaged serialised state is refused, not stepped).
 pub fn check_finite_state(x: &[f64]) -> Result<(), String> {
     match x.iter().position(|v| !v.is_finite()) {

@@ -17,7 +17,6 @@ use fmu_agent::{AgentDefaults, AgentParams, AgentVars};
 use formation_control::channel::{
     channel_derivative, channel_eval, ChannelEval, ChannelInputs, ChannelState,
 };
-use formation_control::integrate::rk4_step;
 use formation_control::observer::ReferenceMode;
 use formation_control::saturation::{
     attitude_command, attitude_torques, saturate_uav, thrust, AttitudeGains, UavLimits,
@@ -437,16 +436,15 @@ impl Model for Uav {
     ) -> Result<(), String> {
         let p = vars.params(v, self.mode);
         let inp = inputs(vars, v);
-        let (n, dt) = fmu_agent::internal_steps(h, p.agent.max_internal_step)?;
-        let mut x = self.x;
-        for k in 0..n {
-            let ts = t + k as f64 * dt;
-            let branch_t = ts + 0.5 * dt;
-            rk4_step(&mut x, ts, dt, |tt, xx, dx| {
+        fmu_agent::integrate(
+            &mut self.x,
+            t,
+            h,
+            p.agent.max_internal_step,
+            |tt, branch_t, xx, dx| {
                 rhs(&p, &inp, tt, branch_t, xx, dx);
-            });
-        }
-        self.x = x;
+            },
+        )?;
         self.write_outputs(vars, v, ctx, t + h);
         Ok(())
     }
