@@ -65,6 +65,18 @@ pub struct Snapshot<M> {
     model: M,
 }
 
+/// What the per-value checks of get/set need, packed per value reference: scanning the
+/// full [`crate::Variable`]s (names, descriptions) on every call costs cache misses that
+/// show in a profile.
+#[derive(Clone, Copy, Debug)]
+struct VarMeta {
+    ty: VarType,
+    before_init: bool,
+    after_init: bool,
+    min: f64,
+    max: f64,
+}
+
 /// A queued log message.
 #[derive(Clone, Debug)]
 pub struct LogMessage {
@@ -86,6 +98,7 @@ pub struct Instance<M: Model> {
     ctx: Ctx,
     /// Value references of the Real outputs, checked for finiteness after every step.
     real_outputs: Vec<usize>,
+    meta: Vec<VarMeta>,
 }
 
 /// Tolerance for matching a communication point against the instance's time.
@@ -111,6 +124,18 @@ impl<M: Model> Instance<M> {
             .filter(|(_, v)| v.ty == VarType::Real && v.causality == Causality::Output)
             .map(|(i, _)| i)
             .collect();
+        let meta = desc
+            .vars
+            .vars()
+            .iter()
+            .map(|v| VarMeta {
+                ty: v.ty,
+                before_init: v.settable_before_init(),
+                after_init: v.settable_after_init(),
+                min: v.min.unwrap_or(f64::NEG_INFINITY),
+                max: v.max.unwrap_or(f64::INFINITY),
+            })
+            .collect();
         Self {
             name: name.to_owned(),
             fresh_model: model.clone(),
@@ -131,6 +156,7 @@ impl<M: Model> Instance<M> {
             log: Vec::new(),
             ctx: Ctx::default(),
             real_outputs,
+            meta,
         }
     }
 
@@ -447,9 +473,19 @@ impl<M: Model> Instance<M> {
         st
     }
 
+    #[inline]
     fn check_vr(&mut self, func: &str, vr: u32, ty: VarType) -> Result<usize, Status> {
         let i = vr as usize;
-        match self.desc.vars.get(i) {
+        match self.meta.get(i) {
+            Some(m) if m.ty == ty => Ok(i),
+            _ => Err(self.bad_vr(func, vr, ty)),
+        }
+    }
+
+    #[cold]
+    fn bad_vr(&mut self, func: &str, vr: u32, ty: VarType) -> Status {
+        let i = vr as usize;
+        let r: Result<usize, Status> = match self.desc.vars.get(i) {
             Some(v) if v.ty == ty => Ok(i),
             Some(v) => {
                 let msg = format!(
@@ -467,7 +503,8 @@ impl<M: Model> Instance<M> {
                 );
                 Err(self.fail(func, msg))
             }
-        }
+        };
+        r.err().unwrap_or(Status::Error)
     }
 
     fn begin_get(&mut self, func: &str) -> Result<(), Status> {
@@ -478,16 +515,18 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    #[inline]
     fn check_settable(&mut self, func: &str, i: usize) -> Result<(), Status> {
-        let var = &self.desc.vars.vars()[i];
+        let m = &self.meta[i];
         let ok = match self.cur.state {
-            FsmState::Instantiated | FsmState::InitializationMode => var.settable_before_init(),
-            FsmState::StepComplete => var.settable_after_init(),
+            FsmState::Instantiated | FsmState::InitializationMode => m.before_init,
+            FsmState::StepComplete => m.after_init,
             _ => false,
         };
         if ok {
             Ok(())
         } else {
+            let var = &self.desc.vars.vars()[i];
             let msg = format!(
                 "{} (causality {}, variability {}) cannot be set in state {:?}",
                 var.name,
@@ -574,6 +613,10 @@ impl<M: Model> Instance<M> {
             };
             if let Err(s) = self.check_settable(F, i) {
                 return s;
+            }
+            let m = self.meta[i];
+            if x.is_finite() && *x >= m.min && *x <= m.max {
+                continue;
             }
             let var = &self.desc.vars.vars()[i];
             if !x.is_finite() {
