@@ -349,12 +349,11 @@ pub struct Uav {
 
 impl Uav {
     /// Writes every output at time t from the state and the held inputs.
-    fn write_outputs(&mut self, vars: &UavVars, v: &mut Values, ctx: &mut Ctx, t: f64) {
-        let p = vars.params(v, self.mode);
+    fn write_outputs(&mut self, vars: &UavVars, p: &Params, v: &mut Values, ctx: &mut Ctx, t: f64) {
         let inp = inputs(vars, v);
         let x = self.x;
         let mut dx = [0.0; N];
-        let s = rhs(&p, &inp, t, t, &x, &mut dx);
+        let s = rhs(p, &inp, t, t, &x, &mut dx);
         if s.ch.iter().any(|c| c.obs.clamped) {
             if self.clamps == 0 {
                 ctx.warning(format!(
@@ -422,7 +421,8 @@ impl Model for Uav {
             x[o..o + ChannelState::LEN].copy_from_slice(&c.to_array());
         }
         self.x = x;
-        self.write_outputs(vars, v, ctx, t0);
+        let p = vars.params(v, self.mode);
+        self.write_outputs(vars, &p, v, ctx, t0);
         Ok(())
     }
 
@@ -445,7 +445,7 @@ impl Model for Uav {
                 rhs(&p, &inp, tt, branch_t, xx, dx);
             },
         )?;
-        self.write_outputs(vars, v, ctx, t + h);
+        self.write_outputs(vars, &p, v, ctx, t + h);
         Ok(())
     }
 

@@ -245,12 +245,11 @@ fn inputs(vars: &UgvVars, v: &Values) -> [ChannelInputs; 2] {
 }
 
 impl Ugv {
-    fn write_outputs(&mut self, vars: &UgvVars, v: &mut Values, ctx: &mut Ctx, t: f64) {
-        let p = vars.params(v, self.mode);
+    fn write_outputs(&mut self, vars: &UgvVars, p: &Params, v: &mut Values, ctx: &mut Ctx, t: f64) {
         let inp = inputs(vars, v);
         let x = self.x;
         let mut dx = [0.0; N];
-        let s = rhs(&p, &inp, t, t, &x, &mut dx);
+        let s = rhs(p, &inp, t, t, &x, &mut dx);
         if s.ch.iter().any(|c| c.obs.clamped) {
             if self.clamps == 0 {
                 ctx.warning(format!(
@@ -314,7 +313,8 @@ impl Model for Ugv {
             x[o..o + ChannelState::LEN].copy_from_slice(&c.to_array());
         }
         self.x = x;
-        self.write_outputs(vars, v, ctx, t0);
+        let p = vars.params(v, self.mode);
+        self.write_outputs(vars, &p, v, ctx, t0);
         Ok(())
     }
 
@@ -337,7 +337,7 @@ impl Model for Ugv {
                 rhs(&p, &inp, tt, branch_t, xx, dx);
             },
         )?;
-        self.write_outputs(vars, v, ctx, t + h);
+        self.write_outputs(vars, &p, v, ctx, t + h);
         Ok(())
     }
 

@@ -160,18 +160,33 @@ pub const FMI2_LAST_SUCCESSFUL_TIME: fmi2StatusKind = 2;
 // ---------------------------------------------------------------------------------------
 // Finding the libraries.
 
-/// The source folders compiled into the shared libraries (for the staleness check).
-pub const SOURCE_DIRS: &[&str] = &[
-    "fmi2-slave/src",
-    "formation-control/src",
-    "fmu-agent/src",
-    "fmu-uav/src",
-    "fmu-uav/export/src",
-    "fmu-ugv/src",
-    "fmu-ugv/export/src",
-    "fmu-network/src",
-    "fmu-network/export/src",
-];
+/// The source folders compiled into each shared library (for the staleness check: a
+/// library is only compared with the sources it is built from, since cargo relinks nothing
+/// else).
+pub fn source_dirs(kind: Kind) -> &'static [&'static str] {
+    match kind {
+        Kind::Uav => &[
+            "fmi2-slave/src",
+            "formation-control/src",
+            "fmu-agent/src",
+            "fmu-uav/src",
+            "fmu-uav/export/src",
+        ],
+        Kind::Ugv => &[
+            "fmi2-slave/src",
+            "formation-control/src",
+            "fmu-agent/src",
+            "fmu-ugv/src",
+            "fmu-ugv/export/src",
+        ],
+        Kind::Network => &[
+            "fmi2-slave/src",
+            "formation-control/src",
+            "fmu-network/src",
+            "fmu-network/export/src",
+        ],
+    }
+}
 
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -220,12 +235,12 @@ pub fn lib_dir() -> Result<PathBuf, String> {
                 candidates.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
             )
         })?;
-    let mut newest = None;
-    for d in SOURCE_DIRS {
-        newest_source(&workspace_root().join(d), &mut newest);
-    }
-    if let Some((src_time, src)) = newest {
-        for k in Kind::ALL {
+    for k in Kind::ALL {
+        let mut newest = None;
+        for d in source_dirs(k) {
+            newest_source(&workspace_root().join(d), &mut newest);
+        }
+        if let Some((src_time, src)) = newest {
             let lib = found.join(k.file_name());
             let built = std::fs::metadata(&lib)
                 .and_then(|m| m.modified())
