@@ -4,8 +4,17 @@
 # or with sudo).
 set -euo pipefail
 need=()
-if ! ldconfig -p 2>/dev/null | grep -q 'libclang[-.0-9]*\.so' && ! ls /usr/lib/llvm-*/lib/libclang*.so* >/dev/null 2>&1; then
-  need+=(libclang-dev)
+# libclang itself (libclang.so, libclang-14.so.1), not libclang-cpp, which some images ship
+# without it and which bindgen cannot use.
+have_libclang() {
+  ldconfig -p 2>/dev/null | grep -qE 'libclang(-[0-9.]+)?\.so' && return 0
+  ls /usr/lib/llvm-*/lib/libclang.so* /usr/lib/llvm-*/lib/libclang-[0-9]*.so* >/dev/null 2>&1
+}
+if command -v dpkg-query >/dev/null 2>&1; then
+  # Debian: the -dev package also brings clang's own headers, which bindgen needs.
+  dpkg-query -W -f='${Status}' libclang-dev 2>/dev/null | grep -q 'install ok installed' || need+=(libclang-dev)
+else
+  have_libclang || need+=(libclang-dev)
 fi
 command -v cc >/dev/null 2>&1 || need+=(gcc)
 command -v python3 >/dev/null 2>&1 || need+=(python3 python3-venv)
