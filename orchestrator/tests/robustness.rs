@@ -234,17 +234,14 @@ fn assert_all_freed(trace: &[String], healthy: &[&str], broken: &[&str]) {
     }
 }
 
-/// A tiny xorshift for the kill moments; seeded from the clock unless ROBUSTNESS_SEED is set.
+/// A tiny xorshift for the kill moments: a fixed seed, so that CI is repeatable;
+/// `ROBUSTNESS_SEED=<n>` tries other moments.
 fn kill_seed() -> u64 {
     std::env::var("ROBUSTNESS_SEED")
         .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| {
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(1, |d| d.as_nanos() as u64)
-                | 1
-        })
+        .and_then(|s| s.parse::<u64>().ok())
+        .unwrap_or(0x5EED_0FC0_FFEE)
+        | 1
 }
 
 fn xorshift(s: &mut u64) -> u64 {
