@@ -68,6 +68,11 @@ fn graphs(cfg: &NetworkConfig) -> Result<Vec<DimGraph>, String> {
 
 /// The variable table for graph `cfg` (validated first).
 pub fn describe(cfg: &NetworkConfig) -> Result<(ModelDescription, NetVars), String> {
+    describe_with_graphs(cfg).map(|(d, v, _)| (d, v))
+}
+
+/// [`describe`], also handing back the factored per-dimension graphs it is built from.
+fn describe_with_graphs(cfg: &NetworkConfig) -> Result<(ModelDescription, NetVars, Vec<DimGraph>), String> {
     cfg.validate()?;
     let gs = graphs(cfg)?;
     let mut t = VarTable::new();
@@ -267,7 +272,11 @@ pub fn describe(cfg: &NetworkConfig) -> Result<(ModelDescription, NetVars), Stri
         faults: fault_vars,
         leader,
     };
-    Ok((ModelDescription::new(info, t, Some((0.001, 40.0, 0.001))), vars))
+    Ok((
+        ModelDescription::new(info, t, Some((0.001, 40.0, 0.001))),
+        vars,
+        gs,
+    ))
 }
 
 /// Working vectors of one evaluation (not part of the FMU state).
@@ -284,25 +293,26 @@ struct Scratch {
     pin_w: Vec<f64>,
 }
 
-/// Graph factorisations and the fault schedule: derived from `cfg`, rebuilt after a state
-/// is deserialised.
+/// The fault schedule and the leader with the parameter overrides applied: derived from the
+/// parameters, rebuilt after a state is deserialised.
 #[derive(Clone, Debug)]
 struct Runtime {
-    graphs: Arc<Vec<DimGraph>>,
     schedule: FaultSchedule,
     leader: LeaderTrajectory,
 }
 
-/// What never changes after instantiation: the graph of the resources and its variables.
+/// What never changes after instantiation: the graph of the resources, its variables and
+/// the factorisation of its nominal Laplacians (no parameter changes the topology).
 #[derive(Clone, Debug)]
 pub struct NetStatic {
     pub vars: NetVars,
     pub cfg: NetworkConfig,
+    pub graphs: Vec<DimGraph>,
 }
 
 /// The network model. It has no dynamic state of its own (its outputs are algebraic in the
-/// inputs, the parameters and the time); the factorisations and the fault schedule are
-/// caches, rebuilt from the parameters whenever they are missing.
+/// inputs, the parameters and the time); the fault schedule is a cache, rebuilt from the
+/// parameters whenever it is missing.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Network {
     #[serde(skip)]
@@ -355,7 +365,6 @@ impl Network {
         if self.rt.is_none() {
             let cfg = effective_config(st, v)?;
             self.rt = Some(Runtime {
-                graphs: Arc::new(graphs(&cfg)?),
                 schedule: FaultSchedule::new(&cfg)?,
                 leader: leader_of(&cfg),
             });
@@ -381,7 +390,7 @@ impl Network {
         for (vr, w) in vars.pin_w.iter().zip(&s.pin_w) {
             r[*vr] = *w;
         }
-        for (g, agents) in rt.graphs.iter().zip(&vars.dims) {
+        for (g, agents) in st.graphs.iter().zip(&vars.dims) {
             let n = g.n();
             let l = g.dim().index();
             for buf in [
@@ -437,10 +446,10 @@ impl Model for Network {
         resources: Option<&Path>,
     ) -> Result<(Self, Arc<NetStatic>, Arc<ModelDescription>), String> {
         let cfg = load_resources(resources)?;
-        let (desc, vars) = describe(&cfg)?;
+        let (desc, vars, graphs) = describe_with_graphs(&cfg)?;
         Ok((
             Network::default(),
-            Arc::new(NetStatic { vars, cfg }),
+            Arc::new(NetStatic { vars, cfg, graphs }),
             Arc::new(desc),
         ))
     }
