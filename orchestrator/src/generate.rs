@@ -130,6 +130,9 @@ pub struct SwarmSpec {
     pub ugvs: usize,
     /// Average in-degree (edges per agent, spanning-tree edge included).
     pub degree: f64,
+    /// Growth of the graph's layers: each layer holds this many times the agents of the one
+    /// above, so the depth is about log_b(n).
+    pub branching: usize,
     pub seed: u64,
     /// Fraction of the edges that get a link fault.
     pub fault_fraction: f64,
@@ -142,6 +145,7 @@ impl Default for SwarmSpec {
             uavs: 5,
             ugvs: 4,
             degree: 1.5,
+            branching: 3,
             seed: 1,
             fault_fraction: 0.1,
             stop: 40.0,
@@ -194,12 +198,32 @@ fn ring_offsets(n: usize, per_ring: usize, r0: f64, speed: f64) -> Vec<Formation
     out
 }
 
-/// A swarm: agents 1..=uavs are UAVs, then the UGVs. The directed graph is acyclic (each
-/// agent listens to agents with smaller ids, so every nominal Laplacian is triangular),
-/// holds a spanning tree rooted at the leader in every dimension (each UAV's tree parent is
-/// a UAV or the leader, each UGV's any earlier agent), and has about `degree` in-edges per
-/// agent, with each agent's in-weights normalised to sum to 1; faults hit `fault_fraction`
-/// of the edges in the paper's two windows.
+/// Depth of a generated swarm's graph for `n` agents with `pins` pinned agents and
+/// `branching` children per agent of the layer above: the layers hold pins, pins·b, pins·b², …
+pub fn layer_sizes(n: usize, pins: usize, branching: usize) -> Vec<usize> {
+    let mut sizes = Vec::new();
+    let mut left = n;
+    let mut size = pins.max(1);
+    while left > 0 {
+        let s = size.min(left);
+        sizes.push(s);
+        left -= s;
+        size = size.saturating_mul(branching.max(2));
+    }
+    sizes
+}
+
+/// A swarm: agents 1..=uavs are UAVs, then the UGVs. The directed graph is layered: layer 1
+/// is pinned to the leader, and every agent of layer k listens only to agents of layer k−1,
+/// chosen near its own place in the layer so that neighbourhoods stay local. Every path from
+/// the leader to an agent of layer k then has k edges, and the layers grow by `branching`,
+/// so the depth is logarithmic in the swarm size. The depth is what matters: the observer
+/// amplifies a disturbance by up to ≈1.5 per edge near 120 rad/s (it is not string stable,
+/// see BENCHMARKS.md), so a chain hundreds of agents deep turns round-off into a lost
+/// prescribed performance. UAVs fill the first layers, so a UAV's parents are UAVs (its z
+/// observer needs them); a UGV may listen to anyone. Each agent has about `degree`
+/// in-edges with its in-weights normalised to sum to 1; faults hit `fault_fraction` of the
+/// edges in the paper's two windows.
 pub fn swarm(spec: &SwarmSpec) -> Result<Scenario, String> {
     if spec.uavs == 0 {
         return Err("a swarm needs at least one UAV (--uavs): the leader's z is tracked by UAVs".into());
@@ -208,6 +232,12 @@ pub fn swarm(spec: &SwarmSpec) -> Result<Scenario, String> {
         return Err(format!(
             "--degree {} must be at least 1 (the spanning tree)",
             spec.degree
+        ));
+    }
+    if spec.branching < 2 {
+        return Err(format!(
+            "--branching {} must be at least 2 (each layer larger than the one above)",
+            spec.branching
         ));
     }
     if !(0.0..=1.0).contains(&spec.fault_fraction) {
@@ -232,40 +262,51 @@ pub fn swarm(spec: &SwarmSpec) -> Result<Scenario, String> {
             name: Some(instance_name(kind(id), id)),
         })
         .collect();
-    // Pins: agent 1 and about one UAV in twenty.
-    let mut pins = vec![PinSpec {
-        agent: 1,
-        weight: 1.0,
-    }];
-    for id in 2..=spec.uavs {
-        if rng.unit() < 0.05 {
-            pins.push(PinSpec {
-                agent: id,
-                weight: 1.0,
-            });
-        }
-    }
-    let pinned: BTreeSet<usize> = pins.iter().map(|p| p.agent).collect();
+    // About √n/3 agents hear the leader (2 of the paper's 9; 10 of 900), all UAVs.
+    let n_pins = ((n as f64).sqrt() / 3.0).round().clamp(1.0, spec.uavs as f64) as usize;
+    let sizes = layer_sizes(n, n_pins, spec.branching);
+    let mut pins: Vec<PinSpec> = (1..=n_pins).map(|agent| PinSpec { agent, weight: 1.0 }).collect();
+    // Parents per non-pinned agent, so that edges and pins together average `degree`.
+    let per_agent = if n > n_pins {
+        ((spec.degree * n as f64 - n_pins as f64) / (n - n_pins) as f64).max(1.0)
+    } else {
+        1.0
+    };
     let mut edges = BTreeSet::new();
-    for id in 2..=n {
-        if pinned.contains(&id) {
-            continue;
+    let mut debt = 0.0;
+    let mut first = 1 + sizes[0];
+    for k in 1..sizes.len() {
+        let (above, size) = (sizes[k - 1], sizes[k]);
+        let above_first = first - above;
+        for o in 0..size {
+            let id = first + o;
+            // UAVs come first and fill the layers in order: if this is a UAV, so is the whole
+            // layer above; a UGV may take any agent there.
+            let home = o * above / size;
+            // What a small layer above cannot give (a layer of one offers one parent) is
+            // carried over to the next agents.
+            debt += per_agent;
+            let want = ((debt.floor() as usize) + usize::from(rng.unit() < debt.fract())).clamp(1, above);
+            debt -= want as f64;
+            edges.insert((above_first + home, id));
+            // Further parents from a window around `home`, widened until enough are found.
+            let mut window = 2usize;
+            let mut tries = 0;
+            let mut have = 1;
+            while have < want && tries < 64 {
+                tries += 1;
+                if tries % 8 == 0 {
+                    window *= 2;
+                }
+                let lo = home.saturating_sub(window);
+                let hi = (home + window).min(above - 1);
+                let from = above_first + lo + rng.below(hi - lo + 1);
+                if edges.insert((from, id)) {
+                    have += 1;
+                }
+            }
         }
-        // Tree parent among the previous few agents, which keeps neighbourhoods local as in
-        // a real swarm. A UAV's parent is then a UAV (UAVs come first), as its z needs; a
-        // UGV may listen to anyone, every agent has x and y.
-        let parent = id - 1 - rng.below((id - 1).min(8));
-        edges.insert((parent, id));
-    }
-    let target = ((spec.degree * n as f64).round() as usize).max(edges.len() + pins.len());
-    let mut guard = 0;
-    while edges.len() + pins.len() < target && guard < 50 * n {
-        guard += 1;
-        let to = 2 + rng.below(n - 1);
-        let from = 1 + rng.below(to - 1);
-        if to > from && to - from <= 32 {
-            edges.insert((from, to));
-        }
+        first += size;
     }
     // Each agent's in-weights (pin included) sum to 1: the diagonal of every nominal
     // Laplacian is then 1, as for the paper's single-neighbour agents. With unit weights an
@@ -404,6 +445,52 @@ mod tests {
             assert!((deg - 2.0).abs() < 0.25, "average in-degree {deg}");
             assert_eq!(sc.instances.len(), uavs + ugvs + 1);
         }
+    }
+
+    #[test]
+    fn a_swarm_of_nine_hundred_is_five_layers_deep_and_every_path_has_its_layers_length() {
+        let spec = SwarmSpec {
+            uavs: 500,
+            ugvs: 400,
+            degree: 2.0,
+            ..Default::default()
+        };
+        let sc = swarm(&spec).unwrap();
+        let cfg = sc.network.as_ref().unwrap();
+        // depth[i]: edges from the leader; every in-neighbour must sit exactly one layer up.
+        let mut depth = vec![0usize; 901];
+        for p in &cfg.pins {
+            depth[p.agent] = 1;
+        }
+        let mut edges = cfg.edges.clone();
+        edges.sort_by_key(|e| e.to);
+        for e in &edges {
+            assert!(
+                depth[e.from] > 0,
+                "edge {}->{} from an agent not yet reached",
+                e.from,
+                e.to
+            );
+            assert!(
+                depth[e.to] == 0 || depth[e.to] == depth[e.from] + 1,
+                "paths of two lengths"
+            );
+            depth[e.to] = depth[e.from] + 1;
+        }
+        assert!(depth[1..].iter().all(|&d| d > 0), "every agent reached");
+        assert_eq!(*depth.iter().max().unwrap(), 5);
+        for e in &cfg.edges {
+            if e.to <= 500 {
+                assert!(e.from <= 500, "UAV {} listens to UGV {}", e.to, e.from);
+            }
+        }
+    }
+
+    #[test]
+    fn layers_grow_by_the_branching_factor() {
+        assert_eq!(layer_sizes(9, 1, 3), vec![1, 3, 5]);
+        assert_eq!(layer_sizes(900, 10, 3), vec![10, 30, 90, 270, 500]);
+        assert_eq!(layer_sizes(1, 1, 3), vec![1]);
     }
 
     #[test]

@@ -180,6 +180,10 @@ enum ScenarioKind {
         /// Average in-degree of the graph.
         #[arg(long, default_value_t = 1.5)]
         degree: f64,
+        /// Growth of the graph's layers (each layer holds this many times the agents of the
+        /// one above; the depth is about log_b of the swarm size).
+        #[arg(long, default_value_t = 3)]
+        branching: usize,
         /// Seed of the graph, the initial positions and the faults.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -432,6 +436,7 @@ fn run(cli: Cli) -> Result<()> {
                     uavs,
                     ugvs,
                     degree,
+                    branching,
                     seed,
                     fault_fraction,
                     stop,
@@ -441,6 +446,7 @@ fn run(cli: Cli) -> Result<()> {
                         uavs,
                         ugvs,
                         degree,
+                        branching,
                         seed,
                         fault_fraction,
                         stop,
