@@ -9,7 +9,7 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::variables::{Causality, Values, VarType};
+use crate::variables::{Causality, Dependencies, Values, VarType, Variability};
 use crate::{Ctx, LogLevel, Model, ModelDescription, LOG_CATEGORIES};
 
 /// fmi2Status.
@@ -71,11 +71,16 @@ pub struct Snapshot<M> {
 #[derive(Clone, Copy, Debug)]
 struct VarMeta {
     ty: VarType,
-    before_init: bool,
-    after_init: bool,
+    /// [`SET_BEFORE_INIT`] | [`SET_AFTER_INIT`]: one mask test per value in the setters.
+    settable: u8,
     min: f64,
     max: f64,
 }
+
+/// Settable in `Instantiated` and `InitializationMode`.
+const SET_BEFORE_INIT: u8 = 1;
+/// Settable in `StepComplete`.
+const SET_AFTER_INIT: u8 = 2;
 
 /// A queued log message.
 #[derive(Clone, Debug)]
@@ -99,6 +104,9 @@ pub struct Instance<M: Model> {
     /// Value references of the Real outputs, checked for finiteness after every step.
     real_outputs: Vec<usize>,
     meta: Vec<VarMeta>,
+    /// Some output depends on an input (ModelStructure), or a tunable parameter exists: a
+    /// value set while stepping can make the outputs stale.
+    feedthrough: bool,
 }
 
 /// Tolerance for matching a communication point against the instance's time.
@@ -124,14 +132,25 @@ impl<M: Model> Instance<M> {
             .filter(|(_, v)| v.ty == VarType::Real && v.causality == Causality::Output)
             .map(|(i, _)| i)
             .collect();
+        let feedthrough = desc.vars.vars().iter().any(|v| {
+            (v.causality == Causality::Output && v.dependencies != Dependencies::None)
+                || v.variability == Variability::Tunable
+        });
         let meta = desc
             .vars
             .vars()
             .iter()
             .map(|v| VarMeta {
                 ty: v.ty,
-                before_init: v.settable_before_init(),
-                after_init: v.settable_after_init(),
+                settable: if v.settable_before_init() {
+                    SET_BEFORE_INIT
+                } else {
+                    0
+                } | if v.settable_after_init() {
+                    SET_AFTER_INIT
+                } else {
+                    0
+                },
                 min: v.min.unwrap_or(f64::NEG_INFINITY),
                 max: v.max.unwrap_or(f64::INFINITY),
             })
@@ -157,6 +176,7 @@ impl<M: Model> Instance<M> {
             ctx: Ctx::default(),
             real_outputs,
             meta,
+            feedthrough,
         }
     }
 
@@ -183,6 +203,9 @@ impl<M: Model> Instance<M> {
     /// Messages queued since the last drain that pass the debug-logging filter; errors and
     /// fatal messages always pass.
     pub fn drain_log(&mut self) -> Vec<LogMessage> {
+        if self.log.is_empty() {
+            return Vec::new();
+        }
         let msgs = std::mem::take(&mut self.log);
         msgs.into_iter()
             .filter(|m| m.status >= Status::Error || self.category_enabled(m.category))
@@ -242,6 +265,9 @@ impl<M: Model> Instance<M> {
     }
 
     fn flush_ctx(&mut self) -> Status {
+        if self.ctx.is_empty() {
+            return Status::Ok;
+        }
         let mut status = Status::Ok;
         let msgs: Vec<_> = self.ctx.drain().collect();
         for (level, cat, msg) in msgs {
@@ -515,27 +541,36 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    /// The [`VarMeta::settable`] bit the current state asks for (0: nothing is settable).
+    #[inline]
+    fn settable_bit(&self) -> u8 {
+        match self.cur.state {
+            FsmState::Instantiated | FsmState::InitializationMode => SET_BEFORE_INIT,
+            FsmState::StepComplete => SET_AFTER_INIT,
+            _ => 0,
+        }
+    }
+
     #[inline]
     fn check_settable(&mut self, func: &str, i: usize) -> Result<(), Status> {
-        let m = &self.meta[i];
-        let ok = match self.cur.state {
-            FsmState::Instantiated | FsmState::InitializationMode => m.before_init,
-            FsmState::StepComplete => m.after_init,
-            _ => false,
-        };
-        if ok {
+        if self.meta[i].settable & self.settable_bit() != 0 {
             Ok(())
         } else {
-            let var = &self.desc.vars.vars()[i];
-            let msg = format!(
-                "{} (causality {}, variability {}) cannot be set in state {:?}",
-                var.name,
-                var.causality.xml_name(),
-                var.variability.xml_name(),
-                self.cur.state
-            );
-            Err(self.fail(func, msg))
+            Err(self.not_settable(func, i))
         }
+    }
+
+    #[cold]
+    fn not_settable(&mut self, func: &str, i: usize) -> Status {
+        let var = &self.desc.vars.vars()[i];
+        let msg = format!(
+            "{} (causality {}, variability {}) cannot be set in state {:?}",
+            var.name,
+            var.causality.xml_name(),
+            var.variability.xml_name(),
+            self.cur.state
+        );
+        self.fail(func, msg)
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
@@ -606,38 +641,57 @@ impl<M: Model> Instance<M> {
             return s;
         }
         // Check everything before writing anything, so that a rejected call changes nothing.
+        // The common case costs one table read and three comparisons per value; anything
+        // else takes the slow path, which names the problem.
+        let bit = self.settable_bit();
         for (vr, x) in vrs.iter().zip(vals) {
-            let i = match self.check_vr(F, *vr, VarType::Real) {
-                Ok(i) => i,
-                Err(s) => return s,
+            let ok = match self.meta.get(*vr as usize) {
+                Some(m) => m.ty == VarType::Real && m.settable & bit != 0 && *x >= m.min && *x <= m.max,
+                None => false,
             };
-            if let Err(s) = self.check_settable(F, i) {
-                return s;
-            }
-            let m = self.meta[i];
-            if x.is_finite() && *x >= m.min && *x <= m.max {
-                continue;
-            }
-            let var = &self.desc.vars.vars()[i];
-            if !x.is_finite() {
-                let msg = format!("{} = {x} is not finite", var.name);
-                return self.fail(F, msg);
-            }
-            if var.min.is_some_and(|m| *x < m) || var.max.is_some_and(|m| *x > m) {
-                let msg = format!(
-                    "{} = {x} is outside [{}, {}]",
-                    var.name,
-                    var.min.unwrap_or(f64::NEG_INFINITY),
-                    var.max.unwrap_or(f64::INFINITY)
-                );
-                return self.fail(F, msg);
+            // The range test is false for NaN, and ±inf fail min/max unless unbounded.
+            if !(ok && x.is_finite()) {
+                return self.reject_real(F, *vr, *x);
             }
         }
         for (vr, x) in vrs.iter().zip(vals) {
             self.cur.values.real[*vr as usize] = *x;
         }
-        self.cur.dirty = true;
+        self.inputs_changed();
         Status::Ok
+    }
+
+    /// After values were set: outputs are stale, except while stepping in a model whose
+    /// outputs depend on no input and which has no tunable parameter.
+    #[inline]
+    fn inputs_changed(&mut self) {
+        if self.feedthrough || self.cur.state != FsmState::StepComplete {
+            self.cur.dirty = true;
+        }
+    }
+
+    /// Why `vr = x` cannot be set (the caller found that it cannot).
+    #[cold]
+    fn reject_real(&mut self, func: &str, vr: u32, x: f64) -> Status {
+        let i = match self.check_vr(func, vr, VarType::Real) {
+            Ok(i) => i,
+            Err(s) => return s,
+        };
+        if let Err(s) = self.check_settable(func, i) {
+            return s;
+        }
+        let var = &self.desc.vars.vars()[i];
+        let msg = if !x.is_finite() {
+            format!("{} = {x} is not finite", var.name)
+        } else {
+            format!(
+                "{} = {x} is outside [{}, {}]",
+                var.name,
+                var.min.unwrap_or(f64::NEG_INFINITY),
+                var.max.unwrap_or(f64::INFINITY)
+            )
+        };
+        self.fail(func, msg)
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> Status {
@@ -663,7 +717,7 @@ impl<M: Model> Instance<M> {
         for (vr, x) in vrs.iter().zip(vals) {
             self.cur.values.int[*vr as usize] = *x;
         }
-        self.cur.dirty = true;
+        self.inputs_changed();
         Status::Ok
     }
 
@@ -684,7 +738,7 @@ impl<M: Model> Instance<M> {
         for (vr, x) in vrs.iter().zip(vals) {
             self.cur.values.boolean[*vr as usize] = *x;
         }
-        self.cur.dirty = true;
+        self.inputs_changed();
         Status::Ok
     }
 
@@ -705,7 +759,7 @@ impl<M: Model> Instance<M> {
         for (vr, x) in vrs.iter().zip(vals) {
             self.cur.values.string[*vr as usize] = x.clone();
         }
-        self.cur.dirty = true;
+        self.inputs_changed();
         Status::Ok
     }
 

@@ -94,6 +94,10 @@ impl Ctx {
             .push((LogLevel::Warning, "logStatusWarning", msg.into()));
     }
 
+    pub fn is_empty(&self) -> bool {
+        self.messages.is_empty()
+    }
+
     pub fn has_warnings(&self) -> bool {
         self.messages.iter().any(|m| m.0 == LogLevel::Warning)
     }
