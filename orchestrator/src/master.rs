@@ -380,6 +380,8 @@ pub struct Master {
     pool: Option<rayon::ThreadPool>,
     /// The Gauss–Seidel order cut into stages (see [`Stage`]).
     stages: Vec<Stage>,
+    /// Every unit's (row, store) column pairs (Jacobi takes the whole row at once).
+    all_snap: Vec<(usize, usize)>,
     store: Vec<f64>,
     row: Vec<f64>,
     columns: Vec<String>,
@@ -399,7 +401,13 @@ pub struct Master {
 #[derive(Clone, Debug)]
 enum Stage {
     One(usize),
-    Many { members: Vec<usize>, mask: Vec<bool> },
+    Many {
+        members: Vec<usize>,
+        mask: Vec<bool>,
+        /// The members' (row, store) column pairs, so that the row can be taken while the
+        /// members step.
+        snap: Vec<(usize, usize)>,
+    },
 }
 
 /// Cuts `order` into stages for `units` (slots each unit writes and reads).
@@ -426,12 +434,15 @@ fn stages(order: &[usize], units: &[Unit]) -> Vec<Stage> {
         1 => out.push(Stage::One(run[0])),
         _ => {
             let mut mask = vec![false; units.len()];
+            let mut snap = Vec::new();
             for &i in run.iter() {
                 mask[i] = true;
+                snap.extend_from_slice(&units[i].snap);
             }
             out.push(Stage::Many {
                 members: std::mem::take(run),
                 mask,
+                snap,
             });
         }
     };
@@ -469,6 +480,8 @@ const MIN_UNITS_PER_THREAD: usize = 8;
 /// Advances the units selected by `mask` (`count` of them: set inputs from the store, step,
 /// read outputs into their own buffers) on the pool, or here when there is no pool or too
 /// little work for it; each records its outcome in `step_result`. The store is only read.
+/// `beside` runs at the same time on the pool (it may only read the store as well): the
+/// master takes and hands out the row while the instances step.
 #[allow(clippy::too_many_arguments)]
 fn advance_masked(
     pool: &Option<rayon::ThreadPool>,
@@ -479,6 +492,7 @@ fn advance_masked(
     t: f64,
     h: f64,
     t_next: f64,
+    beside: impl FnOnce() + Send,
 ) {
     let step = |(i, u): (usize, &mut Unit)| {
         if mask.is_none_or(|m| m[i]) {
@@ -493,14 +507,22 @@ fn advance_masked(
             // UGVs, and they come first).
             let piece = (units.len() / (16 * p.current_num_threads())).max(4);
             p.install(|| {
-                units
-                    .par_iter_mut()
-                    .enumerate()
-                    .with_min_len(piece)
-                    .for_each(step)
+                rayon::join(
+                    || {
+                        units
+                            .par_iter_mut()
+                            .enumerate()
+                            .with_min_len(piece)
+                            .for_each(step)
+                    },
+                    beside,
+                )
             });
         }
-        _ => units.iter_mut().enumerate().for_each(step),
+        _ => {
+            beside();
+            units.iter_mut().enumerate().for_each(step)
+        }
     }
 }
 
@@ -771,10 +793,12 @@ impl Master {
                 })
                 .collect::<Vec<_>>()
         );
+        let all_snap = units.iter().flat_map(|u| u.snap.iter().copied()).collect();
         Ok(Master {
             units,
             pool,
             stages,
+            all_snap,
             store,
             row,
             columns: col_names,
@@ -875,6 +899,16 @@ impl Master {
 
     /// One communication step from t_k; afterwards [`Master::row`] holds the row of t_k.
     pub fn step(&mut self, k: u64) -> Result<(), Failure> {
+        self.step_with(k, |_| {})
+    }
+
+    /// One communication step from t_k that hands the row of t_k to `observe` as soon as it
+    /// is complete: while the last stage's instances step on the pool, the row is taken and
+    /// observed beside them (it reads values of t_k, which the stepping instances no longer
+    /// change in the store). `observe` is called once, unless an instance failed before the
+    /// row was complete; it is also called when the step that follows the row fails, since
+    /// the values of t_k are valid.
+    pub fn step_with<F: FnOnce(&[f64]) + Send>(&mut self, k: u64, observe: F) -> Result<(), Failure> {
         let t = self.grid.t(k);
         let t_next = self.grid.t(k + 1);
         let h = self.grid.h;
@@ -885,11 +919,14 @@ impl Master {
             stages,
             pool,
             algorithm,
+            all_snap,
             ..
         } = self;
+        let mut observe = Some(observe);
         match algorithm {
             Algorithm::GaussSeidel => {
-                for stage in stages.iter() {
+                let last = stages.len().saturating_sub(1);
+                for (si, stage) in stages.iter().enumerate() {
                     match stage {
                         Stage::One(i) => {
                             let u = &mut units[*i];
@@ -898,18 +935,40 @@ impl Master {
                                 u.fetch(store, t)?;
                             }
                             u.snapshot(store, row);
+                            if si == last {
+                                if let Some(f) = observe.take() {
+                                    f(row);
+                                }
+                            }
                             u.do_step(t, h)?;
                             if !u.feedthrough {
                                 u.fetch(store, t_next)?;
                             }
                         }
-                        Stage::Many { members, mask } => {
+                        Stage::Many { members, mask, snap } => {
                             // Nobody in the stage reads what another writes, so the row can be
                             // taken first and the outputs published after everyone stepped.
-                            for &i in members {
-                                units[i].snapshot(store, row);
-                            }
-                            advance_masked(pool, units, store, Some(mask), members.len(), t, h, t_next);
+                            let f = if si == last { observe.take() } else { None };
+                            let row_ref: &mut Vec<f64> = row;
+                            let store_ref: &[f64] = store;
+                            advance_masked(
+                                pool,
+                                units,
+                                store_ref,
+                                Some(mask),
+                                members.len(),
+                                t,
+                                h,
+                                t_next,
+                                || {
+                                    for &(r, s) in snap {
+                                        row_ref[r] = store_ref[s];
+                                    }
+                                    if let Some(f) = f {
+                                        f(row_ref);
+                                    }
+                                },
+                            );
                             first_failure(units, members.iter().copied())?;
                             for &i in members {
                                 units[i].publish(store);
@@ -921,16 +980,26 @@ impl Master {
             Algorithm::Jacobi => {
                 // Everyone reads the values of t_k: outputs are published only after all
                 // instances stepped.
-                for u in units.iter() {
-                    u.snapshot(store, row);
-                }
                 let n = units.len();
-                advance_masked(pool, units, store, None, n, t, h, t_next);
+                let row_ref: &mut Vec<f64> = row;
+                let store_ref: &[f64] = store;
+                let f = observe.take();
+                advance_masked(pool, units, store_ref, None, n, t, h, t_next, || {
+                    for &(r, s) in all_snap.iter() {
+                        row_ref[r] = store_ref[s];
+                    }
+                    if let Some(f) = f {
+                        f(row_ref);
+                    }
+                });
                 first_failure(units, 0..n)?;
                 for u in units.iter() {
                     u.publish(store);
                 }
             }
+        }
+        if let Some(f) = observe.take() {
+            f(row);
         }
         Ok(())
     }

@@ -362,17 +362,20 @@ impl MetricsAccumulator {
             index.entry(c.as_str()).or_insert(i);
         }
         let mut missing: Vec<String> = Vec::new();
+        let mut missing_seen: std::collections::HashSet<String> = std::collections::HashSet::new();
         let mut used: Vec<usize> = Vec::new();
+        // Sets, not `contains` on the lists: a 900-agent swarm looks up ~25 000 columns.
+        let mut used_seen = vec![false; columns.len()];
         let mut look = |name: String| -> Option<usize> {
             match index.get(name.as_str()) {
                 Some(&i) => {
-                    if !used.contains(&i) {
+                    if !std::mem::replace(&mut used_seen[i], true) {
                         used.push(i);
                     }
                     Some(i)
                 }
                 None => {
-                    if !missing.contains(&name) {
+                    if missing_seen.insert(name.clone()) {
                         missing.push(name);
                     }
                     None

@@ -366,10 +366,13 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutcome> {
                 }
                 return Ok(());
             }
-            master.step(k).map_err(|f| f.to_string())?;
-            steps_done = k + 1;
             let t = grid.t(k);
-            metrics.observe(t, master.row());
+            // The metrics observe the row of t_k while the agents step to t_k+1 (on the pool,
+            // beside them). It is recorded once that step succeeded: a failing step ends
+            // results.csv before its start time.
+            let stepped = master.step_with(k, |row| metrics.observe(t, row));
+            stepped.map_err(|f| f.to_string())?;
+            steps_done = k + 1;
             observed_any = true;
             t_end = t;
             if k.is_multiple_of(grid.record_every) {
