@@ -119,6 +119,7 @@ pub fn time_fmu_stepping(sc: &Scenario, dir: &Path, threads: usize) -> Result<f6
         instances,
         wiring: &wiring,
         columns: Vec::new(),
+        every_step: Vec::new(),
         names: crate::master::ColumnNames::Qualified,
         external: Vec::new(),
         logging_on: false,

@@ -115,6 +115,11 @@ pub struct Unit {
     // outputs read each step: Reals straight into store[real_off..real_off + n]
     real_vrs: Vec<u32>,
     real_off: usize,
+    /// `real_vrs[..real_every_step]` are read at every step (connection sources, what the
+    /// metrics read); the rest only for the rows that are recorded.
+    real_every_step: usize,
+    /// How many of `real_vrs` the last `fetch_local` read (what `publish` copies).
+    real_fetched: usize,
     get_int: IntGroup,
     get_bool: IntGroup,
     // connected inputs
@@ -217,14 +222,25 @@ impl Unit {
         Ok(())
     }
 
-    /// Reads the outputs (and other fetched variables) into the store.
+    /// How many Real outputs a read takes: all for a recorded row, else the every-step ones.
     #[inline]
-    fn fetch(&mut self, store: &mut [f64], time: f64) -> Result<(), Failure> {
-        if !self.real_vrs.is_empty() {
-            let n = self.real_vrs.len();
+    fn real_count(&self, full: bool) -> usize {
+        if full {
+            self.real_vrs.len()
+        } else {
+            self.real_every_step
+        }
+    }
+
+    /// Reads the outputs (and other fetched variables) into the store: every one when `full`
+    /// (a recorded row), else those read at every step.
+    #[inline]
+    fn fetch(&mut self, store: &mut [f64], time: f64, full: bool) -> Result<(), Failure> {
+        let n = self.real_count(full);
+        if n > 0 {
             let r = self
                 .inst
-                .get_real(&self.real_vrs, &mut store[self.real_off..self.real_off + n]);
+                .get_real(&self.real_vrs[..n], &mut store[self.real_off..self.real_off + n]);
             self.check(r, "fmi2GetReal", time)?;
         }
         if !self.get_int.vrs.is_empty() {
@@ -246,9 +262,11 @@ impl Unit {
 
     /// Like [`Unit::fetch`], into the unit's own buffers (on a worker thread, where the
     /// store is shared read-only); [`Unit::publish`] copies them into the store afterwards.
-    fn fetch_local(&mut self, time: f64) -> Result<(), Failure> {
-        if !self.real_vrs.is_empty() {
-            let r = self.inst.get_real(&self.real_vrs, &mut self.out_real);
+    fn fetch_local(&mut self, time: f64, full: bool) -> Result<(), Failure> {
+        let n = self.real_count(full);
+        self.real_fetched = n;
+        if n > 0 {
+            let r = self.inst.get_real(&self.real_vrs[..n], &mut self.out_real[..n]);
             self.check(r, "fmi2GetReal", time)?;
         }
         if !self.get_int.vrs.is_empty() {
@@ -263,7 +281,8 @@ impl Unit {
     }
 
     fn publish(&self, store: &mut [f64]) {
-        store[self.real_off..self.real_off + self.out_real.len()].copy_from_slice(&self.out_real);
+        let n = self.real_fetched;
+        store[self.real_off..self.real_off + n].copy_from_slice(&self.out_real[..n]);
         for (&v, &s) in self.get_int.buf.iter().zip(&self.get_int.slots) {
             store[s] = f64::from(v);
         }
@@ -273,10 +292,10 @@ impl Unit {
     }
 
     /// Set inputs, step, read outputs locally: one instance's share of a parallel stage.
-    fn advance(&mut self, store: &[f64], t: f64, h: f64, t_next: f64) -> Result<(), Failure> {
+    fn advance(&mut self, store: &[f64], t: f64, h: f64, t_next: f64, full: bool) -> Result<(), Failure> {
         self.set_inputs(store, t)?;
         self.do_step(t, h)?;
-        self.fetch_local(t_next)
+        self.fetch_local(t_next, full)
     }
 
     #[inline]
@@ -492,11 +511,12 @@ fn advance_masked(
     t: f64,
     h: f64,
     t_next: f64,
+    full: bool,
     beside: impl FnOnce() + Send,
 ) {
     let step = |(i, u): (usize, &mut Unit)| {
         if mask.is_none_or(|m| m[i]) {
-            u.step_result = u.advance(store, t, h, t_next).err();
+            u.step_result = u.advance(store, t, h, t_next, full).err();
         }
     };
     match pool {
@@ -553,6 +573,10 @@ pub struct MasterSpec<'a> {
     pub wiring: &'a Wiring,
     /// Row columns (instance, variable index).
     pub columns: Vec<(usize, usize)>,
+    /// Per column: read at every step (true) or only for the rows that are recorded, every
+    /// `record_every` steps and the last (false). Empty: every column at every step.
+    /// Connection sources are read at every step regardless.
+    pub every_step: Vec<bool>,
     pub names: ColumnNames,
     /// External signals: (instance, variable index) inputs fed from store slots that the
     /// caller writes through [`Master::external_mut`] (e.g. an input table).
@@ -585,6 +609,7 @@ impl Master {
             instances,
             wiring,
             columns,
+            every_step,
             names,
             external,
             logging_on,
@@ -622,23 +647,32 @@ impl Master {
         for c in &wiring.connections {
             connected_input.insert(c.to, c.from);
         }
-        let mut wanted: Vec<Vec<bool>> = (0..n).map(|i| vec![false; desc(i).variables.len()]).collect();
-        for &(i, vi) in &columns {
+        // 0: not read, 1: read for recorded rows, 2: read at every step.
+        let mut wanted: Vec<Vec<u8>> = (0..n).map(|i| vec![0; desc(i).variables.len()]).collect();
+        for (c, &(i, vi)) in columns.iter().enumerate() {
             if !connected_input.contains_key(&(i, vi)) {
-                wanted[i][vi] = true;
+                let level = if every_step.get(c).copied().unwrap_or(true) {
+                    2
+                } else {
+                    1
+                };
+                wanted[i][vi] = wanted[i][vi].max(level);
             }
         }
         for c in &wiring.connections {
-            wanted[c.from.0][c.from.1] = true;
+            wanted[c.from.0][c.from.1] = 2;
         }
+        // Every-step variables first, so that a unit's every-step Reals are a prefix.
         let fetch: Vec<Vec<usize>> = wanted
             .iter()
             .map(|w| {
-                w.iter()
-                    .enumerate()
-                    .filter(|(_, &b)| b)
-                    .map(|(vi, _)| vi)
-                    .collect()
+                let at = |level: u8| {
+                    w.iter()
+                        .enumerate()
+                        .filter(move |(_, &b)| b == level)
+                        .map(|(vi, _)| vi)
+                };
+                at(2).chain(at(1)).collect()
             })
             .collect();
 
@@ -651,8 +685,10 @@ impl Master {
             let d = desc(i);
             let mut real_vrs = Vec::new();
             let real_off = next;
+            let mut real_every_step = 0;
             for &vi in f {
                 if d.variables[vi].ty == VarType::Real {
+                    real_every_step += usize::from(wanted[i][vi] == 2);
                     real_vrs.push(d.variables[vi].vr);
                     slot_of.insert((i, vi), next);
                     next += 1;
@@ -673,7 +709,7 @@ impl Master {
                 slot_of.insert((i, vi), next);
                 next += 1;
             }
-            layouts.push((real_vrs, real_off, get_int, get_bool));
+            layouts.push((real_vrs, real_off, real_every_step, get_int, get_bool));
         }
         for &(i, vi) in &external {
             slot_of.insert((i, vi), next);
@@ -739,7 +775,8 @@ impl Master {
 
         // instantiate
         let mut units = Vec::with_capacity(n);
-        for (i, ((real_vrs, real_off, get_int, get_bool), inp)) in layouts.into_iter().zip(inputs).enumerate()
+        for (i, ((real_vrs, real_off, real_every_step, get_int, get_bool), inp)) in
+            layouts.into_iter().zip(inputs).enumerate()
         {
             let (name, fi) = &instances[i];
             let inst = fmus[*fi].instantiate(name, logging_on)?;
@@ -756,6 +793,8 @@ impl Master {
                 in_real_vals: vec![0.0; in_real_vrs.len()],
                 real_vrs,
                 real_off,
+                real_every_step,
+                real_fetched: 0,
                 get_int,
                 get_bool,
                 in_real_vrs,
@@ -877,7 +916,7 @@ impl Master {
             u.initialized = true;
         }
         for u in units.iter_mut() {
-            u.fetch(store, t0)?;
+            u.fetch(store, t0, true)?;
         }
         self.exchange(t0)
     }
@@ -891,7 +930,7 @@ impl Master {
             let u = &mut units[i];
             if u.feedthrough {
                 u.set_inputs(store, t)?;
-                u.fetch(store, t)?;
+                u.fetch(store, t, true)?;
             }
         }
         Ok(())
@@ -912,6 +951,8 @@ impl Master {
         let t = self.grid.t(k);
         let t_next = self.grid.t(k + 1);
         let h = self.grid.h;
+        // The row of t_k+1 is recorded (or the last): read every column for it.
+        let full = (k + 1).is_multiple_of(self.grid.record_every) || k + 1 >= self.grid.n_steps;
         let Master {
             units,
             store,
@@ -922,6 +963,8 @@ impl Master {
             all_snap,
             ..
         } = self;
+        // A feedthrough instance is read at t_k for the row of t_k.
+        let full_now = k.is_multiple_of(self.grid.record_every);
         let mut observe = Some(observe);
         match algorithm {
             Algorithm::GaussSeidel => {
@@ -932,7 +975,7 @@ impl Master {
                             let u = &mut units[*i];
                             u.set_inputs(store, t)?;
                             if u.feedthrough {
-                                u.fetch(store, t)?;
+                                u.fetch(store, t, full_now)?;
                             }
                             u.snapshot(store, row);
                             if si == last {
@@ -942,7 +985,7 @@ impl Master {
                             }
                             u.do_step(t, h)?;
                             if !u.feedthrough {
-                                u.fetch(store, t_next)?;
+                                u.fetch(store, t_next, full)?;
                             }
                         }
                         Stage::Many { members, mask, snap } => {
@@ -960,6 +1003,7 @@ impl Master {
                                 t,
                                 h,
                                 t_next,
+                                full,
                                 || {
                                     for &(r, s) in snap {
                                         row_ref[r] = store_ref[s];
@@ -984,7 +1028,7 @@ impl Master {
                 let row_ref: &mut Vec<f64> = row;
                 let store_ref: &[f64] = store;
                 let f = observe.take();
-                advance_masked(pool, units, store_ref, None, n, t, h, t_next, || {
+                advance_masked(pool, units, store_ref, None, n, t, h, t_next, full, || {
                     for &(r, s) in all_snap.iter() {
                         row_ref[r] = store_ref[s];
                     }
@@ -1007,7 +1051,15 @@ impl Master {
     /// The row of t_k at the end of a run (k = N) or at an interrupt.
     pub fn final_row(&mut self, k: u64) -> Result<(), Failure> {
         let t = self.grid.t(k);
-        if self.algorithm == Algorithm::GaussSeidel {
+        let gs = self.algorithm == Algorithm::GaussSeidel;
+        {
+            // An interrupt can come after a step that read only the every-step columns.
+            let Master { units, store, .. } = self;
+            for u in units.iter_mut().filter(|u| !(gs && u.feedthrough)) {
+                u.fetch(store, t, true)?;
+            }
+        }
+        if gs {
             self.exchange(t)?;
         }
         let Master {
@@ -1043,7 +1095,7 @@ impl Master {
             u.do_step(t, h)?;
         }
         for u in units.iter_mut() {
-            u.fetch(store, t_next)?;
+            u.fetch(store, t_next, true)?;
         }
         Ok(())
     }

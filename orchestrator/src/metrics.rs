@@ -508,6 +508,11 @@ impl MetricsAccumulator {
         }
     }
 
+    /// The columns [`MetricsAccumulator::observe`] reads, ascending.
+    pub fn used_columns(&self) -> &[usize] {
+        &self.used
+    }
+
     /// Called at EVERY communication point (hot path: no allocation, O(columns used)).
     pub fn observe(&mut self, t: f64, row: &[f64]) {
         if t.is_nan() || t < self.t_start - T_EPS {

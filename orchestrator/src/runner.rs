@@ -300,6 +300,17 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutcome> {
     std::fs::write(&scenario_toml, effective.to_toml_string()?)
         .with_context(|| format!("writing {}", scenario_toml.display()))?;
 
+    // The metrics see every step; what only results.csv needs is read for its rows.
+    let col_names: Vec<String> = columns
+        .iter()
+        .map(|&(i, vi)| format!("{}.{}", sc.instances[i].name, models[i].variables[vi].name))
+        .collect();
+    let mut metrics = MetricsAccumulator::new(&col_names, &info);
+    let mut every_step = vec![false; columns.len()];
+    for &c in metrics.used_columns() {
+        every_step[c] = true;
+    }
+
     let instances = sc
         .instances
         .iter()
@@ -311,6 +322,7 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutcome> {
         instances,
         wiring: &wiring,
         columns,
+        every_step,
         names: ColumnNames::Qualified,
         external: Vec::new(),
         logging_on: opts.fmu_logging,
@@ -320,14 +332,16 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutcome> {
 
     let results_csv = out_dir.join("results.csv");
     let metrics_json = out_dir.join("metrics.json");
-    let col_names: Vec<String> = master.columns().to_vec();
+    anyhow::ensure!(
+        master.columns() == &col_names[..],
+        "internal error: the metrics' column names differ from the master's"
+    );
     let written: Vec<&str> = match &projection {
         None => col_names.iter().map(String::as_str).collect(),
         Some(p) => p.iter().map(|&i| col_names[i].as_str()).collect(),
     };
     let mut recorder = CsvRecorder::create(&results_csv, &written, projection.clone())?;
     let csv_columns: Vec<String> = written.iter().map(|s| (*s).to_owned()).collect();
-    let mut metrics = MetricsAccumulator::new(&col_names, &info);
 
     let grid = *master.grid();
     let n = grid.n_steps;

@@ -366,6 +366,7 @@ pub fn simulate_fmu(fmu: &Path, opts: &SimulateOptions) -> Result<SimulateOutcom
         instances: vec![(instance, 0)],
         wiring: &wiring,
         columns,
+        every_step: Vec::new(),
         names: ColumnNames::Bare,
         external,
         logging_on: opts.fmu_logging,

@@ -249,3 +249,36 @@ fn the_in_process_reference_has_the_co_simulations_numerics() {
     }
     assert_eq!(compared, 46);
 }
+
+/// Columns that only results.csv needs are read from the FMUs just for the recorded rows
+/// (and the last): a row recorded every 10 steps must hold exactly what recording every
+/// step gives at the same time, for every column and both algorithms.
+#[test]
+fn a_sparser_record_interval_gives_the_same_rows_at_the_recorded_times() {
+    for algorithm in [Algorithm::GaussSeidel, Algorithm::Jacobi] {
+        let d = tempfile::tempdir().unwrap();
+        // 0.255 s: the last row (t = 0.255) is off the 10 ms grid.
+        let mut every = short(0.255, 0.001, algorithm);
+        every.record.interval = Some(0.001);
+        let sparse = short(0.255, 0.001, algorithm);
+        let a = std::fs::read_to_string(run(&every, &d.path().join("a")).results_csv).unwrap();
+        let b = std::fs::read_to_string(run(&sparse, &d.path().join("b")).results_csv).unwrap();
+        let a: Vec<&str> = a.lines().collect();
+        let b: Vec<&str> = b.lines().collect();
+        assert_eq!(a[0], b[0], "{algorithm}: headers");
+        assert!(
+            a[0].split(',').count() > 400,
+            "{algorithm}: every output is recorded"
+        );
+        let expected: Vec<&str> = a[1..]
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| k % 10 == 0 || *k == a.len() - 2)
+            .map(|(_, l)| *l)
+            .collect();
+        assert_eq!(b.len() - 1, expected.len(), "{algorithm}: rows");
+        for (x, y) in expected.iter().zip(&b[1..]) {
+            assert!(x == y, "{algorithm}: rows differ:\n{x}\n{y}");
+        }
+    }
+}
