@@ -250,35 +250,79 @@ fn the_in_process_reference_has_the_co_simulations_numerics() {
     assert_eq!(compared, 46);
 }
 
+/// Every row of `sc` from a master that reads every column at every step (no recording
+/// schedule), as (t, row) pairs: the reference for what a run must record.
+fn rows_reading_everything(sc: &Scenario, dir: &Path) -> (Vec<String>, Vec<(f64, Vec<f64>)>) {
+    use orchestrator::master::{all_outputs, ColumnNames, Master, MasterSpec};
+    let loaded = orchestrator::runner::load_fmus(sc, dir).unwrap();
+    let models: Vec<_> = loaded
+        .instance_file
+        .iter()
+        .map(|&f| loaded.files[f].desc())
+        .collect();
+    let wiring = sc.resolve(&models).unwrap();
+    let columns = all_outputs(&models);
+    let instances = sc
+        .instances
+        .iter()
+        .zip(&loaded.instance_file)
+        .map(|(i, f)| (i.name.clone(), *f))
+        .collect();
+    let mut m = Master::new(MasterSpec {
+        fmus: loaded.files,
+        instances,
+        wiring: &wiring,
+        columns,
+        every_step: Vec::new(),
+        names: ColumnNames::Qualified,
+        external: Vec::new(),
+        logging_on: false,
+        threads: 1,
+    })
+    .unwrap();
+    m.initialize().unwrap();
+    let mut rows = Vec::new();
+    for k in 0..wiring.grid.n_steps {
+        m.step(k).unwrap();
+        rows.push((wiring.grid.t(k), m.row().to_vec()));
+    }
+    let n = wiring.grid.n_steps;
+    m.final_row(n).unwrap();
+    rows.push((wiring.grid.t(n), m.row().to_vec()));
+    let names = m.columns().to_vec();
+    m.shutdown();
+    (names, rows)
+}
+
 /// Columns that only results.csv needs are read from the FMUs just for the recorded rows
-/// (and the last): a row recorded every 10 steps must hold exactly what recording every
-/// step gives at the same time, for every column and both algorithms.
+/// (and the last): every recorded row must hold exactly what a master reading every column
+/// at every step has at that time, for both algorithms.
 #[test]
-fn a_sparser_record_interval_gives_the_same_rows_at_the_recorded_times() {
+fn rows_recorded_every_ten_steps_hold_the_values_of_reading_every_column_every_step() {
     for algorithm in [Algorithm::GaussSeidel, Algorithm::Jacobi] {
         let d = tempfile::tempdir().unwrap();
         // 0.255 s: the last row (t = 0.255) is off the 10 ms grid.
-        let mut every = short(0.255, 0.001, algorithm);
-        every.record.interval = Some(0.001);
-        let sparse = short(0.255, 0.001, algorithm);
-        let a = std::fs::read_to_string(run(&every, &d.path().join("a")).results_csv).unwrap();
-        let b = std::fs::read_to_string(run(&sparse, &d.path().join("b")).results_csv).unwrap();
-        let a: Vec<&str> = a.lines().collect();
-        let b: Vec<&str> = b.lines().collect();
-        assert_eq!(a[0], b[0], "{algorithm}: headers");
-        assert!(
-            a[0].split(',').count() > 400,
-            "{algorithm}: every output is recorded"
-        );
-        let expected: Vec<&str> = a[1..]
+        let sc = short(0.255, 0.001, algorithm);
+        let out = run(&sc, &d.path().join("run"));
+        let (names, reference) = rows_reading_everything(&sc, &d.path().join("ref"));
+        let (header, rows) = read_csv(&out.results_csv);
+        assert_eq!(&header[1..], &names[..], "{algorithm}: columns");
+        assert!(names.len() > 400, "{algorithm}: every output is recorded");
+        let expected: Vec<&(f64, Vec<f64>)> = reference
             .iter()
             .enumerate()
-            .filter(|(k, _)| k % 10 == 0 || *k == a.len() - 2)
-            .map(|(_, l)| *l)
+            .filter(|(k, _)| k % 10 == 0 || *k == reference.len() - 1)
+            .map(|(_, r)| r)
             .collect();
-        assert_eq!(b.len() - 1, expected.len(), "{algorithm}: rows");
-        for (x, y) in expected.iter().zip(&b[1..]) {
-            assert!(x == y, "{algorithm}: rows differ:\n{x}\n{y}");
+        assert_eq!(rows.len(), expected.len(), "{algorithm}: rows");
+        for (row, (t, want)) in rows.iter().zip(expected) {
+            assert_eq!(row[0], *t, "{algorithm}: time");
+            for ((name, got), want) in names.iter().zip(&row[1..]).zip(want) {
+                assert!(
+                    got.to_bits() == want.to_bits(),
+                    "{algorithm}: {name} at t = {t}: recorded {got}, read every step {want}"
+                );
+            }
         }
     }
 }
