@@ -401,6 +401,8 @@ pub struct Master {
     stages: Vec<Stage>,
     /// Every unit's (row, store) column pairs (Jacobi takes the whole row at once).
     all_snap: Vec<(usize, usize)>,
+    /// Jacobi's blocks of units per thread.
+    jacobi_part: Partition,
     store: Vec<f64>,
     row: Vec<f64>,
     columns: Vec<String>,
@@ -426,6 +428,7 @@ enum Stage {
         /// The members' (row, store) column pairs, so that the row can be taken while the
         /// members step.
         snap: Vec<(usize, usize)>,
+        part: Partition,
     },
 }
 
@@ -462,6 +465,7 @@ fn stages(order: &[usize], units: &[Unit]) -> Vec<Stage> {
                 members: std::mem::take(run),
                 mask,
                 snap,
+                part: Partition::default(),
             });
         }
     };
@@ -496,14 +500,66 @@ fn stages(order: &[usize], units: &[Unit]) -> Vec<Stage> {
 /// nine agents are stepped faster on one thread.
 const MIN_UNITS_PER_THREAD: usize = 8;
 
+/// Contiguous blocks of the units, one per worker thread, kept from step to step so that an
+/// instance stays in the caches of the core that steps it, and moved by the measured time
+/// of each block so that the threads finish together. (Work stealing moved instances
+/// between cores at every step: each of their steps then took 15–30 % longer on two cores.)
+/// Which thread steps an instance changes nothing in the results.
+#[derive(Clone, Debug, Default)]
+struct Partition {
+    /// `bounds[k]..bounds[k + 1]`: the units of thread k.
+    bounds: Vec<usize>,
+}
+
+impl Partition {
+    /// Equal numbers of selected units per thread, unless already laid out for these.
+    fn ensure(&mut self, n: usize, mask: Option<&[bool]>, threads: usize) {
+        if self.bounds.len() == threads + 1 && self.bounds[threads] == n {
+            return;
+        }
+        let selected: Vec<usize> = (0..n).filter(|&i| mask.is_none_or(|m| m[i])).collect();
+        self.bounds = (0..=threads)
+            .map(|k| match selected.len() * k / threads {
+                0 => 0,
+                j if j == selected.len() => n,
+                j => selected[j],
+            })
+            .collect();
+    }
+
+    /// Moves each boundary by half the imbalance of the two blocks beside it, estimated from
+    /// their seconds per selected unit.
+    fn rebalance(&mut self, seconds: &[f64], mask: Option<&[bool]>) {
+        let count = |a: usize, b: usize| (a..b).filter(|&i| mask.is_none_or(|m| m[i])).count().max(1);
+        for k in 0..seconds.len().saturating_sub(1) {
+            let (n0, n1) = (
+                count(self.bounds[k], self.bounds[k + 1]),
+                count(self.bounds[k + 1], self.bounds[k + 2]),
+            );
+            let per_unit = seconds[k] / n0 as f64 + seconds[k + 1] / n1 as f64;
+            if per_unit.is_nan() || per_unit <= 0.0 {
+                continue;
+            }
+            let shift = (0.5 * (seconds[k] - seconds[k + 1]) / per_unit).round();
+            let limit = (n0.min(n1) / 4) as f64;
+            let shift = shift.clamp(-limit, limit) as isize;
+            let b = self.bounds[k + 1] as isize - shift;
+            self.bounds[k + 1] =
+                b.clamp(self.bounds[k] as isize + 1, self.bounds[k + 2] as isize - 1) as usize;
+        }
+    }
+}
+
 /// Advances the units selected by `mask` (`count` of them: set inputs from the store, step,
-/// read outputs into their own buffers) on the pool, or here when there is no pool or too
-/// little work for it; each records its outcome in `step_result`. The store is only read.
-/// `beside` runs at the same time on the pool (it may only read the store as well): the
-/// master takes and hands out the row while the instances step.
+/// read outputs into their own buffers) on the pool, each thread its block of `part`, or
+/// here when there is no pool or too little work for it; each records its outcome in
+/// `step_result`. The store is only read. `beside` runs at the same time on the pool (it may
+/// only read the store as well): the master takes and hands out the row while the instances
+/// step.
 #[allow(clippy::too_many_arguments)]
 fn advance_masked(
     pool: &Option<rayon::ThreadPool>,
+    part: &mut Partition,
     units: &mut [Unit],
     store: &[f64],
     mask: Option<&[bool]>,
@@ -514,34 +570,47 @@ fn advance_masked(
     full: bool,
     beside: impl FnOnce() + Send,
 ) {
-    let step = |(i, u): (usize, &mut Unit)| {
+    let step = |i: usize, u: &mut Unit| {
         if mask.is_none_or(|m| m[i]) {
             u.step_result = u.advance(store, t, h, t_next, full).err();
         }
     };
     match pool {
         Some(p) if count >= MIN_UNITS_PER_THREAD * p.current_num_threads() => {
-            use rayon::prelude::*;
-            // A few contiguous pieces per thread: few enough that scheduling costs little per
-            // step, enough that idle threads can steal from busy ones (UAVs cost more than
-            // UGVs, and they come first).
-            let piece = (units.len() / (16 * p.current_num_threads())).max(4);
-            p.install(|| {
-                rayon::join(
-                    || {
-                        units
-                            .par_iter_mut()
-                            .enumerate()
-                            .with_min_len(piece)
-                            .for_each(step)
-                    },
-                    beside,
-                )
+            let threads = p.current_num_threads();
+            part.ensure(units.len(), mask, threads);
+            let mut blocks = Vec::with_capacity(threads);
+            let mut rest = units;
+            for k in 0..threads {
+                let (block, tail) = rest.split_at_mut(part.bounds[k + 1] - part.bounds[k]);
+                blocks.push(std::sync::Mutex::new(block));
+                rest = tail;
+            }
+            let beside = std::sync::Mutex::new(Some(beside));
+            let bounds = &part.bounds;
+            let seconds = p.broadcast(|ctx| {
+                let k = ctx.index();
+                let start = std::time::Instant::now();
+                // The last block holds the UGVs, which step faster than UAVs; the partition
+                // adapts to whichever thread this lands on anyway.
+                if k + 1 == threads {
+                    if let Some(f) = beside.lock().unwrap_or_else(|e| e.into_inner()).take() {
+                        f();
+                    }
+                }
+                let mut block = blocks[k].lock().unwrap_or_else(|e| e.into_inner());
+                for (j, u) in block.iter_mut().enumerate() {
+                    step(bounds[k] + j, u);
+                }
+                start.elapsed().as_secs_f64()
             });
+            part.rebalance(&seconds, mask);
         }
         _ => {
             beside();
-            units.iter_mut().enumerate().for_each(step)
+            for (i, u) in units.iter_mut().enumerate() {
+                step(i, u);
+            }
         }
     }
 }
@@ -838,6 +907,7 @@ impl Master {
             pool,
             stages,
             all_snap,
+            jacobi_part: Partition::default(),
             store,
             row,
             columns: col_names,
@@ -961,6 +1031,7 @@ impl Master {
             pool,
             algorithm,
             all_snap,
+            jacobi_part,
             ..
         } = self;
         // A feedthrough instance is read at t_k for the row of t_k.
@@ -969,7 +1040,7 @@ impl Master {
         match algorithm {
             Algorithm::GaussSeidel => {
                 let last = stages.len().saturating_sub(1);
-                for (si, stage) in stages.iter().enumerate() {
+                for (si, stage) in stages.iter_mut().enumerate() {
                     match stage {
                         Stage::One(i) => {
                             let u = &mut units[*i];
@@ -988,7 +1059,13 @@ impl Master {
                                 u.fetch(store, t_next, full)?;
                             }
                         }
-                        Stage::Many { members, mask, snap } => {
+                        Stage::Many {
+                            members,
+                            mask,
+                            snap,
+                            part,
+                        } => {
+                            let (members, mask, snap) = (&*members, &*mask, &*snap);
                             // Nobody in the stage reads what another writes, so the row can be
                             // taken first and the outputs published after everyone stepped.
                             let f = if si == last { observe.take() } else { None };
@@ -996,6 +1073,7 @@ impl Master {
                             let store_ref: &[f64] = store;
                             advance_masked(
                                 pool,
+                                part,
                                 units,
                                 store_ref,
                                 Some(mask),
@@ -1028,14 +1106,26 @@ impl Master {
                 let row_ref: &mut Vec<f64> = row;
                 let store_ref: &[f64] = store;
                 let f = observe.take();
-                advance_masked(pool, units, store_ref, None, n, t, h, t_next, full, || {
-                    for &(r, s) in all_snap.iter() {
-                        row_ref[r] = store_ref[s];
-                    }
-                    if let Some(f) = f {
-                        f(row_ref);
-                    }
-                });
+                advance_masked(
+                    pool,
+                    jacobi_part,
+                    units,
+                    store_ref,
+                    None,
+                    n,
+                    t,
+                    h,
+                    t_next,
+                    full,
+                    || {
+                        for &(r, s) in all_snap.iter() {
+                            row_ref[r] = store_ref[s];
+                        }
+                        if let Some(f) = f {
+                            f(row_ref);
+                        }
+                    },
+                );
                 first_failure(units, 0..n)?;
                 for u in units.iter() {
                     u.publish(store);
