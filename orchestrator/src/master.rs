@@ -396,7 +396,7 @@ struct ColumnSource {
 pub struct Master {
     units: Vec<Unit>,
     /// Worker threads for `fmi2DoStep` of independent instances; `None`: all on this thread.
-    pool: Option<rayon::ThreadPool>,
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     /// The Gauss–Seidel order cut into stages (see [`Stage`]).
     stages: Vec<Stage>,
     /// Every unit's (row, store) column pairs (Jacobi takes the whole row at once).
@@ -558,7 +558,7 @@ impl Partition {
 /// step.
 #[allow(clippy::too_many_arguments)]
 fn advance_masked(
-    pool: &Option<rayon::ThreadPool>,
+    pool: &Option<std::sync::Arc<rayon::ThreadPool>>,
     part: &mut Partition,
     units: &mut [Unit],
     store: &[f64],
@@ -623,6 +623,24 @@ fn first_failure(units: &mut [Unit], order: impl Iterator<Item = usize>) -> Resu
         }
     }
     Ok(())
+}
+
+/// The master's worker pool (or none), detached from the master so that a loop borrowing
+/// the master mutably can run on it.
+#[derive(Clone)]
+pub struct PoolHandle(Option<std::sync::Arc<rayon::ThreadPool>>);
+
+impl PoolHandle {
+    /// Runs `f` (the stepping loop) on a thread of the worker pool, or here without one. The
+    /// pool's threads then never wait for a thread outside it: the serial parts of each step
+    /// run on one worker while the others idle briefly, which saves waking the caller and a
+    /// worker at every step (tens of microseconds each on a virtual machine).
+    pub fn run<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match &self.0 {
+            Some(p) => p.install(f),
+            None => f(),
+        }
+    }
 }
 
 /// How to name the columns of the row.
@@ -886,7 +904,7 @@ impl Master {
                         "cannot start {threads} worker threads: {e}; use --threads 1"
                     ))
                 })?;
-            Some(p)
+            Some(std::sync::Arc::new(p))
         } else {
             None
         };
@@ -918,6 +936,11 @@ impl Master {
             starts: wiring.starts.clone(),
             fmus,
         })
+    }
+
+    /// Where to run the stepping loop: see [`PoolHandle::run`].
+    pub fn pool_handle(&self) -> PoolHandle {
+        PoolHandle(self.pool.clone())
     }
 
     /// Column names of [`Master::row`].

@@ -355,53 +355,56 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutcome> {
     let mut reason: Option<String> = None;
     let mut io_error: Option<anyhow::Error> = None;
 
-    let loop_result = crate::fmu::guarded(|| -> Result<(), String> {
-        master
-            .initialize()
-            .map_err(|f| format!("{f} during initialization"))?;
-        let tick = (n / 200).max(1);
-        let mut k = 0u64;
-        loop {
-            let interrupted = cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
-            if k == n || interrupted {
-                master.final_row(k).map_err(|f| f.to_string())?;
+    let pool = master.pool_handle();
+    let loop_result = pool.run(|| {
+        crate::fmu::guarded(|| -> Result<(), String> {
+            master
+                .initialize()
+                .map_err(|f| format!("{f} during initialization"))?;
+            let tick = (n / 200).max(1);
+            let mut k = 0u64;
+            loop {
+                let interrupted = cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+                if k == n || interrupted {
+                    master.final_row(k).map_err(|f| f.to_string())?;
+                    let t = grid.t(k);
+                    metrics.observe(t, master.row());
+                    observed_any = true;
+                    t_end = t;
+                    if let Err(e) = recorder.write_row(t, master.row()) {
+                        io_error = Some(e);
+                    }
+                    if interrupted && k < n {
+                        return Err(format!(
+                            "interrupted by the user (Ctrl-C) at t = {t} s; results up to that \
+                         time are kept"
+                        ));
+                    }
+                    return Ok(());
+                }
                 let t = grid.t(k);
-                metrics.observe(t, master.row());
+                // The metrics observe the row of t_k while the agents step to t_k+1 (on the pool,
+                // beside them). It is recorded once that step succeeded: a failing step ends
+                // results.csv before its start time.
+                let stepped = master.step_with(k, |row| metrics.observe(t, row));
+                stepped.map_err(|f| f.to_string())?;
+                steps_done = k + 1;
                 observed_any = true;
                 t_end = t;
-                if let Err(e) = recorder.write_row(t, master.row()) {
-                    io_error = Some(e);
+                if k.is_multiple_of(grid.record_every) {
+                    if let Err(e) = recorder.write_row(t, master.row()) {
+                        io_error = Some(e);
+                        return Err("writing results.csv failed".into());
+                    }
                 }
-                if interrupted && k < n {
-                    return Err(format!(
-                        "interrupted by the user (Ctrl-C) at t = {t} s; results up to that \
-                         time are kept"
-                    ));
+                if let Some(pb) = &progress {
+                    if k.is_multiple_of(tick) {
+                        pb.set_position(k);
+                    }
                 }
-                return Ok(());
+                k += 1;
             }
-            let t = grid.t(k);
-            // The metrics observe the row of t_k while the agents step to t_k+1 (on the pool,
-            // beside them). It is recorded once that step succeeded: a failing step ends
-            // results.csv before its start time.
-            let stepped = master.step_with(k, |row| metrics.observe(t, row));
-            stepped.map_err(|f| f.to_string())?;
-            steps_done = k + 1;
-            observed_any = true;
-            t_end = t;
-            if k.is_multiple_of(grid.record_every) {
-                if let Err(e) = recorder.write_row(t, master.row()) {
-                    io_error = Some(e);
-                    return Err("writing results.csv failed".into());
-                }
-            }
-            if let Some(pb) = &progress {
-                if k.is_multiple_of(tick) {
-                    pb.set_position(k);
-                }
-            }
-            k += 1;
-        }
+        })
     });
     let wall = started.elapsed().as_secs_f64();
     if let Some(pb) = &progress {
