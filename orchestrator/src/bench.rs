@@ -10,8 +10,9 @@
 //!   memory is its own: wall time, ns per agent-step, real-time factor, peak RSS; and the
 //!   900-agent swarm on one thread against all threads.
 //!
-//! Medians of `reps` repetitions where a repetition takes seconds; the swarms and the fmpy
-//! master run once (they take tens of seconds).
+//! Every figure is the median of `reps` repetitions (default 5), taken in turns (FMU,
+//! in-process, full run; one thread, all threads) so that a slow spell of a shared machine
+//! hits both sides of a ratio.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -36,6 +37,8 @@ pub struct BenchOptions {
     pub swarm_stop: f64,
     /// Python interpreter with fmpy (default: the project's `.venv`, when present).
     pub python: Option<PathBuf>,
+    /// Skip the fmpy master.
+    pub no_fmpy: bool,
     /// Folder for scratch runs.
     pub work_dir: PathBuf,
     pub threads: usize,
@@ -48,6 +51,7 @@ impl Default for BenchOptions {
             swarms: vec![(5, 4), (50, 40), (500, 400)],
             swarm_stop: 5.0,
             python: None,
+            no_fmpy: false,
             work_dir: PathBuf::from("out/bench"),
             threads: default_threads(),
         }
@@ -65,6 +69,22 @@ pub struct SwarmResult {
     pub real_time_factor: f64,
     pub peak_rss_mb: f64,
     pub observer_max_ratio: Option<f64>,
+    /// Wall time of every repetition (the other figures are of the median one, peak memory
+    /// the largest).
+    #[serde(default)]
+    pub wall_all_s: Vec<f64>,
+}
+
+impl SwarmResult {
+    /// The repetition with the median wall time, with the largest peak memory of all.
+    fn median_of(runs: &[SwarmResult]) -> SwarmResult {
+        let mut sorted: Vec<&SwarmResult> = runs.iter().collect();
+        sorted.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
+        let mut m = sorted[(sorted.len() - 1) / 2].clone();
+        m.peak_rss_mb = runs.iter().map(|r| r.peak_rss_mb).fold(0.0, f64::max);
+        m.wall_all_s = runs.iter().map(|r| r.wall_s).collect();
+        m
+    }
 }
 
 /// What `bench --json` prints (SPEC §8 keys first).
@@ -73,6 +93,9 @@ pub struct BenchReport {
     pub paper_fmu_s: f64,
     pub paper_inprocess_s: f64,
     pub ratio_fmu_over_inprocess: f64,
+    /// Median of the per-repetition ratios (each FMU run against the in-process run next to
+    /// it): less sensitive to a machine whose speed drifts during the benchmark.
+    pub ratio_fmu_over_inprocess_paired: f64,
     pub paper_run_s: f64,
     pub paper_fmpy_s: Option<f64>,
     /// fmpy master / stepping through the FMUs (both on the same FMUs and step; the fmpy
@@ -85,6 +108,7 @@ pub struct BenchReport {
     pub paper_fmu_all_s: Vec<f64>,
     pub paper_inprocess_all_s: Vec<f64>,
     pub paper_run_all_s: Vec<f64>,
+    pub paper_fmpy_all_s: Vec<f64>,
     pub cpus: usize,
 }
 
@@ -176,6 +200,7 @@ pub fn child_run(scenario: &Path, out: &Path, threads: usize) -> Result<SwarmRes
         real_time_factor: sim / o.wall_time_s,
         peak_rss_mb: peak_rss_mb().unwrap_or(f64::NAN),
         observer_max_ratio: o.report.observer_max_ratio,
+        wall_all_s: vec![o.wall_time_s],
     })
 }
 
@@ -249,17 +274,25 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
     let (paper_fmu_s, paper_inprocess_s, paper_run_s) =
         (median(fmu.clone()), median(inproc.clone()), median(full.clone()));
 
-    let python = opts.python.clone().or_else(|| {
+    let python = opts.python.clone().filter(|_| !opts.no_fmpy).or_else(|| {
+        if opts.no_fmpy {
+            return None;
+        }
         let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../.venv/bin/python");
         p.is_file().then_some(p)
     });
-    let paper_fmpy_s = match &python {
-        Some(p) => {
-            progress("paper scenario on the fmpy master");
-            Some(fmpy_master_seconds(p, dir)?)
+    let mut fmpy = Vec::new();
+    if let Some(p) = &python {
+        for r in 0..opts.reps {
+            progress(&format!(
+                "paper scenario on the fmpy master, repetition {}/{}",
+                r + 1,
+                opts.reps
+            ));
+            fmpy.push(fmpy_master_seconds(p, dir)?);
         }
-        None => None,
-    };
+    }
+    let paper_fmpy_s = (!fmpy.is_empty()).then(|| median(fmpy.clone()));
 
     let exe = std::env::current_exe()?;
     let mut swarm_results = Vec::new();
@@ -279,20 +312,35 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
         if k + 1 == n_sizes && opts.threads > 1 {
             thread_counts.insert(0, 1);
         }
-        for th in thread_counts {
-            progress(&format!("swarm of {} agents on {th} thread(s)", uavs + ugvs));
-            swarm_results.push(spawn_child(
-                &exe,
-                &file,
-                &dir.join(format!("swarm-{}-{th}", uavs + ugvs)),
-                th,
-            )?);
+        // Repetitions interleave the thread counts, so that a slow spell of a shared machine
+        // hits both.
+        let mut runs: Vec<Vec<SwarmResult>> = vec![Vec::new(); thread_counts.len()];
+        for r in 0..opts.reps {
+            for (j, &th) in thread_counts.iter().enumerate() {
+                progress(&format!(
+                    "swarm of {} agents on {th} thread(s), repetition {}/{}",
+                    uavs + ugvs,
+                    r + 1,
+                    opts.reps
+                ));
+                runs[j].push(spawn_child(
+                    &exe,
+                    &file,
+                    &dir.join(format!("swarm-{}-{th}", uavs + ugvs)),
+                    th,
+                )?);
+            }
+        }
+        for reps in runs {
+            swarm_results.push(SwarmResult::median_of(&reps));
         }
     }
+    let paired = |a: &[f64], b: &[f64]| median(a.iter().zip(b).map(|(x, y)| x / y).collect());
     Ok(BenchReport {
         paper_fmu_s,
         paper_inprocess_s,
         ratio_fmu_over_inprocess: paper_fmu_s / paper_inprocess_s,
+        ratio_fmu_over_inprocess_paired: paired(&fmu, &inproc),
         paper_run_s,
         ratio_fmpy_over_fmu: paper_fmpy_s.map(|p| p / paper_fmu_s),
         ratio_fmpy_over_run: paper_fmpy_s.map(|p| p / paper_run_s),
@@ -302,6 +350,7 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
         paper_fmu_all_s: fmu,
         paper_inprocess_all_s: inproc,
         paper_run_all_s: full,
+        paper_fmpy_all_s: fmpy,
         cpus: default_threads(),
     })
 }
@@ -323,8 +372,8 @@ impl BenchReport {
             self.paper_inprocess_s
         ));
         s.push_str(&format!(
-            "  ratio FMU / in-process               {:8.3}   (target <= 1.15)\n",
-            self.ratio_fmu_over_inprocess
+            "  ratio FMU / in-process               {:8.3}   (target <= 1.15; paired median {:.3})\n",
+            self.ratio_fmu_over_inprocess, self.ratio_fmu_over_inprocess_paired
         ));
         s.push_str(&format!(
             "  full run (recording + metrics)       {:8.3} s\n",

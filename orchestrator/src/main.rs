@@ -106,7 +106,7 @@ enum Command {
         /// Print one JSON object instead of the table.
         #[arg(long)]
         json: bool,
-        /// Repetitions of the paper-scenario measurements (medians are reported).
+        /// Repetitions of every measurement (medians are reported).
         #[arg(long, default_value_t = 5)]
         reps: usize,
         /// Swarm sizes in agents (half UAVs, rounded up, the rest UGVs).
@@ -119,8 +119,11 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
         /// Python with fmpy for the fmpy-master comparison (default: .venv/bin/python).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "no_fmpy")]
         python: Option<PathBuf>,
+        /// Skip the fmpy-master comparison.
+        #[arg(long)]
+        no_fmpy: bool,
         /// Scratch folder.
         #[arg(long, default_value = "out/bench")]
         work_dir: PathBuf,
@@ -394,6 +397,7 @@ fn run(cli: Cli) -> Result<()> {
             swarm_stop,
             threads,
             python,
+            no_fmpy,
             work_dir,
         } => {
             let opts = orchestrator::bench::BenchOptions {
@@ -404,6 +408,7 @@ fn run(cli: Cli) -> Result<()> {
                     .collect(),
                 swarm_stop,
                 python,
+                no_fmpy,
                 work_dir,
                 threads: threads.unwrap_or_else(orchestrator::runner::default_threads),
             };

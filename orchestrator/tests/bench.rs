@@ -1,0 +1,39 @@
+//! `orchestrator bench --json` runs end to end and reports what SPEC §8 names: a smoke test
+//! with tiny swarms (the figures themselves are for BENCHMARKS.md, not for assertions).
+
+use std::process::Command;
+
+#[test]
+fn bench_json_reports_the_paper_ratios_and_one_and_two_threads_for_the_largest_swarm() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_orchestrator"))
+        .args(["bench", "--json", "--no-fmpy", "--reps", "1", "--swarms", "9,40"])
+        .args(["--swarm-stop", "0.05", "--threads", "2", "--work-dir"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "paper_fmu_s",
+        "paper_inprocess_s",
+        "ratio_fmu_over_inprocess",
+        "paper_run_s",
+    ] {
+        let x = j[key].as_f64().unwrap_or_else(|| panic!("{key} in {j}"));
+        assert!(x > 0.0 && x.is_finite(), "{key} = {x}");
+    }
+    assert!(j["paper_fmpy_s"].is_null(), "--no-fmpy: {}", j["paper_fmpy_s"]);
+    let swarm = j["swarm"].as_array().unwrap();
+    let rows: Vec<(u64, u64)> = swarm
+        .iter()
+        .map(|s| (s["agents"].as_u64().unwrap(), s["threads"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(rows, vec![(9, 2), (40, 1), (40, 2)]);
+    for s in swarm {
+        for key in ["wall_s", "ns_per_agent_step", "peak_rss_mb"] {
+            assert!(s[key].as_f64().unwrap() > 0.0, "{key} in {s}");
+        }
+        assert!(s["observer_max_ratio"].as_f64().unwrap() < 1.0);
+    }
+}
