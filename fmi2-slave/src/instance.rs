@@ -101,8 +101,9 @@ pub struct Instance<M: Model> {
     categories: Vec<bool>,
     log: Vec<LogMessage>,
     ctx: Ctx,
-    /// Value references of the Real outputs, checked for finiteness after every step.
-    real_outputs: Vec<usize>,
+    /// Value references of the Real outputs, checked for finiteness after every step, as
+    /// runs of consecutive references (outputs are declared together: one or two runs).
+    real_outputs: Vec<std::ops::Range<usize>>,
     meta: Vec<VarMeta>,
     /// Some output depends on an input (ModelStructure), or a tunable parameter exists: a
     /// value set while stepping can make the outputs stale.
@@ -124,14 +125,15 @@ impl<M: Model> Instance<M> {
         logging_on: bool,
     ) -> Self {
         let values = desc.vars.start_values();
-        let real_outputs = desc
-            .vars
-            .vars()
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| v.ty == VarType::Real && v.causality == Causality::Output)
-            .map(|(i, _)| i)
-            .collect();
+        let mut real_outputs: Vec<std::ops::Range<usize>> = Vec::new();
+        for (i, v) in desc.vars.vars().iter().enumerate() {
+            if v.ty == VarType::Real && v.causality == Causality::Output {
+                match real_outputs.last_mut() {
+                    Some(r) if r.end == i => r.end = i + 1,
+                    _ => real_outputs.push(i..i + 1),
+                }
+            }
+        }
         let feedthrough = desc.vars.vars().iter().any(|v| {
             (v.causality == Causality::Output && v.dependencies != Dependencies::None)
                 || v.variability == Variability::Tunable
@@ -435,10 +437,13 @@ impl<M: Model> Instance<M> {
 
     fn non_finite_output(&self) -> Option<&str> {
         let real = &self.cur.values.real;
-        self.real_outputs
-            .iter()
-            .find(|&&i| !real[i].is_finite())
-            .map(|&i| self.desc.vars.vars()[i].name.as_str())
+        let i = self.real_outputs.iter().find_map(|r| {
+            real[r.clone()]
+                .iter()
+                .position(|x| !x.is_finite())
+                .map(|p| r.start + p)
+        })?;
+        Some(self.desc.vars.vars()[i].name.as_str())
     }
 
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {

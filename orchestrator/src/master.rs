@@ -1092,6 +1092,26 @@ impl Master {
                             // Nobody in the stage reads what another writes, so the row can be
                             // taken first and the outputs published after everyone stepped.
                             let f = if si == last { observe.take() } else { None };
+                            let on_pool = pool.as_ref().is_some_and(|p| {
+                                members.len() >= MIN_UNITS_PER_THREAD * p.current_num_threads()
+                            });
+                            if !on_pool {
+                                // One after the other on this thread: each instance's outputs
+                                // go straight to the store while its data is in the cache.
+                                for &(r, s) in snap {
+                                    row[r] = store[s];
+                                }
+                                if let Some(f) = f {
+                                    f(row);
+                                }
+                                for &i in members {
+                                    let u = &mut units[i];
+                                    u.set_inputs(store, t)?;
+                                    u.do_step(t, h)?;
+                                    u.fetch(store, t_next, full)?;
+                                }
+                                continue;
+                            }
                             let row_ref: &mut Vec<f64> = row;
                             let store_ref: &[f64] = store;
                             advance_masked(
