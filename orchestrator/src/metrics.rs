@@ -300,6 +300,8 @@ pub struct MetricsAccumulator {
     rms_after: Rms,
     rms_outside: Rms,
     rms_windows: Vec<Rms>,
+    /// Indices of the windows holding the current point (reused, no allocation per point).
+    active_windows: Vec<usize>,
     any_formation: bool,
     hull: Option<HullState>,
     ugv_names: Vec<String>,
@@ -490,6 +492,7 @@ impl MetricsAccumulator {
             rms_after: Rms::ZERO,
             rms_outside: Rms::ZERO,
             rms_windows: vec![Rms::ZERO; info.fault_windows.len()],
+            active_windows: Vec::with_capacity(info.fault_windows.len()),
             hull,
             ugv_names,
             tilt_max: f64::NEG_INFINITY,
@@ -532,10 +535,14 @@ impl MetricsAccumulator {
         }
 
         let after10 = t >= FORMATION_FROM - T_EPS;
-        let mut in_any_window = false;
-        for &w in &self.windows {
-            in_any_window |= in_window(t, w);
+        // The windows holding t, found once per point rather than once per agent.
+        self.active_windows.clear();
+        for (k, &w) in self.windows.iter().enumerate() {
+            if in_window(t, w) {
+                self.active_windows.push(k);
+            }
         }
+        let in_any_window = !self.active_windows.is_empty();
 
         for a in &mut self.agents {
             let rho = get(row, a.rho);
@@ -582,10 +589,8 @@ impl MetricsAccumulator {
                         self.rms_outside.add(e);
                     }
                 }
-                for (w, r) in self.windows.iter().zip(self.rms_windows.iter_mut()) {
-                    if in_window(t, *w) {
-                        r.add(e);
-                    }
+                for &k in &self.active_windows {
+                    self.rms_windows[k].add(e);
                 }
             }
             if a.is_uav {

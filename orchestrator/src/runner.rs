@@ -201,11 +201,16 @@ pub fn metrics_info(sc: &Scenario, models: &[&ModelDescription]) -> MetricsInfo 
     }
     let uses_builtin_network = sc.fmus.values().any(|v| v.trim() == "builtin:network");
     let fault_windows = if sc.network.is_some() || uses_builtin_network {
-        sc.network_config()
-            .faults
-            .iter()
-            .map(|f| (f.start, f.end))
-            .collect()
+        // One window per distinct (start, end): a generated swarm has hundreds of faulty
+        // links in the same two windows, and the metrics' work per step grows with both the
+        // agents and the windows.
+        let mut windows: Vec<(f64, f64)> = Vec::new();
+        for f in &sc.network_config().faults {
+            if !windows.contains(&(f.start, f.end)) {
+                windows.push((f.start, f.end));
+            }
+        }
+        windows
     } else {
         Vec::new()
     };

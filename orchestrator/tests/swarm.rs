@@ -48,6 +48,11 @@ fn a_ninety_agent_swarm_holds_the_observer_and_formation_bounds_through_a_fault_
     assert_eq!(m["vppb_violations"], 0);
     let peak = m["formation_peak_after_10s_m"].as_f64().unwrap();
     assert!(peak < 0.01, "formation error peak after 10 s = {peak} m");
+    // Dozens of faulty links share the paper's two windows: the metrics report (and loop
+    // over) each window once, not once per link.
+    let windows = m["formation_rms_fault_windows_m"].as_array().unwrap();
+    assert_eq!(windows.len(), 2, "{windows:?}");
+    assert!(windows[0].as_f64().is_some(), "the 10-15 s window was simulated");
 }
 
 #[test]
