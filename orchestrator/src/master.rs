@@ -94,6 +94,33 @@ enum Health {
 
 const MAX_WARNINGS_LOGGED: u32 = 5;
 
+/// The values the master read from the FMUs, one slot each, shared by the worker threads.
+/// A slot holds an f64's bits in an `AtomicU64` (relaxed loads and stores compile to plain
+/// moves), so that the instances of a parallel stage can publish their outputs from their
+/// own threads while others read other slots: the stage rule (nobody reads what another
+/// member writes) keeps each slot to one writer, and the pool's joins order the stages.
+struct Store(Vec<std::sync::atomic::AtomicU64>);
+
+impl Store {
+    fn new(n: usize) -> Store {
+        Store((0..n).map(|_| std::sync::atomic::AtomicU64::new(0)).collect())
+    }
+
+    #[inline]
+    fn get(&self, i: usize) -> f64 {
+        f64::from_bits(self.0[i].load(std::sync::atomic::Ordering::Relaxed))
+    }
+
+    #[inline]
+    fn set(&self, i: usize, x: f64) {
+        self.0[i].store(x.to_bits(), std::sync::atomic::Ordering::Relaxed)
+    }
+
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+}
+
 /// A typed group of value references read or written with one FMI call.
 #[derive(Debug, Default)]
 struct IntGroup {
@@ -197,24 +224,24 @@ impl Unit {
 
     /// Sets the connected inputs from the store (one call per type).
     #[inline]
-    fn set_inputs(&mut self, store: &[f64], time: f64) -> Result<(), Failure> {
+    fn set_inputs(&mut self, store: &Store, time: f64) -> Result<(), Failure> {
         if !self.in_real_vrs.is_empty() {
             for (v, &s) in self.in_real_vals.iter_mut().zip(&self.in_real_src) {
-                *v = store[s];
+                *v = store.get(s);
             }
             let r = self.inst.set_real(&self.in_real_vrs, &self.in_real_vals);
             self.check(r, "fmi2SetReal", time)?;
         }
         if !self.set_int.vrs.is_empty() {
             for (v, &s) in self.set_int.buf.iter_mut().zip(&self.set_int.slots) {
-                *v = store[s] as i32;
+                *v = store.get(s) as i32;
             }
             let r = self.inst.set_integer(&self.set_int.vrs, &self.set_int.buf);
             self.check(r, "fmi2SetInteger", time)?;
         }
         if !self.set_bool.vrs.is_empty() {
             for (v, &s) in self.set_bool.buf.iter_mut().zip(&self.set_bool.slots) {
-                *v = i32::from(store[s] != 0.0);
+                *v = i32::from(store.get(s) != 0.0);
             }
             let r = self.inst.set_boolean(&self.set_bool.vrs, &self.set_bool.buf);
             self.check(r, "fmi2SetBoolean", time)?;
@@ -235,28 +262,9 @@ impl Unit {
     /// Reads the outputs (and other fetched variables) into the store: every one when `full`
     /// (a recorded row), else those read at every step.
     #[inline]
-    fn fetch(&mut self, store: &mut [f64], time: f64, full: bool) -> Result<(), Failure> {
-        let n = self.real_count(full);
-        if n > 0 {
-            let r = self
-                .inst
-                .get_real(&self.real_vrs[..n], &mut store[self.real_off..self.real_off + n]);
-            self.check(r, "fmi2GetReal", time)?;
-        }
-        if !self.get_int.vrs.is_empty() {
-            let r = self.inst.get_integer(&self.get_int.vrs, &mut self.get_int.buf);
-            self.check(r, "fmi2GetInteger", time)?;
-            for (&v, &s) in self.get_int.buf.iter().zip(&self.get_int.slots) {
-                store[s] = f64::from(v);
-            }
-        }
-        if !self.get_bool.vrs.is_empty() {
-            let r = self.inst.get_boolean(&self.get_bool.vrs, &mut self.get_bool.buf);
-            self.check(r, "fmi2GetBoolean", time)?;
-            for (&v, &s) in self.get_bool.buf.iter().zip(&self.get_bool.slots) {
-                store[s] = if v != 0 { 1.0 } else { 0.0 };
-            }
-        }
+    fn fetch(&mut self, store: &Store, time: f64, full: bool) -> Result<(), Failure> {
+        self.fetch_local(time, full)?;
+        self.publish(store);
         Ok(())
     }
 
@@ -280,28 +288,29 @@ impl Unit {
         Ok(())
     }
 
-    fn publish(&self, store: &mut [f64]) {
-        let n = self.real_fetched;
-        store[self.real_off..self.real_off + n].copy_from_slice(&self.out_real[..n]);
+    fn publish(&self, store: &Store) {
+        for (j, &x) in self.out_real[..self.real_fetched].iter().enumerate() {
+            store.set(self.real_off + j, x);
+        }
         for (&v, &s) in self.get_int.buf.iter().zip(&self.get_int.slots) {
-            store[s] = f64::from(v);
+            store.set(s, f64::from(v));
         }
         for (&v, &s) in self.get_bool.buf.iter().zip(&self.get_bool.slots) {
-            store[s] = if v != 0 { 1.0 } else { 0.0 };
+            store.set(s, if v != 0 { 1.0 } else { 0.0 });
         }
     }
 
     /// Set inputs, step, read outputs locally: one instance's share of a parallel stage.
-    fn advance(&mut self, store: &[f64], t: f64, h: f64, t_next: f64, full: bool) -> Result<(), Failure> {
+    fn advance(&mut self, store: &Store, t: f64, h: f64, t_next: f64, full: bool) -> Result<(), Failure> {
         self.set_inputs(store, t)?;
         self.do_step(t, h)?;
         self.fetch_local(t_next, full)
     }
 
     #[inline]
-    fn snapshot(&self, store: &[f64], row: &mut [f64]) {
+    fn snapshot(&self, store: &Store, row: &mut [f64]) {
         for &(r, s) in &self.snap {
-            row[r] = store[s];
+            row[r] = store.get(s);
         }
     }
 
@@ -403,7 +412,7 @@ pub struct Master {
     all_snap: Vec<(usize, usize)>,
     /// Jacobi's blocks of units per thread.
     jacobi_part: Partition,
-    store: Vec<f64>,
+    store: Store,
     row: Vec<f64>,
     columns: Vec<String>,
     order: Vec<usize>,
@@ -553,23 +562,26 @@ impl Partition {
 /// Advances the units selected by `mask` (`count` of them: set inputs from the store, step,
 /// read outputs into their own buffers) on the pool, each thread its block of `part`, or
 /// here when there is no pool or too little work for it; each records its outcome in
-/// `step_result`. The store is only read. `beside` runs at the same time on the pool (it may
-/// only read the store as well): the master takes and hands out the row while the instances
-/// step.
+/// `step_result`. `beside` runs at the same time on the pool (it may only read the store):
+/// the master takes and hands out the row while the instances step. With `publish`, each
+/// thread then copies its block's outputs into the store, once `beside` has taken the row
+/// (the slots it reads are the ones published); this is only right when no selected unit
+/// reads what another writes (a Gauss–Seidel stage). Returns whether it published.
 #[allow(clippy::too_many_arguments)]
 fn advance_masked(
     pool: &Option<std::sync::Arc<rayon::ThreadPool>>,
     part: &mut Partition,
     units: &mut [Unit],
-    store: &[f64],
+    store: &Store,
     mask: Option<&[bool]>,
     count: usize,
     t: f64,
     h: f64,
     t_next: f64,
     full: bool,
+    publish: bool,
     beside: impl FnOnce() + Send,
-) {
+) -> bool {
     let step = |i: usize, u: &mut Unit| {
         if mask.is_none_or(|m| m[i]) {
             u.step_result = u.advance(store, t, h, t_next, full).err();
@@ -577,6 +589,7 @@ fn advance_masked(
     };
     match pool {
         Some(p) if count >= MIN_UNITS_PER_THREAD * p.current_num_threads() => {
+            use std::sync::atomic::{AtomicBool, Ordering};
             let threads = p.current_num_threads();
             part.ensure(units.len(), mask, threads);
             let mut blocks = Vec::with_capacity(threads);
@@ -587,6 +600,7 @@ fn advance_masked(
                 rest = tail;
             }
             let beside = std::sync::Mutex::new(Some(beside));
+            let row_taken = AtomicBool::new(false);
             let bounds = &part.bounds;
             let seconds = p.broadcast(|ctx| {
                 let k = ctx.index();
@@ -597,20 +611,34 @@ fn advance_masked(
                     if let Some(f) = beside.lock().unwrap_or_else(|e| e.into_inner()).take() {
                         f();
                     }
+                    row_taken.store(true, Ordering::Release);
                 }
                 let mut block = blocks[k].lock().unwrap_or_else(|e| e.into_inner());
                 for (j, u) in block.iter_mut().enumerate() {
                     step(bounds[k] + j, u);
                 }
+                if publish {
+                    // `beside` takes ~5 % of a block's time: this rarely waits.
+                    while !row_taken.load(Ordering::Acquire) {
+                        std::thread::yield_now();
+                    }
+                    for (j, u) in block.iter().enumerate() {
+                        if mask.is_none_or(|m| m[bounds[k] + j]) && u.step_result.is_none() {
+                            u.publish(store);
+                        }
+                    }
+                }
                 start.elapsed().as_secs_f64()
             });
             part.rebalance(&seconds, mask);
+            publish
         }
         _ => {
             beside();
             for (i, u) in units.iter_mut().enumerate() {
                 step(i, u);
             }
+            false
         }
     }
 }
@@ -802,7 +830,7 @@ impl Master {
             slot_of.insert((i, vi), next);
             next += 1;
         }
-        let store = vec![0.0; next];
+        let store = Store::new(next);
 
         // inputs
         let mut inputs: Vec<(Vec<u32>, Vec<usize>, IntGroup, IntGroup)> =
@@ -964,9 +992,11 @@ impl Master {
     }
 
     /// Store slots of the external signals, in the order given to [`Master::new`].
-    pub fn external_mut(&mut self, n_external: usize) -> &mut [f64] {
-        let len = self.store.len();
-        &mut self.store[len - n_external..]
+    pub fn set_external(&mut self, n_external: usize, values: impl IntoIterator<Item = f64>) {
+        let first = self.store.len() - n_external;
+        for (j, x) in values.into_iter().take(n_external).enumerate() {
+            self.store.set(first + j, x);
+        }
     }
 
     /// Setup experiment, initialization mode, start values, exit initialization, initial
@@ -1099,7 +1129,7 @@ impl Master {
                                 // One after the other on this thread: each instance's outputs
                                 // go straight to the store while its data is in the cache.
                                 for &(r, s) in snap {
-                                    row[r] = store[s];
+                                    row[r] = store.get(s);
                                 }
                                 if let Some(f) = f {
                                     f(row);
@@ -1113,8 +1143,8 @@ impl Master {
                                 continue;
                             }
                             let row_ref: &mut Vec<f64> = row;
-                            let store_ref: &[f64] = store;
-                            advance_masked(
+                            let store_ref: &Store = store;
+                            let published = advance_masked(
                                 pool,
                                 part,
                                 units,
@@ -1125,9 +1155,10 @@ impl Master {
                                 h,
                                 t_next,
                                 full,
+                                true,
                                 || {
                                     for &(r, s) in snap {
-                                        row_ref[r] = store_ref[s];
+                                        row_ref[r] = store_ref.get(s);
                                     }
                                     if let Some(f) = f {
                                         f(row_ref);
@@ -1135,8 +1166,10 @@ impl Master {
                                 },
                             );
                             first_failure(units, members.iter().copied())?;
-                            for &i in members {
-                                units[i].publish(store);
+                            if !published {
+                                for &i in members {
+                                    units[i].publish(store);
+                                }
                             }
                         }
                     }
@@ -1147,7 +1180,7 @@ impl Master {
                 // instances stepped.
                 let n = units.len();
                 let row_ref: &mut Vec<f64> = row;
-                let store_ref: &[f64] = store;
+                let store_ref: &Store = store;
                 let f = observe.take();
                 advance_masked(
                     pool,
@@ -1160,9 +1193,10 @@ impl Master {
                     h,
                     t_next,
                     full,
+                    false,
                     || {
                         for &(r, s) in all_snap.iter() {
-                            row_ref[r] = store_ref[s];
+                            row_ref[r] = store_ref.get(s);
                         }
                         if let Some(f) = f {
                             f(row_ref);

@@ -394,10 +394,10 @@ pub fn simulate_fmu(fmu: &Path, opts: &SimulateOptions) -> Result<SimulateOutcom
 
     let apply = |master: &mut Master, t: f64, after_event: bool| {
         if let Some(tab) = &table {
-            let ext = master.external_mut(n_ext);
-            for (j, slot) in ext.iter_mut().enumerate() {
-                *slot = tab.value_at(j, t, discrete[j], after_event);
-            }
+            master.set_external(
+                n_ext,
+                (0..n_ext).map(|j| tab.value_at(j, t, discrete[j], after_event)),
+            );
         }
     };
     let n = grid.n_steps;
