@@ -643,6 +643,40 @@ fn advance_masked(
     }
 }
 
+/// A job that keeps one worker of the pool spinning until released (or dropped). A worker
+/// that went to sleep between two parallel stages costs tens of microseconds to wake on a
+/// virtual machine (its vCPU is halted); spawned before a step's serial stages, this job
+/// wakes a worker while the serial work runs, and the parallel stage then starts on a
+/// thread that is awake.
+struct KeepAwake(std::sync::Arc<std::sync::atomic::AtomicBool>);
+
+impl KeepAwake {
+    fn spawn(pool: &rayon::ThreadPool) -> KeepAwake {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let done = std::sync::Arc::new(AtomicBool::new(false));
+        let flag = std::sync::Arc::clone(&done);
+        pool.spawn(move || {
+            // Bounded, should the parallel stage never come (the guard releases on every path).
+            let start = std::time::Instant::now();
+            while !flag.load(Ordering::Acquire) && start.elapsed() < std::time::Duration::from_millis(20) {
+                std::hint::spin_loop();
+            }
+        });
+        KeepAwake(done)
+    }
+
+    /// Lets the spinning job return: the parallel stage is next.
+    fn release(&self) {
+        self.0.store(true, std::sync::atomic::Ordering::Release);
+    }
+}
+
+impl Drop for KeepAwake {
+    fn drop(&mut self) {
+        self.release();
+    }
+}
+
 /// The first failure of a parallel step, in `order`.
 fn first_failure(units: &mut [Unit], order: impl Iterator<Item = usize>) -> Result<(), Failure> {
     for i in order {
@@ -1093,6 +1127,18 @@ impl Master {
         match algorithm {
             Algorithm::GaussSeidel => {
                 let last = stages.len().saturating_sub(1);
+                // While the serial stages run, keep a worker awake for the parallel one.
+                let awake = match (pool.as_ref(), stages.first()) {
+                    (Some(p), Some(Stage::One(_)))
+                        if stages.iter().any(|s| {
+                            matches!(s, Stage::Many { members, .. }
+                                if members.len() >= MIN_UNITS_PER_THREAD * p.current_num_threads())
+                        }) =>
+                    {
+                        Some(KeepAwake::spawn(p))
+                    }
+                    _ => None,
+                };
                 for (si, stage) in stages.iter_mut().enumerate() {
                     match stage {
                         Stage::One(i) => {
@@ -1125,6 +1171,9 @@ impl Master {
                             let on_pool = pool.as_ref().is_some_and(|p| {
                                 members.len() >= MIN_UNITS_PER_THREAD * p.current_num_threads()
                             });
+                            if let Some(a) = &awake {
+                                a.release();
+                            }
                             if !on_pool {
                                 // One after the other on this thread: each instance's outputs
                                 // go straight to the store while its data is in the cache.
