@@ -157,6 +157,9 @@ pub struct Unit {
     set_bool: IntGroup,
     // (row index, store index) of the columns this unit owns
     snap: Vec<(usize, usize)>,
+    /// `snap[..snap_every_step]` are the columns read at every step; the rest only matter
+    /// for recorded rows.
+    snap_every_step: usize,
     /// The outcome of a step run on a worker thread, checked in order afterwards.
     step_result: Option<Failure>,
     /// Real outputs read on a worker thread, before they are published to the store.
@@ -308,8 +311,13 @@ impl Unit {
     }
 
     #[inline]
-    fn snapshot(&self, store: &Store, row: &mut [f64]) {
-        for &(r, s) in &self.snap {
+    fn snapshot(&self, store: &Store, row: &mut [f64], full: bool) {
+        let n = if full {
+            self.snap.len()
+        } else {
+            self.snap_every_step
+        };
+        for &(r, s) in &self.snap[..n] {
             row[r] = store.get(s);
         }
     }
@@ -408,8 +416,10 @@ pub struct Master {
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     /// The Gauss–Seidel order cut into stages (see [`Stage`]).
     stages: Vec<Stage>,
-    /// Every unit's (row, store) column pairs (Jacobi takes the whole row at once).
+    /// Every unit's (row, store) column pairs (Jacobi takes the whole row at once): those
+    /// read at every step, and those only recorded rows need.
     all_snap: Vec<(usize, usize)>,
+    all_snap_rest: Vec<(usize, usize)>,
     /// Jacobi's blocks of units per thread.
     jacobi_part: Partition,
     store: Store,
@@ -435,8 +445,9 @@ enum Stage {
         members: Vec<usize>,
         mask: Vec<bool>,
         /// The members' (row, store) column pairs, so that the row can be taken while the
-        /// members step.
+        /// members step: those read at every step, then those only recorded rows need.
         snap: Vec<(usize, usize)>,
+        snap_rest: Vec<(usize, usize)>,
         part: Partition,
     },
 }
@@ -465,15 +476,18 @@ fn stages(order: &[usize], units: &[Unit]) -> Vec<Stage> {
         1 => out.push(Stage::One(run[0])),
         _ => {
             let mut mask = vec![false; units.len()];
-            let mut snap = Vec::new();
+            let (mut snap, mut snap_rest) = (Vec::new(), Vec::new());
             for &i in run.iter() {
                 mask[i] = true;
-                snap.extend_from_slice(&units[i].snap);
+                let u = &units[i];
+                snap.extend_from_slice(&u.snap[..u.snap_every_step]);
+                snap_rest.extend_from_slice(&u.snap[u.snap_every_step..]);
             }
             out.push(Stage::Many {
                 members: std::mem::take(run),
                 mask,
                 snap,
+                snap_rest,
                 part: Partition::default(),
             });
         }
@@ -608,10 +622,17 @@ fn advance_masked(
                 // The last block holds the UGVs, which step faster than UAVs; the partition
                 // adapts to whichever thread this lands on anyway.
                 if k + 1 == threads {
+                    // Set even if `beside` panics, so that no thread waits forever for it.
+                    struct Taken<'a>(&'a AtomicBool);
+                    impl Drop for Taken<'_> {
+                        fn drop(&mut self) {
+                            self.0.store(true, Ordering::Release);
+                        }
+                    }
+                    let _taken = Taken(&row_taken);
                     if let Some(f) = beside.lock().unwrap_or_else(|e| e.into_inner()).take() {
                         f();
                     }
-                    row_taken.store(true, Ordering::Release);
                 }
                 let mut block = blocks[k].lock().unwrap_or_else(|e| e.into_inner());
                 for (j, u) in block.iter_mut().enumerate() {
@@ -917,9 +938,16 @@ impl Master {
             });
         }
 
-        let mut snaps: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
+        // Per unit: the every-step columns first, then those only recorded rows need.
+        type Pairs = Vec<(usize, usize)>;
+        let mut snaps: Vec<(Pairs, Pairs)> = vec![Default::default(); n];
         for (r, src) in sources.iter().enumerate() {
-            snaps[src.owner].push((r, src.store));
+            let (every, rest) = &mut snaps[src.owner];
+            if every_step.get(r).copied().unwrap_or(true) {
+                every.push((r, src.store));
+            } else {
+                rest.push((r, src.store));
+            }
         }
 
         // instantiate
@@ -929,7 +957,9 @@ impl Master {
         {
             let (name, fi) = &instances[i];
             let inst = fmus[*fi].instantiate(name, logging_on)?;
-            let snap = std::mem::take(&mut snaps[i]);
+            let (mut snap, rest) = std::mem::take(&mut snaps[i]);
+            let snap_every_step = snap.len();
+            snap.extend(rest);
             let (in_real_vrs, in_real_src, set_int, set_bool) = inp;
             let n_real = real_vrs.len();
             units.push(Unit {
@@ -951,6 +981,7 @@ impl Master {
                 set_int,
                 set_bool,
                 snap,
+                snap_every_step,
                 step_result: None,
                 out_real: vec![0.0; n_real],
             });
@@ -981,12 +1012,20 @@ impl Master {
                 })
                 .collect::<Vec<_>>()
         );
-        let all_snap = units.iter().flat_map(|u| u.snap.iter().copied()).collect();
+        let all_snap = units
+            .iter()
+            .flat_map(|u| u.snap[..u.snap_every_step].iter().copied())
+            .collect();
+        let all_snap_rest = units
+            .iter()
+            .flat_map(|u| u.snap[u.snap_every_step..].iter().copied())
+            .collect();
         Ok(Master {
             units,
             pool,
             stages,
             all_snap,
+            all_snap_rest,
             jacobi_part: Partition::default(),
             store,
             row,
@@ -1118,6 +1157,7 @@ impl Master {
             pool,
             algorithm,
             all_snap,
+            all_snap_rest,
             jacobi_part,
             ..
         } = self;
@@ -1147,7 +1187,7 @@ impl Master {
                             if u.feedthrough {
                                 u.fetch(store, t, full_now)?;
                             }
-                            u.snapshot(store, row);
+                            u.snapshot(store, row, full_now);
                             if si == last {
                                 if let Some(f) = observe.take() {
                                     f(row);
@@ -1162,9 +1202,12 @@ impl Master {
                             members,
                             mask,
                             snap,
+                            snap_rest,
                             part,
                         } => {
-                            let (members, mask, snap) = (&*members, &*mask, &*snap);
+                            let (members, mask) = (&*members, &*mask);
+                            let rest: &[(usize, usize)] = if full_now { snap_rest } else { &[] };
+                            let snap = snap.iter().chain(rest);
                             // Nobody in the stage reads what another writes, so the row can be
                             // taken first and the outputs published after everyone stepped.
                             let f = if si == last { observe.take() } else { None };
@@ -1244,7 +1287,8 @@ impl Master {
                     full,
                     false,
                     || {
-                        for &(r, s) in all_snap.iter() {
+                        let rest: &[(usize, usize)] = if full_now { all_snap_rest } else { &[] };
+                        for &(r, s) in all_snap.iter().chain(rest) {
                             row_ref[r] = store_ref.get(s);
                         }
                         if let Some(f) = f {
@@ -1282,7 +1326,7 @@ impl Master {
             units, store, row, ..
         } = self;
         for u in units.iter() {
-            u.snapshot(store, row);
+            u.snapshot(store, row, true);
         }
         Ok(())
     }
@@ -1294,7 +1338,7 @@ impl Master {
             units, store, row, ..
         } = self;
         for u in units.iter() {
-            u.snapshot(store, row);
+            u.snapshot(store, row, true);
         }
     }
 
