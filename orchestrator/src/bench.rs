@@ -122,9 +122,10 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// Stepping the scenario through its FMUs with nothing recorded: seconds for
-/// initialization and every step.
-pub fn time_fmu_stepping(sc: &Scenario, dir: &Path, threads: usize) -> Result<f64> {
+/// The scenario's FMUs loaded into `dir` and wired by a master that records nothing: its row
+/// is empty, or every output (read at every step) with `every_output`. For measurements and
+/// tests that drive the master directly.
+pub fn plain_master(sc: &Scenario, dir: &Path, every_output: bool, threads: usize) -> Result<Master> {
     let loaded = load_fmus(sc, dir)?;
     let models: Vec<&ModelDescription> = loaded
         .instance_file
@@ -132,26 +133,38 @@ pub fn time_fmu_stepping(sc: &Scenario, dir: &Path, threads: usize) -> Result<f6
         .map(|&f| loaded.files[f].desc())
         .collect();
     let wiring = sc.resolve(&models)?;
+    let columns = if every_output {
+        crate::master::all_outputs(&models)
+    } else {
+        Vec::new()
+    };
     let instances = sc
         .instances
         .iter()
         .zip(&loaded.instance_file)
         .map(|(i, f)| (i.name.clone(), *f))
         .collect();
-    let mut master = Master::new(MasterSpec {
+    Master::new(MasterSpec {
         fmus: loaded.files,
         instances,
         wiring: &wiring,
-        columns: Vec::new(),
+        columns,
         every_step: Vec::new(),
         names: crate::master::ColumnNames::Qualified,
         external: Vec::new(),
         logging_on: false,
         threads,
-    })?;
+    })
+}
+
+/// Stepping the scenario through its FMUs with nothing recorded: seconds for
+/// initialization and every step.
+pub fn time_fmu_stepping(sc: &Scenario, dir: &Path, threads: usize) -> Result<f64> {
+    let mut master = plain_master(sc, dir, false, threads)?;
+    let n_steps = master.grid().n_steps;
     let t = Instant::now();
     master.initialize().map_err(|f| anyhow!("{f}"))?;
-    for k in 0..wiring.grid.n_steps {
+    for k in 0..n_steps {
         master.step(k).map_err(|f| anyhow!("{f}"))?;
     }
     let s = t.elapsed().as_secs_f64();

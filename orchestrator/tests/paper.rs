@@ -253,42 +253,17 @@ fn the_in_process_reference_has_the_co_simulations_numerics() {
 /// Every row of `sc` from a master that reads every column at every step (no recording
 /// schedule), as (t, row) pairs: the reference for what a run must record.
 fn rows_reading_everything(sc: &Scenario, dir: &Path) -> (Vec<String>, Vec<(f64, Vec<f64>)>) {
-    use orchestrator::master::{all_outputs, ColumnNames, Master, MasterSpec};
-    let loaded = orchestrator::runner::load_fmus(sc, dir).unwrap();
-    let models: Vec<_> = loaded
-        .instance_file
-        .iter()
-        .map(|&f| loaded.files[f].desc())
-        .collect();
-    let wiring = sc.resolve(&models).unwrap();
-    let columns = all_outputs(&models);
-    let instances = sc
-        .instances
-        .iter()
-        .zip(&loaded.instance_file)
-        .map(|(i, f)| (i.name.clone(), *f))
-        .collect();
-    let mut m = Master::new(MasterSpec {
-        fmus: loaded.files,
-        instances,
-        wiring: &wiring,
-        columns,
-        every_step: Vec::new(),
-        names: ColumnNames::Qualified,
-        external: Vec::new(),
-        logging_on: false,
-        threads: 1,
-    })
-    .unwrap();
+    let mut m = orchestrator::bench::plain_master(sc, dir, true, 1).unwrap();
+    let grid = *m.grid();
     m.initialize().unwrap();
     let mut rows = Vec::new();
-    for k in 0..wiring.grid.n_steps {
+    for k in 0..grid.n_steps {
         m.step(k).unwrap();
-        rows.push((wiring.grid.t(k), m.row().to_vec()));
+        rows.push((grid.t(k), m.row().to_vec()));
     }
-    let n = wiring.grid.n_steps;
+    let n = grid.n_steps;
     m.final_row(n).unwrap();
-    rows.push((wiring.grid.t(n), m.row().to_vec()));
+    rows.push((grid.t(n), m.row().to_vec()));
     let names = m.columns().to_vec();
     m.shutdown();
     (names, rows)
