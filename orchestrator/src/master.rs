@@ -1,13 +1,24 @@
 //! Fixed-step co-simulation master: Gauss–Seidel and Jacobi.
 //!
 //! # Data layout
-//! Every value the master reads from an FMU lives in one flat `store: Vec<f64>` (Integer,
-//! Enumeration and Boolean values are stored exactly as f64). Each instance ([`Unit`]) reads
-//! its Real outputs with **one** `fmi2GetReal` call per step straight into its contiguous
-//! slice of the store (Integer and Boolean outputs, when there are any, with one call each),
-//! and sets its connected inputs with one `fmi2SetReal` (…Integer, …Boolean) call from a
-//! gather buffer filled from the store. Nothing on the per-step path allocates, and the work
-//! per step is O(connections + recorded values).
+//! Every value the master reads from an FMU lives in one flat store of slots (`Store`:
+//! f64 bits in atomics, so that parallel workers can publish their own instances' values;
+//! Integer, Enumeration and Boolean values are stored exactly as f64). Each instance
+//! ([`Unit`]) reads its Real outputs with **one** `fmi2GetReal` call per step into its own
+//! buffer and publishes them to its contiguous slice of the store (Integer and Boolean
+//! outputs, when there are any, with one call each), and sets its connected inputs with one
+//! `fmi2SetReal` (…Integer, …Boolean) call from a gather buffer filled from the store. A
+//! stage stepped on the calling thread publishes each instance right after its step.
+//! Between two recorded rows only connection sources and the columns read at every step
+//! (the metrics') are read and copied to the row; the rest only for recorded rows and the
+//! last. The work per step is O(connections + values read at every step).
+//!
+//! # Parallel stages
+//! Consecutive instances without feedthrough that read nothing another of them writes form
+//! a stage (`Stage::Many`): each pool thread steps a fixed block of them (`Partition`,
+//! rebalanced by measured time), the row is taken and observed beside them, and each
+//! thread publishes its block once the row is taken. Results do not depend on the number
+//! of threads.
 //!
 //! # Algorithms (t_k = t0 + k·h, computed by multiplication)
 //! Setup: every instance is instantiated (co-simulation), `fmi2SetupExperiment(t0, stop)`,
@@ -749,7 +760,7 @@ pub struct MasterSpec<'a> {
     pub every_step: Vec<bool>,
     pub names: ColumnNames,
     /// External signals: (instance, variable index) inputs fed from store slots that the
-    /// caller writes through [`Master::external_mut`] (e.g. an input table).
+    /// caller writes through [`Master::set_external`] (e.g. an input table).
     pub external: Vec<(usize, usize)>,
     pub logging_on: bool,
     /// Worker threads for stepping independent instances (1: no worker threads).
