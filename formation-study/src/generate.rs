@@ -144,6 +144,23 @@ pub struct SwarmSpec {
     /// Fraction of the edges that get a link fault.
     pub fault_fraction: f64,
     pub stop: f64,
+    /// The graph's shape: layered (logarithmic depth) or a chain (depth = agents).
+    pub topology: Topology,
+    /// Agents that hear the leader in a layered graph (None: about √n/3); fewer pins make
+    /// the graph deeper.
+    pub pins: Option<usize>,
+}
+
+/// The shape of a generated swarm's graph.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Topology {
+    /// Layers growing by `branching`, each listening to the one above.
+    #[default]
+    Layered,
+    /// leader → 1 → 2 → … → n, unit weights: the deepest graph of n agents, the case of
+    /// the observer's string-gain analysis (scripts/observer-string-gain.py).
+    Chain,
 }
 
 impl Default for SwarmSpec {
@@ -156,16 +173,18 @@ impl Default for SwarmSpec {
             seed: 1,
             fault_fraction: 0.1,
             stop: 40.0,
+            topology: Topology::Layered,
+            pins: None,
         }
     }
 }
 
 /// A small deterministic generator (splitmix64), so that a swarm is the same on every
-/// machine for the same seed.
-struct Rng(u64);
+/// machine for the same seed (also the campaigns' sampling designs).
+pub(crate) struct Rng(pub(crate) u64);
 
 impl Rng {
-    fn next(&mut self) -> u64 {
+    pub(crate) fn next(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -173,12 +192,13 @@ impl Rng {
         z ^ (z >> 31)
     }
 
-    fn unit(&mut self) -> f64 {
+    /// Uniform in [0, 1).
+    pub(crate) fn unit(&mut self) -> f64 {
         (self.next() >> 11) as f64 / (1u64 << 53) as f64
     }
 
     /// Uniform in 0..n (n > 0).
-    fn below(&mut self, n: usize) -> usize {
+    pub(crate) fn below(&mut self, n: usize) -> usize {
         (self.unit() * n as f64) as usize % n
     }
 }
@@ -269,12 +289,31 @@ pub fn swarm(spec: &SwarmSpec) -> Result<Scenario, String> {
             name: Some(instance_name(kind(id), id)),
         })
         .collect();
+    if let Some(p) = spec.pins {
+        if p == 0 || p > spec.uavs {
+            return Err(format!(
+                "pins = {p} must be between 1 and the number of UAVs ({}): the agents hearing \
+                 the leader are UAVs",
+                spec.uavs
+            ));
+        }
+    }
     // About √n/3 agents hear the leader (2 of the paper's 9; 10 of 900), all UAVs.
-    let n_pins = ((n as f64).sqrt() / 3.0).round().clamp(1.0, spec.uavs as f64) as usize;
-    let sizes = layer_sizes(n, n_pins, spec.branching);
+    let n_pins = match (spec.topology, spec.pins) {
+        (Topology::Chain, _) => 1,
+        (Topology::Layered, Some(p)) => p,
+        (Topology::Layered, None) => ((n as f64).sqrt() / 3.0).round().clamp(1.0, spec.uavs as f64) as usize,
+    };
+    // A chain is the layered graph with layers of one agent each and one parent per agent.
+    let sizes = match spec.topology {
+        Topology::Layered => layer_sizes(n, n_pins, spec.branching),
+        Topology::Chain => vec![1; n],
+    };
     let mut pins: Vec<PinSpec> = (1..=n_pins).map(|agent| PinSpec { agent, weight: 1.0 }).collect();
     // Parents per non-pinned agent, so that edges and pins together average `degree`.
-    let per_agent = if n > n_pins {
+    let per_agent = if spec.topology == Topology::Chain {
+        1.0
+    } else if n > n_pins {
         ((spec.degree * n as f64 - n_pins as f64) / (n - n_pins) as f64).max(1.0)
     } else {
         1.0

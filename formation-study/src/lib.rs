@@ -18,6 +18,7 @@
 //! ```
 
 pub mod bench;
+pub mod campaign;
 pub mod generate;
 pub mod inprocess;
 pub mod metrics;

@@ -130,6 +130,9 @@ enum Command {
         #[arg(long)]
         scenario: Option<PathBuf>,
     },
+    /// Run a campaign: the cases of a design over a base scenario, on local worker
+    /// processes; writes DIR/campaign.csv, summary.md, summary.html and cases/<id>/.
+    Campaign(CampaignArgs),
     /// Export a scenario as an SSP 1.0 archive: SystemStructure.ssd and the FMUs under
     /// resources/ (`run FILE.ssp` imports one).
     ExportSsp {
@@ -184,6 +187,37 @@ struct RunArgs {
     /// instances).
     #[arg(long)]
     threads: Option<usize>,
+}
+
+/// `orchestrator campaign`: the local run, `--list`, a worker (`--serve`) or `--collect`.
+#[derive(clap::Args, Debug)]
+struct CampaignArgs {
+    /// The campaign file (TOML; docs/campaigns.md).
+    file: PathBuf,
+    /// Output folder (default: out/campaign-<file stem>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker processes (default: one per core; each case runs single-threaded).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Run only the cases that have no complete row yet.
+    #[arg(long)]
+    resume: bool,
+    /// Keep each case's results.csv (default: rows, metrics.json and scenario.toml only).
+    #[arg(long)]
+    keep_results: bool,
+    /// Print the cases without running them.
+    #[arg(long, conflicts_with_all = ["serve", "collect", "resume"])]
+    list: bool,
+    /// With --list: one JSON object per line.
+    #[arg(long, requires = "list")]
+    json: bool,
+    /// Be a worker: read case ids on stdin, run each, answer `done <id>` on stdout.
+    #[arg(long, conflicts_with_all = ["collect", "resume"])]
+    serve: bool,
+    /// Write campaign.csv and the summary from the rows written so far.
+    #[arg(long, conflicts_with = "resume")]
+    collect: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -354,7 +388,99 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Scenario { kind } => write_generated(kind, quiet),
         Command::Pack { out, scenario } => pack(&out, scenario.as_deref(), quiet),
         Command::ExportSsp { scenario, out } => export_ssp(scenario.as_deref(), out, quiet),
+        Command::Campaign(args) => campaign(args, quiet),
     }
+}
+
+/// `campaign`: see [`CampaignArgs`].
+fn campaign(args: CampaignArgs, quiet: bool) -> Result<()> {
+    use formation_study::campaign;
+    let c = campaign::Campaign::load(&args.file)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("campaign-{}", c.stem())));
+    if args.list {
+        let stdout = std::io::stdout();
+        let mut w = std::io::BufWriter::new(stdout.lock());
+        if args.json {
+            campaign::list_json(&c, &out, &mut w)?;
+        } else {
+            campaign::list_text(&c, &mut w)?;
+        }
+        return Ok(());
+    }
+    if args.serve {
+        let stdin = std::io::stdin();
+        let stdout = std::io::stdout();
+        return campaign::serve(&c, &out, args.keep_results, &mut stdin.lock(), &mut stdout.lock());
+    }
+    if args.collect {
+        let col = campaign::collect(&c, &out)?;
+        println!(
+            "{} of {} cases have a row, {} have none yet; wrote {}, {}, {}",
+            col.rows,
+            col.cases,
+            col.missing,
+            col.csv.display(),
+            col.summary_md.display(),
+            col.summary_html.display()
+        );
+        return Ok(());
+    }
+    let exe = std::env::current_exe()?;
+    let (file, dir, keep) = (args.file.clone(), out.clone(), args.keep_results);
+    let opts = campaign::LocalOptions {
+        out: out.clone(),
+        jobs: args.jobs.unwrap_or_else(cosim::execution::default_threads).max(1),
+        resume: args.resume,
+        keep_results: keep,
+        quiet,
+        cancel: install_interrupt(),
+        worker: Box::new(move || {
+            let mut cmd = std::process::Command::new(&exe);
+            cmd.arg("-q")
+                .arg("campaign")
+                .arg(&file)
+                .arg("--out")
+                .arg(&dir)
+                .arg("--serve");
+            if keep {
+                cmd.arg("--keep-results");
+            }
+            cmd
+        }),
+    };
+    let o = campaign::run_local(&c, &opts)?;
+    let Some(col) = o.collected else {
+        return Err(simulation(format!(
+            "the campaign was interrupted after {} cases ({} had rows before); every row written is \
+             complete: `orchestrator campaign {} --out {} --resume` runs the rest",
+            o.ran,
+            o.skipped,
+            args.file.display(),
+            out.display()
+        )));
+    };
+    if !quiet {
+        println!(
+            "{} cases run, {} found done; {} of {} cases failed; wrote {}, {}",
+            o.ran,
+            o.skipped,
+            col.failed,
+            col.rows,
+            col.csv.display(),
+            col.summary_html.display()
+        );
+    }
+    if !o.errors.is_empty() {
+        return Err(simulation(format!(
+            "{} cases have no row: {}; `--resume` retries them",
+            o.errors.len(),
+            o.errors.join("; ")
+        )));
+    }
+    Ok(())
 }
 
 /// `run`: the scenario with the command line's overrides; the study's metrics, figures and
@@ -524,6 +650,7 @@ fn write_generated(kind: ScenarioKind, quiet: bool) -> Result<()> {
                 seed,
                 fault_fraction,
                 stop,
+                ..Default::default()
             };
             let sc = formation_study::generate::swarm(&spec).map_err(input)?;
             (sc, out)

@@ -1,0 +1,409 @@
+//! A worker: runs cases one at a time (`orchestrator campaign FILE --out DIR --serve`) and
+//! writes each one's `row.json` atomically.
+//!
+//! The builtin FMUs are packed once per worker: uav.fmu and ugv.fmu at the first case,
+//! network.fmu once per distinct network (a seed campaign has one per case, a start-value
+//! sweep one for all); each case then runs the packed files through `[fmus]` paths, while
+//! the effective scenario written next to its row keeps `builtin:` so that it reruns alone.
+
+use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use cosim::scenario::Scenario;
+use cosim::RunOptions;
+use fmu_network::topology::NetworkConfig;
+use serde::{Deserialize, Serialize};
+
+use super::{apply, case_dir, Campaign};
+
+/// Top-level numbers of metrics.json that depend on the host or the bookkeeping, not on
+/// the case: left out of rows so that campaign.csv is the same on every machine.
+const NOT_METRICS: [&str; 5] = [
+    "wall_time_s",
+    "real_time_factor",
+    "t_start",
+    "points_observed",
+    "sim_duration_s",
+];
+
+/// What a case's `row.json` holds: its factors, whether it ran to the end, why not or why it
+/// failed, its key metrics and each claim's pass (true), fail (false) or n/a (null).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub(crate) struct Row {
+    pub index: usize,
+    pub id: String,
+    pub factors: Vec<(String, serde_json::Value)>,
+    /// The run reached its stop time.
+    pub complete: bool,
+    /// Why it stopped early (an FMU error, an input error of the case) or failed (non-finite
+    /// values, the observer's prescribed performance lost); None: it did neither.
+    pub reason: Option<String>,
+    pub metrics: BTreeMap<String, Option<f64>>,
+    pub claims: Vec<(String, Option<bool>)>,
+}
+
+impl Row {
+    /// A case counts as failed when it stopped early, failed a claim or has a reason.
+    pub(crate) fn failed(&self) -> bool {
+        !self.complete || self.reason.is_some() || self.claims.iter().any(|(_, p)| *p == Some(false))
+    }
+}
+
+/// Reads a row file (None: there is none yet, or it is not a row of this format).
+pub(crate) fn read_row(path: &Path) -> Option<Row> {
+    let text = std::fs::read_to_string(path).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Writes `path` through a temporary file in the same folder and a rename, so that a kill
+/// at any moment leaves either the old file, or none, or the whole new one.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map_or("file".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    Ok(())
+}
+
+/// The key metrics of a metrics.json: its top-level numbers (less [`NOT_METRICS`]), the
+/// largest saturation activity of any channel and the largest fault-window RMS.
+fn key_metrics(m: &serde_json::Value) -> BTreeMap<String, Option<f64>> {
+    let mut out = BTreeMap::new();
+    let Some(obj) = m.as_object() else {
+        return out;
+    };
+    for (k, v) in obj {
+        if NOT_METRICS.contains(&k.as_str()) {
+            continue;
+        }
+        if let Some(x) = v.as_f64() {
+            out.insert(k.clone(), Some(x));
+        } else if v.is_null() && k.ends_with("_m") {
+            out.insert(k.clone(), None);
+        }
+    }
+    let max_of = |vals: Vec<f64>| {
+        vals.into_iter()
+            .fold(None, |a: Option<f64>, x| Some(a.map_or(x, |a| a.max(x))))
+    };
+    if let Some(s) = obj.get("saturation_fraction").and_then(|v| v.as_object()) {
+        out.insert(
+            "saturation_max_fraction".into(),
+            max_of(s.values().filter_map(|v| v.as_f64()).collect()),
+        );
+    }
+    if let Some(a) = obj
+        .get("formation_rms_fault_windows_m")
+        .and_then(|v| v.as_array())
+    {
+        out.insert(
+            "formation_rms_fault_windows_max_m".into(),
+            max_of(a.iter().filter_map(|v| v.as_f64()).collect()),
+        );
+    }
+    out
+}
+
+/// The claims of a metrics.json: the scenario's checks when it has any, else the study's
+/// claims.
+fn claims(m: &serde_json::Value) -> Vec<(String, Option<bool>)> {
+    let list = |key: &str| m.get(key).and_then(|v| v.as_array()).filter(|a| !a.is_empty());
+    if let Some(checks) = list("checks") {
+        return checks
+            .iter()
+            .map(|c| {
+                (
+                    c.get("name")
+                        .and_then(|n| n.as_str())
+                        .unwrap_or("check")
+                        .to_owned(),
+                    c.get("pass").and_then(|p| p.as_bool()),
+                )
+            })
+            .collect();
+    }
+    list("claims")
+        .map(|cl| {
+            cl.iter()
+                .map(|c| {
+                    let evaluated = c.get("evaluated").and_then(|e| e.as_bool()).unwrap_or(true);
+                    (
+                        c.get("name")
+                            .and_then(|n| n.as_str())
+                            .unwrap_or("claim")
+                            .to_owned(),
+                        c.get("pass").and_then(|p| p.as_bool()).filter(|_| evaluated),
+                    )
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// Why a complete run failed, from its metrics.
+fn failure(m: &serde_json::Value) -> Option<String> {
+    let num = |k: &str| m.get(k).and_then(|v| v.as_f64());
+    if num("nonfinite_values").is_some_and(|n| n > 0.0) {
+        let first = m
+            .get("first_nonfinite")
+            .map(|v| v.to_string())
+            .unwrap_or_default();
+        return Some(format!("non-finite values (first: {first})"));
+    }
+    if let Some(r) = num("observer_max_ratio").filter(|r| *r >= 1.0) {
+        return Some(format!(
+            "the observer lost its prescribed performance (max |xi_p/rho| = {r})"
+        ));
+    }
+    if let Some(v) = num("vppb_violations").filter(|v| *v > 0.0) {
+        return Some(format!(
+            "the formation error left its variable boundary at {v} points"
+        ));
+    }
+    None
+}
+
+/// One line: error messages and reasons go into a CSV cell.
+fn one_line(s: &str) -> String {
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// A worker's packed FMUs and its map from ids to cases.
+pub(crate) struct Worker<'a> {
+    campaign: &'a Campaign,
+    out: PathBuf,
+    keep_results: bool,
+    fmus: tempfile::TempDir,
+    agents: Option<(PathBuf, PathBuf)>,
+    /// (hash of the network, its packed FMU), most recent last.
+    networks: VecDeque<(String, PathBuf)>,
+    ids: HashMap<String, usize>,
+    next_id: usize,
+}
+
+/// Networks kept packed at once: a worker runs one case at a time, so a few suffice.
+const NETWORKS_KEPT: usize = 4;
+
+impl<'a> Worker<'a> {
+    pub(crate) fn new(campaign: &'a Campaign, out: &Path, keep_results: bool) -> Result<Worker<'a>> {
+        Ok(Worker {
+            campaign,
+            out: out.to_owned(),
+            keep_results,
+            fmus: tempfile::Builder::new().prefix("campaign-fmus-").tempdir()?,
+            agents: None,
+            networks: VecDeque::new(),
+            ids: HashMap::new(),
+            next_id: 0,
+        })
+    }
+
+    /// The index of case `id`: ids are computed in case order as far as needed (a worker is
+    /// mostly fed in that order, so the whole expansion is computed at most once).
+    fn index_of(&mut self, id: &str) -> Result<Option<usize>> {
+        if let Some(&i) = self.ids.get(id) {
+            return Ok(Some(i));
+        }
+        while self.next_id < self.campaign.len() {
+            let i = self.next_id;
+            self.next_id += 1;
+            let case = self.campaign.case(i)?;
+            let found = case.id == id;
+            self.ids.insert(case.id, i);
+            if found {
+                return Ok(Some(i));
+            }
+        }
+        Ok(None)
+    }
+
+    fn agent_fmus(&mut self) -> Result<(PathBuf, PathBuf)> {
+        if let Some(a) = &self.agents {
+            return Ok(a.clone());
+        }
+        let dir = self.fmus.path().join("agents");
+        let p = crate::pack::pack_builtin(&dir, &NetworkConfig::paper())?;
+        self.agents = Some((p.uav.clone(), p.ugv.clone()));
+        // The paper's network came with them.
+        self.networks
+            .push_back((network_key(&NetworkConfig::paper()), p.network));
+        Ok((p.uav, p.ugv))
+    }
+
+    fn network_fmu(&mut self, cfg: &NetworkConfig) -> Result<PathBuf> {
+        let key = network_key(cfg);
+        if let Some(k) = self.networks.iter().position(|(h, _)| *h == key) {
+            let entry = self.networks.remove(k).expect("present");
+            let path = entry.1.clone();
+            self.networks.push_back(entry);
+            return Ok(path);
+        }
+        let dir = self.fmus.path().join(format!("net-{key}"));
+        let path = dir.join("network.fmu");
+        let (desc, _) = fmu_network::describe(cfg).map_err(|e| anyhow::anyhow!("network graph: {e}"))?;
+        let binary = crate::pack::library_dir()?.join("libnetwork.so");
+        let pkg = fmi2_slave::package::FmuPackage {
+            desc: &desc,
+            binary: &binary,
+            documentation: fmu_network::documentation(cfg),
+            resources: vec![(
+                fmu_network::RESOURCE_FILE.to_string(),
+                cfg.to_toml_string().into_bytes(),
+            )],
+        };
+        fmi2_slave::package::write_fmu(&pkg, &path).map_err(anyhow::Error::msg)?;
+        self.networks.push_back((key, path.clone()));
+        while self.networks.len() > NETWORKS_KEPT {
+            if let Some((_, old)) = self.networks.pop_front() {
+                if let Some(d) = old.parent() {
+                    let _ = std::fs::remove_dir_all(d);
+                }
+            }
+        }
+        Ok(path)
+    }
+
+    /// The scenario as this worker runs it: builtin FMUs replaced by the worker's packed
+    /// files, and, unless results are kept, results.csv cut to one column (the metrics and
+    /// checks see every output at every step whatever is recorded).
+    fn runnable(&mut self, sc: &Scenario) -> Result<Scenario> {
+        let mut run = sc.clone();
+        let network = crate::study::network_config(sc);
+        let keys: Vec<String> = run.fmus.keys().cloned().collect();
+        for key in keys {
+            let v = run.fmus[&key].trim().to_owned();
+            let path = match v.strip_prefix("builtin:") {
+                Some("uav") => self.agent_fmus()?.0,
+                Some("ugv") => self.agent_fmus()?.1,
+                Some("network") => {
+                    self.agent_fmus()?;
+                    self.network_fmu(&network)?
+                }
+                _ => continue,
+            };
+            run.fmus.insert(key, path.display().to_string());
+        }
+        if !self.keep_results {
+            if let Some(c) = run
+                .connections
+                .first()
+                .and_then(|c| cosim::scenario::parse_connection(c))
+            {
+                run.record.variables = vec![format!("{}.{}", c.from_instance, c.from_variable)];
+            }
+        }
+        Ok(run)
+    }
+
+    /// Runs case `index` and writes its folder: scenario.toml (first, so that even a case
+    /// killed mid-run can be rerun alone), metrics.json, results.csv with `--keep-results`,
+    /// and row.json last.
+    pub(crate) fn run_case(&mut self, index: usize) -> Result<Row> {
+        let c = self.campaign;
+        let sc = c.scenario(index)?;
+        let (info, text) = c.info(index, &sc)?;
+        let dir = case_dir(&self.out, &info.id);
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        write_atomic(&dir.join("scenario.toml"), text.as_bytes())?;
+        let work = dir.join(format!(".run-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&work);
+        let run = self.runnable(&sc)?;
+        let opts = RunOptions {
+            out_dir: Some(work.clone()),
+            progress: false,
+            cancel: None,
+            fmu_logging: false,
+            threads: Some(1),
+            validation: cosim::fmu::Validation::Strict,
+        };
+        let mut row = Row {
+            index,
+            id: info.id.clone(),
+            factors: info.factors,
+            complete: false,
+            reason: None,
+            metrics: BTreeMap::new(),
+            claims: Vec::new(),
+        };
+        match crate::run_scenario_with(&run, &opts, &crate::StudyOptions::default()) {
+            Ok(outcome) => {
+                let text = std::fs::read_to_string(&outcome.metrics_json)
+                    .with_context(|| format!("reading {}", outcome.metrics_json.display()))?;
+                let m: serde_json::Value = serde_json::from_str(&text)?;
+                write_atomic(&dir.join("metrics.json"), text.as_bytes())?;
+                if self.keep_results {
+                    std::fs::rename(&outcome.results_csv, dir.join("results.csv"))?;
+                }
+                row.complete = outcome.complete;
+                row.reason = outcome.reason.as_deref().map(one_line).or_else(|| failure(&m));
+                row.metrics = key_metrics(&m);
+                row.claims = claims(&m);
+            }
+            Err(e) => {
+                row.reason = Some(one_line(&format!("{e:#}")));
+                row.claims = c.claims.iter().map(|n| (n.clone(), None)).collect();
+            }
+        }
+        let _ = std::fs::remove_dir_all(&work);
+        let json = serde_json::to_string_pretty(&row)? + "\n";
+        write_atomic(&dir.join("row.json"), json.as_bytes())?;
+        Ok(row)
+    }
+}
+
+fn network_key(cfg: &NetworkConfig) -> String {
+    apply::case_id(&cfg.to_toml_string())
+}
+
+/// `--serve`: reads case ids from `input`, one per line, runs each and answers `done <id>`
+/// (or `error <id> <message>` when not even a row could be written) on `output`, flushed
+/// after every line; returns at the end of the input.
+pub fn serve(
+    c: &Campaign,
+    out: &Path,
+    keep_results: bool,
+    input: &mut dyn BufRead,
+    output: &mut dyn Write,
+) -> Result<()> {
+    std::fs::create_dir_all(out.join("cases")).map_err(|e| {
+        cosim::error::input(format!(
+            "cannot create {}: {e}; choose another --out",
+            out.join("cases").display()
+        ))
+    })?;
+    let mut worker = Worker::new(c, out, keep_results)?;
+    let mut line = String::new();
+    loop {
+        line.clear();
+        if input.read_line(&mut line)? == 0 {
+            return Ok(());
+        }
+        let id = line.trim();
+        if id.is_empty() {
+            continue;
+        }
+        let answer = match worker.index_of(id) {
+            Ok(Some(i)) => match worker.run_case(i) {
+                Ok(_) => format!("done {id}"),
+                Err(e) => format!("error {id} {}", one_line(&format!("{e:#}"))),
+            },
+            Ok(None) => format!(
+                "error {id} no case of {} has this id; list them with --list",
+                c.path().display()
+            ),
+            Err(e) => format!("error {id} {}", one_line(&format!("{e:#}"))),
+        };
+        writeln!(output, "{answer}")?;
+        output.flush()?;
+    }
+}
