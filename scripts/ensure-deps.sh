@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # System packages the build needs: libclang for the `fmi` crate's bindgen, a C compiler
-# for the test FMU written in C. Installs them only when missing (Debian/Ubuntu, as root
-# or with sudo).
+# for the test FMU written in C, and the tests need: headless Chromium for the web pages'
+# browser test (tests/test_browser.py). Installs them only when missing (Debian/Ubuntu, as
+# root or with sudo).
 set -euo pipefail
 need=()
 # libclang itself (libclang.so, libclang-14.so.1), not libclang-cpp, which some images ship
@@ -18,6 +19,8 @@ else
 fi
 command -v cc >/dev/null 2>&1 || need+=(gcc)
 command -v python3 >/dev/null 2>&1 || need+=(python3 python3-venv)
+# Debian's package is `chromium` (Ubuntu's is a snap wrapper: install it by hand there).
+command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || need+=(chromium)
 if [ ${#need[@]} -gt 0 ]; then
   echo "installing system packages: ${need[*]}" >&2
   SUDO=""

@@ -1,0 +1,5 @@
+import sys
+
+from formation_campaign.driver import main
+
+sys.exit(main())
