@@ -4,8 +4,11 @@
 use std::array;
 
 use fmi2_slave::Values;
-use formation_control::channel::{ChannelEval, ChannelInputs, ChannelParams, ChannelState};
-use formation_control::observer::{observer_w, NetworkInputs, ObserverGains, Reference, ReferenceMode};
+use formation_control::actuator::ActuatorFault;
+use formation_control::channel::{
+    ChannelEval, ChannelInputs, ChannelParams, ChannelState, ConstantGains, Law,
+};
+use formation_control::observer::{NetworkInputs, ObserverGains, Reference, ReferenceMode};
 use formation_control::perf::PerformanceFunction;
 use formation_control::trajectory::FormationOffset;
 use formation_control::vppb::VppbGains;
@@ -84,6 +87,28 @@ variables! {
 }
 
 variables! {
+    /// The law, the actuator fault and the remedy (docs/model.md#constant-gain-baseline,
+    /// docs/model.md#actuator-faults, docs/model.md#rho-re-initialisation); the plant adds
+    /// its per-channel biases.
+    pub(crate) struct LawParams(c: &ConstantGains, f: &ActuatorFault) {
+        law: parameter_int_in("law", 0, 0, 1,
+            "Control law: 0 = the paper's prescribed-performance law, 1 = the constant-gain baseline (see the model docs: constant-gain-baseline)"),
+        rho_c: parameter("rho_c", c.rho_c, M, 1e-9..=INF,
+            "Constant observer bound of the baseline law (law = 1): gains k1/rho_c^2 and p/rho_c^2 on xi_p (see the model docs: constant-gain-baseline)"),
+        rho_eps_c: parameter("rho_eps_c", c.rho_eps_c, M, 1e-9..=INF,
+            "Constant formation bound of the baseline law (law = 1): gain k_s/rho_eps_c on the sliding surface (see the model docs: constant-gain-baseline)"),
+        rho_reinit: parameter_bool("rho_reinit", false,
+            "Remedy: re-initialise rho (rho_eps) above the error when the observer (formation) error leaves it, instead of clamping (see the model docs: rho-re-initialisation)"),
+        act_fault_start: parameter("act_fault_start", f.start, S, ..,
+            "Start of the actuator fault window [start, end); no fault when end <= start (see the model docs: actuator-faults)"),
+        act_fault_end: parameter("act_fault_end", f.end, S, ..,
+            "End of the actuator fault window [start, end) (see the model docs: actuator-faults)"),
+        act_kappa: parameter("act_kappa", f.kappa, None, 0.0..=1.0,
+            "Actuator effectiveness kappa in the fault window: applied = kappa u + bias (see the model docs: actuator-faults)"),
+    }
+}
+
+variables! {
     /// The parameters of dimension `{dim}`.
     pub(crate) struct DimParams(k_s: f64) {
         k_s: parameter("k_s_{dim}", k_s, PER_S, 0.0..=INF,
@@ -145,6 +170,17 @@ variables! {
     }
 }
 
+variables! {
+    /// Diagnostics of the remedy, locals so that a run recording every output is unchanged
+    /// (docs/model.md#rho-re-initialisation).
+    pub(crate) struct SharedLocals() {
+        rho_reinits: local("rho_reinits", None,
+            "Re-initialisations of rho so far (rho_reinit = true; see the model docs: rho-re-initialisation)"),
+        rho_eps_reinits: local("rho_eps_reinits", None,
+            "Re-initialisations of rho_eps so far (rho_reinit = true; see the model docs: rho-re-initialisation)"),
+    }
+}
+
 /// The variables of one dimension.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct DimVars {
@@ -157,8 +193,10 @@ pub(crate) struct DimVars {
 #[derive(Clone, Debug)]
 pub(crate) struct ControllerVars<const D: usize> {
     shared: SharedParams,
+    law: LawParams,
     dims: [DimVars; D],
     pub(crate) outputs: SharedOutputs,
+    pub(crate) locals: SharedLocals,
 }
 
 /// The controller's parameter values of one call.
@@ -167,6 +205,10 @@ pub(crate) struct ControllerParams<const D: usize> {
     pub(crate) channels: [ChannelParams; D],
     pub(crate) offset: FormationOffset,
     pub(crate) max_internal_step: f64,
+    /// The actuator fault window and κ (docs/model.md#actuator-faults).
+    pub(crate) fault: ActuatorFault,
+    /// The remedy is on (docs/model.md#rho-re-initialisation).
+    pub(crate) rho_reinit: bool,
 }
 
 /// Per dimension at one instant: the steered point, the channel and the realised u.
@@ -178,8 +220,8 @@ pub(crate) struct Steering<const D: usize> {
 }
 
 impl<const D: usize> ControllerVars<D> {
-    /// The shared parameters, then per dimension its parameters, its inputs and its outputs,
-    /// then the shared outputs: the order of modelDescription.xml.
+    /// The shared parameters, the law's, then per dimension its parameters, its inputs and
+    /// its outputs, then the shared outputs and locals: the order of modelDescription.xml.
     pub(crate) fn declare(decl: &mut Decl<'_>, dims: [&str; D], d: &AgentDefaults<D>) -> Self {
         let shared = SharedParams::declare(
             decl,
@@ -189,6 +231,7 @@ impl<const D: usize> ControllerVars<D> {
             &VppbGains::paper(d.k_s[0]),
             &d.offset,
         );
+        let law = LawParams::declare(decl, &ConstantGains::tuned(), &ActuatorFault::NONE);
         let params: [DimParams; D] =
             array::from_fn(|l| DimParams::declare(&mut decl.with("dim", dims[l]), d.k_s[l]));
         let inputs = dims.map(|dim| DimInputs::declare(&mut decl.with("dim", dim)));
@@ -201,7 +244,48 @@ impl<const D: usize> ControllerVars<D> {
                 outputs: outputs[l],
             }),
             outputs: SharedOutputs::declare(decl),
+            locals: SharedLocals::declare(decl),
+            law,
         }
+    }
+
+    /// The law's and the fault's parameters, checked at initialisation: the value, the range
+    /// and the fix (the FMI setters refuse most of these already; a start value written into
+    /// a copy of modelDescription.xml or an importer that skips the ranges gets here).
+    pub(crate) fn validate(&self, v: &Values) -> Result<(), String> {
+        let (l, r) = (&self.law, &v.real);
+        let law = v.int[l.law];
+        if Law::from_parameter(law).is_none() {
+            return Err(format!(
+                "parameter law = {law} is outside [0, 1]: set 0 for the paper's prescribed-performance law or 1 for the constant-gain baseline"
+            ));
+        }
+        let kappa = r[l.act_kappa];
+        if !(0.0..=1.0).contains(&kappa) {
+            return Err(format!(
+                "parameter act_kappa = {kappa} is outside [0, 1]: the actuator keeps the fraction act_kappa of the command (1 = no loss, 0 = total loss)"
+            ));
+        }
+        for (name, vr) in [
+            ("act_fault_start", l.act_fault_start),
+            ("act_fault_end", l.act_fault_end),
+        ] {
+            if !r[vr].is_finite() {
+                return Err(format!(
+                    "parameter {name} = {} is not finite: give the fault window [act_fault_start, act_fault_end) in seconds (end <= start: no fault)",
+                    r[vr]
+                ));
+            }
+        }
+        for (name, vr) in [("rho_c", l.rho_c), ("rho_eps_c", l.rho_eps_c)] {
+            if !(r[vr] > 0.0 && r[vr].is_finite()) {
+                return Err(format!(
+                    "parameter {name} = {} is outside (0, inf): the baseline's constant bound must be a positive length in m",
+                    r[vr]
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Parses `reference`; its error lists the valid values.
@@ -213,8 +297,16 @@ impl<const D: usize> ControllerVars<D> {
 
     /// The parameter values for a run that started at `t0`, which sets the performance
     /// functions' clock (docs/decisions.md#start-before-t_s).
-    pub(crate) fn params(&self, r: &[f64], mode: ReferenceMode, t0: f64) -> ControllerParams<D> {
+    pub(crate) fn params(&self, v: &Values, mode: ReferenceMode, t0: f64) -> ControllerParams<D> {
+        let r = &v.real[..];
         let s = &self.shared;
+        let l = &self.law;
+        // validate() has refused any other value before the first call.
+        let law = Law::from_parameter(v.int[l.law]).unwrap_or_default();
+        let constant = ConstantGains {
+            rho_c: r[l.rho_c],
+            rho_eps_c: r[l.rho_eps_c],
+        };
         let obs = ObserverGains {
             k1: r[s.k1],
             k2: r[s.k2],
@@ -248,6 +340,8 @@ impl<const D: usize> ControllerVars<D> {
             perf,
             perf_eps,
             mode,
+            law,
+            constant,
         });
         let mut offset = [0.0; 3];
         for (o, d) in offset.iter_mut().zip(&self.dims) {
@@ -262,6 +356,12 @@ impl<const D: usize> ControllerVars<D> {
                 offset,
             },
             max_internal_step: r[s.max_internal_step],
+            fault: ActuatorFault {
+                start: r[l.act_fault_start],
+                end: r[l.act_fault_end],
+                kappa: r[l.act_kappa],
+            },
+            rho_reinit: v.boolean[l.rho_reinit],
         }
     }
 
@@ -303,7 +403,7 @@ impl<const D: usize> ControllerVars<D> {
             let o = &d.outputs;
             // w uses the xi_p held over the step that just ended (docs/decisions.md): no
             // output may feed through from an input.
-            r[o.w] = observer_w(&ch.obs, r[d.inputs.xi_p], &perf);
+            r[o.w] = ch.w(r[d.inputs.xi_p], &perf);
             r[o.zeta_p] = state.obs.zeta_p;
             r[o.zeta_v] = state.obs.zeta_v;
             r[o.pos] = s.pos[l];

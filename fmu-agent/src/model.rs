@@ -9,9 +9,11 @@ use std::path::Path;
 use std::sync::Arc;
 
 use fmi2_slave::{Ctx, Model, ModelDescription, ModelInfo, Values, VarTable};
+use formation_control::channel::Law;
 use formation_control::channel::{channel_derivative, channel_eval, ChannelInputs, ChannelState};
 use formation_control::integrate::{rk4_step, substeps};
 use formation_control::observer::ReferenceMode;
+use formation_control::perf::REINIT_FACTOR;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
@@ -36,7 +38,7 @@ pub trait Plant<const D: usize>: Clone + Debug + 'static {
     /// Value references of the plant's own variables.
     type Vars: Debug + 'static;
     /// What drives the plant besides the realised u (thrust and torques, wheel torques).
-    type Controls;
+    type Controls: Copy;
 
     /// The controller start values that belong to this kind of agent.
     fn defaults() -> AgentDefaults<D>;
@@ -53,10 +55,20 @@ pub trait Plant<const D: usize>: Clone + Debug + 'static {
     /// The realised u for the virtual control v, and the controls that realise it
     /// (docs/model.md#plants-and-saturation).
     fn actuate(&self, x: &Self::State, v: [f64; D]) -> ([f64; D], Self::Controls);
+    /// The controls the plant receives inside an actuator fault window: κ·c + b per channel,
+    /// b the plant's `act_bias_*` parameters (docs/model.md#actuator-faults).
+    fn faulted(&self, controls: &Self::Controls, kappa: f64) -> Self::Controls;
     /// ẋ of the plant under `controls`.
     fn derivative(&self, x: &Self::State, controls: &Self::Controls) -> Self::State;
-    /// Writes the plant's own outputs.
-    fn write_outputs(vars: &Self::Vars, x: &Self::State, controls: &Self::Controls, r: &mut [f64]);
+    /// Writes the plant's own outputs: the controls commanded and those applied (they differ
+    /// inside an actuator fault window).
+    fn write_outputs(
+        vars: &Self::Vars,
+        x: &Self::State,
+        commanded: &Self::Controls,
+        applied: &Self::Controls,
+        r: &mut [f64],
+    );
 }
 
 /// A plant's state vector: `[f64; M]`.
@@ -105,8 +117,25 @@ pub struct AgentModel<P, const D: usize, const N: usize> {
     /// The run's start time t0, which sets the performance functions' clock
     /// (docs/decisions.md#start-before-t_s).
     t0: f64,
+    /// The re-initialised bounds (docs/model.md#rho-re-initialisation).
+    reinit: Reinit,
     #[serde(skip)]
     plant: PhantomData<P>,
+}
+
+/// What the remedy `rho_reinit` has done so far (docs/model.md#rho-re-initialisation): the
+/// clocks of the restarted bounds (`None`: never restarted, the parameters' clock) and the
+/// number of restarts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+struct Reinit {
+    /// `clock_shift` of ρ after its last restart.
+    rho_shift: Option<f64>,
+    /// `clock_shift` of ρε after its last restart.
+    rho_eps_shift: Option<f64>,
+    /// Restarts of ρ.
+    rho_count: u64,
+    /// Restarts of ρε.
+    rho_eps_count: u64,
 }
 
 /// The variable table and its value references; the same function feeds the binary and the
@@ -142,10 +171,24 @@ struct Params<P, const D: usize> {
 }
 
 impl<P: Plant<D>, const D: usize> Params<P, D> {
-    fn read(vars: &AgentVars<P, D>, v: &Values, mode: ReferenceMode, t0: f64) -> Self {
-        Self {
-            controller: vars.controller.params(&v.real, mode, t0),
+    fn read(vars: &AgentVars<P, D>, v: &Values, mode: ReferenceMode, t0: f64, reinit: &Reinit) -> Self {
+        let mut p = Self {
+            controller: vars.controller.params(v, mode, t0),
             plant: P::read(&vars.plant, &v.real),
+        };
+        p.restart_clocks(reinit);
+        p
+    }
+
+    /// The bounds' clocks after the restarts so far (none: the parameters' clocks, untouched).
+    fn restart_clocks(&mut self, reinit: &Reinit) {
+        for ch in &mut self.controller.channels {
+            if let Some(shift) = reinit.rho_shift {
+                ch.perf.clock_shift = shift;
+            }
+            if let Some(shift) = reinit.rho_eps_shift {
+                ch.perf_eps.clock_shift = shift;
+            }
         }
     }
 }
@@ -163,8 +206,10 @@ fn channel_states<P: Plant<D>, const D: usize>(x: &[f64]) -> [ChannelState; D] {
     })
 }
 
-/// ẋ of the whole agent at (t, x), and what the outputs show of it; `branch_t` picks the
-/// branch of the piecewise signals (docs/model.md#performance-functions).
+/// ẋ of the whole agent at (t, x), and what the outputs show of it: the steering, the
+/// controls commanded and the controls applied; `branch_t` picks the branch of the piecewise
+/// signals (docs/model.md#performance-functions) and the side of an actuator fault window's
+/// edge (docs/model.md#actuator-faults).
 fn rhs<P: Plant<D>, const D: usize>(
     p: &Params<P, D>,
     inputs: &[ChannelInputs; D],
@@ -172,7 +217,7 @@ fn rhs<P: Plant<D>, const D: usize>(
     branch_t: f64,
     x: &[f64],
     dx: &mut [f64],
-) -> (Steering<D>, P::Controls) {
+) -> (Steering<D>, P::Controls, P::Controls) {
     let h = p.controller.offset.eval(t);
     let plant = P::State::from_front(x);
     let pos = P::position(&plant);
@@ -194,7 +239,14 @@ fn rhs<P: Plant<D>, const D: usize>(
     });
     let v = channels.map(|c| c.vppb.v);
     let (u, controls) = p.plant.actuate(&plant, v);
-    dx[..P::State::LEN].copy_from_slice(p.plant.derivative(&plant, &controls).as_slice());
+    // The controller's u (and so Δu) is the commanded one: it does not know the fault.
+    let fault = &p.controller.fault;
+    let applied = if fault.active(branch_t) {
+        p.plant.faulted(&controls, fault.kappa)
+    } else {
+        controls
+    };
+    dx[..P::State::LEN].copy_from_slice(p.plant.derivative(&plant, &applied).as_slice());
     for l in 0..D {
         // The auxiliary system is driven by Δu = u − v (docs/model.md#formation-controller).
         let d = channel_derivative(&p.controller.channels[l], &xc[l], &channels[l], u[l] - v[l]);
@@ -207,7 +259,7 @@ fn rhs<P: Plant<D>, const D: usize>(
         channels,
         u,
     };
-    (s, controls)
+    (s, controls, applied)
 }
 
 /// Most RK4 steps one `fmi2DoStep` may take: a communication step that would need more
@@ -251,20 +303,86 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
     ) {
         let inputs = vars.controller.inputs(&v.real);
         let mut dx = [0.0; N];
-        let (s, controls) = rhs(p, &inputs, t, t, &self.x, &mut dx);
+        let (s, controls, applied) = rhs(p, &inputs, t, t, &self.x, &mut dx);
         if s.channels.iter().any(|c| c.obs.clamped) {
             if self.clamps == 0 {
-                ctx.warning(format!(
-                    "t = {t}: |xi_p/rho| >= 1, prescribed performance of the observer lost; clamped to keep going (reported once)"
-                ));
+                ctx.warning(match p.controller.channels[0].law {
+                    Law::PrescribedPerformance => format!(
+                        "t = {t}: |xi_p/rho| >= 1, prescribed performance of the observer lost; clamped to keep going (reported once)"
+                    ),
+                    Law::ConstantGain => format!(
+                        "t = {t}: |xi_p/rho| >= 1, the observer error left the paper's envelope rho, which the constant-gain law (law = 1) does not use; counted in observer_clamps (reported once)"
+                    ),
+                });
             }
             self.clamps += 1;
         }
         let r = &mut v.real;
         let states = channel_states::<P, D>(&self.x);
         vars.controller.write_outputs(r, &p.controller, &states, &s, t);
-        P::write_outputs(&vars.plant, &P::State::from_front(&self.x), &controls, r);
+        P::write_outputs(
+            &vars.plant,
+            &P::State::from_front(&self.x),
+            &controls,
+            &applied,
+            r,
+        );
         r[vars.controller.outputs.observer_clamps] = self.clamps as f64;
+        let locals = &vars.controller.locals;
+        r[locals.rho_reinits] = self.reinit.rho_count as f64;
+        r[locals.rho_eps_reinits] = self.reinit.rho_eps_count as f64;
+    }
+
+    /// The remedy, before the step [t, t + h] (docs/model.md#rho-re-initialisation): a bound
+    /// that the error reaches within the step (ρ is non-increasing, so ρ(t + h) is its
+    /// smallest value there; ξp is held over the step) restarts at t from REINIT_FACTOR
+    /// times the error, for every dimension of the agent (they share ρ and ρε).
+    fn reinit_bounds(
+        &mut self,
+        p: &mut Params<P, D>,
+        inputs: &[ChannelInputs; D],
+        ctx: &mut Ctx,
+        t: f64,
+        h: f64,
+    ) {
+        let t_end = t + h;
+        let ch = &p.controller.channels[0];
+        let (rho_end, rho_eps_end) = (ch.perf.eval(t_end, t_end).rho, ch.perf_eps.eval(t_end, t_end).rho);
+        let xi_max = inputs.iter().fold(0.0f64, |m, i| m.max(i.net.xi_p.abs()));
+        let mut dx = [0.0; N];
+        let (s, ..) = rhs(p, inputs, t, t, &self.x, &mut dx);
+        let states = channel_states::<P, D>(&self.x);
+        // The smallest ρε that keeps −δ1 ρε < εp − q1 < δ2 ρε in every dimension.
+        let (d1, d2) = (ch.vppb.delta1, ch.vppb.delta2);
+        let eps_need = s.channels.iter().zip(&states).fold(0.0f64, |m, (c, x)| {
+            let e = c.eps_p - x.aux.q1;
+            m.max(if e > 0.0 { e / d2 } else { -e / d1 })
+        });
+        let mut restarted = false;
+        if xi_max >= rho_end {
+            let f = ch.perf.restarted_at(t, REINIT_FACTOR * xi_max);
+            if f != ch.perf {
+                self.reinit.rho_shift = Some(f.clock_shift);
+                self.reinit.rho_count += 1;
+                restarted = true;
+            }
+        }
+        if eps_need >= rho_eps_end {
+            let f = ch.perf_eps.restarted_at(t, REINIT_FACTOR * eps_need);
+            if f != ch.perf_eps {
+                self.reinit.rho_eps_shift = Some(f.clock_shift);
+                self.reinit.rho_eps_count += 1;
+                restarted = true;
+            }
+        }
+        if restarted {
+            if self.reinit.rho_count + self.reinit.rho_eps_count == 1 {
+                ctx.warning(format!(
+                    "t = {t}: an error reached its bound; rho_reinit restarts the bound at {REINIT_FACTOR} times the error (reported once, counted in rho_reinits and rho_eps_reinits)"
+                ));
+            }
+            p.restart_clocks(&self.reinit);
+        }
     }
 }
 
@@ -285,6 +403,7 @@ where
             mode: ReferenceMode::Observer,
             clamps: 0,
             t0: 0.0,
+            reinit: Reinit::default(),
             plant: PhantomData,
         };
         Ok((model, Arc::new(vars), Arc::new(desc)))
@@ -301,7 +420,9 @@ where
         // where ρ would be infinite or needlessly stiff, shifts the performance functions'
         // clock instead (docs/decisions.md#start-before-t_s).
         self.mode = vars.controller.mode(v)?;
+        vars.controller.validate(v)?;
         self.clamps = 0;
+        self.reinit = Reinit::default();
         self.t0 = t0;
         let plant = P::initial_state(&vars.plant, &v.real);
         let zeta_p0 = vars.controller.zeta_p0(&v.real, P::position(&plant));
@@ -314,7 +435,7 @@ where
             x[o..o + ChannelState::LEN].copy_from_slice(&c.to_array());
         }
         self.x = x;
-        let p = Params::read(vars, v, self.mode, self.t0);
+        let p = Params::read(vars, v, self.mode, self.t0, &self.reinit);
         self.write_outputs(vars, &p, v, ctx, t0);
         Ok(())
     }
@@ -327,8 +448,11 @@ where
         t: f64,
         h: f64,
     ) -> Result<(), String> {
-        let p = Params::read(vars, v, self.mode, self.t0);
+        let mut p = Params::read(vars, v, self.mode, self.t0, &self.reinit);
         let inputs = vars.controller.inputs(&v.real);
+        if p.controller.rho_reinit {
+            self.reinit_bounds(&mut p, &inputs, ctx, t, h);
+        }
         integrate(
             &mut self.x,
             t,
@@ -351,6 +475,15 @@ where
         if !self.t0.is_finite() {
             return Err(format!("start time {} is not finite", self.t0));
         }
+        // So would a NaN clock of a restarted bound.
+        for (name, shift) in [
+            ("rho", self.reinit.rho_shift),
+            ("rho_eps", self.reinit.rho_eps_shift),
+        ] {
+            if let Some(x) = shift.filter(|x| !x.is_finite()) {
+                return Err(format!("the clock of the restarted {name} ({x}) is not finite"));
+            }
+        }
         Ok(())
     }
 }
@@ -370,8 +503,12 @@ mod tests {
         struct PointVars() {
             x0: parameter("x0", 2.0, M, .., "Initial position"),
             u_copy: output("u_copy", None, "The realised u, as the plant saw it"),
+            u_applied: local("u_applied", None, "The u the plant received"),
         }
     }
+
+    /// The test plant's actuator bias.
+    const POINT_BIAS: f64 = 0.25;
 
     /// ẍ = u with u = v: the smallest plant the controller can steer.
     #[derive(Clone, Copy, Debug)]
@@ -417,12 +554,17 @@ mod tests {
             (v, v[0])
         }
 
+        fn faulted(&self, u: &f64, kappa: f64) -> f64 {
+            kappa * u + POINT_BIAS
+        }
+
         fn derivative(&self, x: &[f64; 2], u: &f64) -> [f64; 2] {
             [x[1], *u]
         }
 
-        fn write_outputs(vars: &PointVars, _x: &[f64; 2], u: &f64, r: &mut [f64]) {
+        fn write_outputs(vars: &PointVars, _x: &[f64; 2], u: &f64, applied: &f64, r: &mut [f64]) {
             r[vars.u_copy] = *u;
+            r[vars.u_applied] = *applied;
         }
     }
 
@@ -466,8 +608,17 @@ mod tests {
         let names: Vec<&str> = desc.vars.vars().iter().map(|v| v.name.as_str()).collect();
         assert_eq!(names.first(), Some(&"k1"));
         assert_eq!(
-            &names[names.len() - 5..],
-            ["rho", "rho_eps", "observer_clamps", "x0", "u_copy"]
+            &names[names.len() - 8..],
+            [
+                "rho",
+                "rho_eps",
+                "observer_clamps",
+                "rho_reinits",
+                "rho_eps_reinits",
+                "x0",
+                "u_copy",
+                "u_applied"
+            ]
         );
     }
 

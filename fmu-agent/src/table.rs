@@ -8,7 +8,7 @@ use std::fmt::Display;
 use std::ops::{RangeFull, RangeInclusive};
 
 pub use fmi2_slave::Vr;
-use fmi2_slave::{Dependencies, VarTable};
+use fmi2_slave::{Causality, Dependencies, Initial, Start, VarTable, VarType, Variability, Variable};
 
 /// A unit of modelDescription.xml (one of `fmi2_slave::variables::UNITS`), or none.
 pub type Unit = Option<&'static str>;
@@ -132,6 +132,63 @@ impl<'a> Decl<'a> {
     pub fn parameter_int(&mut self, name: &str, start: i32, min: Option<i32>, description: &str) -> Vr {
         let (name, description) = (self.fill(name), self.fill(description));
         self.table.parameter_int(&name, start, min, &description)
+    }
+
+    /// A fixed Integer parameter restricted to `[min, max]` (declared in modelDescription.xml,
+    /// so an importer and the export layer's setter refuse a value outside).
+    pub fn parameter_int_in(&mut self, name: &str, start: i32, min: i32, max: i32, description: &str) -> Vr {
+        let (name, description) = (self.fill(name), self.fill(description));
+        self.table.push(Variable {
+            name,
+            ty: VarType::Integer,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            start: Some(Start::Integer(start)),
+            unit: None,
+            description,
+            min: Some(f64::from(min)),
+            max: Some(f64::from(max)),
+            dependencies: Dependencies::None,
+        })
+    }
+
+    /// A fixed Boolean parameter.
+    pub fn parameter_bool(&mut self, name: &str, start: bool, description: &str) -> Vr {
+        let (name, description) = (self.fill(name), self.fill(description));
+        self.table.push(Variable {
+            name,
+            ty: VarType::Boolean,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            start: Some(Start::Boolean(start)),
+            unit: None,
+            description,
+            min: None,
+            max: None,
+            dependencies: Dependencies::None,
+        })
+    }
+
+    /// A continuous Real local variable: readable with fmi2GetReal and recordable by name,
+    /// but not an output, so a master that records every output (the paper run's
+    /// results.csv) does not see it.
+    pub fn local(&mut self, name: &str, unit: Unit, description: &str) -> Vr {
+        let (name, description) = (self.fill(name), self.fill(description));
+        self.table.push(Variable {
+            name,
+            ty: VarType::Real,
+            causality: Causality::Local,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Calculated),
+            start: None,
+            unit,
+            description,
+            min: None,
+            max: None,
+            dependencies: Dependencies::None,
+        })
     }
 
     /// A fixed String parameter.

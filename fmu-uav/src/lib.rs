@@ -13,6 +13,7 @@ use std::f64::consts::FRAC_PI_2;
 use fmi2_slave::{ModelDescription, Vr};
 use fmu_agent::table::{Decl, Unit};
 use fmu_agent::{state_len, variables, AgentDefaults, AgentModel, AgentVars, Plant};
+use formation_control::actuator::faulted;
 use formation_control::saturation::{
     attitude_command, attitude_torques, saturate_uav, thrust, AttitudeGains, UavLimits,
 };
@@ -75,6 +76,14 @@ variables! {
         zeta_yaw: parameter("zeta_yaw", att.zeta_yaw, None, 0.0..=INF,
             "Yaw loop damping ratio (1; see the model docs: plants-and-saturation)"),
         psi_d: parameter("psi_d", 0.0, RAD, .., "Desired yaw (0; see the model docs: plants-and-saturation)"),
+        bias_u1: parameter("act_bias_U1", 0.0, N, ..,
+            "Actuator bias b on the total thrust U1 in the fault window: applied = act_kappa U1 + b (see the model docs: actuator-faults)"),
+        bias_u2: parameter("act_bias_U2", 0.0, N_M, ..,
+            "Actuator bias b on the roll torque U2 in the fault window (see the model docs: actuator-faults)"),
+        bias_u3: parameter("act_bias_U3", 0.0, N_M, ..,
+            "Actuator bias b on the pitch torque U3 in the fault window (see the model docs: actuator-faults)"),
+        bias_u4: parameter("act_bias_U4", 0.0, N_M, ..,
+            "Actuator bias b on the yaw torque U4 in the fault window (see the model docs: actuator-faults)"),
     }
 }
 
@@ -107,12 +116,25 @@ variables! {
     }
 }
 
+variables! {
+    /// The thrust and torques the quadrotor receives: U1..U4 outside an actuator fault
+    /// window, act_kappa U + act_bias_U inside (locals, so that a run recording every output
+    /// is unchanged; docs/model.md#actuator-faults).
+    pub(crate) struct AppliedVars() {
+        u1: local("U1_applied", N, "Total thrust the rotors apply (act_kappa U1 + act_bias_U1 in the actuator fault window)"),
+        u2: local("U2_applied", N_M, "Roll torque applied (act_kappa U2 + act_bias_U2 in the actuator fault window)"),
+        u3: local("U3_applied", N_M, "Pitch torque applied (act_kappa U3 + act_bias_U3 in the actuator fault window)"),
+        u4: local("U4_applied", N_M, "Yaw torque applied (act_kappa U4 + act_bias_U4 in the actuator fault window)"),
+    }
+}
+
 /// Value references of the quadrotor's variables.
 #[derive(Debug)]
 pub struct UavPlantVars {
     params: ParamVars,
     x0: [Vr; 12],
     outputs: OutputVars,
+    applied: AppliedVars,
 }
 
 /// The quadrotor with its saturation and attitude loop.
@@ -122,6 +144,8 @@ pub struct UavPlant {
     lim: UavLimits,
     att: AttitudeGains,
     psi_d: f64,
+    /// b of [U1, U2, U3, U4] in the actuator fault window (docs/model.md#actuator-faults).
+    bias: [f64; 4],
 }
 
 impl Plant<3> for UavPlant {
@@ -152,6 +176,7 @@ impl Plant<3> for UavPlant {
                 decl.parameter(name, start, unit, .., &description)
             }),
             outputs: OutputVars::declare(decl),
+            applied: AppliedVars::declare(decl),
         }
     }
 
@@ -188,6 +213,7 @@ impl Plant<3> for UavPlant {
                 torque_max,
             },
             psi_d: r[p.psi_d],
+            bias: [r[p.bias_u1], r[p.bias_u2], r[p.bias_u3], r[p.bias_u4]],
         }
     }
 
@@ -215,19 +241,36 @@ impl Plant<3> for UavPlant {
         (u, [u1, u2, u3, u4])
     }
 
+    /// κ·U + b on the thrust and the three torques (docs/model.md#actuator-faults).
+    fn faulted(&self, controls: &[f64; 4], kappa: f64) -> [f64; 4] {
+        faulted(*controls, kappa, self.bias)
+    }
+
     fn derivative(&self, x: &[f64; 12], controls: &[f64; 4]) -> [f64; 12] {
         uav_derivative(x, controls, &self.params)
     }
 
-    fn write_outputs(vars: &UavPlantVars, x: &[f64; 12], controls: &[f64; 4], r: &mut [f64]) {
+    fn write_outputs(
+        vars: &UavPlantVars,
+        x: &[f64; 12],
+        commanded: &[f64; 4],
+        applied: &[f64; 4],
+        r: &mut [f64],
+    ) {
         let o = &vars.outputs;
         r[o.phi] = x[6];
         r[o.theta] = x[7];
         r[o.psi] = x[8];
-        let [u1, u2, u3, u4] = *controls;
+        let [u1, u2, u3, u4] = *commanded;
         r[o.u1] = u1;
         r[o.u2] = u2;
         r[o.u3] = u3;
         r[o.u4] = u4;
+        let a = &vars.applied;
+        let [u1, u2, u3, u4] = *applied;
+        r[a.u1] = u1;
+        r[a.u2] = u2;
+        r[a.u3] = u3;
+        r[a.u4] = u4;
     }
 }

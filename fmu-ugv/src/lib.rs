@@ -12,6 +12,7 @@ mod plant;
 use fmi2_slave::{ModelDescription, Vr};
 use fmu_agent::table::{Decl, Unit};
 use fmu_agent::{state_len, variables, AgentDefaults, AgentModel, AgentVars, Plant};
+use formation_control::actuator::faulted;
 use formation_control::trajectory::FormationOffset;
 use formation_control::ugv::{ugv_actuation, UgvActuation, UgvParams};
 use plant::{offset_point_velocity, ugv_derivative};
@@ -55,6 +56,10 @@ variables! {
             "Limit on |u_x|, |u_y| before the torque mapping (see the model docs: plants-and-saturation)"),
         torque_max: parameter("torque_max", p.torque_max, N_M, 0.0..=INF,
             "Limit on |T1|, |T2| (see the model docs: plants-and-saturation)"),
+        bias_t1: parameter("act_bias_T1", 0.0, N_M, ..,
+            "Actuator bias b on the right wheel torque T1 in the fault window: applied = act_kappa T1 + b (see the model docs: actuator-faults)"),
+        bias_t2: parameter("act_bias_T2", 0.0, N_M, ..,
+            "Actuator bias b on the left wheel torque T2 in the fault window (see the model docs: actuator-faults)"),
     }
 }
 
@@ -78,17 +83,29 @@ variables! {
     }
 }
 
+variables! {
+    /// The wheel torques the robot receives: T1, T2 outside an actuator fault window,
+    /// act_kappa T + act_bias_T inside (locals, so that a run recording every output is
+    /// unchanged; docs/model.md#actuator-faults).
+    pub(crate) struct AppliedVars() {
+        t1: local("T1_applied", N_M, "Right wheel torque applied (act_kappa T1 + act_bias_T1 in the actuator fault window)"),
+        t2: local("T2_applied", N_M, "Left wheel torque applied (act_kappa T2 + act_bias_T2 in the actuator fault window)"),
+    }
+}
+
 /// Value references of the robot's variables.
 #[derive(Debug)]
 pub struct UgvPlantVars {
     params: ParamVars,
     x0: [Vr; 5],
     outputs: OutputVars,
+    applied: AppliedVars,
 }
 
-/// The robot with its actuator limits.
+/// The robot with its actuator limits and the biases [b_T1, b_T2] of an actuator fault
+/// (docs/model.md#actuator-faults).
 #[derive(Clone, Copy, Debug)]
-pub struct UgvPlant(UgvParams);
+pub struct UgvPlant(UgvParams, [f64; 2]);
 
 impl Plant<2> for UgvPlant {
     const MODEL_IDENTIFIER: &'static str = "ugv";
@@ -117,12 +134,13 @@ impl Plant<2> for UgvPlant {
                 decl.parameter(name, start, unit, .., &description)
             }),
             outputs: OutputVars::declare(decl),
+            applied: AppliedVars::declare(decl),
         }
     }
 
     fn read(vars: &UgvPlantVars, r: &[f64]) -> Self {
         let p = &vars.params;
-        Self(UgvParams {
+        let params = UgvParams {
             mass: r[p.m],
             l_r: r[p.l_r],
             d: r[p.d],
@@ -130,7 +148,8 @@ impl Plant<2> for UgvPlant {
             r: r[p.r],
             accel_max: r[p.accel_max],
             torque_max: r[p.torque_max],
-        })
+        };
+        Self(params, [r[p.bias_t1], r[p.bias_t2]])
     }
 
     fn initial_state(vars: &UgvPlantVars, r: &[f64]) -> [f64; 5] {
@@ -153,16 +172,31 @@ impl Plant<2> for UgvPlant {
         (act.u, act)
     }
 
+    /// κ·T + b on both wheel torques (docs/model.md#actuator-faults); the other fields keep
+    /// what the commanded torques realise, which is what the controller believes.
+    fn faulted(&self, act: &UgvActuation, kappa: f64) -> UgvActuation {
+        let [t1, t2] = faulted([act.t1, act.t2], kappa, self.1);
+        UgvActuation { t1, t2, ..*act }
+    }
+
     fn derivative(&self, x: &[f64; 5], act: &UgvActuation) -> [f64; 5] {
         ugv_derivative(x, act.t1, act.t2, &self.0)
     }
 
-    fn write_outputs(vars: &UgvPlantVars, x: &[f64; 5], act: &UgvActuation, r: &mut [f64]) {
+    fn write_outputs(
+        vars: &UgvPlantVars,
+        x: &[f64; 5],
+        commanded: &UgvActuation,
+        applied: &UgvActuation,
+        r: &mut [f64],
+    ) {
         let o = &vars.outputs;
         r[o.theta] = x[2];
         r[o.v] = x[3];
         r[o.omega] = x[4];
-        r[o.t1] = act.t1;
-        r[o.t2] = act.t2;
+        r[o.t1] = commanded.t1;
+        r[o.t2] = commanded.t2;
+        r[vars.applied.t1] = applied.t1;
+        r[vars.applied.t2] = applied.t2;
     }
 }

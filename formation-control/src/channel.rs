@@ -4,11 +4,55 @@
 //! each channel back into [`channel_derivative`].
 
 use crate::observer::{
-    observer, reference, NetworkInputs, ObserverEval, ObserverGains, ObserverState, Reference, ReferenceMode,
+    observer, observer_constant_gain, observer_w, observer_w_constant_gain, reference, NetworkInputs,
+    ObserverEval, ObserverGains, ObserverState, Reference, ReferenceMode,
 };
-use crate::perf::PerformanceFunction;
-use crate::vppb::{aux_derivative, vppb_control, AuxState, VppbEval, VppbGains};
+use crate::perf::{Perf, PerformanceFunction};
+use crate::vppb::{aux_derivative, constant_gain_control, vppb_control, AuxState, VppbEval, VppbGains};
 use serde::{Deserialize, Serialize};
+
+/// Which law the observer and the controller run (the `law` parameter,
+/// docs/model.md#constant-gain-baseline).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Law {
+    /// The paper's prescribed-performance law (`law = 0`, the default).
+    #[default]
+    PrescribedPerformance,
+    /// The constant-gain baseline (`law = 1`): the same observer and controller with
+    /// constant bounds and without the transformations (docs/model.md#constant-gain-baseline).
+    ConstantGain,
+}
+
+impl Law {
+    /// The law of the `law` parameter's value, `None` for a value that names none.
+    pub fn from_parameter(value: i32) -> Option<Law> {
+        match value {
+            0 => Some(Law::PrescribedPerformance),
+            1 => Some(Law::ConstantGain),
+            _ => None,
+        }
+    }
+}
+
+/// The constant bounds of the baseline law, which set its constant gains k1/ρc², p/ρc² and
+/// k_s/ρεc (docs/model.md#constant-gain-baseline).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConstantGains {
+    /// ρc of the observer (m).
+    pub rho_c: f64,
+    /// ρεc of the formation controller (m).
+    pub rho_eps_c: f64,
+}
+
+impl ConstantGains {
+    /// The tuned values (docs/model.md#constant-gain-baseline).
+    pub fn tuned() -> Self {
+        Self {
+            rho_c: 0.1,
+            rho_eps_c: 0.3,
+        }
+    }
+}
 
 /// Parameters of one channel (docs/model.md#leader-observer, docs/model.md#formation-controller).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -23,6 +67,10 @@ pub struct ChannelParams {
     pub perf_eps: PerformanceFunction,
     /// Which reference the controller tracks (docs/model.md#reference).
     pub mode: ReferenceMode,
+    /// The paper's law or the constant-gain baseline (docs/model.md#constant-gain-baseline).
+    pub law: Law,
+    /// The baseline's constant bounds; unused by the paper's law.
+    pub constant: ConstantGains,
 }
 
 impl ChannelParams {
@@ -35,6 +83,17 @@ impl ChannelParams {
             perf: PerformanceFunction::observer_paper(),
             perf_eps: PerformanceFunction::formation_paper(),
             mode: ReferenceMode::Observer,
+            law: Law::PrescribedPerformance,
+            constant: ConstantGains::tuned(),
+        }
+    }
+
+    /// w, what the agent sends the network for [Lᵀw]_i (docs/model.md#non-local-terms),
+    /// under the channel's law; `perf` is ρ at the instant.
+    pub fn w(&self, xi_p: f64, perf: &Perf) -> f64 {
+        match self.law {
+            Law::PrescribedPerformance => observer_w(&self.obs, xi_p, perf),
+            Law::ConstantGain => observer_w_constant_gain(&self.obs, self.constant.rho_c, xi_p),
         }
     }
 }
@@ -118,12 +177,26 @@ pub fn channel_eval(
 ) -> ChannelEval {
     let perf = p.perf.eval(t, branch_t);
     let perf_eps = p.perf_eps.eval(t, branch_t);
-    let obs = observer(&p.obs, &x.obs, &inp.net, &perf);
+    let obs = match p.law {
+        Law::PrescribedPerformance => observer(&p.obs, &x.obs, &inp.net, &perf),
+        Law::ConstantGain => observer_constant_gain(&p.obs, p.constant.rho_c, &x.obs, &inp.net, &perf),
+    };
     let reference = reference(p.mode, &p.obs, &x.obs, &obs, &inp.leader);
     let eps_p = pos - h_p - reference.p;
     let eps_v = vel - h_v - reference.v;
     let feedforward = h_a + reference.a;
-    let vppb = vppb_control(&p.vppb, eps_p, eps_v, &x.aux, &perf_eps, feedforward);
+    let vppb = match p.law {
+        Law::PrescribedPerformance => vppb_control(&p.vppb, eps_p, eps_v, &x.aux, &perf_eps, feedforward),
+        Law::ConstantGain => constant_gain_control(
+            &p.vppb,
+            p.constant.rho_eps_c,
+            eps_p,
+            eps_v,
+            &x.aux,
+            &perf_eps,
+            feedforward,
+        ),
+    };
     ChannelEval {
         obs,
         reference,

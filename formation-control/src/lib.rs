@@ -5,6 +5,7 @@
 //! reference run and the tests share one implementation.
 #![forbid(unsafe_code)]
 
+pub mod actuator;
 pub mod channel;
 pub mod integrate;
 pub mod observer;

@@ -163,6 +163,49 @@ pub fn observer_w(gains: &ObserverGains, xi_p: f64, perf: &Perf) -> f64 {
     tr.r * gains.p * tr.epsilon
 }
 
+/// Eqs. (observer) and (alpha) of the constant-gain baseline
+/// (docs/model.md#constant-gain-baseline): ε = ξp/ρc and r = 1/ρc for the constant bound
+/// ρc = `rho_c`, and γ = 0, so that α1 = −(k1/ρc²) ξp and w = (p/ρc²) ξp are linear in ξp
+/// with constant gains.
+///
+/// `perf` is the paper's performance function, which this law does not use: `ratio` and
+/// `clamped` still report ξp against it (the reference envelope the metrics compare both
+/// laws with); nothing is clamped.
+pub fn observer_constant_gain(
+    gains: &ObserverGains,
+    rho_c: f64,
+    x: &ObserverState,
+    net: &NetworkInputs,
+    perf: &Perf,
+) -> ObserverEval {
+    let r = 1.0 / rho_c;
+    let epsilon = net.xi_p * r;
+    let alpha1 = -gains.k1 * r * epsilon;
+    let alpha2 = -gains.eta * gains.k2 * net.xi_v - gains.eta * net.lt_w;
+    let deriv = ObserverState {
+        zeta_p: x.zeta_v + x.alpha1_bar,
+        zeta_v: x.alpha2_bar,
+        alpha1_bar: (alpha1 - x.alpha1_bar) / gains.varsigma1,
+        alpha2_bar: (alpha2 - x.alpha2_bar) / gains.varsigma2,
+    };
+    let ratio = net.xi_p / perf.rho;
+    ObserverEval {
+        deriv,
+        alpha1,
+        alpha2,
+        ratio,
+        clamped: ratio.abs() >= 1.0,
+        epsilon,
+        r,
+    }
+}
+
+/// w = r p ε = (p/ρc²) ξp of the constant-gain baseline (docs/model.md#constant-gain-baseline).
+pub fn observer_w_constant_gain(gains: &ObserverGains, rho_c: f64, xi_p: f64) -> f64 {
+    let r = 1.0 / rho_c;
+    r * gains.p * (xi_p * r)
+}
+
 /// Which reference the formation controller tracks (the `reference` parameter,
 /// docs/model.md#reference).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]

@@ -22,11 +22,16 @@ pub struct PerformanceFunction {
     pub rho_inf: f64,
     /// Prescribed convergence time T (docs/model.md#parameters: 5 s).
     pub t_conv: f64,
-    /// τ − t, ≥ 0: 0 for a run that starts at or after t_s (the paper's), t_s − t0 for one
-    /// that starts at t0 < t_s ([`PerformanceFunction::started_at`]).
+    /// τ − t: 0 for a run that starts at or after t_s (the paper's), t_s − t0 for one
+    /// that starts at t0 < t_s ([`PerformanceFunction::started_at`]), τ_r − t_r after a
+    /// re-initialisation at t_r ([`PerformanceFunction::restarted_at`]).
     #[serde(default)]
     pub clock_shift: f64,
 }
+
+/// c > 1 of the re-initialisation: a bound restarts at c times the error that left it, so
+/// that the ratio restarts at 1/c = 0.5 (docs/model.md#rho-re-initialisation).
+pub const REINIT_FACTOR: f64 = 2.0;
 
 /// ρ and its analytic derivatives at one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -92,6 +97,28 @@ impl PerformanceFunction {
         }
     }
 
+    /// The same function re-initialised at `t_r` to start from `rho0` (the remedy
+    /// `rho_reinit`, docs/model.md#rho-re-initialisation): the clock moves to the point
+    /// τ_r = asin(ρ∞/ρ0)/a of the csc branch where ρ = ρ0, so that from t_r on ρ is the
+    /// paper's curve again, decaying smoothly (C¹) to ρ∞, which it reaches at
+    /// t_r + T − τ_r ≤ t_r + T.
+    ///
+    /// A bound without a csc branch (T not positive and finite) is constant and cannot be
+    /// restarted, nor can it be restarted below ρ∞: both return `self` unchanged.
+    pub fn restarted_at(self, t_r: f64, rho0: f64) -> Self {
+        let has_csc = self.t_conv > 0.0 && self.t_conv.is_finite();
+        let restartable = has_csc && rho0.is_finite() && rho0 > self.rho_inf;
+        if !restartable {
+            return self;
+        }
+        let a = FRAC_PI_2 / self.t_conv;
+        let tau_r = (self.rho_inf / rho0).asin() / a;
+        Self {
+            clock_shift: tau_r - t_r,
+            ..self
+        }
+    }
+
     /// Value at simulation time `t`, with the branch (csc part or constant) chosen by
     /// `branch_t` (the midpoint of the integration step, docs/decisions.md#midpoint-branches)
     /// so that no RK4 step straddles the switch at T. Both are read on the clock
@@ -147,6 +174,37 @@ mod tests {
         assert_eq!(f.started_at(1e-3, 0.0).clock_shift, 1e-3);
         assert_eq!(f.started_at(1e-3, 4e-4).clock_shift, 1e-3 - 4e-4);
         assert_eq!(f.started_at(1e-3, -2.0).clock_shift, 2.001);
+    }
+
+    #[test]
+    fn a_restart_starts_at_rho0_and_decays_to_rho_inf_on_the_papers_curve() {
+        let f = PerformanceFunction::observer_paper();
+        let (t_r, rho0) = (12.0, 3.7);
+        let g = f.restarted_at(t_r, rho0);
+        let at = |t: f64| g.eval(t, t);
+        assert!((at(t_r).rho - rho0).abs() <= 1e-12 * rho0, "{}", at(t_r).rho);
+        // Decreasing from ρ0, the same shape: ρ(t) = ρ∞ csc(a (t − t_r + τ_r)).
+        let a = FRAC_PI_2 / f.t_conv;
+        let tau_r = (0.1f64 / rho0).asin() / a;
+        for dt in [0.0, 0.01, 0.5, 2.0, f.t_conv - tau_r - 1e-3] {
+            let direct = 0.1 / (a * (dt + tau_r)).sin();
+            assert!((at(t_r + dt).rho - direct).abs() <= 1e-12 * direct, "t_r + {dt}");
+            assert!(at(t_r + dt).rho_dot < 0.0, "decreasing at t_r + {dt}");
+        }
+        // At ρ∞ from t_r + T − τ_r on, with zero slope.
+        let t_end = t_r + f.t_conv - tau_r;
+        assert!((at(t_end).rho - 0.1).abs() < 1e-12);
+        assert_eq!(at(t_end + 1e-3), Perf::constant(0.1));
+        assert_eq!(at(t_r + 40.0), Perf::constant(0.1));
+    }
+
+    #[test]
+    fn a_restart_below_rho_inf_or_of_a_constant_bound_changes_nothing() {
+        let f = PerformanceFunction::observer_paper();
+        assert_eq!(f.restarted_at(12.0, 0.05), f);
+        assert_eq!(f.restarted_at(12.0, f64::NAN), f);
+        let constant = PerformanceFunction { t_conv: 0.0, ..f };
+        assert_eq!(constant.restarted_at(12.0, 3.0), constant);
     }
 
     #[test]

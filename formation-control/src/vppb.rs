@@ -214,6 +214,49 @@ pub fn vppb_control(
     }
 }
 
+/// The constant-gain baseline's virtual control (docs/model.md#constant-gain-baseline): the
+/// law of [`vppb_control`] for the constant bound ρc = `rho_eps_c` and without the
+/// transformation (E = w = (εp − q1)/ρc, E' = 1, E'' = 0, ρ̇ = ρ̈ = 0, so Δ = 0):
+///
+/// s = λs w + ẇ,  v = −k_s s + feedforward − ωa² q1 − 2ωa q2 − λs (εv − q2),
+///
+/// which gives ṡ = −(k_s/ρc) s, the constant gain k_s/ρc on the linear surface
+/// λs e + ė (e = εp − q1).
+///
+/// `perf_eps` is the paper's formation bound, which this law does not use: `lo`, `hi` and
+/// `clamped` still report the error against it (the reference envelope).
+pub fn constant_gain_control(
+    g: &VppbGains,
+    rho_eps_c: f64,
+    eps_p: f64,
+    eps_v: f64,
+    aux: &AuxState,
+    perf_eps: &Perf,
+    feedforward: f64,
+) -> VppbEval {
+    let e = eps_p - aux.q1;
+    let e_dot = eps_v - aux.q2;
+    let w = e / rho_eps_c;
+    let w_dot = e_dot / rho_eps_c;
+    let s = g.lambda_s * w + w_dot;
+    let v = -g.k_s * s + feedforward
+        - g.omega_a * g.omega_a * aux.q1
+        - 2.0 * g.omega_a * aux.q2
+        - g.lambda_s * e_dot;
+    let rho = perf_eps.rho;
+    let (lo, hi) = (-g.delta1 * rho + aux.q1, g.delta2 * rho + aux.q1);
+    VppbEval {
+        v,
+        s,
+        e: w,
+        e_dot: w_dot,
+        lo,
+        hi,
+        // The same test as `transform`'s, on the envelope: w_env ∉ (−δ1, δ2).
+        clamped: e / rho <= -g.delta1 || e / rho >= g.delta2,
+    }
+}
+
 /// q̇1 = q2, q̇2 = −ωa² q1 − 2ωa q2 + Δu.
 pub fn aux_derivative(g: &VppbGains, aux: &AuxState, delta_u: f64) -> AuxState {
     AuxState {
