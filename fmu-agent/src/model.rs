@@ -600,6 +600,193 @@ mod tests {
         fn real(&mut self, name: &str) -> &mut f64 {
             &mut self.v.real[self.desc.vars.find(name).unwrap()]
         }
+
+        fn int(&mut self, name: &str) -> &mut i32 {
+            &mut self.v.int[self.desc.vars.find(name).unwrap()]
+        }
+
+        fn boolean(&mut self, name: &str) -> &mut bool {
+            &mut self.v.boolean[self.desc.vars.find(name).unwrap()]
+        }
+
+        /// `n` steps of `h` from `t`; the time after them.
+        fn run(&mut self, t: f64, h: f64, n: u32) -> f64 {
+            for k in 0..n {
+                self.step(t + h * f64::from(k), h).unwrap();
+            }
+            t + h * f64::from(n)
+        }
+    }
+
+    #[test]
+    fn an_actuator_fault_applies_kappa_u_plus_b_inside_its_window_only() {
+        let mut i = Instance::new();
+        *i.real("act_fault_start") = 0.1;
+        *i.real("act_fault_end") = 0.2;
+        *i.real("act_kappa") = 0.4;
+        i.initialize(1e-3).unwrap();
+        let h = 1e-3;
+        let mut inside = 0;
+        for k in 0..300u32 {
+            let t = 1e-3 + h * f64::from(k);
+            i.step(t, h).unwrap();
+            // The outputs are those of the communication point t + h.
+            let t_out = t + h;
+            let (u, applied) = (*i.real("u_copy"), *i.real("u_applied"));
+            assert_eq!(u, *i.real("u_x"), "the commanded u is the controller's");
+            if (0.1..0.2).contains(&t_out) {
+                inside += 1;
+                assert_eq!(applied, 0.4 * u + POINT_BIAS, "t = {t_out}: inside [0.1, 0.2)");
+            } else {
+                assert_eq!(applied, u, "t = {t_out}: outside the window");
+            }
+        }
+        assert_eq!(inside, 100, "one communication point per ms of the window");
+    }
+
+    #[test]
+    fn an_actuator_fault_changes_the_trajectory_and_the_default_does_not() {
+        let run = |kappa: f64| {
+            let mut i = Instance::new();
+            *i.real("act_fault_start") = 0.05;
+            *i.real("act_fault_end") = 0.5;
+            *i.real("act_kappa") = kappa;
+            i.initialize(1e-3).unwrap();
+            i.run(1e-3, 1e-3, 400);
+            *i.real("pos_x")
+        };
+        // κ = 1 with the test plant's bias still moves the point; without a window nothing
+        // changes, whatever κ.
+        let mut nominal = Instance::new();
+        *nominal.real("act_kappa") = 0.0;
+        nominal.initialize(1e-3).unwrap();
+        nominal.run(1e-3, 1e-3, 400);
+        let mut default = Instance::new();
+        default.initialize(1e-3).unwrap();
+        default.run(1e-3, 1e-3, 400);
+        assert_eq!(
+            *nominal.real("pos_x"),
+            *default.real("pos_x"),
+            "an empty window is no fault"
+        );
+        assert_ne!(run(0.3), *default.real("pos_x"));
+        assert_ne!(run(0.3), run(0.6));
+    }
+
+    #[test]
+    fn out_of_range_law_and_fault_parameters_are_refused_naming_the_range_and_the_fix() {
+        /// What is wrong, how to make it so, what the error must say.
+        type Case = (&'static str, fn(&mut Instance), &'static [&'static str]);
+        let cases: [Case; 4] = [
+            (
+                "law",
+                |i| *i.int("law") = 2,
+                &["law = 2", "[0, 1]", "0 for the paper", "1 for the constant-gain"],
+            ),
+            (
+                "kappa",
+                |i| *i.real("act_kappa") = 1.5,
+                &["act_kappa = 1.5", "[0, 1]"],
+            ),
+            (
+                "start",
+                |i| *i.real("act_fault_start") = f64::NAN,
+                &["act_fault_start", "not finite"],
+            ),
+            ("rho_c", |i| *i.real("rho_c") = 0.0, &["rho_c = 0", "positive"]),
+        ];
+        for (what, set, needles) in cases {
+            let mut i = Instance::new();
+            set(&mut i);
+            let err = i.initialize(1e-3).unwrap_err();
+            for n in needles {
+                assert!(err.contains(n), "{what}: {err:?} lacks {n:?}");
+            }
+        }
+    }
+
+    /// An instance that has run 6 s (ρ at ρ∞) with a small ξp, then sees ξp = `xi`.
+    fn converged_then_xi(reinit: bool, xi: f64) -> (Instance, f64) {
+        let mut i = Instance::new();
+        *i.boolean("rho_reinit") = reinit;
+        *i.real("h_radius") = 0.0;
+        *i.real("xi_p_x") = 0.01;
+        i.initialize(1e-3).unwrap();
+        let t = i.run(1e-3, 1e-2, 600);
+        *i.real("xi_p_x") = xi;
+        (i, t)
+    }
+
+    #[test]
+    fn rho_reinit_restarts_rho_above_xi_and_it_decays_to_rho_inf() {
+        let f = PerformanceFunction::observer_paper();
+        let (mut i, t) = converged_then_xi(true, 0.7);
+        assert_eq!(*i.real("rho"), 0.1, "converged before the jump");
+        let h = 1e-3;
+        i.step(t, h).unwrap();
+        assert_eq!(*i.real("rho_reinits"), 1.0);
+        assert_eq!(*i.real("observer_clamps"), 0.0, "restarted instead of clamped");
+        // Restarted at t from 2 |ξp| = 1.4 on the paper's curve: ρ(t + h) of that curve.
+        let restarted = f.restarted_at(t, REINIT_FACTOR * 0.7);
+        let rho = *i.real("rho");
+        assert_eq!(rho, restarted.eval(t + h, t + h).rho);
+        assert!(rho > 0.7 && rho < 1.4, "{rho}");
+        // The error goes away; ρ decays to ρ∞ without another restart.
+        *i.real("xi_p_x") = 0.0;
+        let mut prev = rho;
+        let mut now = t + h;
+        for _ in 0..600 {
+            i.step(now, 1e-2).unwrap();
+            now += 1e-2;
+            let rho = *i.real("rho");
+            assert!(rho <= prev, "ρ does not increase: {rho} after {prev}");
+            prev = rho;
+        }
+        assert_eq!(*i.real("rho"), 0.1, "back at rho_inf 6 s after the restart");
+        assert_eq!(*i.real("rho_reinits"), 1.0);
+    }
+
+    #[test]
+    fn without_rho_reinit_the_same_jump_is_clamped_and_nothing_restarts() {
+        let (mut i, t) = converged_then_xi(false, 0.7);
+        i.step(t, 1e-3).unwrap();
+        assert_eq!(*i.real("rho"), 0.1);
+        assert_eq!(*i.real("observer_clamps"), 1.0);
+        assert_eq!(*i.real("rho_reinits"), 0.0);
+    }
+
+    #[test]
+    fn rho_reinit_restarts_rho_eps_when_the_formation_error_leaves_its_boundary() {
+        let (mut i, t) = converged_then_xi(true, 0.01);
+        assert_eq!(*i.real("rho_eps"), 0.3);
+        // A jump of the formation offset by 2 m puts εp far outside ±ρε.
+        *i.real("h_offset_x") = 2.0;
+        let h = 1e-3;
+        i.step(t, h).unwrap();
+        assert_eq!(*i.real("rho_eps_reinits"), 1.0);
+        assert_eq!(*i.real("rho_reinits"), 0.0, "the observer error stayed inside ρ");
+        let (lo, hi, e) = (*i.real("vppb_lo_x"), *i.real("vppb_hi_x"), *i.real("form_err_x"));
+        assert!(lo < e && e < hi, "back inside the boundary: {lo} < {e} < {hi}");
+        assert!(*i.real("rho_eps") > 2.0, "ρε restarted near 2 × 2 m");
+    }
+
+    #[test]
+    fn the_constant_gain_law_keeps_reporting_the_papers_envelope() {
+        let mut i = Instance::new();
+        *i.int("law") = 1;
+        i.initialize(1e-3).unwrap();
+        let t = i.run(1e-3, 1e-3, 100);
+        let f = PerformanceFunction::observer_paper();
+        assert_eq!(*i.real("rho"), f.eval(t, t).rho);
+        let rho_eps = PerformanceFunction::formation_paper().eval(t, t).rho;
+        assert_eq!(*i.real("rho_eps"), rho_eps);
+        let q1 = *i.real("q1_x");
+        assert_eq!(*i.real("vppb_hi_x"), rho_eps + q1);
+        // A ξp far outside ρ is no problem for the law: counted against the envelope, finite.
+        *i.real("xi_p_x") = 1e3;
+        i.step(t, 1e-3).unwrap();
+        assert_eq!(*i.real("observer_clamps"), 1.0);
+        assert_all_finite(&i, "law = 1 with |xi_p| >> rho");
     }
 
     #[test]
