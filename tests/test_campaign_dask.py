@@ -28,26 +28,34 @@ DASK = Path(PYTHON).with_name("dask")
 FAKE = ROOT / "tests" / "campaign_fake_orchestrator.py"
 DRIVER_ENV = {**os.environ, "PYTHONPATH": str(ROOT / "python")}
 
-# Twelve cases of the paper scenario, short enough for a test and long enough (about 0.3 s
-# each) that a kill or an interrupt lands while cases are running.
+# Twelve cases of the paper scenario (about 0.5 s each on this machine): long enough that a
+# kill or an interrupt lands while cases run, short enough for a test.
 CAMPAIGN = """\
-[campaign]
-name = "dask-test"
-scenario = "paper"
+base = "builtin:paper"
 
 [experiment]
-stop = 15.0
+stop = 20.0
 
-[[factors]]
+[design]
+kind = "factorial"
+
+[[factor]]
 name = "seed"
-field = "network.seed"
-values = [1, 2, 3]
+network = "seed"
+levels = [1, 2]
 
-[[factors]]
-name = "amplitude"
-field = "network.faults.amplitude"
-values = [0.3, 0.6, 0.9, 1.2]
+[[factor]]
+name = "varsigma1"
+start = "u*.varsigma1"
+levels = [0.005, 0.01, 0.02]
+
+[[factor]]
+name = "k1"
+start = "u*.k1"
+levels = [1.0, 2.0]
 """
+CASES = 12
+OUTPUTS = ("campaign.csv", "summary.md", "summary.html")
 
 
 def free_port():
@@ -103,40 +111,41 @@ class Cluster:
 
     def ensure_workers(self, n=2, timeout=60):
         """n live workers, all registered with the scheduler."""
-        i = 0
         while len(self.alive_workers()) < n:
-            i += 1
-            name = f"w{len(self.workers) + i}"
-            if name not in self.workers:
-                self.start_worker(name)
-        names = sorted(self.alive_workers())
+            self.start_worker(f"w{len(self.workers) + 1}")
+        from distributed import Client
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if all(f"Registered to:" in self.log(name) for name in names):
-                from distributed import Client
-                with Client(self.address, timeout="20s") as c:
-                    c.wait_for_workers(n, timeout=timeout)
-                    if len(c.nthreads()) == n:
-                        return
-            time.sleep(0.2)
-        raise AssertionError(f"workers {names} did not register: " + "".join(self.log(n) for n in names))
+        with Client(self.address, timeout="20s") as c:
+            # The scheduler's count: a killed worker is dropped at once (its connection
+            # closes), a new one once it has registered.
+            while len(c.nthreads()) != n:
+                assert time.monotonic() < deadline, f"the scheduler does not have {n} workers: " + \
+                    "".join(self.log(name) for name in self.alive_workers())
+                time.sleep(0.2)
 
     def stop(self):
-        for pgid in reversed(self.groups):
+        # Workers first, then the scheduler: a worker closing gracefully talks to it.
+        leaders = {p.pid: p for p in [self.scheduler, *self.workers.values()]}
+        workers = [g for g in self.groups if g != self.scheduler.pid]
+        self._stop_groups(workers, leaders)
+        self._stop_groups([self.scheduler.pid], leaders)
+        for p in leaders.values():
+            p.wait(timeout=10)
+
+    @staticmethod
+    def _stop_groups(groups, leaders):
+        for pgid in groups:
             try:
                 os.killpg(pgid, signal.SIGTERM)
             except ProcessLookupError:
                 pass
         # The group leaders are our children: reaped here, or a zombie keeps its group alive.
-        leaders = {p.pid: p for p in [self.scheduler, *self.workers.values()]}
         deadline = time.monotonic() + 20
-        for pgid in self.groups:
+        for pgid in groups:
             while group_alive(pgid, leaders.get(pgid)) and time.monotonic() < deadline:
                 time.sleep(0.05)
             if group_alive(pgid, leaders.get(pgid)):
                 os.killpg(pgid, signal.SIGKILL)
-        for p in leaders.values():
-            p.wait(timeout=10)
 
 
 def group_alive(pgid, leader=None):
@@ -217,3 +226,133 @@ def test_a_case_that_kills_every_serve_process_is_reported_and_the_others_comple
     assert code == 1, err
     assert rows(out) == ["c00000", "c00001", "c00002", "c00003", "c00005"]
     assert "1 cases have no row" in err and "c00004" in err and "dying on c00004, as always" in err, err
+
+
+# ----------------------------------------------------------------------------------------
+# The real orchestrator: the driver's output is the local command's, byte for byte
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    """(campaign file, DIR, the local command's output files' bytes). Every run of the module
+    writes to the same DIR: the summary names it (each worst case's rerun command)."""
+    folder = tmp_path_factory.mktemp("campaign")
+    path = folder / "small.toml"
+    path.write_text(CAMPAIGN)
+    out = folder / "out"
+    return path, out
+
+
+@pytest.fixture(scope="module")
+def local_bytes(orchestrator, campaign):
+    path, out = campaign
+    sh([orchestrator, "campaign", path, "--out", out, "--jobs", "2", "--quiet"], timeout=300)
+    assert len(rows(out)) == CASES
+    result = {name: (out / name).read_bytes() for name in OUTPUTS}
+    shutil.rmtree(out)
+    return result
+
+
+@pytest.fixture
+def fresh_out(campaign):
+    path, out = campaign
+    shutil.rmtree(out, ignore_errors=True)
+    return path, out
+
+
+def assert_same_bytes(out, local_bytes):
+    for name in OUTPUTS:
+        assert (out / name).read_bytes() == local_bytes[name], f"{name} differs from the local command's"
+
+
+def serve_children(cluster):
+    """The serve processes the live workers have started."""
+    found = []
+    for proc in cluster.alive_workers().values():
+        kids = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
+        found += [int(k) for k in kids]
+    return found
+
+
+def test_driver_on_a_scheduler_writes_the_local_commands_bytes(cluster, orchestrator, fresh_out, local_bytes):
+    path, out = fresh_out
+    cluster.ensure_workers(2)
+    code, stdout, err = finish(driver([path, "--scheduler", cluster.address, "--out", out,
+                                       "--orchestrator", orchestrator]))
+    assert code == 0, err
+    assert f"{CASES} cases, {CASES} to run" in err
+    assert_same_bytes(out, local_bytes)
+    assert not serve_children(cluster), "the workers kept their serve processes after the campaign"
+
+
+def test_driver_on_a_local_cluster_writes_the_local_commands_bytes(orchestrator, fresh_out, local_bytes):
+    path, out = fresh_out
+    code, _, err = finish(driver([path, "--workers", "2", "--out", out, "--orchestrator", orchestrator]))
+    assert code == 0, err
+    assert_same_bytes(out, local_bytes)
+
+
+def test_a_worker_killed_mid_campaign_loses_nothing_and_counts_nothing_twice(cluster, orchestrator, fresh_out,
+                                                                             local_bytes):
+    path, out = fresh_out
+    cluster.ensure_workers(2)
+    proc = driver([path, "--scheduler", cluster.address, "--out", out, "--orchestrator", orchestrator])
+    wait_for_rows(out, 3, proc)
+    busy = {n: p for n, p in cluster.alive_workers().items()
+            if subprocess.run(["pgrep", "-P", str(p.pid)], capture_output=True).returncode == 0}
+    assert busy, "no worker was running a case"
+    name, victim = sorted(busy.items())[0]
+    victim.send_signal(signal.SIGKILL)
+    victim.wait(timeout=10)
+    done_at_kill = len(rows(out))
+    code, _, err = finish(proc)
+    assert done_at_kill < CASES, "the campaign had ended before the kill: the test proves nothing"
+    assert code == 0, err
+    assert rows(out) == sorted(rows(out)) and len(rows(out)) == CASES
+    assert_same_bytes(out, local_bytes)
+    cluster.ensure_workers(2)
+
+
+def test_an_interrupted_client_resumes_to_the_same_bytes(cluster, orchestrator, fresh_out, local_bytes):
+    path, out = fresh_out
+    cluster.ensure_workers(2)
+    args = [path, "--scheduler", cluster.address, "--out", out, "--orchestrator", orchestrator]
+    proc = driver(args)
+    wait_for_rows(out, 3, proc)
+    proc.send_signal(signal.SIGINT)
+    code, _, err = finish(proc, timeout=60)
+    assert code == 128 + signal.SIGINT, err
+    assert "interrupted:" in err and "--resume" in err, err
+    kept = len(rows(out))
+    assert kept < CASES, "the campaign had ended before the interrupt: the test proves nothing"
+    assert not (out / "campaign.csv").exists(), "an interrupted campaign wrote campaign.csv"
+    assert not serve_children(cluster), "the interrupted campaign left serve processes on the workers"
+    code, _, err = finish(driver(args + ["--resume"]))
+    assert code == 0, err
+    assert f"{CASES} cases, {CASES - kept} to run" in err, err
+    assert_same_bytes(out, local_bytes)
+
+
+BAD_CAMPAIGNS = {
+    "unknown field": 'base = "builtin:paper"\n[design]\nkind = "factorial"\ncolour = 3\n',
+    "no such variable": 'base = "builtin:paper"\n[design]\nkind = "factorial"\n[[factor]]\nname = "x"\n'
+                        'start = "u*.nosuchvar"\nlevels = [1]\n',
+    "TOML syntax": 'base = "builtin:paper"\n[design\n',
+    "no file": None,
+}
+
+
+@pytest.mark.parametrize("kind", sorted(BAD_CAMPAIGNS))
+def test_a_bad_campaign_file_exits_2_with_the_orchestrators_message(orchestrator, tmp_path, kind):
+    path = tmp_path / "bad.toml"
+    if BAD_CAMPAIGNS[kind] is not None:
+        path.write_text(BAD_CAMPAIGNS[kind])
+    expected = subprocess.run([orchestrator, "campaign", path.name, "--list", "--json"], cwd=tmp_path,
+                              capture_output=True, text=True)
+    assert expected.returncode == 2 and expected.stderr.strip()
+    out = tmp_path / "out"
+    # No scheduler runs at this address: the file is rejected before any connection.
+    code, stdout, err = finish(driver([path.name, "--scheduler", f"tcp://127.0.0.1:{free_port()}", "--out", out,
+                                       "--orchestrator", orchestrator], cwd=tmp_path), timeout=60)
+    assert code == 2, err
+    assert err.strip() == expected.stderr.strip()
+    assert not out.exists(), "a rejected campaign created its output folder"

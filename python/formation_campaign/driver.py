@@ -164,6 +164,27 @@ def row_failed(row_path: Path) -> bool:
         return False
 
 
+def has_row(path: Path, case_id: str) -> bool:
+    """A complete row file of this case (what --resume skips, as the local command does)."""
+    try:
+        return json.loads(path.read_text()).get("id") == case_id
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def clean_leftovers(rows: Path) -> None:
+    """Removes what killed serve processes left in the case folders, by the local command's
+    rules: their run folders (.run-*) and temporary files (.*.tmp-*), never a row."""
+    for case in rows.iterdir() if rows.is_dir() else ():
+        if not case.is_dir():
+            continue
+        for entry in case.iterdir():
+            if entry.name.startswith(".run-"):
+                shutil.rmtree(entry, ignore_errors=True)
+            elif entry.name.startswith(".") and ".tmp-" in entry.name:
+                entry.unlink(missing_ok=True)
+
+
 def window_size(client) -> int:
     """Tasks in flight: enough to keep every worker thread busy and the scheduler's queue
     fed, few enough that neither client nor scheduler holds the whole campaign."""
@@ -229,31 +250,50 @@ def connect(scheduler: str | None, workers: int | None):
 
     if scheduler:
         return Client(scheduler, timeout="30s"), None
-    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                           dashboard_address=None)
+    # The worker processes start with SIGINT ignored (inherited): a Ctrl-C in the terminal
+    # reaches the whole process group, and it is the driver's to handle (cancel, close the
+    # cluster), not each worker's (a KeyboardInterrupt traceback per worker).
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     return Client(cluster), cluster
 
 
 def run(args) -> int:
     orchestrator = check_orchestrator(args.orchestrator or default_orchestrator())
-    campaign = os.path.abspath(args.campaign)
+    # --list and --collect get the path as given (their messages and output name it as the
+    # local command does); the workers get it absolute (their working folder may differ).
+    campaign = args.campaign
     ids = list_case_ids(orchestrator, campaign)
     stem = Path(campaign).stem
     # The local command's default, so that both commands write to the same place.
     out = Path(args.out or Path("out") / f"campaign-{stem}").resolve()
     rows = out / "cases"
-    todo = [i for i in ids if not (args.resume and (rows / i / "row.json").is_file())]
-    out.mkdir(parents=True, exist_ok=True)
+    rows.mkdir(parents=True, exist_ok=True)
+    clean_leftovers(rows)
+    todo = []
+    for case_id in ids:
+        row = rows / case_id / "row.json"
+        if args.resume and has_row(row, case_id):
+            continue
+        if not args.resume:
+            # A fresh run: no row of an earlier run may end up in this one's campaign.csv.
+            row.unlink(missing_ok=True)
+        todo.append(case_id)
     print(f"campaign {campaign}: {len(ids)} cases, {len(todo)} to run, rows in {rows}", file=sys.stderr)
 
     errors: list[tuple[str, str]] = []
     if todo:
         module = shipped_worker_module()
-        argv = [orchestrator, "campaign", campaign, "--out", str(out), "--serve"] + \
+        argv = [orchestrator, "campaign", os.path.abspath(campaign), "--out", str(out), "--serve"] + \
             (["--keep-results"] if args.keep_results else [])
         name = "formation-campaign-" + hashlib.sha256("\0".join(argv).encode()).hexdigest()[:12]
         client, cluster = connect(args.scheduler, args.workers)
         inflight: dict = {}
+        interrupted = False
         progress = Progress(len(todo), len(ids) - len(todo))
         try:
             if not client.nthreads():
@@ -265,19 +305,22 @@ def run(args) -> int:
             progress.end()
             if inflight:
                 client.cancel(list(inflight))
-            done = sum((rows / i / "row.json").is_file() for i in ids)
-            print(f"interrupted: {done} of {len(ids)} cases have a row in {rows}; "
-                  "the same command with --resume runs the others", file=sys.stderr)
-            raise
+            interrupted = True
         finally:
             try:
-                # Stops the serve processes on the workers (an existing cluster lives on).
+                # Stops the serve processes on the workers (an existing cluster lives on);
+                # each finishes its current case first (CLOSE_GRACE_S), so its row is kept.
                 client.unregister_worker_plugin(name)
             except Exception:  # noqa: BLE001 - the plugin may never have been registered
                 pass
             client.close()
             if cluster is not None:
                 cluster.close()
+        if interrupted:
+            done = sum(has_row(rows / i / "row.json", i) for i in ids)
+            print(f"interrupted: {done} of {len(ids)} cases have a row in {rows}; "
+                  "the same command with --resume runs the others", file=sys.stderr)
+            raise KeyboardInterrupt
     code = run_collect(orchestrator, campaign, out)
     if code != 0:
         return code
@@ -325,6 +368,9 @@ def main(argv=None) -> int:
         raise KeyboardInterrupt
 
     previous = signal.signal(signal.SIGTERM, on_term)
+    # Ctrl-C is how a campaign is interrupted, even when started from a shell or a CI job
+    # that ignores SIGINT for background commands (the ignored disposition is inherited).
+    previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         return run(args)
     except CampaignError as e:
@@ -334,6 +380,7 @@ def main(argv=None) -> int:
         return 128 + got["signal"]
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
 
 
 def main_exit() -> None:
