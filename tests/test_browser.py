@@ -24,24 +24,26 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 pytestmark = pytest.mark.skipif(
     CHROMIUM is None, reason="chromium is not installed (scripts/ensure-deps.sh installs Debian's chromium)")
 
-# A campaign of four short cases: enough for a summary with pass rates and a breakdown.
+# A campaign of four short cases over two factors: pass rates, box plots per factor level
+# and a heat map over the two.
 CAMPAIGN = """\
-[campaign]
-name = "browser"
-scenario = "paper"
+base = "builtin:paper"
 
 [experiment]
 stop = 12.0
 
-[[factors]]
-name = "seed"
-field = "network.seed"
-values = [1, 2]
+[design]
+kind = "factorial"
 
-[[factors]]
-name = "amplitude"
-field = "network.faults.amplitude"
-values = [0.5, 0.9]
+[[factor]]
+name = "seed"
+network = "seed"
+levels = [1, 2]
+
+[[factor]]
+name = "varsigma1"
+start = "u*.varsigma1"
+levels = [0.005, 0.02]
 """
 
 
@@ -243,6 +245,16 @@ def test_run_report_shows_its_figures_and_claims_without_errors(orchestrator, br
     sh([orchestrator, "run", "--stop", "12", "--out", out, "--quiet"])
     imgs, svgs = check_page(browser, out / "report.html")
     assert imgs + svgs >= 5, f"report.html shows only {imgs} images and {svgs} figures"
+
+
+def test_campaign_summary_shows_its_figures_and_claims_without_errors(orchestrator, browser, tmp_path):
+    campaign = tmp_path / "browser.toml"
+    campaign.write_text(CAMPAIGN)
+    out = tmp_path / "campaign"
+    sh([orchestrator, "campaign", campaign, "--out", out, "--jobs", "2", "--quiet"], cwd=ROOT)
+    imgs, svgs = check_page(browser, out / "summary.html")
+    # a box plot per factor and key metric, and the heat map over the two factors
+    assert imgs + svgs >= 3, f"summary.html shows only {imgs} images and {svgs} figures"
 
 
 SVG = '<svg width="300" height="120"><rect width="300" height="120" fill="#2a8a2a"/><text x="10" y="60">fig</text></svg>'

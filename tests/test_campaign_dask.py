@@ -247,7 +247,8 @@ def local_bytes(orchestrator, campaign):
     path, out = campaign
     sh([orchestrator, "campaign", path, "--out", out, "--jobs", "2", "--quiet"], timeout=300)
     assert len(rows(out)) == CASES
-    result = {name: (out / name).read_bytes() for name in OUTPUTS}
+    result = outputs(out)
+    assert any(name.startswith("figures/") for name in result), "the local command drew no figure"
     shutil.rmtree(out)
     return result
 
@@ -259,9 +260,18 @@ def fresh_out(campaign):
     return path, out
 
 
+def outputs(out):
+    """campaign.csv, the summary and its figures: {relative path: bytes}."""
+    files = {name: (out / name).read_bytes() for name in OUTPUTS}
+    files.update({f"figures/{p.name}": p.read_bytes() for p in sorted((out / "figures").glob("*"))})
+    return files
+
+
 def assert_same_bytes(out, local_bytes):
-    for name in OUTPUTS:
-        assert (out / name).read_bytes() == local_bytes[name], f"{name} differs from the local command's"
+    got = outputs(out)
+    assert sorted(got) == sorted(local_bytes), "not the local command's set of files"
+    for name, data in local_bytes.items():
+        assert got[name] == data, f"{name} differs from the local command's"
 
 
 def serve_children(cluster):
