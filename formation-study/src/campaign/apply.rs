@@ -180,6 +180,10 @@ pub(crate) fn scenario(
                     None => spec.error(spec.base_line, "generator", m),
                 }
             })?;
+            // A swarm of UAVs only uses no UGV FMU: an unused [fmus] entry would be warned
+            // about at every check.
+            let used: Vec<String> = sc.instances.iter().map(|i| i.fmu.clone()).collect();
+            sc.fmus.retain(|k, _| used.contains(k));
             sc.origin = Origin {
                 name: format!("the swarm of campaign {}", spec.path.display()),
                 dir: std::path::PathBuf::from("."),
@@ -260,7 +264,7 @@ fn start_value(v: &toml::Value) -> Option<StartValue> {
 
 fn apply(spec: &Spec, f: &Factor, v: &toml::Value, sc: &mut Scenario) -> Result<()> {
     match &f.target {
-        Target::Generator(_) => Ok(()),
+        Target::Generator(_) | Target::Value => Ok(()),
         Target::Start { instances, variable } => {
             let value = start_value(v).ok_or_else(|| {
                 spec.factor_error(

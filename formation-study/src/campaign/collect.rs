@@ -17,7 +17,7 @@ use super::{case_dir, Campaign};
 
 /// Metrics first in campaign.csv and the summary, when the rows have them; the others
 /// follow in alphabetical order.
-const PREFERRED: [&str; 12] = [
+pub(crate) const PREFERRED: [&str; 12] = [
     "formation_rms_after_10s_m",
     "formation_peak_after_10s_m",
     "formation_rms_outside_faults_m",
@@ -70,6 +70,14 @@ pub(crate) struct Level {
     pub main: Vec<Vec<f64>>,
 }
 
+/// Factors i and j: per (level of i, level of j) the cases and those that did not fail.
+#[derive(Clone, Debug)]
+pub(crate) struct Pair {
+    pub i: usize,
+    pub j: usize,
+    pub cells: Vec<Vec<(usize, usize)>>,
+}
+
 /// A case for the worst-case table.
 #[derive(Clone, Debug)]
 pub(crate) struct Worst {
@@ -104,9 +112,8 @@ pub struct Collected {
     pub(crate) main: Vec<String>,
     /// Per factor, its levels in order.
     pub(crate) levels: Vec<Vec<Level>>,
-    /// For pairs of factors (i, j): per (level of i, level of j) the cases and those that
-    /// did not fail.
-    pub(crate) pairs: Vec<(usize, usize, Vec<Vec<(usize, usize)>>)>,
+    /// Pass-rate grids over pairs of factors.
+    pub(crate) pairs: Vec<Pair>,
     pub(crate) worst: Vec<Worst>,
 }
 
@@ -311,11 +318,12 @@ pub(crate) fn collect(c: &Campaign, out: &Path) -> Result<Collected> {
             .collect(),
         ..Default::default()
     };
-    let nf = factor_names.len().min(3);
+    // Heat maps over the first three factors (the replicate is no factor of interest).
+    let nf = c.spec.factors.len().min(3);
     for i in 0..nf {
         for j in i + 1..nf {
             let cells = vec![vec![(0, 0); col.levels[j].len()]; col.levels[i].len()];
-            col.pairs.push((i, j, cells));
+            col.pairs.push(Pair { i, j, cells });
         }
     }
 
@@ -404,10 +412,10 @@ pub(crate) fn collect(c: &Campaign, out: &Path) -> Result<Collected> {
                 }
             }
         }
-        for (i, j, cells) in &mut col.pairs {
-            if let (Some(a), Some(b)) = (level_of[*i], level_of[*j]) {
-                cells[a][b].0 += 1;
-                cells[a][b].1 += usize::from(!failed);
+        for p in &mut col.pairs {
+            if let (Some(a), Some(b)) = (level_of[p.i], level_of[p.j]) {
+                p.cells[a][b].0 += 1;
+                p.cells[a][b].1 += usize::from(!failed);
             }
         }
         note_worst(&mut col.worst, &row, &factor_cells, &factor_names, &results);

@@ -160,7 +160,13 @@ impl Campaign {
             });
             if let Err(e) = checked {
                 let msg = format!("a case of this campaign is not a valid scenario: {e:#}");
-                return Err(match k {
+                // The start value the scenario check names belongs to a factor.
+                let text = format!("{e:#}");
+                let named = self.spec.factors.iter().position(|f| match &f.target {
+                    spec::Target::Start { variable, .. } => text.contains(&format!("start.{variable}`")),
+                    _ => false,
+                });
+                return Err(match named.or(k) {
                     Some(k) => self.spec.factor_error(&self.spec.factors[k], "levels", msg),
                     None => self.spec.error(self.spec.base_line, "base", msg),
                 });

@@ -84,7 +84,8 @@ fn key_metrics(m: &serde_json::Value) -> BTreeMap<String, Option<f64>> {
         }
         if let Some(x) = v.as_f64() {
             out.insert(k.clone(), Some(x));
-        } else if v.is_null() && k.ends_with("_m") {
+        } else if v.is_null() && super::collect::PREFERRED.contains(&k.as_str()) {
+            // a metric the run could not measure (e.g. after 10 s in a shorter run)
             out.insert(k.clone(), None);
         }
     }
@@ -265,9 +266,8 @@ impl<'a> Worker<'a> {
         self.networks.push_back((key, path.clone()));
         while self.networks.len() > NETWORKS_KEPT {
             if let Some((_, old)) = self.networks.pop_front() {
-                if let Some(d) = old.parent() {
-                    let _ = std::fs::remove_dir_all(d);
-                }
+                // only the network's own file: the first one sits beside uav.fmu and ugv.fmu
+                let _ = std::fs::remove_file(&old);
             }
         }
         Ok(path)

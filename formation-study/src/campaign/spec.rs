@@ -109,6 +109,8 @@ pub(crate) enum Target {
     Generator(String),
     /// `step`, `stop`, `start` or `algorithm` of `[experiment]`.
     Experiment(String),
+    /// No field of its own: other factors' levels take its value through `"${name}"`.
+    Value,
 }
 
 /// The values a factor takes.
@@ -285,7 +287,39 @@ pub(crate) fn parse(path: &Path, text: String) -> anyhow::Result<Spec> {
         spec.factors.push(factor);
     }
     check_design_domains(&spec)?;
+    check_value_factors(&spec)?;
     Ok(spec)
+}
+
+/// Whether `v` holds the string `"${name}"` somewhere.
+fn mentions(v: &toml::Value, name: &str) -> bool {
+    match v {
+        toml::Value::String(s) => s.strip_prefix("${").and_then(|s| s.strip_suffix('}')) == Some(name),
+        toml::Value::Table(t) => t.values().any(|x| mentions(x, name)),
+        toml::Value::Array(a) => a.iter().any(|x| mentions(x, name)),
+        _ => false,
+    }
+}
+
+/// A factor without a target must be used by another factor's levels.
+fn check_value_factors(spec: &Spec) -> anyhow::Result<()> {
+    for f in spec.factors.iter().filter(|f| matches!(f.target, Target::Value)) {
+        let used = spec.factors.iter().any(|g| match &g.domain {
+            Domain::Levels(l) => g.name != f.name && l.iter().any(|v| mentions(v, &f.name)),
+            Domain::Range { .. } => false,
+        });
+        if !used {
+            return Err(spec.factor_error(
+                f,
+                "start",
+                format!(
+                    "the factor has no target; add one of start = \"uav*.k1\", network = \"faults[0].amplitude\", generator = \"uavs\" or experiment = \"step\" (a factor without one must be used as \"${{{}}}\" in another factor's levels)",
+                    f.name
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The dotted field a TOML error points into, for the message (`design.kind`), from the
@@ -459,13 +493,7 @@ fn factor(spec: &Spec, k: usize, f: &Spanned<FactorFile>) -> anyhow::Result<Fact
     .collect();
     let (kind, value) = match targets.as_slice() {
         [one] => *one,
-        [] => {
-            return Err(spec.factor_error(
-                &factor,
-                "start",
-                "the factor has no target; add one of start = \"uav*.k1\", network = \"faults[0].amplitude\", generator = \"uavs\" or experiment = \"step\"",
-            ))
-        }
+        [] => ("value", &f.name),
         more => {
             return Err(spec.factor_error(
                 &factor,
@@ -492,6 +520,7 @@ fn factor(spec: &Spec, k: usize, f: &Spanned<FactorFile>) -> anyhow::Result<Fact
                 ))
             }
         },
+        "value" => Target::Value,
         "network" => Target::Network(parse_path(v).map_err(|m| spec.factor_error(&factor, "network", m))?),
         "generator" => {
             if !matches!(spec.base, Base::Swarm(_)) {

@@ -398,6 +398,11 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
                 .replacen("id=\"levels\"", &format!("id=\"levels-{}\"", slug(name)), 1)
         );
         for (m, metric) in col.main.iter().enumerate() {
+            // The replicate's spread is the seeds' spread: no breakdown worth a figure; nor
+            // is a metric no case of this factor has.
+            if f >= c.spec.factors.len() || levels.iter().all(|l| l.main[m].is_empty()) {
+                continue;
+            }
             let file = format!("box-{}-{}.svg", slug(name), slug(metric));
             std::fs::write(
                 figures.join(&file),
@@ -416,15 +421,16 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
     if !col.pairs.is_empty() {
         md.push_str("\n## Pass rate over two factors\n\nThe share of cases that did not fail (ran to the end, no claim failed, no reason).\n\n");
         html.push_str("<h2>Pass rate over two factors</h2>\n<p>The share of cases that did not fail (ran to the end, no claim failed, no reason).</p>\n");
-        for (i, j, cells) in &col.pairs {
-            let (a, b) = (&col.factor_names[*i], &col.factor_names[*j]);
+        for p in &col.pairs {
+            let (i, j, cells) = (p.i, p.j, &p.cells);
+            let (a, b) = (&col.factor_names[i], &col.factor_names[j]);
             let file = format!("heat-{}-{}.svg", slug(a), slug(b));
             std::fs::write(
                 figures.join(&file),
                 heat_map(
                     &format!("cases not failed: {a} (rows) × {b} (columns)"),
-                    &col.levels[*i],
-                    &col.levels[*j],
+                    &col.levels[i],
+                    &col.levels[j],
                     cells,
                 ),
             )?;
