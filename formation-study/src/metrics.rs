@@ -44,6 +44,12 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
+mod faults;
+
+pub(crate) use faults::FaultWindowSpec;
+pub use faults::{CutOff, FaultMetrics, FaultSource};
+use faults::{FaultTracker, PointSample};
+
 /// Tolerance of every time comparison, in seconds.
 const T_EPS: f64 = 1e-9;
 /// |u − v| above this counts as an active saturation.
@@ -81,6 +87,8 @@ pub struct MetricsInfo {
     pub(crate) fault_windows: Vec<(f64, f64)>,
     /// Start of the metrics (the run's `t_s`); earlier points are ignored.
     pub(crate) t_start: f64,
+    /// Every fault window, network and actuator, for `fault_metrics`.
+    pub(crate) fault_specs: Vec<FaultWindowSpec>,
 }
 
 /// How the run ended, supplied by the master.
@@ -222,6 +230,10 @@ pub struct MetricsReport {
     /// Every evaluated check passed (absent when the scenario has no checks).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checks_pass: Option<bool>,
+    /// The metrics of every fault window, network and actuator
+    /// (docs/model.md#fault-metrics).
+    #[serde(default)]
+    pub fault_metrics: Vec<FaultMetrics>,
 }
 
 // ---------------------------------------------------------------------------------------
@@ -278,6 +290,14 @@ struct AgentCols {
     u1: Option<usize>,
     t1: Option<usize>,
     t2: Option<usize>,
+    /// `observer_clamps` (a counter) and `rho_eps`, and the values of the counter, ρ and
+    /// ρε at the previous point, for the fault metrics (a rise of ρ or ρε is a
+    /// re-initialisation: the paper's performance functions never increase).
+    clamps: Option<usize>,
+    rho_eps: Option<usize>,
+    last_clamps: f64,
+    last_rho: f64,
+    last_rho_eps: f64,
     /// Every dim has pos, h_p and leader_p.
     has_formation: bool,
     /// Some dim has form_err, lo and hi.
@@ -353,6 +373,8 @@ pub(crate) struct MetricsAccumulator {
     first_exit: Option<String>,
     /// What to try when a claim is lost (the step, the algorithm).
     hint: String,
+    /// The fault windows' metrics.
+    faults: FaultTracker,
 }
 
 #[inline]
@@ -367,6 +389,14 @@ fn upd_max(acc: &mut f64, n: &mut u64, x: f64) {
         *acc = x;
     }
     *n += 1;
+}
+
+/// A maximum that sticks at NaN once a NaN enters.
+#[inline]
+fn sticky_max(acc: &mut f64, x: f64) {
+    if (x.is_nan() || x > *acc) && !acc.is_nan() {
+        *acc = x;
+    }
 }
 
 /// Running minimum that sticks at NaN once a NaN enters.
@@ -437,10 +467,21 @@ impl<'c> Lookup<'c> {
             }
         }
     }
+
+    /// A column only the fault metrics read: absent is not a missing column (the keys of
+    /// the other metrics stay what they were before the fault metrics).
+    fn optional(&mut self, name: &str) -> Option<usize> {
+        let i = *self.index.get(name)?;
+        if !std::mem::replace(&mut self.used_seen[i], true) {
+            self.used.push(i);
+        }
+        Some(i)
+    }
 }
 
 impl AgentCols {
-    fn new(a: &AgentRef, network: Option<&str>, look: &mut Lookup<'_>) -> Self {
+    /// `want_counters`: read `observer_clamps` and `rho_eps` (there are fault windows).
+    fn new(a: &AgentRef, network: Option<&str>, want_counters: bool, look: &mut Lookup<'_>) -> Self {
         let inst = &a.instance;
         let mut dims = Vec::new();
         for l in dim_names(a.is_uav) {
@@ -482,6 +523,14 @@ impl AgentCols {
                 look.col(format!("{inst}.T2")),
             )
         };
+        let (clamps, rho_eps) = if want_counters {
+            (
+                look.optional(&format!("{inst}.observer_clamps")),
+                look.optional(&format!("{inst}.rho_eps")),
+            )
+        } else {
+            (None, None)
+        };
         let has_formation = dims
             .iter()
             .all(|d| d.pos.is_some() && d.h.is_some() && d.leader.is_some());
@@ -499,6 +548,11 @@ impl AgentCols {
             u1,
             t1,
             t2,
+            clamps,
+            rho_eps,
+            last_clamps: 0.0,
+            last_rho: f64::NAN,
+            last_rho_eps: f64::NAN,
             has_formation,
             has_vppb,
             form_peak: f64::NEG_INFINITY,
@@ -548,7 +602,14 @@ impl MetricsAccumulator {
         let agents: Vec<AgentCols> = info
             .agents
             .iter()
-            .map(|a| AgentCols::new(a, info.network.as_deref(), &mut look))
+            .map(|a| {
+                AgentCols::new(
+                    a,
+                    info.network.as_deref(),
+                    !info.fault_specs.is_empty(),
+                    &mut look,
+                )
+            })
             .collect();
         let Lookup {
             mut used,
@@ -564,6 +625,10 @@ impl MetricsAccumulator {
             .map(|a| a.instance.clone())
             .collect();
         let hull = HullState::new(&agents);
+        let faults = FaultTracker::new(
+            &info.fault_specs,
+            agents.iter().map(|a| (a.instance.clone(), a.is_uav)).collect(),
+        );
         used.sort_unstable();
         MetricsAccumulator {
             t_start: info.t_start,
@@ -592,6 +657,7 @@ impl MetricsAccumulator {
             first_loss: None,
             first_exit: None,
             hint: "a smaller step or the Gauss-Seidel algorithm may help".into(),
+            faults,
         }
     }
 
@@ -637,8 +703,11 @@ impl MetricsAccumulator {
             }
         }
         let in_any_window = !self.active_windows.is_empty();
+        // What the fault windows need of this point, over all agents.
+        let track = !self.faults.is_empty();
+        let mut sample = PointSample::EMPTY;
 
-        for a in &mut self.agents {
+        for (ai, a) in self.agents.iter_mut().enumerate() {
             let rho = get(row, a.rho);
             let mut e2 = 0.0;
             for (k, (d, acc)) in a.dims.iter().zip(a.acc.iter_mut()).enumerate() {
@@ -649,6 +718,12 @@ impl MetricsAccumulator {
                     if let Some(xi) = get(row, d.xi) {
                         let ratio = (xi / rho).abs();
                         upd_max(&mut acc.ratio_max, &mut acc.ratio_n, ratio);
+                        if track {
+                            sticky_max(&mut sample.ratio_max, ratio);
+                            if (ratio >= 1.0 || ratio.is_nan()) && sample.ratio_loss.is_none() {
+                                sample.ratio_loss = Some((ai, k));
+                            }
+                        }
                         // NaN counts as a loss.
                         if (ratio >= 1.0 || ratio.is_nan()) && self.first_loss.is_none() {
                             let what = format!(
@@ -671,6 +746,10 @@ impl MetricsAccumulator {
                     // Negated so that NaN counts as a violation.
                     if !(lo < e && e < hi) {
                         acc.viol += 1;
+                        if track {
+                            sample.vppb += 1;
+                            sample.vppb_first.get_or_insert((ai, k));
+                        }
                         if self.first_exit.is_none() {
                             let what = format!(
                                 "t = {} s: the formation error of {} in {} left its variable \
@@ -712,6 +791,30 @@ impl MetricsAccumulator {
                 for &k in &self.active_windows {
                     self.rms_windows[k].add(e);
                 }
+                if track {
+                    if (e.is_nan() || e > sample.err_max) && !sample.err_max.is_nan() {
+                        sample.err_max = e;
+                        sample.err_agent = ai;
+                    }
+                    sample.has_err = true;
+                }
+            }
+            if track {
+                // The counters only grow; a rise since the previous point is an event.
+                if let Some(c) = get(row, a.clamps) {
+                    if c > a.last_clamps {
+                        sample.clamps += 1;
+                        sample.clamp_first.get_or_insert(ai);
+                    }
+                    a.last_clamps = c;
+                }
+                // NaN at the first point: no rise.
+                for (col, last) in [(a.rho, &mut a.last_rho), (a.rho_eps, &mut a.last_rho_eps)] {
+                    if let Some(r) = get(row, col) {
+                        *sample.reinits.get_or_insert(0) += u64::from(r > *last);
+                        *last = r;
+                    }
+                }
             }
             if a.is_uav {
                 if let (Some(phi), Some(theta)) = (get(row, a.phi), get(row, a.theta)) {
@@ -738,6 +841,9 @@ impl MetricsAccumulator {
 
         if let Some(h) = &mut self.hull {
             h.observe(t, row);
+        }
+        if track {
+            self.faults.observe(t, &sample);
         }
     }
 
@@ -810,6 +916,7 @@ impl MetricsAccumulator {
             claims_pass: false,
             checks: Vec::new(),
             checks_pass: None,
+            fault_metrics: self.faults.finish(),
         };
         report.claims = build_claims(&report);
         // A claim the run did not cover (a hull snapshot beyond the stop time, a missing
@@ -1200,8 +1307,72 @@ impl MetricsReport {
         self.summary_actuators(&mut t);
         let _ = writeln!(s, "{}", "-".repeat(76));
         self.summary_per_agent(&mut s);
+        self.summary_faults(&mut s);
         self.summary_diagnostics(&mut s);
         s
+    }
+
+    /// One paragraph per fault window (docs/model.md#fault-metrics).
+    fn summary_faults(&self, s: &mut String) {
+        if self.fault_metrics.is_empty() {
+            return;
+        }
+        let _ = writeln!(
+            s,
+            "fault windows: peaks in the window / in the 5 s after, recovery (error below \
+             max(2 x RMS of the 5 s before, 1 mm) for 1 s)"
+        );
+        for m in &self.fault_metrics {
+            let what = match m.source {
+                FaultSource::Network => format!("network, {} fault(s)", m.faults.len()),
+                FaultSource::Actuator => format!("actuator {}", m.agent.as_deref().unwrap_or("?")),
+            };
+            let _ = writeln!(s, "  [{}, {}) s {what}", m.start_s, m.end_s);
+            let _ = writeln!(
+                s,
+                "    formation peak {} / {} mm, observer |xi_p/rho| peak {} / {}",
+                fmt_opt(m.formation_peak_in_m, 1e3, 3),
+                fmt_opt(m.formation_peak_after_m, 1e3, 3),
+                fmt_opt(m.observer_ratio_peak_in, 1.0, 4),
+                fmt_opt(m.observer_ratio_peak_after, 1.0, 4)
+            );
+            let lost = match (m.performance_lost_at_s, &m.performance_lost_by) {
+                (Some(t), Some(by)) => format!(
+                    "LOST at {t} s ({by}); clamp points {}, VPPB violations {}",
+                    m.observer_clamp_points, m.vppb_violations
+                ),
+                _ => "kept".to_string(),
+            };
+            let reinit = m
+                .rho_reinits
+                .map_or(String::new(), |n| format!(", rho re-initialised {n} times"));
+            let _ = writeln!(s, "    prescribed performance {lost}{reinit}");
+            if !m.cut_off.is_empty() {
+                let list: Vec<String> = m
+                    .cut_off
+                    .iter()
+                    .map(|c| {
+                        format!(
+                            "{} ({}) {} s",
+                            c.agent,
+                            c.dims.join(", "),
+                            cosim::scenario::shortest(c.duration_s)
+                        )
+                    })
+                    .collect();
+                let may = if m.cut_off_worst_case { " (at worst)" } else { "" };
+                let _ = writeln!(s, "    cut off from the leader{may}: {}", list.join(", "));
+            }
+            let rec = match (m.recovery_time_s, &m.not_recovered_reason) {
+                (Some(r), _) => format!(
+                    "{r:.3} s after the window (threshold {:.3} mm)",
+                    m.recovery_threshold_m * 1e3
+                ),
+                (None, Some(why)) => format!("NOT RECOVERED: {why}"),
+                (None, None) => "n/a".to_string(),
+            };
+            let _ = writeln!(s, "    recovery {rec}");
+        }
     }
 
     fn summary_observer_and_formation(&self, t: &mut SummaryTable<'_>) {
@@ -1458,6 +1629,7 @@ mod tests {
             network: Some("network".to_string()),
             fault_windows: windows,
             t_start: 0.001,
+            fault_specs: Vec::new(),
         }
     }
 

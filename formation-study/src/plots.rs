@@ -43,6 +43,7 @@
 //! `dejavu` crate), so no system font, fontconfig or freetype is needed. SVG text names the
 //! `sans-serif` family and is laid out with the same font metrics.
 
+pub(crate) mod compare;
 mod data;
 mod draw;
 mod figures;
@@ -57,6 +58,8 @@ use plotters::prelude::*;
 
 use crate::metrics::{MetricsFile, MetricsReport};
 
+/// The command line's name for two runs side by side (`plot RUN_A RUN_B`).
+pub use crate::report::render_compare as plot_compare;
 /// The command line's name for drawing a run's figures and writing its report; the report
 /// is built on the figures, so the function lives there.
 pub use crate::report::render_run as plot_run;

@@ -26,7 +26,7 @@ use anyhow::{bail, Context, Result};
 use cosim::Scenario;
 use fmu_network::topology::{FaultKind, LinkRef, NetworkConfig};
 
-use crate::metrics::{MetricsFile, MetricsReport};
+use crate::metrics::{FaultMetrics, FaultSource, MetricsFile, MetricsReport};
 use crate::plots::{Figure, PlotOptions};
 
 /// What the report needs to know about the run besides its files.
@@ -741,6 +741,7 @@ fn document(
         Some(m) => {
             claims_section(m, &mut doc);
             metrics_section(m, &mut doc);
+            faults_section(m, &mut doc);
         }
         None => doc.push(Block::Para(
             "No metrics.json in the run folder: no claims or metrics to show.".into(),
@@ -852,6 +853,338 @@ fn html_figure(fig: &Figure, html: &mut String) -> Result<()> {
         html_escape(&fig.title)
     );
     Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// Fault windows
+
+/// The window's name in tables: `[10, 15) s network` or `[15, 25) s actuator uav3`.
+fn window_name(f: &FaultMetrics) -> String {
+    let src = match f.source {
+        FaultSource::Network => "network".to_owned(),
+        FaultSource::Actuator => format!("actuator {}", f.agent.as_deref().unwrap_or("?")),
+    };
+    format!("[{}, {}) s {src}", num(Some(f.start_s)), num(Some(f.end_s)))
+}
+
+fn lost_cell(f: &FaultMetrics) -> Cell {
+    match (f.performance_lost_at_s, &f.performance_lost_by) {
+        (Some(t), Some(by)) => Cell {
+            text: format!(
+                "LOST at {} ({by}); {} clamp points, {} VPPB violations",
+                secs(Some(t)),
+                f.observer_clamp_points,
+                f.vppb_violations
+            ),
+            code: false,
+            class: Some("fail"),
+        },
+        _ => Cell {
+            text: "kept".into(),
+            code: false,
+            class: Some("pass"),
+        },
+    }
+}
+
+fn cut_off_text(f: &FaultMetrics) -> String {
+    if f.cut_off.is_empty() {
+        return "none".into();
+    }
+    let list: Vec<String> = f
+        .cut_off
+        .iter()
+        .map(|c| format!("{} ({}) {}", c.agent, c.dims.join(", "), secs(Some(c.duration_s))))
+        .collect();
+    let may = if f.cut_off_worst_case { "at worst: " } else { "" };
+    format!("{may}{}", list.join("; "))
+}
+
+fn recovery_cell(f: &FaultMetrics) -> Cell {
+    match (f.recovery_time_s, &f.not_recovered_reason) {
+        (Some(r), _) => Cell {
+            text: format!("{} (below {})", secs(Some(r)), mm(Some(f.recovery_threshold_m))),
+            code: false,
+            class: Some("pass"),
+        },
+        (None, why) => Cell {
+            text: format!("not recovered: {}", why.as_deref().unwrap_or("no reason given")),
+            code: false,
+            class: Some("fail"),
+        },
+    }
+}
+
+/// The rows of one window's metrics, as (metric, cell).
+fn window_rows(f: &FaultMetrics) -> Vec<(&'static str, Cell)> {
+    vec![
+        ("faults", f.faults.join("; ").into()),
+        ("formation peak in the window", mm(f.formation_peak_in_m).into()),
+        (
+            "formation peak in the 5 s after",
+            mm(f.formation_peak_after_m).into(),
+        ),
+        (
+            "observer max |ξp/ρ| in the window",
+            num(f.observer_ratio_peak_in).into(),
+        ),
+        (
+            "observer max |ξp/ρ| in the 5 s after",
+            num(f.observer_ratio_peak_after).into(),
+        ),
+        ("prescribed performance", lost_cell(f)),
+        (
+            "ρ re-initialisations",
+            f.rho_reinits.map_or("n/a".into(), |n| n.to_string()).into(),
+        ),
+        ("cut off from the leader", cut_off_text(f).into()),
+        ("formation RMS in the 5 s before", mm(f.pre_window_rms_m).into()),
+        ("recovery time after the window", recovery_cell(f)),
+    ]
+}
+
+/// Every fault window's metrics (docs/model.md#fault-metrics).
+fn faults_section(m: &MetricsReport, doc: &mut Vec<Block>) {
+    if m.fault_metrics.is_empty() {
+        return;
+    }
+    doc.push(Block::Heading(
+        2,
+        "Fault windows (docs/model.md#fault-metrics)".into(),
+    ));
+    doc.push(Block::Para(
+        "Peaks inside each window and in the 5 s after it; the prescribed performance is lost \
+         when an observer clamps (|ξp/ρ| ≥ 1) or a formation error leaves its VPPB in [start, \
+         end + 5 s); recovery: the first time after the window from which the worst agent's \
+         formation error stays below max(2 × its RMS in the 5 s before the window, 1 mm) for 1 s."
+            .into(),
+    ));
+    for f in &m.fault_metrics {
+        doc.push(Block::Heading(3, window_name(f)));
+        let mut t = Table::new(&["Metric", "Value"]);
+        for (k, v) in window_rows(f) {
+            t.row(vec![k.into(), v]);
+        }
+        doc.push(Block::Table(t));
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Two runs side by side
+
+/// What `orchestrator plot RUN_A RUN_B` wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CompareOutput {
+    /// `compare.md`, `compare.html` and `compare.json` (both runs' claims and fault
+    /// metrics, for scripts).
+    pub markdown: std::path::PathBuf,
+    pub html: std::path::PathBuf,
+    pub json: std::path::PathBuf,
+    /// The overlaid figure (`figures/compare_errors.{png,svg}`).
+    pub figure: Figure,
+}
+
+/// A run's legend label: its folder name and the control law its agents ran
+/// (`law` start value: 0 the paper's, 1 the constant-gain baseline), with the `rho_reinit`
+/// remedy when it was on.
+fn run_label(run_dir: &Path) -> String {
+    let name = run_dir.file_name().map_or_else(
+        || run_dir.display().to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    let Some(sc) = crate::plots::run_scenario_file(run_dir) else {
+        return name;
+    };
+    let value = |i: &cosim::scenario::InstanceSpec, var: &str| match i.start.get(var) {
+        Some(cosim::StartValue::Int(v)) => *v as f64,
+        Some(cosim::StartValue::Float(v)) => *v,
+        Some(cosim::StartValue::Bool(b)) => f64::from(u8::from(*b)),
+        _ => 0.0,
+    };
+    let agents: Vec<&cosim::scenario::InstanceSpec> = sc
+        .instances
+        .iter()
+        .filter(|i| i.fmu == "uav" || i.fmu == "ugv")
+        .collect();
+    if agents.is_empty() {
+        return name;
+    }
+    let baseline = agents.iter().filter(|i| value(i, "law") == 1.0).count();
+    let law = match baseline {
+        0 => "paper's law",
+        n if n == agents.len() => "constant-gain baseline",
+        _ => "mixed laws",
+    };
+    let remedy = if agents.iter().any(|i| value(i, "rho_reinit") != 0.0) {
+        ", rho_reinit"
+    } else {
+        ""
+    };
+    format!("{name} ({law}{remedy})")
+}
+
+/// The windows of both runs, each once, in time order.
+fn union_windows<'m>(runs: &[&'m MetricsReport; 2]) -> Vec<(FaultSource, f64, f64, Option<&'m str>)> {
+    let mut out: Vec<(FaultSource, f64, f64, Option<&str>)> = Vec::new();
+    for m in runs {
+        for f in &m.fault_metrics {
+            let key = (f.source, f.start_s, f.end_s, f.agent.as_deref());
+            if !out.contains(&key) {
+                out.push(key);
+            }
+        }
+    }
+    out.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.2.total_cmp(&b.2)));
+    out
+}
+
+fn compare_document(
+    dirs: [&Path; 2],
+    labels: &[String; 2],
+    runs: [&MetricsReport; 2],
+    fig: &Figure,
+) -> Vec<Block> {
+    let mut doc = vec![Block::Heading(
+        1,
+        format!("Comparison: {} vs {}", labels[0], labels[1]),
+    )];
+    doc.push(Block::Para(format!(
+        "A = {} ({}), B = {} ({}). Claims: A **{}**, B **{}**.",
+        labels[0],
+        dirs[0].display(),
+        labels[1],
+        dirs[1].display(),
+        if runs[0].claims_pass { "PASS" } else { "FAIL" },
+        if runs[1].claims_pass { "PASS" } else { "FAIL" },
+    )));
+    doc.push(Block::Heading(2, "The paper's claims".into()));
+    let mut t = Table::new(&["Claim", "A value", "A verdict", "B value", "B verdict"]);
+    let mut names: Vec<&str> = runs[0].claims.iter().map(|c| c.name.as_str()).collect();
+    for c in &runs[1].claims {
+        if !names.contains(&c.name.as_str()) {
+            names.push(&c.name);
+        }
+    }
+    for name in names {
+        let mut row = vec![code(name)];
+        for m in runs {
+            match m.claims.iter().find(|c| c.name == name) {
+                Some(c) => {
+                    row.push(num(c.value).into());
+                    row.push(verdict_cell(c));
+                }
+                None => row.extend(["n/a".into(), "n/a".into()]),
+            }
+        }
+        t.row(row);
+    }
+    doc.push(Block::Table(t));
+    doc.push(Block::Heading(
+        2,
+        "Fault windows (docs/model.md#fault-metrics)".into(),
+    ));
+    for (src, a, b, agent) in union_windows(&runs) {
+        let find = |m: &MetricsReport| {
+            m.fault_metrics
+                .iter()
+                .find(|f| f.source == src && f.start_s == a && f.end_s == b && f.agent.as_deref() == agent)
+                .cloned()
+        };
+        let (fa, fb) = (find(runs[0]), find(runs[1]));
+        let Some(any) = fa.as_ref().or(fb.as_ref()) else {
+            continue;
+        };
+        doc.push(Block::Heading(3, window_name(any)));
+        let mut t = Table::new(&["Metric", "A", "B"]);
+        let rows_a = fa.as_ref().map(window_rows);
+        let rows_b = fb.as_ref().map(window_rows);
+        let n = rows_a.as_ref().or(rows_b.as_ref()).map_or(0, Vec::len);
+        let mut ia = rows_a.map(|r| r.into_iter());
+        let mut ib = rows_b.map(|r| r.into_iter());
+        for _ in 0..n {
+            let ra = ia.as_mut().and_then(Iterator::next);
+            let rb = ib.as_mut().and_then(Iterator::next);
+            let name = ra.as_ref().or(rb.as_ref()).map_or("", |r| r.0);
+            t.row(vec![
+                name.into(),
+                ra.map_or_else(|| "not in this run".into(), |r| r.1),
+                rb.map_or_else(|| "not in this run".into(), |r| r.1),
+            ]);
+        }
+        doc.push(Block::Table(t));
+    }
+    doc.push(Block::Heading(2, "Figures".into()));
+    doc.push(Block::Figure(fig.clone()));
+    doc
+}
+
+/// Two runs side by side (`orchestrator plot RUN_A RUN_B --out DIR`): writes
+/// `DIR/figures/compare_errors.{png,svg}` (both runs' worst formation error and largest
+/// observer ratio overlaid, every fault window of either run shaded), `DIR/compare.md`,
+/// a self-contained `DIR/compare.html` (both runs' claims and fault metrics in tables) and
+/// `DIR/compare.json` (the same numbers for scripts: per run its folder, label, claims,
+/// `claims_pass` and `fault_metrics`).
+pub fn render_compare(run_a: &Path, run_b: &Path, out_dir: &Path) -> Result<CompareOutput> {
+    let read = |d: &Path| -> Result<MetricsReport> {
+        study_metrics(d)?.ok_or_else(|| {
+            anyhow::anyhow!(
+                "{} has no metrics.json; `plot RUN_A RUN_B` compares two folders written by `orchestrator run`",
+                d.display()
+            )
+        })
+    };
+    let (ma, mb) = (read(run_a)?, read(run_b)?);
+    let labels = [run_label(run_a), run_label(run_b)];
+    let series = [
+        crate::plots::compare::read_series(run_a, &labels[0])?,
+        crate::plots::compare::read_series(run_b, &labels[1])?,
+    ];
+    let windows: Vec<(f64, f64)> = union_windows(&[&ma, &mb])
+        .into_iter()
+        .map(|(_, a, b, _)| (a, b))
+        .chain(ma.fault_windows.iter().chain(&mb.fault_windows).copied())
+        .fold(Vec::new(), |mut v, w| {
+            if !v.contains(&w) {
+                v.push(w);
+            }
+            v
+        });
+    std::fs::create_dir_all(out_dir)
+        .with_context(|| format!("creating {}; choose another --out", out_dir.display()))?;
+    let fig = crate::plots::compare::draw_compare(&series, &windows, out_dir)?;
+    let doc = compare_document([run_a, run_b], &labels, [&ma, &mb], &fig);
+    let md_path = out_dir.join("compare.md");
+    std::fs::write(&md_path, markdown(&doc, out_dir))
+        .with_context(|| format!("writing {}", md_path.display()))?;
+    let html_path = out_dir.join("compare.html");
+    let info = ReportRunInfo {
+        scenario_name: format!("{} vs {}", labels[0], labels[1]),
+        wall_time_s: None,
+        plot_time_s: 0.0,
+    };
+    std::fs::write(&html_path, html(&doc, &info)?)
+        .with_context(|| format!("writing {}", html_path.display()))?;
+    let json_path = out_dir.join("compare.json");
+    let run_json = |d: &Path, label: &str, m: &MetricsReport| {
+        serde_json::json!({
+            "dir": d.display().to_string(),
+            "label": label,
+            "claims": m.claims,
+            "claims_pass": m.claims_pass,
+            "fault_metrics": m.fault_metrics,
+        })
+    };
+    let json = serde_json::json!({
+        "runs": [run_json(run_a, &labels[0], &ma), run_json(run_b, &labels[1], &mb)],
+    });
+    std::fs::write(&json_path, serde_json::to_string_pretty(&json)? + "\n")
+        .with_context(|| format!("writing {}", json_path.display()))?;
+    Ok(CompareOutput {
+        markdown: md_path,
+        html: html_path,
+        json: json_path,
+        figure: fig,
+    })
 }
 
 /// The study's metrics of a run folder: `None` without `metrics.json`; an error for a plain

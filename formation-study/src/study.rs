@@ -16,7 +16,7 @@ use cosim::scenario::{toml_error, Origin, Resolver, ResolverHandle, Scenario, Se
 use fmi2_model::{Causality, ModelDescription};
 use fmu_network::topology::NetworkConfig;
 
-use crate::metrics::{AgentRef, MetricsInfo};
+use crate::metrics::{AgentRef, CutOff, FaultSource, FaultWindowSpec, MetricsInfo};
 
 /// The paper's study, embedded in the binary (docs/model.md#scenario).
 pub const PAPER_TOML: &str = include_str!("../../scenarios/paper.toml");
@@ -160,12 +160,174 @@ pub fn metrics_info(sc: &Scenario, models: &[&ModelDescription]) -> MetricsInfo 
     } else {
         Vec::new()
     };
+    let net = (sc.extensions.contains_key(NETWORK) || sc.uses_builtin(NETWORK)).then(|| network_config(sc));
+    let mut fault_specs = net.as_ref().map_or_else(Vec::new, network_fault_windows);
+    fault_specs.extend(actuator_fault_windows(sc, models, &agents));
+    if let Some(cfg) = &net {
+        add_cutoffs(cfg, &agents, &mut fault_specs);
+    }
     MetricsInfo {
         agents,
         network,
         fault_windows,
         t_start: sc.experiment.start,
+        fault_specs,
     }
+}
+
+/// One line for a fault entry: its kind, parameters and link.
+fn fault_line(f: &fmu_network::topology::FaultSpec) -> String {
+    use fmu_network::topology::FaultKind;
+    let what = match f.kind {
+        FaultKind::SinRand => format!("sin_rand (amplitude {}, tau {} s)", f.amplitude, f.tau),
+        FaultKind::Loss => "loss".to_owned(),
+        FaultKind::Scale { factor } => format!("scale (factor {factor})"),
+        FaultKind::Dropout { p, mode } => {
+            format!("dropout (p {p}, tau {} s, mode {})", f.tau, mode.name())
+        }
+        FaultKind::Delay { d } => format!("delay (d {d} s)"),
+        FaultKind::Noise { sigma } => format!("noise (sigma {sigma} m, tau {} s)", f.tau),
+    };
+    format!("{what} on the {}", f.link)
+}
+
+/// The network's fault windows (docs/model.md#fault-metrics): one per distinct [start,
+/// end) of `[network] faults`, in schedule order, listing its faults.
+fn network_fault_windows(cfg: &NetworkConfig) -> Vec<FaultWindowSpec> {
+    let mut out: Vec<FaultWindowSpec> = Vec::new();
+    for f in &cfg.faults {
+        if f.end <= f.start {
+            continue;
+        }
+        if let Some(w) = out.iter_mut().find(|w| w.start == f.start && w.end == f.end) {
+            w.faults.push(fault_line(f));
+            continue;
+        }
+        out.push(FaultWindowSpec {
+            source: FaultSource::Network,
+            start: f.start,
+            end: f.end,
+            faults: vec![fault_line(f)],
+            agent: None,
+            cut_off: Vec::new(),
+            cut_off_worst_case: false,
+        });
+    }
+    out
+}
+
+/// The agents the network's `leader_cutoffs()` finds cut off from the leader inside each
+/// window (network or actuator: "who lost the leader while this fault was on"), clipped to
+/// it and joined where one stretch continues another.
+fn add_cutoffs(cfg: &NetworkConfig, agents: &[AgentRef], specs: &mut [FaultWindowSpec]) {
+    use fmu_network::topology::FaultKind;
+    let cutoffs = cfg.leader_cutoffs();
+    let name = |id: usize| {
+        agents
+            .iter()
+            .find(|a| a.network_index == id)
+            .map(|a| a.instance.clone())
+            .or_else(|| {
+                cfg.agents
+                    .iter()
+                    .find(|a| a.id == id)
+                    .and_then(|a| a.name.clone())
+            })
+            .unwrap_or_else(|| format!("agent {id}"))
+    };
+    for w in specs.iter_mut() {
+        for c in &cutoffs {
+            let (from, to) = (c.start.max(w.start), c.end.min(w.end));
+            if to <= from || c.agents.is_empty() {
+                continue;
+            }
+            // A dropout may, not must, cut its link: the stretch is a worst case.
+            let random = cfg.faults.iter().any(|f| {
+                matches!(f.kind, FaultKind::Dropout { p, .. } if p > 0.0)
+                    && c.links.contains(&f.link)
+                    && f.start <= c.start
+                    && c.end <= f.end
+            });
+            w.cut_off_worst_case |= random;
+            for (id, dims) in &c.agents {
+                let agent = name(*id);
+                let dims: Vec<String> = dims.iter().map(|d| d.name().to_owned()).collect();
+                let joined = w
+                    .cut_off
+                    .iter_mut()
+                    .find(|x| x.agent == agent && x.dims == dims && (x.to_s - from).abs() < 1e-9);
+                match joined {
+                    Some(x) => {
+                        x.to_s = to;
+                        x.duration_s = x.to_s - x.from_s;
+                    }
+                    None => w.cut_off.push(CutOff {
+                        agent,
+                        dims,
+                        from_s: from,
+                        to_s: to,
+                        duration_s: to - from,
+                    }),
+                }
+            }
+        }
+    }
+}
+
+/// The agents' actuator fault windows: `[act_fault_start, act_fault_end)` from each agent's
+/// start values, else its FMU's declared start; none when end <= start or the FMU has no
+/// such parameters.
+fn actuator_fault_windows(
+    sc: &Scenario,
+    models: &[&ModelDescription],
+    agents: &[AgentRef],
+) -> Vec<FaultWindowSpec> {
+    use cosim::StartValue;
+    use fmi2_model::Value;
+    let mut out = Vec::new();
+    for a in agents {
+        let Some(k) = sc.instances.iter().position(|i| i.name == a.instance) else {
+            continue;
+        };
+        let value = |var: &str| -> Option<f64> {
+            match sc.instances[k].start.get(var) {
+                Some(StartValue::Float(x)) => Some(*x),
+                Some(StartValue::Int(i)) => Some(*i as f64),
+                _ => match models.get(k)?.variable(var)?.start.as_ref()? {
+                    Value::Real(x) => Some(*x),
+                    Value::Integer(i) => Some(f64::from(*i)),
+                    _ => None,
+                },
+            }
+        };
+        let (Some(start), Some(end)) = (value("act_fault_start"), value("act_fault_end")) else {
+            continue;
+        };
+        if end <= start {
+            continue;
+        }
+        let channels: &[&str] = if a.is_uav {
+            &["thrust", "tau_phi", "tau_theta", "tau_psi"]
+        } else {
+            &["tau_l", "tau_r"]
+        };
+        let mut line = format!("{}: kappa {}", a.instance, value("act_kappa").unwrap_or(1.0));
+        for ch in channels {
+            if let Some(b) = value(&format!("act_bias_{ch}")).filter(|b| *b != 0.0) {
+                line.push_str(&format!(", bias {ch} {b}"));
+            }
+        }
+        out.push(FaultWindowSpec {
+            source: FaultSource::Actuator,
+            start,
+            end,
+            faults: vec![line],
+            agent: Some(a.instance.clone()),
+            cut_off: Vec::new(),
+            cut_off_worst_case: false,
+        });
+    }
+    out
 }
 
 /// Agent instance → network index i, from the connections `<network>.a<i>_xi_p_x ->
@@ -279,3 +441,171 @@ fn discover(
     }
     (network, agents)
 }
+
+/// A stress test of the paper's study as a scenario file: scenarios/paper.toml without its
+/// claims as `[[checks]]` (a stress test is expected to lose some), its results in
+/// `out_dir`, the start values `starts` (instance, variable, value) added to the instances'
+/// `start` tables, and `net` as its `[network]` table; `comment` (lines without the `# `)
+/// heads the file. scenarios/link-loss.toml and scenarios/harsh.toml are written by it
+/// ([`link_loss_scenario`], [`harsh_scenario`]; orchestrator/tests/faults.rs checks that
+/// the files are what it writes).
+pub fn stress_scenario_text(
+    comment: &str,
+    out_dir: &str,
+    net: &NetworkConfig,
+    starts: &[(&str, &str, f64)],
+) -> String {
+    let body = PAPER_TOML.split_once("\n\n").map_or(PAPER_TOML, |(_, rest)| rest);
+    let body = body
+        .split_once("# The paper's claims")
+        .map_or(body, |(before, _)| before)
+        .trim_end();
+    let mut out = String::new();
+    for l in comment.lines() {
+        out.push_str(if l.is_empty() { "#" } else { "# " });
+        out.push_str(l);
+        out.push('\n');
+    }
+    out.push('\n');
+    let mut instance = String::new();
+    for line in body.lines() {
+        if let Some(name) = line.strip_prefix("name = ") {
+            instance = name.trim_matches('"').to_owned();
+        }
+        let line = if line == "dir = \"out/paper\"" {
+            format!("dir = {}", toml::Value::from(out_dir))
+        } else if line.starts_with("start = {") && line.ends_with(" }") {
+            let mut l = line[..line.len() - 2].to_owned();
+            for (_, var, v) in starts.iter().filter(|(i, _, _)| *i == instance) {
+                l.push_str(&format!(", {var} = {v:?}"));
+            }
+            l + " }"
+        } else {
+            line.to_owned()
+        };
+        out.push_str(&line);
+        out.push('\n');
+    }
+    out.push_str("\n[network]\n");
+    for line in net.to_toml_string().lines() {
+        match line {
+            "[[faults]]" => out.push_str("[[network.faults]]"),
+            "[leader]" => out.push_str("[network.leader]"),
+            l => out.push_str(l),
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// The paper's network with `faults` instead of its own.
+fn paper_network_with(faults: Vec<fmu_network::topology::FaultSpec>) -> NetworkConfig {
+    let mut net = NetworkConfig::paper();
+    net.faults = faults;
+    net
+}
+
+fn fault(
+    link: fmu_network::topology::LinkRef,
+    start: f64,
+    end: f64,
+    kind: fmu_network::topology::FaultKind,
+    tau: f64,
+) -> fmu_network::topology::FaultSpec {
+    fmu_network::topology::FaultSpec {
+        link,
+        start,
+        end,
+        amplitude: 0.5,
+        tau,
+        kind,
+    }
+}
+
+/// scenarios/link-loss.toml: the paper's study with a21 lost on [10, 15) s and b5 on
+/// [20, 25) s.
+pub fn link_loss_scenario() -> String {
+    use fmu_network::topology::{FaultKind, LinkRef};
+    let net = paper_network_with(vec![
+        fault(
+            LinkRef::Edge { from: 1, to: 2 },
+            10.0,
+            15.0,
+            FaultKind::Loss,
+            0.01,
+        ),
+        fault(LinkRef::Pin { agent: 5 }, 20.0, 25.0, FaultKind::Loss, 0.01),
+    ]);
+    stress_scenario_text(LINK_LOSS_COMMENT, "out/link-loss", &net, &[])
+}
+
+const LINK_LOSS_COMMENT: &str = "\
+The paper's study (scenarios/paper.toml, docs/model.md#scenario) with its two link faults
+replaced by losses: a21 (the edge 1 -> 2) carries nothing on [10, 15) s and b5 (agent 5's
+leader pin) nothing on [20, 25) s (fmu-network/FAULTS.md). Both break the paper's
+Assumption 3: agents 2, 3 and 8 are cut off from the leader during the first window,
+agent 5 during the second. orchestrator/tests/faults.rs runs it and pins what happens.
+Written by formation_study::study::link_loss_scenario (do not edit by hand); the paper's
+claims are not checks here: a stress test is expected to lose some (docs/faults.md).
+Under the constant-gain baseline: `orchestrator run scenarios/link-loss.toml` with
+`--set <agent>.law=1` for each of the nine agents (docs/faults.md).";
+
+/// The network faults of scenarios/harsh.toml: on every link (edges and pins) over
+/// [`HARSH_WINDOW`], in this order, a delay of 50 ms, noise of 1 cm held over 10 ms, and
+/// dropouts with p = 0.3 in periods of 20 ms in the `hold` mode.
+pub const HARSH_WINDOW: (f64, f64) = (10.0, 30.0);
+
+/// scenarios/harsh.toml: every link of the paper's graph delayed by 50 ms, noisy (1 cm) and
+/// dropping 30 % of its 20 ms periods (the receiver holding the last value) on [10, 30) s,
+/// and uav3's actuators at 50 % effectiveness on [15, 25) s.
+pub fn harsh_scenario() -> String {
+    use fmu_network::topology::{DropoutMode, FaultKind, LinkRef};
+    let paper = NetworkConfig::paper();
+    let links: Vec<LinkRef> = paper
+        .edges
+        .iter()
+        .map(|e| LinkRef::Edge {
+            from: e.from,
+            to: e.to,
+        })
+        .chain(paper.pins.iter().map(|p| LinkRef::Pin { agent: p.agent }))
+        .collect();
+    let (a, b) = HARSH_WINDOW;
+    let mut faults = Vec::new();
+    for link in links {
+        faults.push(fault(link, a, b, FaultKind::Delay { d: 0.05 }, 0.01));
+        faults.push(fault(link, a, b, FaultKind::Noise { sigma: 0.01 }, 0.01));
+        faults.push(fault(
+            link,
+            a,
+            b,
+            FaultKind::Dropout {
+                p: 0.3,
+                mode: DropoutMode::Hold,
+            },
+            0.02,
+        ));
+    }
+    let starts = [
+        ("uav3", "act_fault_start", 15.0),
+        ("uav3", "act_fault_end", 25.0),
+        ("uav3", "act_kappa", 0.5),
+    ];
+    stress_scenario_text(HARSH_COMMENT, "out/harsh", &paper_network_with(faults), &starts)
+}
+
+const HARSH_COMMENT: &str = "\
+The paper's study (scenarios/paper.toml) under a harsh network and an actuator fault
+(docs/faults.md): on [10, 30) s every link of the graph (the ten edges and the two leader
+pins) delivers its values 50 ms late, with 1 cm of noise (held over 10 ms), and drops 30 %
+of its 20 ms periods; uav3's thrust and torques are at 50 % effectiveness (act_kappa =
+0.5) on [15, 25) s. The paper's own sin_rand faults are left out so that the faults are
+exactly these.
+Dropouts: mode \"hold\", the receiver keeps the last value it got, as a packet link's
+receiver does (\"zero\" would also take the weight, and with it the graph's spanning tree,
+away at random); tau = 20 ms, a 50 Hz message rate, twenty communication steps, short
+against the observer's convergence (T = 5 s) so that a lost period is a stale sample, not
+an outage. A dropout may cut every link at once: the study warns that Assumption 3 is
+broken on [10, 30) s (at worst) and runs anyway.
+Written by formation_study::study::harsh_scenario (do not edit by hand). Under the
+constant-gain baseline: `--set <agent>.law=1` for each of the nine agents.";

@@ -50,6 +50,28 @@ fn fault(link: &str, start: f64, end: f64, kind: &str) -> String {
     format!("[[faults]]\nlink = {link}\nstart = {start:?}\nend = {end:?}\n{kind}\n\n")
 }
 
+const HARSH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/harsh.toml");
+
+/// The stress-test scenarios are generated, not hand-edited: each file is what its
+/// generator writes (`WRITE_SCENARIOS=1 cargo test --release -p orchestrator --test faults
+/// scenario_files` rewrites them after a change of the generator or of paper.toml).
+#[test]
+fn scenario_files_are_what_their_generators_write() {
+    for (path, text) in [
+        (LINK_LOSS, formation_study::study::link_loss_scenario()),
+        (HARSH, formation_study::study::harsh_scenario()),
+    ] {
+        if std::env::var_os("WRITE_SCENARIOS").is_some() {
+            std::fs::write(path, &text).unwrap();
+        }
+        let file = std::fs::read_to_string(path).unwrap();
+        assert!(
+            file == text,
+            "{path} is not what its generator writes; rerun with WRITE_SCENARIOS=1"
+        );
+    }
+}
+
 #[test]
 fn link_loss_scenario_is_the_paper_with_a21_and_b5_lost() {
     let sc = scenario_from_file(Path::new(LINK_LOSS)).unwrap();
@@ -322,5 +344,123 @@ fn a_bad_fault_in_a_scenario_is_an_input_error_at_its_line() {
         for n in needles {
             assert!(msg.contains(n), "{bad}: {n:?} missing in {msg}");
         }
+    }
+}
+
+/// The fault metrics of link-loss.toml (docs/model.md#fault-metrics): the cut-off agents and
+/// their durations are what the two losses imply (agents 2, 3 and 8 for the 5 s of the
+/// first, agent 5 for the 5 s of the second); the prescribed performance holds through the
+/// first window and is lost at its end, when uav2's observer clamps; the formation never
+/// comes back below its threshold after it (measured: error 187 m at 40 s).
+#[test]
+fn link_loss_fault_metrics_name_the_cut_off_agents_and_the_lost_recovery() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario_from_file(Path::new(LINK_LOSS)).unwrap();
+    let out = run(&sc, dir.path());
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out.metrics_json).unwrap()).unwrap();
+    let w = m["fault_metrics"].as_array().expect("fault_metrics is a list");
+    assert_eq!(w.len(), 2, "one entry per fault window: {w:?}");
+    let cut = |k: usize| -> Vec<(String, Vec<String>, f64)> {
+        w[k]["cut_off"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| {
+                let dims = c["dims"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|d| d.as_str().unwrap().to_owned())
+                    .collect();
+                (
+                    c["agent"].as_str().unwrap().to_owned(),
+                    dims,
+                    c["duration_s"].as_f64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    let xyz = || vec!["x".to_owned(), "y".to_owned(), "z".to_owned()];
+    assert_eq!(
+        cut(0),
+        [
+            ("uav2".to_owned(), xyz(), 5.0),
+            ("uav3".to_owned(), xyz(), 5.0),
+            ("ugv8".to_owned(), vec!["x".to_owned(), "y".to_owned()], 5.0)
+        ]
+    );
+    assert_eq!(cut(1), [("uav5".to_owned(), xyz(), 5.0)]);
+    for f in w {
+        assert_eq!(f["source"], "network");
+        assert_eq!(f["cut_off_worst_case"], false, "a loss cuts for certain");
+    }
+    assert_eq!(w[0]["start_s"], 10.0);
+    assert_eq!(w[0]["end_s"], 15.0);
+    assert_eq!(w[0]["faults"][0], "loss on the edge 1 -> 2 (a_21)");
+
+    // Inside [10, 15) the observers keep their prescribed performance; at 15 s it is lost.
+    let ratio_in = w[0]["observer_ratio_peak_in"].as_f64().unwrap();
+    assert!(ratio_in < 1.0, "ratio inside the first window {ratio_in}");
+    assert!(w[0]["observer_ratio_peak_after"].as_f64().unwrap() > 1e8);
+    assert_eq!(w[0]["performance_lost"], true);
+    let lost_at = w[0]["performance_lost_at_s"].as_f64().unwrap();
+    assert!((15.0..15.002).contains(&lost_at), "lost at {lost_at}");
+    let by = w[0]["performance_lost_by"].as_str().unwrap();
+    assert!(by.starts_with("uav2"), "{by}");
+    assert!(w[0]["observer_clamp_points"].as_u64().unwrap() > 1000);
+
+    // Not recovered: a JSON null and a reason a script can read.
+    assert_eq!(w[0]["recovered"], false);
+    assert!(w[0]["recovery_time_s"].is_null());
+    assert!(w[0]["recovered_at_s"].is_null());
+    let why = w[0]["not_recovered_reason"].as_str().unwrap();
+    assert!(why.contains("at the end of the run"), "{why}");
+    // The threshold is twice the RMS of [5, 10) s, the end of the formation's convergence
+    // (measured 0.144 m), far below the 16 m of the 5 s after the window.
+    let pre = w[0]["pre_window_rms_m"].as_f64().unwrap();
+    assert!((0.05..0.5).contains(&pre), "RMS before the first window {pre}");
+    assert_eq!(w[0]["recovery_threshold_m"].as_f64().unwrap(), 2.0 * pre);
+    assert!(w[0]["formation_peak_after_m"].as_f64().unwrap() > 10.0);
+    // The summary printed by `run` has the windows.
+    let s = out.summary();
+    assert!(
+        s.contains("[10, 15) s network") && s.contains("NOT RECOVERED"),
+        "{s}"
+    );
+    assert!(s.contains("cut off from the leader: uav2 (x, y, z) 5 s"), "{s}");
+}
+
+/// The paper's own faults (sin_rand on a21 and b5) keep every weight positive: no agent is
+/// cut off, the prescribed performance holds in both windows and the formation error is
+/// below its threshold right at the end of each (the threshold of the first window is
+/// loose: the 5 s before 10 s hold the end of the convergence, RMS 0.14 m; the second's is
+/// 1 mm).
+#[test]
+fn the_paper_keeps_its_performance_and_recovers_at_once_from_its_faults() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = formation_study::study::paper().unwrap();
+    let out = run(&sc, dir.path());
+    let r = out.report.as_ref().unwrap();
+    assert!(r.claims_pass, "{}", out.summary());
+    assert_eq!(r.fault_metrics.len(), 2);
+    for (f, (a, b)) in r.fault_metrics.iter().zip([(10.0, 15.0), (20.0, 25.0)]) {
+        assert_eq!((f.start_s, f.end_s), (a, b));
+        assert!(f.cut_off.is_empty(), "{:?}", f.cut_off);
+        assert!(!f.performance_lost, "{f:?}");
+        assert_eq!(f.observer_clamp_points, 0);
+        assert_eq!(f.vppb_violations, 0);
+        assert_eq!(
+            f.rho_reinits,
+            Some(0),
+            "the paper's performance functions never rise"
+        );
+        assert!(f.observer_ratio_peak_in.unwrap() < 1.0);
+        let peak = f.formation_peak_in_m.unwrap();
+        assert!(peak < 1e-3, "peak in [{a}, {b}) {peak} m, measured about 0.5 mm");
+        let pre = f.pre_window_rms_m.unwrap();
+        assert_eq!(f.recovery_threshold_m, (2.0 * pre).max(1e-3));
+        let rec = f.recovery_time_s.unwrap();
+        assert!(rec < 0.002, "recovery {rec} s after [{a}, {b})");
     }
 }
