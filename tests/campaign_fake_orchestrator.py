@@ -12,7 +12,9 @@ FILE is a tiny TOML file: `cases = N` (required), `seconds = S` (each case's dur
 `die_on = "ID"` (the serve process exits with 101 the first time it gets that case; a
 marker file in DIR remembers that it did), `die_always = "ID"` (every serve process
 that gets that case exits with 101), `real = "PATH"` (forward --list and --collect to
-that orchestrator instead: used to time the driver's own path on a real listing).
+that orchestrator, with the campaign file `real_campaign`, instead; the serve process
+then answers `done` at once for any id and writes nothing: the client's memory benchmark
+on a real listing, python -m formation_campaign.bench client-memory).
 """
 import json
 import os
@@ -51,6 +53,7 @@ def write_row(out, cid, index):
 
 
 def main(argv):
+    argv = [a for a in argv if a not in ("-q", "--quiet")]
     if len(argv) < 2 or argv[0] != "campaign":
         fail("usage: campaign FILE (--list --json | --out DIR --serve | --out DIR --collect)")
     path, flags = argv[1], argv[2:]
@@ -63,6 +66,9 @@ def main(argv):
     if "--list" in flags:
         for i in range(n):
             print(json.dumps({"index": i, "id": case_id(i), "factors": {"i": i}, "rerun": f"fake {i}"}))
+    elif "--serve" in flags and real:
+        for line in sys.stdin:
+            print(f"done {line.strip()}", flush=True)
     elif "--serve" in flags:
         index = {case_id(i): i for i in range(n)}
         for line in sys.stdin:

@@ -288,7 +288,8 @@ def run(args) -> int:
     errors: list[tuple[str, str]] = []
     if todo:
         module = shipped_worker_module()
-        argv = [orchestrator, "campaign", os.path.abspath(campaign), "--out", str(out), "--serve"] + \
+        # -q: the serve processes print errors only, as the local command starts them.
+        argv = [orchestrator, "-q", "campaign", os.path.abspath(campaign), "--out", str(out), "--serve"] + \
             (["--keep-results"] if args.keep_results else [])
         name = "formation-campaign-" + hashlib.sha256("\0".join(argv).encode()).hexdigest()[:12]
         client, cluster = connect(args.scheduler, args.workers)

@@ -1,0 +1,164 @@
+"""Benchmarks of campaigns on Dask (BENCHMARKS.md, "Campaigns on Dask"); not tests.
+
+    python -m formation_campaign.bench throughput [--cases 40] [--reps 2] [--orchestrator PATH]
+        Cases per minute of `orchestrator campaign --jobs 2` and of the driver on a
+        `dask scheduler` with two single-threaded `dask worker` processes on 127.0.0.1 (up
+        before the clock starts), the paper scenario over --cases fault seeds, in turns.
+    python -m formation_campaign.bench client-memory [--cases 10000] [--orchestrator PATH]
+        Peak RSS of the driver (the client) on a campaign of --cases cases: the real
+        orchestrator lists and collects, the workers' serve processes answer at once
+        (tests/campaign_fake_orchestrator.py), so what is measured is the listing, the
+        submission window and the streamed results. The scheduler's peak RSS is printed too.
+
+Both print one JSON object. Run them on a quiet machine.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from formation_campaign.driver import ROOT, check_orchestrator, default_orchestrator
+
+FAKE = ROOT / "tests" / "campaign_fake_orchestrator.py"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Cluster:
+    """`dask scheduler` and n `dask worker --nthreads 1` processes on 127.0.0.1."""
+
+    def __init__(self, workdir: Path, workers: int = 2):
+        dask = Path(sys.executable).with_name("dask")
+        self.port = free_port()
+        self.address = f"tcp://127.0.0.1:{self.port}"
+        log = open(workdir / "cluster.log", "ab")
+        self.scheduler = subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(self.port),
+                                           "--no-dashboard"], stdout=log, stderr=log, start_new_session=True)
+        self.workers = [subprocess.Popen([str(dask), "worker", self.address, "--nthreads", "1", "--no-nanny",
+                                          "--no-dashboard", "--host", "127.0.0.1"], stdout=log, stderr=log,
+                                         cwd=workdir, start_new_session=True) for _ in range(workers)]
+        log.close()
+        from distributed import Client
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                with Client(self.address, timeout="5s") as c:
+                    c.wait_for_workers(workers, timeout=60)
+                    break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.5)
+
+    def scheduler_peak_rss_mb(self) -> float:
+        for line in Path(f"/proc/{self.scheduler.pid}/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+        return float("nan")
+
+    def stop(self) -> None:
+        for p in self.workers + [self.scheduler]:
+            p.terminate()
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def run_measured(argv: list[str], env=None) -> tuple[float, float]:
+    """(wall seconds, peak RSS in MB) of a command and its own process (not its children)."""
+    start = time.monotonic()
+    proc = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.monotonic() - start
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    err = proc.stderr.read().decode(errors="replace")
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(argv)} exited with {proc.returncode}:\n{err[-3000:]}")
+    return wall, usage.ru_maxrss / 1024
+
+
+def driver_env() -> dict:
+    return {**os.environ, "PYTHONPATH": str(ROOT / "python")}
+
+
+def throughput(args) -> dict:
+    orchestrator = check_orchestrator(args.orchestrator or default_orchestrator())
+    work = Path(tempfile.mkdtemp(prefix="campaign-bench-"))
+    campaign = work / "seeds.toml"
+    campaign.write_text(f'base = "builtin:paper"\n\n[design]\nkind = "factorial"\nreplicates = {args.cases}\n')
+    cluster = Cluster(work)
+    local, dask = [], []
+    try:
+        for _ in range(args.reps):
+            out = work / "out"
+            shutil.rmtree(out, ignore_errors=True)
+            local.append(run_measured([orchestrator, "campaign", str(campaign), "--out", str(out), "--jobs", "2",
+                                       "--quiet"])[0])
+            reference = (out / "campaign.csv").read_bytes()
+            shutil.rmtree(out)
+            dask.append(run_measured([sys.executable, "-m", "formation_campaign", str(campaign), "--scheduler",
+                                      cluster.address, "--out", str(out), "--orchestrator", orchestrator],
+                                     env=driver_env())[0])
+            assert (out / "campaign.csv").read_bytes() == reference, "campaign.csv differs"
+    finally:
+        cluster.stop()
+        shutil.rmtree(work, ignore_errors=True)
+    best_local, best_dask = min(local), min(dask)
+    return {"cases": args.cases, "reps": args.reps, "local_jobs2_s": local, "dask_2_workers_s": dask,
+            "local_jobs2_cases_per_min": round(60 * args.cases / best_local, 1),
+            "dask_2_workers_cases_per_min": round(60 * args.cases / best_dask, 1),
+            "dask_over_local": round(best_local / best_dask, 3)}
+
+
+def client_memory(args) -> dict:
+    orchestrator = check_orchestrator(args.orchestrator or default_orchestrator())
+    work = Path(tempfile.mkdtemp(prefix="campaign-bench-"))
+    real = work / "big.toml"
+    real.write_text(f'base = "builtin:paper"\n\n[design]\nkind = "factorial"\nreplicates = {args.cases}\n')
+    fake = work / "big-fake.toml"
+    fake.write_text(f'cases = {args.cases}\nreal = "{orchestrator}"\nreal_campaign = "{real}"\n')
+    cluster = Cluster(work)
+    try:
+        wall, rss = run_measured([sys.executable, "-m", "formation_campaign", str(fake), "--scheduler",
+                                  cluster.address, "--out", str(work / "out"), "--orchestrator", str(FAKE)],
+                                 env=driver_env())
+        scheduler = cluster.scheduler_peak_rss_mb()
+    finally:
+        cluster.stop()
+        shutil.rmtree(work, ignore_errors=True)
+    return {"cases": args.cases, "client_peak_rss_mb": round(rss, 1), "wall_s": round(wall, 1),
+            "tasks_per_s": round(args.cases / wall, 1), "scheduler_peak_rss_mb": round(scheduler, 1)}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m formation_campaign.bench", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="what", required=True)
+    t = sub.add_parser("throughput")
+    t.add_argument("--cases", type=int, default=40)
+    t.add_argument("--reps", type=int, default=2)
+    t.add_argument("--orchestrator")
+    m = sub.add_parser("client-memory")
+    m.add_argument("--cases", type=int, default=10000)
+    m.add_argument("--orchestrator")
+    args = p.parse_args(argv)
+    result = throughput(args) if args.what == "throughput" else client_memory(args)
+    print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
