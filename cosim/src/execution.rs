@@ -73,6 +73,9 @@ pub struct RunOutcome {
     pub rows_written: u64,
     /// Wall time of initialization and stepping.
     pub wall_time_s: f64,
+    /// Wall time before the stepping: checks, loading (packing, unpacking, parsing the
+    /// model descriptions), wiring, instantiation and the step plan.
+    pub startup_s: f64,
     /// Columns of results.csv (without `time`).
     pub columns: Vec<String>,
     /// Instance names, in scenario order.
@@ -297,6 +300,7 @@ pub fn run_scenario_with<O: Observer>(
     opts: &RunOptions,
     make_observer: impl FnOnce(&RunSetup<'_>) -> Result<O>,
 ) -> Result<(RunOutcome, O)> {
+    let entered = Instant::now();
     sc.check_static()?;
     let out_dir = opts.out_dir.clone().unwrap_or_else(|| sc.output_dir());
     prepare_out_dir(&out_dir).map_err(|e| match (&opts.out_dir, &sc.output.dir) {
@@ -394,6 +398,7 @@ pub fn run_scenario_with<O: Observer>(
         steps: stepped.steps,
         rows_written,
         wall_time_s: stepped.wall_time_s,
+        startup_s: stepped.started.duration_since(entered).as_secs_f64(),
         columns: csv_columns,
         instances: sc.instances.iter().map(|i| i.name.clone()).collect(),
         warnings,
@@ -473,6 +478,8 @@ struct Stepped {
     steps: u64,
     observed_any: bool,
     wall_time_s: f64,
+    /// When initialization began.
+    started: Instant,
 }
 
 /// Initializes the master and steps it to the stop time, an interrupt or a failure, on a
@@ -562,6 +569,7 @@ fn step_loop<O: Observer>(master: &mut Master, observers: &mut O, opts: &RunOpti
         steps: steps_done,
         observed_any,
         wall_time_s,
+        started,
     }
 }
 

@@ -3,16 +3,19 @@
 //! * the paper scenario stepped through the FMUs (Gauss–Seidel, 1 ms, nothing recorded)
 //!   against the same model code linked in-process without FMI ([`crate::inprocess`]): the
 //!   ratio is the cost of the C ABI, the state machine and the wiring;
-//! * the full `run` of the paper scenario (recording and metrics included) against the
-//!   Python master on fmpy (`tests/fmpy_master.py`, same FMUs, same step), when the
-//!   project's venv exists;
-//! * swarms of 9, 90 and 900 agents for 5 s, each in a child process so that its peak
-//!   memory is its own: wall time, ns per agent-step, real-time factor, peak RSS; and the
-//!   900-agent swarm on one thread against all threads.
+//! * the Python master on fmpy (`tests/fmpy_master.py`, same FMUs, same step) against the
+//!   stepping through the FMUs, when the project's venv exists; the full `run` of the paper
+//!   scenario (recording and metrics included);
+//! * swarms (default 9, 90 and 900 agents, 5 s simulated, at most `swarm_agent_steps`
+//!   agent-steps each), each run in a child process so that its peak memory is its own:
+//!   start-up and stepping wall time, ns per agent-step, real-time factor, peak RSS; the
+//!   largest swarm on one thread against all threads, and against the smallest.
 //!
-//! Every figure is the median of `reps` repetitions (default 5), taken in turns (FMU,
-//! in-process, full run; one thread, all threads) so that a slow spell of a shared machine
-//! hits both sides of a ratio.
+//! Every ratio is the median of paired ratios with its 95 % interval, taken until the
+//! interval is within ±tolerance or the repetition budget is spent ([`stats`]); the verdict
+//! against a target is "inconclusive" while the interval straddles it.
+
+pub mod stats;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -27,15 +30,31 @@ use cosim::execution::{default_threads, load_fmus, RunOptions};
 use cosim::master::{Master, MasterSpec};
 use cosim::scenario::Scenario;
 use fmi2_model::ModelDescription;
+use stats::{median, CpuTicks, PairedRatio, StopRule, Target};
+
+/// FMU stepping / in-process stepping of the paper scenario.
+pub const TARGET_FMU_OVER_INPROCESS: Target = Target::AtMost(1.05);
+/// fmpy master / FMU stepping.
+pub const TARGET_FMPY_OVER_FMU: Target = Target::AtLeast(30.0);
+/// Largest swarm: one thread / all threads (two on this project's machine).
+pub const TARGET_ONE_OVER_TWO_THREADS: Target = Target::AtLeast(1.9);
+/// ns per agent-step of the largest swarm / of the smallest (both on one thread).
+pub const TARGET_SCALE: Target = Target::AtMost(1.25);
 
 /// Options of a benchmark run.
 #[derive(Clone, Debug)]
 pub struct BenchOptions {
-    pub reps: usize,
+    /// Pairs per ratio: at least `min_pairs`, at most `max_pairs`, fewer than the budget
+    /// once the 95 % interval is within ±`tolerance`.
+    pub rule: StopRule,
     /// Swarm sizes as (UAVs, UGVs).
     pub swarms: Vec<(usize, usize)>,
     /// Simulated seconds of each swarm run.
     pub swarm_stop: f64,
+    /// At most this many agent-steps per swarm run (a 10 000-agent swarm simulates 0.5 s
+    /// at the default 5·10⁶): ns per agent-step does not depend on the duration, a bench
+    /// of minutes does.
+    pub swarm_agent_steps: u64,
     /// Python interpreter with fmpy (default: the project's `.venv`, when present).
     pub python: Option<PathBuf>,
     /// Skip the fmpy master.
@@ -48,9 +67,14 @@ pub struct BenchOptions {
 impl Default for BenchOptions {
     fn default() -> Self {
         BenchOptions {
-            reps: 5,
+            rule: StopRule {
+                min_pairs: stats::MIN_PAIRS_FOR_95,
+                max_pairs: 20,
+                tolerance: 0.05,
+            },
             swarms: vec![(5, 4), (50, 40), (500, 400)],
             swarm_stop: 5.0,
+            swarm_agent_steps: 5_000_000,
             python: None,
             no_fmpy: false,
             work_dir: PathBuf::from("out/bench"),
@@ -64,7 +88,7 @@ impl Default for BenchOptions {
 pub struct SwarmResult {
     pub agents: usize,
     pub threads: usize,
-    /// Stepping, recording and metrics (the run's own wall time, without packing).
+    /// Stepping, recording and metrics (the run's own wall time, without start-up).
     pub wall_s: f64,
     pub ns_per_agent_step: f64,
     pub real_time_factor: f64,
@@ -74,6 +98,12 @@ pub struct SwarmResult {
     /// the largest).
     #[serde(default)]
     pub wall_all_s: Vec<f64>,
+    /// Start-up: parsing the scenario file, loading (packing, unpacking, parsing the model
+    /// descriptions), wiring, instantiating, planning.
+    #[serde(default)]
+    pub startup_s: f64,
+    #[serde(default)]
+    pub steps: u64,
 }
 
 impl SwarmResult {
@@ -84,8 +114,18 @@ impl SwarmResult {
         let mut m = sorted[(sorted.len() - 1) / 2].clone();
         m.peak_rss_mb = runs.iter().map(|r| r.peak_rss_mb).fold(0.0, f64::max);
         m.wall_all_s = runs.iter().map(|r| r.wall_s).collect();
+        m.startup_s = median(&runs.iter().map(|r| r.startup_s).collect::<Vec<_>>());
         m
     }
+}
+
+/// A ratio with its name and what it divides.
+#[derive(Clone, Debug, Serialize)]
+pub struct Figure {
+    pub name: String,
+    pub what: String,
+    #[serde(flatten)]
+    pub ratio: PairedRatio,
 }
 
 /// What `bench --json` prints (the keys of docs/model.md#bench-json first).
@@ -94,33 +134,31 @@ pub struct BenchReport {
     pub paper_fmu_s: f64,
     pub paper_inprocess_s: f64,
     pub ratio_fmu_over_inprocess: f64,
-    /// Median of the per-repetition ratios (each FMU run against the in-process run next to
+    /// Median of the per-pair ratios (each FMU run against the in-process run next to
     /// it): less sensitive to a machine whose speed drifts during the benchmark.
     pub ratio_fmu_over_inprocess_paired: f64,
     pub paper_run_s: f64,
     pub paper_fmpy_s: Option<f64>,
-    /// fmpy master / stepping through the FMUs (both on the same FMUs and step; the fmpy
-    /// master also writes its CSV, so this flatters the orchestrator a little).
+    /// fmpy master / stepping through the FMUs, paired (both on the same FMUs and step;
+    /// the fmpy master also writes its CSV, so this flatters the orchestrator a little).
     pub ratio_fmpy_over_fmu: Option<f64>,
     /// fmpy master / the orchestrator's full run (recording and metrics included).
     pub ratio_fmpy_over_run: Option<f64>,
     pub swarm: Vec<SwarmResult>,
+    /// Pairs of the FMU / in-process figure.
     pub reps: usize,
     pub paper_fmu_all_s: Vec<f64>,
     pub paper_inprocess_all_s: Vec<f64>,
     pub paper_run_all_s: Vec<f64>,
     pub paper_fmpy_all_s: Vec<f64>,
     pub cpus: usize,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+    /// Every ratio with its 95 % interval, pairs, steal and verdict.
+    pub figures: Vec<Figure>,
+    /// CPU steal over the whole bench (fraction of all CPU time; None: no /proc/stat).
+    pub steal: Option<f64>,
+    pub min_pairs: usize,
+    pub max_pairs: usize,
+    pub tolerance: f64,
 }
 
 /// The scenario's FMUs loaded into `dir` and wired by a master that records nothing: its row
@@ -192,7 +230,9 @@ pub fn peak_rss_mb() -> Option<f64> {
 
 /// The body of the hidden `bench-child` command: one full run, measured.
 pub fn child_run(scenario: &Path, out: &Path, threads: usize) -> Result<SwarmResult> {
+    let parse = Instant::now();
     let sc = crate::study::scenario_from_file(scenario)?;
+    let parse_s = parse.elapsed().as_secs_f64();
     let agents = sc.instances.iter().filter(|i| i.fmu != "network").count();
     let o = run_scenario(
         &sc,
@@ -215,6 +255,8 @@ pub fn child_run(scenario: &Path, out: &Path, threads: usize) -> Result<SwarmRes
         peak_rss_mb: peak_rss_mb().unwrap_or(f64::NAN),
         observer_max_ratio: o.report.as_ref().and_then(|r| r.observer_max_ratio),
         wall_all_s: vec![o.wall_time_s],
+        startup_s: parse_s + o.startup_s,
+        steps: o.steps,
     })
 }
 
@@ -265,16 +307,136 @@ fn fmpy_master_seconds(python: &Path, dir: &Path) -> Result<f64> {
     Ok(s)
 }
 
+/// The project's venv Python, unless fmpy is skipped.
+fn python_for(opts: &BenchOptions) -> Option<PathBuf> {
+    if opts.no_fmpy {
+        return None;
+    }
+    opts.python.clone().or_else(|| {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../.venv/bin/python");
+        p.is_file().then_some(p)
+    })
+}
+
+/// Communication steps of a swarm run of `agents` agents: the bench's duration, capped at
+/// the agent-step budget (1 ms steps).
+fn swarm_steps(opts: &BenchOptions, agents: usize) -> u64 {
+    let by_time = (opts.swarm_stop / 0.001).round().max(1.0) as u64;
+    by_time.min((opts.swarm_agent_steps / agents.max(1) as u64).max(1))
+}
+
+/// One swarm size's runs: the scenario file, and a closure measuring a run on some threads.
+struct SwarmBench<'a> {
+    exe: &'a Path,
+    dir: &'a Path,
+    file: PathBuf,
+    agents: usize,
+    runs: std::collections::BTreeMap<usize, Vec<SwarmResult>>,
+}
+
+impl SwarmBench<'_> {
+    fn new<'a>(
+        exe: &'a Path,
+        dir: &'a Path,
+        opts: &BenchOptions,
+        (uavs, ugvs): (usize, usize),
+    ) -> Result<SwarmBench<'a>> {
+        let agents = uavs + ugvs;
+        let steps = swarm_steps(opts, agents);
+        let spec = SwarmSpec {
+            uavs,
+            ugvs,
+            degree: 2.0,
+            stop: 0.001 + steps as f64 * 0.001,
+            ..Default::default()
+        };
+        let sc = swarm(&spec).map_err(|e| anyhow!(e))?;
+        let file = dir.join(format!("swarm-{agents}.toml"));
+        std::fs::write(&file, sc.to_toml_string()?)?;
+        Ok(SwarmBench {
+            exe,
+            dir,
+            file,
+            agents,
+            runs: Default::default(),
+        })
+    }
+
+    /// One run on `threads` threads: its ns per agent-step.
+    fn run(&mut self, threads: usize, progress: &mut dyn FnMut(&str)) -> Result<f64> {
+        let done = self.runs.get(&threads).map_or(0, Vec::len);
+        progress(&format!(
+            "swarm of {} agents on {threads} thread(s), repetition {}",
+            self.agents,
+            done + 1
+        ));
+        let out = self.dir.join(format!("swarm-{}-{threads}", self.agents));
+        let r = spawn_child(self.exe, &self.file, &out, threads)?;
+        let ns = r.ns_per_agent_step;
+        self.runs.entry(threads).or_default().push(r);
+        Ok(ns)
+    }
+
+    fn results(&self) -> Vec<SwarmResult> {
+        self.runs.values().map(|r| SwarmResult::median_of(r)).collect()
+    }
+}
+
+/// Measures `n_sides` sides in rounds (forward order in even rounds, backward in odd ones)
+/// until every figure's rule is satisfied; `side(i)` measures side i once, a figure is
+/// (numerator side, denominator side, target).
+fn measure_rounds(
+    rule: &StopRule,
+    n_sides: usize,
+    side: &mut dyn FnMut(usize) -> Result<f64>,
+    figures: &[(usize, usize, Option<Target>)],
+) -> Result<Vec<PairedRatio>> {
+    let before = CpuTicks::now();
+    let mut values: Vec<Vec<f64>> = vec![Vec::new(); n_sides];
+    let ratios = |values: &[Vec<f64>], a: usize, b: usize| -> Vec<f64> {
+        values[a].iter().zip(&values[b]).map(|(x, y)| x / y).collect()
+    };
+    let mut round = 0;
+    while !figures.iter().all(|&(a, b, _)| rule.done(&ratios(&values, a, b))) {
+        for j in 0..n_sides {
+            let i = if round % 2 == 0 { j } else { n_sides - 1 - j };
+            values[i].push(side(i)?);
+        }
+        round += 1;
+    }
+    let steal = before.steal_fraction(&CpuTicks::now());
+    Ok(figures
+        .iter()
+        .map(|&(a, b, target)| {
+            PairedRatio::from_pairs(values[a].clone(), values[b].clone(), rule, target, steal)
+        })
+        .collect())
+}
+
 /// Runs every measurement; `progress` is told what runs.
 pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchReport> {
     let dir = &opts.work_dir;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let bench_start = CpuTicks::now();
     let paper = crate::study::paper()?;
-    let (mut fmu, mut inproc, mut full) = (Vec::new(), Vec::new(), Vec::new());
-    for r in 0..opts.reps {
-        progress(&format!("paper scenario, repetition {}/{}", r + 1, opts.reps));
-        fmu.push(time_fmu_stepping(&paper, &dir.join("paper-fmu"), 1)?);
-        inproc.push(time_inprocess(&paper)?);
+    let mut figures = Vec::new();
+
+    let mut k = 0;
+    let fmu_inproc = stats::measure_pairs(
+        &opts.rule,
+        Some(TARGET_FMU_OVER_INPROCESS),
+        |i| {
+            k = i + 1;
+            progress(&format!("paper scenario through the FMUs / in-process, pair {k}"));
+            time_fmu_stepping(&paper, &dir.join("paper-fmu"), 1)
+        },
+        |_| time_inprocess(&paper),
+    )?;
+    let (paper_fmu_s, paper_inprocess_s) = (median(&fmu_inproc.a_s), median(&fmu_inproc.b_s));
+
+    let mut full = Vec::new();
+    for r in 0..opts.rule.min_pairs.max(1) {
+        progress(&format!("paper scenario, full run {}", r + 1));
         let o = run_scenario(
             &paper,
             &RunOptions {
@@ -285,87 +447,137 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
         )?;
         full.push(o.wall_time_s);
     }
-    let (paper_fmu_s, paper_inprocess_s, paper_run_s) =
-        (median(fmu.clone()), median(inproc.clone()), median(full.clone()));
+    let paper_run_s = median(&full);
 
-    let python = opts.python.clone().filter(|_| !opts.no_fmpy).or_else(|| {
-        if opts.no_fmpy {
-            return None;
-        }
-        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../.venv/bin/python");
-        p.is_file().then_some(p)
+    let fmpy = match python_for(opts) {
+        Some(p) => Some(stats::measure_pairs(
+            &opts.rule,
+            Some(TARGET_FMPY_OVER_FMU),
+            |i| {
+                progress(&format!(
+                    "paper scenario on the fmpy master / through the FMUs, pair {}",
+                    i + 1
+                ));
+                fmpy_master_seconds(&p, dir)
+            },
+            |_| time_fmu_stepping(&paper, &dir.join("paper-fmu"), 1),
+        )?),
+        None => None,
+    };
+    let paper_fmpy_s = fmpy.as_ref().map(|f| median(&f.a_s));
+    let paper_fmpy_all_s = fmpy.as_ref().map_or(Vec::new(), |f| f.a_s.clone());
+
+    figures.push(Figure {
+        name: "fmu_over_inprocess".into(),
+        what: "paper scenario: stepping through the FMUs / the same models in-process".into(),
+        ratio: fmu_inproc.clone(),
     });
-    let mut fmpy = Vec::new();
-    if let Some(p) = &python {
-        for r in 0..opts.reps {
-            progress(&format!(
-                "paper scenario on the fmpy master, repetition {}/{}",
-                r + 1,
-                opts.reps
-            ));
-            fmpy.push(fmpy_master_seconds(p, dir)?);
-        }
+    if let Some(f) = &fmpy {
+        figures.push(Figure {
+            name: "fmpy_over_fmu".into(),
+            what: "paper scenario: the fmpy master / stepping through the FMUs".into(),
+            ratio: f.clone(),
+        });
     }
-    let paper_fmpy_s = (!fmpy.is_empty()).then(|| median(fmpy.clone()));
 
     let exe = std::env::current_exe()?;
+    let mut sizes: Vec<(usize, usize)> = opts.swarms.clone();
+    sizes.sort_by_key(|&(a, b)| a + b);
+    sizes.dedup();
     let mut swarm_results = Vec::new();
-    let n_sizes = opts.swarms.len();
-    for (k, &(uavs, ugvs)) in opts.swarms.iter().enumerate() {
-        let spec = SwarmSpec {
-            uavs,
-            ugvs,
-            degree: 2.0,
-            stop: 0.001 + opts.swarm_stop,
-            ..Default::default()
-        };
-        let sc = swarm(&spec).map_err(|e| anyhow!(e))?;
-        let file = dir.join(format!("swarm-{}.toml", uavs + ugvs));
-        std::fs::write(&file, sc.to_toml_string()?)?;
-        let mut thread_counts = vec![opts.threads];
-        if k + 1 == n_sizes && opts.threads > 1 {
-            thread_counts.insert(0, 1);
+    if let (Some(&smallest), Some(&largest)) = (sizes.first(), sizes.last()) {
+        // The smallest and the largest size are measured in rounds (largest on one thread,
+        // on all threads, smallest): they make the scale and the threads figures.
+        let mut big = SwarmBench::new(&exe, dir, opts, largest)?;
+        let mut small = (smallest != largest)
+            .then(|| SwarmBench::new(&exe, dir, opts, smallest))
+            .transpose()?;
+        let two = opts.threads > 1;
+        // Sides: 0 the largest on one thread, then the largest on all threads, then the
+        // smallest (on all threads: too small to be split, it runs on one).
+        let mut specs = Vec::new();
+        let mut names = Vec::new();
+        let agents = largest.0 + largest.1;
+        let mut n_sides = 1;
+        if two {
+            specs.push((0, n_sides, Some(TARGET_ONE_OVER_TWO_THREADS)));
+            names.push((
+                "one_over_two_threads".to_string(),
+                format!(
+                    "swarm of {agents}: wall on one thread / on {} threads",
+                    opts.threads
+                ),
+            ));
+            n_sides += 1;
         }
-        // Repetitions interleave the thread counts, so that a slow spell of a shared machine
-        // hits both.
-        let mut runs: Vec<Vec<SwarmResult>> = vec![Vec::new(); thread_counts.len()];
-        for r in 0..opts.reps {
-            for (j, &th) in thread_counts.iter().enumerate() {
-                progress(&format!(
-                    "swarm of {} agents on {th} thread(s), repetition {}/{}",
-                    uavs + ugvs,
-                    r + 1,
-                    opts.reps
-                ));
-                runs[j].push(spawn_child(
-                    &exe,
-                    &file,
-                    &dir.join(format!("swarm-{}-{th}", uavs + ugvs)),
-                    th,
-                )?);
+        if small.is_some() {
+            specs.push((0, n_sides, Some(TARGET_SCALE)));
+            names.push((
+                "scale_largest_over_smallest".to_string(),
+                format!(
+                    "ns per agent-step: swarm of {agents} on one thread / swarm of {} on {}",
+                    smallest.0 + smallest.1,
+                    opts.threads
+                ),
+            ));
+            n_sides += 1;
+        }
+        let mut side = |i: usize| -> Result<f64> {
+            match (i, two) {
+                (0, _) => big.run(1, progress),
+                (1, true) => big.run(opts.threads, progress),
+                _ => small
+                    .as_mut()
+                    .expect("the smallest swarm's side")
+                    .run(opts.threads, progress),
+            }
+        };
+        if specs.is_empty() {
+            // One size on one thread: its runs alone.
+            for _ in 0..opts.rule.min_pairs.max(1) {
+                side(0)?;
+            }
+        } else {
+            let ratios = measure_rounds(&opts.rule, n_sides, &mut side, &specs)?;
+            for ((name, what), ratio) in names.into_iter().zip(ratios) {
+                figures.push(Figure { name, what, ratio });
             }
         }
-        for reps in runs {
-            swarm_results.push(SwarmResult::median_of(&reps));
+        let middle: Vec<(usize, usize)> = sizes[1..sizes.len().saturating_sub(1).max(1)].to_vec();
+        if let Some(s) = &small {
+            swarm_results.extend(s.results());
         }
+        for size in middle {
+            let mut m = SwarmBench::new(&exe, dir, opts, size)?;
+            for _ in 0..opts.rule.min_pairs.max(1) {
+                m.run(opts.threads, progress)?;
+            }
+            swarm_results.extend(m.results());
+        }
+        swarm_results.extend(big.results());
     }
-    let paired = |a: &[f64], b: &[f64]| median(a.iter().zip(b).map(|(x, y)| x / y).collect());
+
     Ok(BenchReport {
         paper_fmu_s,
         paper_inprocess_s,
         ratio_fmu_over_inprocess: paper_fmu_s / paper_inprocess_s,
-        ratio_fmu_over_inprocess_paired: paired(&fmu, &inproc),
+        ratio_fmu_over_inprocess_paired: fmu_inproc.median,
         paper_run_s,
-        ratio_fmpy_over_fmu: paper_fmpy_s.map(|p| p / paper_fmu_s),
+        ratio_fmpy_over_fmu: fmpy.as_ref().map(|f| f.median),
         ratio_fmpy_over_run: paper_fmpy_s.map(|p| p / paper_run_s),
         paper_fmpy_s,
         swarm: swarm_results,
-        reps: opts.reps,
-        paper_fmu_all_s: fmu,
-        paper_inprocess_all_s: inproc,
+        reps: fmu_inproc.pairs,
+        paper_fmu_all_s: fmu_inproc.a_s.clone(),
+        paper_inprocess_all_s: fmu_inproc.b_s.clone(),
         paper_run_all_s: full,
-        paper_fmpy_all_s: fmpy,
+        paper_fmpy_all_s,
         cpus: default_threads(),
+        figures,
+        steal: bench_start.steal_fraction(&CpuTicks::now()),
+        min_pairs: opts.rule.min_pairs,
+        max_pairs: opts.rule.max_pairs,
+        tolerance: opts.rule.tolerance,
     })
 }
 
@@ -374,8 +586,8 @@ impl BenchReport {
     pub fn summary(&self) -> String {
         let mut s = String::new();
         s.push_str(&format!(
-            "paper scenario (40 s, 1 ms, Gauss-Seidel), medians of {} repetitions on {} CPU(s):\n",
-            self.reps, self.cpus
+            "paper scenario (40 s, 1 ms, Gauss-Seidel), medians on {} CPU(s):\n",
+            self.cpus
         ));
         s.push_str(&format!(
             "  through the FMUs, nothing recorded   {:8.3} s\n",
@@ -386,31 +598,39 @@ impl BenchReport {
             self.paper_inprocess_s
         ));
         s.push_str(&format!(
-            "  ratio FMU / in-process               {:8.3}   (target <= 1.15; paired median {:.3})\n",
-            self.ratio_fmu_over_inprocess, self.ratio_fmu_over_inprocess_paired
-        ));
-        s.push_str(&format!(
             "  full run (recording + metrics)       {:8.3} s\n",
             self.paper_run_s
         ));
-        match (self.paper_fmpy_s, self.ratio_fmpy_over_fmu, self.ratio_fmpy_over_run) {
-            (Some(p), Some(r), Some(rr)) => s.push_str(&format!(
-                "  fmpy master (Python, records too)    {p:8.3} s\n  ratio fmpy / FMU stepping            {r:8.1}   (target >= 20)\n  ratio fmpy / full run                {rr:8.1}\n"
-            )),
-            _ => s.push_str("  fmpy master: skipped (no .venv with fmpy; run scripts/test.sh once)\n"),
+        match self.paper_fmpy_s {
+            Some(p) => s.push_str(&format!("  fmpy master (Python, records too)    {p:8.3} s\n")),
+            None => s.push_str("  fmpy master: skipped (no .venv with fmpy; run scripts/test.sh once)\n"),
         }
-        s.push_str("swarms (5 s simulated, 1 ms):\n  agents threads   wall [s]  ns/agent-step   RTF   peak RSS [MB]  max |xi/rho|\n");
+        s.push_str("swarms (1 ms steps):\n  agents threads  steps  start-up [s]  stepping [s]  ns/agent-step   RTF   peak RSS [MB]  max |xi/rho|\n");
         for r in &self.swarm {
             s.push_str(&format!(
-                "  {:6} {:7} {:10.3} {:14.0} {:7.2} {:13.1}  {}\n",
+                "  {:6} {:7} {:6} {:12.3} {:13.3} {:14.0} {:7.2} {:13.1}  {}\n",
                 r.agents,
                 r.threads,
+                r.steps,
+                r.startup_s,
                 r.wall_s,
                 r.ns_per_agent_step,
                 r.real_time_factor,
                 r.peak_rss_mb,
                 r.observer_max_ratio.map_or("n/a".into(), |x| format!("{x:.3}"))
             ));
+        }
+        s.push_str(&format!(
+            "ratios: median of paired ratios [95 % interval] (pairs until within +-{:.0} %, {} to {}):\n",
+            100.0 * self.tolerance,
+            self.min_pairs,
+            self.max_pairs
+        ));
+        for f in &self.figures {
+            s.push_str(&format!("  {}\n    {}\n", f.what, f.ratio.describe()));
+        }
+        if let Some(st) = self.steal {
+            s.push_str(&format!("CPU steal over the bench: {:.1} %\n", 100.0 * st));
         }
         s
     }

@@ -85,15 +85,30 @@ enum Command {
         /// Print one JSON object instead of the table.
         #[arg(long)]
         json: bool,
-        /// Repetitions of every measurement (medians are reported).
-        #[arg(long, default_value_t = 5)]
-        reps: usize,
+        /// Pairs of every ratio, fixed (sets --min-reps and --max-reps; --reps 1 is a
+        /// smoke test without intervals).
+        #[arg(long)]
+        reps: Option<usize>,
+        /// Pairs taken before a ratio's 95 % interval is first looked at (6 is the fewest
+        /// that can give one).
+        #[arg(long, default_value_t = 6)]
+        min_reps: usize,
+        /// The repetition budget of every ratio.
+        #[arg(long, default_value_t = 20)]
+        max_reps: usize,
+        /// A ratio stops once its 95 % interval is within this relative distance of its
+        /// median (0.05: within +-5 %).
+        #[arg(long, default_value_t = 0.05)]
+        tolerance: f64,
         /// Swarm sizes in agents (half UAVs, rounded up, the rest UGVs).
         #[arg(long, value_delimiter = ',', default_values_t = [9usize, 90, 900])]
         swarms: Vec<usize>,
         /// Simulated seconds per swarm run.
         #[arg(long, default_value_t = 5.0)]
         swarm_stop: f64,
+        /// At most this many agent-steps per swarm run (shortens the largest swarms).
+        #[arg(long, default_value_t = 5_000_000)]
+        swarm_agent_steps: u64,
         /// Worker threads for the swarms (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
@@ -355,20 +370,33 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Bench {
             json,
             reps,
+            min_reps,
+            max_reps,
+            tolerance,
             swarms,
             swarm_stop,
+            swarm_agent_steps,
             threads,
             python,
             no_fmpy,
             work_dir,
         } => {
+            let (min_pairs, max_pairs) = match reps {
+                Some(r) => (r.max(1), r.max(1)),
+                None => (min_reps.max(1), max_reps.max(min_reps).max(1)),
+            };
             let opts = formation_study::bench::BenchOptions {
-                reps: reps.max(1),
+                rule: formation_study::bench::stats::StopRule {
+                    min_pairs,
+                    max_pairs,
+                    tolerance,
+                },
                 swarms: swarms
                     .iter()
                     .map(|&n| (n.div_ceil(2).max(1), n - n.div_ceil(2).min(n)))
                     .collect(),
                 swarm_stop,
+                swarm_agent_steps,
                 python,
                 no_fmpy,
                 work_dir,

@@ -1,5 +1,7 @@
-//! `orchestrator bench --json` runs end to end and reports the keys docs/model.md#bench-json names: a smoke test
-//! with tiny swarms (the figures themselves are for BENCHMARKS.md, not for assertions).
+//! `orchestrator bench --json` runs end to end and reports the keys docs/model.md#bench-json names, the ratios'
+//! intervals and the CPU steal: a smoke test with tiny swarms (the figures themselves are
+//! for BENCHMARKS.md, not for assertions; their statistics are unit-tested in
+//! formation-study's bench::stats).
 
 use std::process::Command;
 
@@ -30,6 +32,36 @@ fn bench_json_reports_the_paper_ratios_and_one_and_two_threads_for_the_largest_s
         .map(|s| (s["agents"].as_u64().unwrap(), s["threads"].as_u64().unwrap()))
         .collect();
     assert_eq!(rows, vec![(9, 2), (40, 1), (40, 2)]);
+    // Every ratio carries its interval, pairs and verdict; one pair is no 95 % interval, so
+    // no verdict can be given.
+    let figures = j["figures"].as_array().unwrap();
+    let names: Vec<&str> = figures.iter().map(|f| f["name"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "fmu_over_inprocess",
+            "one_over_two_threads",
+            "scale_largest_over_smallest"
+        ]
+    );
+    for f in figures {
+        let (m, lo, hi) = (
+            f["median"].as_f64().unwrap(),
+            f["ci"]["lo"].as_f64().unwrap(),
+            f["ci"]["hi"].as_f64().unwrap(),
+        );
+        assert!(lo <= m && m <= hi && m > 0.0, "{f}");
+        assert_eq!(f["pairs"], 1, "{f}");
+        assert_eq!(f["verdict"], "inconclusive", "{f}");
+    }
+    assert!(
+        j["steal"].as_f64().is_some_and(|s| (0.0..=1.0).contains(&s)),
+        "{}",
+        j["steal"]
+    );
+    for s in swarm {
+        assert!(s["startup_s"].as_f64().unwrap() > 0.0, "{s}");
+    }
     for s in swarm {
         for key in ["wall_s", "ns_per_agent_step", "peak_rss_mb"] {
             assert!(s[key].as_f64().unwrap() > 0.0, "{key} in {s}");
