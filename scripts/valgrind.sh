@@ -3,7 +3,10 @@
 # C-ABI suite, and fuzz.rs, the call-sequence fuzzer) under valgrind memcheck. The run fails
 # on any invalid read or write, use of uninitialised memory, invalid free, or definitely
 # lost block (every instance is freed with fmi2FreeInstance, often with FMU states still
-# allocated, so a leak there shows up as "definitely lost").
+# allocated, so a leak there shows up as "definitely lost"). The fuzzer sets every
+# parameter, the agents' law, actuator-fault and rho_reinit parameters included, to valid,
+# out-of-range and non-finite values; abi.rs round-trips the state of faulted agents whose
+# bounds have been re-initialised.
 #
 #   scripts/valgrind.sh                 # the whole suite, 500 fuzz sequences per FMU
 #   VALGRIND_FUZZ_SEQUENCES=2000 scripts/valgrind.sh

@@ -936,6 +936,113 @@ fn serialized_fmu_state_replays_in_the_same_and_in_a_fresh_instance() {
     }
 }
 
+/// An agent with an actuator fault over [tk(20), tk(70)), the remedy on and `law`, whose
+/// inputs push ξp far outside ρ at steps 15 and 55: ρ and ρε restart (state beyond the
+/// integrated vector: the restarted clocks and the counters) before and after step K1.
+fn faulted_agent(kind: Kind, law: i32) -> Inst {
+    let i = Inst::new(kind);
+    assert_eq!(i.setup(T0, None), fmi2OK);
+    let mut reals = vec![
+        ("act_fault_start", tk(20)),
+        ("act_fault_end", tk(70)),
+        ("act_kappa", 0.5),
+    ];
+    reals.extend(match kind {
+        Kind::Uav => vec![("act_bias_U1", 1.5), ("act_bias_U3", -0.01)],
+        _ => vec![("act_bias_T1", 0.02), ("act_bias_T2", -0.01)],
+    });
+    for (name, x) in reals {
+        assert_eq!(
+            i.set_real(&[kind.vr(name)], &[x]),
+            fmi2OK,
+            "{name}: {:?}",
+            i.take_log()
+        );
+    }
+    assert_eq!(i.set_integer(&[kind.vr("law")], &[law]), fmi2OK);
+    let (vr, on) = ([kind.vr("rho_reinit")], [1 as fmi2Boolean]);
+    // SAFETY: both arrays hold one element; `c` is a live instance.
+    let st = unsafe { (i.api.fmi2SetBoolean)(i.c, vr.as_ptr(), 1, on.as_ptr()) };
+    assert_eq!(st, fmi2OK);
+    assert_eq!(i.enter(), fmi2OK);
+    assert!(i.exit() <= fmi2Warning, "{:?}", i.take_log());
+    i
+}
+
+/// Steps k0..k0+n of [`faulted_agent`]: driven inputs, ξp = 500 m at steps 15 and 55.
+fn run_faulted(i: &Inst, k0: usize, n: usize) -> Vec<Vec<u64>> {
+    let reals = i.kind.reals();
+    let xi = i.kind.vr("xi_p_x");
+    (k0..k0 + n)
+        .map(|k| {
+            i.drive(k, 0.3);
+            if k == 15 || k == 55 {
+                assert_eq!(i.set_real(&[xi], &[500.0]), fmi2OK);
+            }
+            assert!(i.step(tk(k), H) <= fmi2Warning, "step {k}: {:?}", i.take_log());
+            i.bits(&reals)
+        })
+        .collect()
+}
+
+#[test]
+fn fmu_state_round_trips_keep_the_actuator_fault_the_law_and_the_restarted_bounds() {
+    for kind in [Kind::Uav, Kind::Ugv] {
+        for law in [0, 1] {
+            let what = format!("{kind:?} law {law}");
+            let i = faulted_agent(kind, law);
+            run_faulted(&i, 0, K1);
+            let reinits = i.real(kind.vr("rho_reinits"));
+            assert_eq!(reinits, 1.0, "{what}: the snapshot has a restarted rho");
+            let mut s: fmi2FMUstate = ptr::null_mut();
+            assert_eq!(i.get_state(&mut s), fmi2OK);
+            let bytes = i.serialize(s);
+            let first = run_faulted(&i, K1, N_AFTER);
+            assert_eq!(
+                i.real(kind.vr("rho_reinits")),
+                2.0,
+                "{what}: a restart after the snapshot"
+            );
+            let applied = i.real(kind.vr(if kind == Kind::Uav {
+                "U1_applied"
+            } else {
+                "T1_applied"
+            }));
+            let commanded = i.real(kind.vr(if kind == Kind::Uav { "U1" } else { "T1" }));
+            assert_eq!(
+                applied, commanded,
+                "{what}: after the window the command is applied"
+            );
+
+            // Get/set in the same instance.
+            assert_eq!(i.set_state(s), fmi2OK, "{what}: {:?}", i.take_log());
+            assert!(
+                first == run_faulted(&i, K1, N_AFTER),
+                "{what}: replay after fmi2SetFMUstate differs"
+            );
+            assert_eq!(i.free_state(&mut s), fmi2OK);
+
+            // Serialised, into a fresh instance with default parameters: the state carries
+            // the parameters, the restarted clocks and the counters.
+            let j = Inst::initialized(kind);
+            let mut s2: fmi2FMUstate = ptr::null_mut();
+            assert_eq!(
+                j.deserialize(&bytes, &mut s2),
+                fmi2OK,
+                "{what}: {:?}",
+                j.take_log()
+            );
+            assert_eq!(j.set_state(s2), fmi2OK);
+            assert_eq!(j.real(kind.vr("rho_reinits")), reinits);
+            assert!(
+                first == run_faulted(&j, K1, N_AFTER),
+                "{what}: deserialised replay differs"
+            );
+            assert_eq!(j.free_state(&mut s2), fmi2OK);
+        }
+    }
+}
+
 #[test]
 fn corrupted_truncated_or_foreign_serialized_states_are_rejected() {
     for kind in Kind::ALL {

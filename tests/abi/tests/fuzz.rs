@@ -6,7 +6,9 @@
 //! from all the fmi2 functions but `fmi2GetTypesPlatform`/`fmi2GetVersion`: lifecycle calls
 //! in legal and illegal orders; getters and setters with valid, mistyped, duplicate, huge
 //! (`u32::MAX`) value references and lengths from 0 to 40 against buffers of exactly that
-//! length, with NULL arrays; NaN, ±inf, out-of-range and huge values; `fmi2DoStep` with the
+//! length, with NULL arrays; NaN, ±inf, out-of-range and huge values, for every parameter
+//! too (the agents' `law`, `rho_reinit`, `act_kappa`, `act_bias_*` and an actuator fault
+//! window whose edges mostly fall inside the sequence's steps); `fmi2DoStep` with the
 //! right, slightly-off and wrong communication points, zero, negative, NaN, infinite,
 //! subnormal and huge step sizes (the layer refuses a step needing more than 10⁷ internal
 //! steps), very large start times; FMU-state get/set/free/serialize/deserialize with live,
@@ -519,6 +521,20 @@ impl<'a> Seq<'a> {
         };
         let min = v.and_then(|v| v.min);
         let max = v.and_then(|v| v.max);
+        // The actuator fault window: mostly edges inside the few steps a sequence makes, so
+        // that faults switch on and off while it runs; sometimes a non-finite or far edge.
+        if v.is_some_and(|v| v.name.starts_with("act_fault_")) {
+            return self.rng.pick(&[
+                T0,
+                T0 + 3.0 * H,
+                T0 + 10.0 * H,
+                T0 + 40.0 * H,
+                -1.0,
+                1e300,
+                f64::NAN,
+                f64::INFINITY,
+            ]);
+        }
         match self.rng.below(40) {
             0 => f64::NAN,
             1 => f64::INFINITY,
