@@ -208,7 +208,7 @@ def stream_cases(client, module, plugin_name: str, todo: list[str], out: Path, p
         if nxt is None:
             return False
         index, case_id = nxt
-        future = client.submit(module.run_case, plugin_name, case_id, key=f"case-{case_id}-{token}",
+        future = client.submit(module.run_case, plugin_name, case_id, key=f"case-{index}-{case_id}-{token}",
                                pure=False, retries=RETRIES, priority=-index)
         inflight[future] = case_id
         results.add(future)
@@ -220,15 +220,13 @@ def stream_cases(client, module, plugin_name: str, todo: list[str], out: Path, p
             break
     for future in results:
         case_id = inflight.pop(future)
-        if future.status == "finished":
+        try:
             _, status, message = future.result()
-            error = status != "done"
-            if error:
-                errors.append((case_id, message or "the serve process answered `error`"))
-        else:
-            exc = future.exception()
-            error = True
-            errors.append((case_id, f"{type(exc).__name__}: {exc}"))
+        except Exception as exc:  # noqa: BLE001 - the task's error (retries spent) or a lost future
+            status, message = "error", f"{type(exc).__name__}: {exc}"
+        error = status != "done"
+        if error:
+            errors.append((case_id, message or "the serve process answered `error`"))
         future.release()
         progress.case(failed=not error and row_failed(out / "cases" / case_id / "row.json"), error=error)
         if time.monotonic() - sized > 10.0:  # workers may come and go
