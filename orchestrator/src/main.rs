@@ -34,10 +34,17 @@ enum Command {
     /// Run a scenario (default: the embedded paper scenario) and write results.csv,
     /// metrics.json and scenario.toml to the output folder.
     Run(RunArgs),
-    /// Redraw the figures and the report of an existing run folder.
+    /// Redraw the figures and the report of an existing run folder; with two folders, the
+    /// two runs side by side (overlaid errors and observer ratios, fault windows shaded,
+    /// both runs' claims and fault metrics in compare.md/.html/.json).
     Plot {
-        /// A folder written by `orchestrator run` (results.csv, metrics.json).
-        dir: PathBuf,
+        /// A folder written by `orchestrator run` (results.csv, metrics.json); a second one
+        /// to compare the two.
+        #[arg(num_args = 1..=2, required = true, value_name = "RUN_DIR")]
+        dirs: Vec<PathBuf>,
+        /// Output folder of a comparison (default: compare-<A>-vs-<B> next to the first run).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Simulate one FMU on its own, like `fmpy simulate` (co-simulation).
     Simulate {
@@ -362,7 +369,13 @@ fn dispatch(cli: Cli) -> Result<()> {
             };
             simulate(&fmu, &opts, quiet)
         }
-        Command::Plot { dir } => plot(&dir, quiet),
+        Command::Plot { dirs, out } => match dirs.as_slice() {
+            [a, b] => plot_compare(a, b, out, quiet),
+            [dir] if out.is_none() => plot(dir, quiet),
+            _ => Err(input(
+                "plot --out is for two runs (plot RUN_A RUN_B --out DIR); one run's figures go to RUN_DIR/figures",
+            )),
+        },
         Command::Info { fmu, no_validate } => {
             print!("{}", cosim::info::fmu_info_with(&fmu, !no_validate)?);
             Ok(())
@@ -635,6 +648,30 @@ fn plot(dir: &std::path::Path, quiet: bool) -> Result<()> {
             "figures in {}, report {} ({s:.2} s)",
             dir.join("figures").display(),
             dir.join("report.html").display()
+        );
+    }
+    Ok(())
+}
+
+/// `plot RUN_A RUN_B`: the two runs side by side.
+fn plot_compare(a: &std::path::Path, b: &std::path::Path, out: Option<PathBuf>, quiet: bool) -> Result<()> {
+    let name = |d: &std::path::Path| {
+        d.file_name()
+            .map_or("run".into(), |s| s.to_string_lossy().into_owned())
+    };
+    let out = out.unwrap_or_else(|| {
+        a.parent()
+            .unwrap_or(std::path::Path::new("."))
+            .join(format!("compare-{}-vs-{}", name(a), name(b)))
+    });
+    let o = formation_study::plots::plot_compare(a, b, &out)?;
+    if !quiet {
+        println!(
+            "comparison in {} ({}, {}; figure {})",
+            o.html.display(),
+            o.markdown.display(),
+            o.json.display(),
+            o.figure.files[0].display()
         );
     }
     Ok(())
