@@ -274,13 +274,22 @@ def assert_same_bytes(out, local_bytes):
         assert got[name] == data, f"{name} differs from the local command's"
 
 
+def children(pid):
+    """Pids of the live processes whose parent is pid (from /proc: no procps needed)."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            found.append(int(stat.parent.name))
+    return found
+
+
 def serve_children(cluster):
     """The serve processes the live workers have started."""
-    found = []
-    for proc in cluster.alive_workers().values():
-        kids = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
-        found += [int(k) for k in kids]
-    return found
+    return [kid for proc in cluster.alive_workers().values() for kid in children(proc.pid)]
 
 
 def test_driver_on_a_scheduler_writes_the_local_commands_bytes(cluster, orchestrator, fresh_out, local_bytes):
@@ -307,8 +316,7 @@ def test_a_worker_killed_mid_campaign_loses_nothing_and_counts_nothing_twice(clu
     cluster.ensure_workers(2)
     proc = driver([path, "--scheduler", cluster.address, "--out", out, "--orchestrator", orchestrator])
     wait_for_rows(out, 3, proc)
-    busy = {n: p for n, p in cluster.alive_workers().items()
-            if subprocess.run(["pgrep", "-P", str(p.pid)], capture_output=True).returncode == 0}
+    busy = {n: p for n, p in cluster.alive_workers().items() if children(p.pid)}
     assert busy, "no worker was running a case"
     name, victim = sorted(busy.items())[0]
     victim.send_signal(signal.SIGKILL)
