@@ -175,7 +175,7 @@ pub(crate) fn draw_compare(
     for fmt in [Format::Png, Format::Svg] {
         let path = dir.join(format!("{COMPARE_FIGURE}.{}", fmt.extension()));
         draw::set_segmented(fmt == Format::Png);
-        let size = (1200, 900);
+        let size = (1400, 900);
         match fmt {
             Format::Png => {
                 let root = BitMapBackend::new(&path, size).into_drawing_area();
@@ -209,7 +209,7 @@ fn draw_into<DB: DrawingBackend>(
 ) -> Result<()> {
     root.fill(&WHITE).dr()?;
     let root = root.titled(title, font(20)).dr()?;
-    let (plots, side) = root.split_horizontally(root.dim_in_pixel().0.saturating_sub(260));
+    let (plots, side) = root.split_horizontally(root.dim_in_pixel().0.saturating_sub(400));
     let panels = plots.split_evenly((2, 1));
     let t0 = runs.iter().map(|r| r.t[0]).fold(f64::INFINITY, f64::min);
     let t1 = runs
