@@ -374,3 +374,13 @@ def test_a_bad_campaign_file_exits_2_with_the_orchestrators_message(orchestrator
     assert code == 2, err
     assert err.strip() == expected.stderr.strip()
     assert not out.exists(), "a rejected campaign created its output folder"
+
+
+def test_an_output_folder_that_cannot_be_written_exits_2_before_anything_runs(orchestrator, campaign, tmp_path):
+    path, _ = campaign
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    code, _, err = finish(driver([path, "--scheduler", f"tcp://127.0.0.1:{free_port()}", "--out", blocker / "out",
+                                  "--orchestrator", orchestrator]), timeout=60)
+    assert code == 2, err
+    assert f"the output folder {blocker / 'out'} cannot be created" in err and "--out" in err, err

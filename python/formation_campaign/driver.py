@@ -270,7 +270,14 @@ def run(args) -> int:
     # The local command's default, so that both commands write to the same place.
     out = Path(args.out or Path("out") / f"campaign-{stem}").resolve()
     rows = out / "cases"
-    rows.mkdir(parents=True, exist_ok=True)
+    try:
+        rows.mkdir(parents=True, exist_ok=True)
+        probe = out / ".formation-campaign-write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as e:
+        raise CampaignError(f"the output folder {out} cannot be created or written ({e}); choose another "
+                            "with --out", EXIT_INPUT) from None
     clean_leftovers(rows)
     todo = []
     for case_id in ids:
