@@ -8,8 +8,10 @@ no websocket client, no browser download. Each page must show every image (an <i
 naturalWidth > 0, an inline <svg> with a size and content), the claims table, a screenshot
 whose pixels vary (not a blank page), and no console error, uncaught exception or failed load.
 """
+import base64
 import json
 import os
+import select
 import shutil
 import struct
 import subprocess
@@ -76,8 +78,12 @@ class Chromium:
         self.call("Emulation.setDeviceMetricsOverride", session=True, width=1280, height=900,
                   deviceScaleFactor=1, mobile=False)
 
-    def _read_message(self):
+    def _read_message(self, timeout=60.0):
         while b"\0" not in self._buffer:
+            # A browser that hangs fails the test instead of hanging the suite.
+            ready, _, _ = select.select([self._from_browser], [], [], timeout)
+            if not ready:
+                raise RuntimeError(f"chromium sent nothing for {timeout} s")
             chunk = os.read(self._from_browser, 1 << 16)
             if not chunk:
                 raise RuntimeError(f"chromium closed the DevTools pipe (exit code {self.proc.poll()})")
@@ -136,7 +142,6 @@ class Chromium:
         return out
 
     def screenshot(self):
-        import base64
         data = self.call("Page.captureScreenshot", session=True, format="png",
                          clip={"x": 0, "y": 0, "width": 1280, "height": 900, "scale": 0.25})["data"]
         return base64.b64decode(data)
