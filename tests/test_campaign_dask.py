@@ -384,3 +384,48 @@ def test_an_output_folder_that_cannot_be_written_exits_2_before_anything_runs(or
                                   "--orchestrator", orchestrator]), timeout=60)
     assert code == 2, err
     assert f"the output folder {blocker / 'out'} cannot be created" in err and "--out" in err, err
+
+
+@pytest.mark.parametrize("missing", ["orchestrator", "campaign", "out"])
+def test_a_worker_that_does_not_see_the_clients_paths_refuses_the_campaign(orchestrator, campaign, tmp_path, missing):
+    """The plugin's check on each worker: without it, a worker that does not share DIR would
+    write rows that the client never sees."""
+    sys.path.insert(0, str(ROOT / "python"))
+    try:
+        from formation_campaign.driver import shipped_worker_module
+    finally:
+        sys.path.pop(0)
+    path, _ = campaign
+    paths = {"orchestrator": str(orchestrator), "campaign": str(path), "out": str(tmp_path)}
+    paths[missing] = str(tmp_path / "not-here")
+    module = shipped_worker_module()
+    plugin = module.CampaignPlugin("p", [paths["orchestrator"], "-q", "campaign", paths["campaign"], "--out",
+                                         paths["out"], "--serve"], None, paths["campaign"], paths["out"])
+    worker = type("Worker", (), {"address": "tcp://127.0.0.1:1"})()
+    with pytest.raises(FileNotFoundError, match=f"not-here does not exist.*(same path|--orchestrator)"):
+        plugin.setup(worker)
+
+
+def test_a_worker_that_does_not_share_the_output_folder_stops_the_campaign_with_exit_2(tmp_path):
+    """A worker in a mount namespace of its own, where DIR is hidden under an empty tmpfs:
+    the campaign stops before any case (rows written there would never reach the client)."""
+    if shutil.which("unshare") is None or subprocess.run(["unshare", "-m", "true"],
+                                                          capture_output=True).returncode != 0:
+        pytest.skip("no mount namespace can be made here (unshare -m needs root and util-linux)")
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    c = Cluster(tmp_path)
+    try:
+        c.workers["private"] = c._start("private", [
+            "unshare", "-m", "sh", "-c", f'mount -t tmpfs none "{shared}" && exec "{DASK}" worker {c.address} '
+            "--nthreads 1 --no-nanny --no-dashboard --host 127.0.0.1"])
+        c.ensure_workers(1)
+        campaign = fake_campaign(tmp_path, cases=4)
+        code, _, err = finish(driver([campaign, "--scheduler", c.address, "--out", shared / "out",
+                                      "--orchestrator", FAKE]), timeout=120)
+    finally:
+        c.stop()
+    assert code == 2, err
+    assert f"the output folder {shared / 'out'} does not exist; it must be on a file system shared" in err, err
+    assert not list((shared / "out" / "cases").glob("*/row.json"))
+    assert not [g for g in c.groups if group_alive(g)]

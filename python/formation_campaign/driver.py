@@ -305,7 +305,11 @@ def run(args) -> int:
             if not client.nthreads():
                 print(f"waiting for workers at {client.scheduler.address} ...", file=sys.stderr)
                 client.wait_for_workers(1)
-            client.register_plugin(module.CampaignPlugin(name, argv, os.getcwd()), name=name)
+            plugin = module.CampaignPlugin(name, argv, os.getcwd(), os.path.abspath(campaign), str(out))
+            try:
+                client.register_plugin(plugin, name=name)
+            except FileNotFoundError as e:
+                raise CampaignError(str(e), EXIT_INPUT) from None
             errors = stream_cases(client, module, name, todo, out, progress, inflight)
         except KeyboardInterrupt:
             progress.end()

@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import collections
 import os
+import socket
 import subprocess
 import sys
 import threading
@@ -109,12 +110,27 @@ class CampaignPlugin(WorkerPlugin):
     (Dask's `retries` then decide).
     """
 
-    def __init__(self, name: str, argv: list[str], cwd: str | None):
+    def __init__(self, name: str, argv: list[str], cwd: str | None, campaign: str, out: str):
         self.name = name
         self.argv = list(argv)
         self.cwd = cwd
+        self.campaign = campaign
+        self.out = out
 
     def setup(self, worker) -> None:
+        # What the worker must see at the client's paths, checked once before any case: a
+        # DIR missing here would make the serve processes write rows the client never sees.
+        where = f"on worker {worker.address} ({socket.gethostname()})"
+        if not (os.path.isfile(self.argv[0]) and os.access(self.argv[0], os.X_OK)):
+            raise FileNotFoundError(f"{where}: the orchestrator binary {self.argv[0]} does not exist; install it "
+                                    "(with libuav.so, libugv.so, libnetwork.so next to it) at that path on every "
+                                    "worker, or give its path there with --orchestrator")
+        if not os.path.isfile(self.campaign):
+            raise FileNotFoundError(f"{where}: the campaign file {self.campaign} does not exist; it must be at the "
+                                    "same path on the workers (a shared file system)")
+        if not os.path.isdir(self.out):
+            raise FileNotFoundError(f"{where}: the output folder {self.out} does not exist; it must be on a file "
+                                    "system shared by the client and the workers, at the same path (--out)")
         self._lock = threading.Lock()
         self._idle: list[ServeProcess] = []
         self._all: list[ServeProcess] = []
