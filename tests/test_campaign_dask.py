@@ -402,7 +402,7 @@ def test_a_worker_that_does_not_see_the_clients_paths_refuses_the_campaign(orche
     plugin = module.CampaignPlugin("p", [paths["orchestrator"], "-q", "campaign", paths["campaign"], "--out",
                                          paths["out"], "--serve"], None, paths["campaign"], paths["out"])
     worker = type("Worker", (), {"address": "tcp://127.0.0.1:1"})()
-    with pytest.raises(FileNotFoundError, match=f"not-here does not exist.*(same path|--orchestrator)"):
+    with pytest.raises(FileNotFoundError, match="not-here does not exist.*(same path|--orchestrator)"):
         plugin.setup(worker)
 
 
