@@ -565,6 +565,40 @@ mod tests {
     }
 
     #[test]
+    fn a_chain_is_as_deep_as_it_has_agents_with_one_pin_and_unit_weights() {
+        let sc = swarm(&SwarmSpec {
+            uavs: 12,
+            ugvs: 0,
+            topology: Topology::Chain,
+            fault_fraction: 0.0,
+            ..Default::default()
+        })
+        .unwrap();
+        let cfg = crate::study::network_table(&sc).unwrap();
+        assert_eq!(cfg.pins.len(), 1);
+        assert_eq!((cfg.pins[0].agent, cfg.pins[0].weight), (1, 1.0));
+        let edges: Vec<(usize, usize, f64)> = cfg.edges.iter().map(|e| (e.from, e.to, e.weight)).collect();
+        assert_eq!(edges, (2..=12).map(|i| (i - 1, i, 1.0)).collect::<Vec<_>>());
+        assert!(cfg.faults.is_empty());
+    }
+
+    #[test]
+    fn fewer_pins_make_a_layered_graph_deeper() {
+        let spec = |pins| SwarmSpec {
+            uavs: 50,
+            ugvs: 40,
+            branching: 2,
+            pins,
+            ..Default::default()
+        };
+        let pins_of = |sc: &Scenario| crate::study::network_table(sc).unwrap().pins.len();
+        assert_eq!(pins_of(&swarm(&spec(Some(1))).unwrap()), 1);
+        assert_eq!(pins_of(&swarm(&spec(None)).unwrap()), 3);
+        assert!(swarm(&spec(Some(0))).is_err());
+        assert_eq!(layer_sizes(90, 1, 2).len(), 7);
+    }
+
+    #[test]
     fn layers_grow_by_the_branching_factor() {
         assert_eq!(layer_sizes(9, 1, 3), vec![1, 3, 5]);
         assert_eq!(layer_sizes(900, 10, 3), vec![10, 30, 90, 270, 500]);

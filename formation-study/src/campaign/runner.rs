@@ -99,6 +99,26 @@ fn key_metrics(m: &serde_json::Value) -> BTreeMap<String, Option<f64>> {
             max_of(s.values().filter_map(|v| v.as_f64()).collect()),
         );
     }
+    // Per fault window k (1-based, in metrics.json's order): the formation error's peak and
+    // the observer ratio's peak inside it, the recovery time after it; and the observer's
+    // clamp points over all windows.
+    if let Some(windows) = obj.get("fault_metrics").and_then(|v| v.as_array()) {
+        let mut clamps = None;
+        for (k, w) in windows.iter().enumerate() {
+            for key in ["formation_peak_in_m", "observer_ratio_peak_in", "recovery_time_s"] {
+                out.insert(
+                    format!("fault{}_{key}", k + 1),
+                    w.get(key).and_then(|v| v.as_f64()),
+                );
+            }
+            if let Some(c) = w.get("observer_clamp_points").and_then(|v| v.as_f64()) {
+                clamps = Some(clamps.unwrap_or(0.0) + c);
+            }
+        }
+        if !windows.is_empty() {
+            out.insert("fault_observer_clamp_points".into(), clamps);
+        }
+    }
     if let Some(a) = obj
         .get("formation_rms_fault_windows_m")
         .and_then(|v| v.as_array())

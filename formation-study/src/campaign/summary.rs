@@ -306,7 +306,7 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
     );
     let mut md = format!("# {title}\n\n{design}\n\n{intro}\n\n");
     let mut html = format!(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>body{{font-family:sans-serif;margin:2em;max-width:1100px}}table{{border-collapse:collapse;margin:0.5em 0 1.5em}}td,th{{border:1px solid #ccc;padding:3px 8px;text-align:right}}th{{background:#f4f4f4}}code{{font-size:90%}}img{{max-width:100%;border:1px solid #eee;margin:4px}}</style>\n</head><body>\n<h1>{}</h1>\n<p>{}</p>\n<p>{}</p>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>body{{font-family:sans-serif;margin:2em;max-width:1100px}}table{{border-collapse:collapse;margin:0.5em 0 1.5em}}td,th{{border:1px solid #ccc;padding:3px 8px;text-align:right}}th{{background:#f4f4f4}}td:first-child,th:first-child{{text-align:left}}code{{font-size:90%}}img{{max-width:100%;border:1px solid #eee;margin:4px}}</style>\n</head><body>\n<h1>{}</h1>\n<p>{}</p>\n<p>{}</p>\n",
         esc(&title),
         esc(&title),
         esc(&design),
@@ -363,14 +363,22 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
     html.push_str("<h2>Per factor level</h2>\n");
     for (f, name) in col.factor_names.iter().enumerate() {
         let levels = &col.levels[f];
+        // claims no case evaluated (n/a everywhere) get no column here
+        let shown: Vec<usize> = (0..col.claim_names.len())
+            .filter(|&k| col.claims[k].pass + col.claims[k].fail > 0)
+            .collect();
         let mut header = vec![name.clone(), "cases".into(), "not failed".into()];
-        header.extend(col.claim_names.iter().map(|n| format!("pass rate: {n}")));
+        header.extend(
+            shown
+                .iter()
+                .map(|&k| format!("pass rate: {}", col.claim_names[k])),
+        );
         header.extend(col.main.iter().map(|m| format!("median {m}")));
         let rows = levels
             .iter()
             .map(|l| {
                 let mut r = vec![l.label.clone(), l.cases.to_string(), l.ok.to_string()];
-                for k in &l.claims {
+                for k in shown.iter().map(|&k| &l.claims[k]) {
                     let n = k.pass + k.fail;
                     r.push(if n == 0 {
                         "n/a".into()
