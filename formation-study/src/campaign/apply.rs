@@ -185,7 +185,10 @@ pub(crate) fn scenario(
             let used: Vec<String> = sc.instances.iter().map(|i| i.fmu.clone()).collect();
             sc.fmus.retain(|k, _| used.contains(k));
             sc.origin = Origin {
-                name: format!("the swarm of campaign {}", spec.path.display()),
+                name: format!(
+                    "the swarm of campaign {}",
+                    spec.path.file_name().map_or("".into(), |n| n.to_string_lossy())
+                ),
                 dir: std::path::PathBuf::from("."),
                 stem: "swarm".into(),
                 text: None,

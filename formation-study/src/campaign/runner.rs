@@ -375,6 +375,13 @@ impl<'a> Worker<'a> {
             }
         }
         let _ = std::fs::remove_dir_all(&work);
+        // A reason names files: the worker's own (its packed FMUs, its run folder) would make
+        // the row depend on the process that ran it.
+        if let Some(r) = &mut row.reason {
+            *r = r
+                .replace(&self.fmus.path().display().to_string(), "<builtin FMUs>")
+                .replace(&work.display().to_string(), &dir.display().to_string());
+        }
         let json = serde_json::to_string_pretty(&row)? + "\n";
         write_atomic(&dir.join("row.json"), json.as_bytes())?;
         Ok(row)

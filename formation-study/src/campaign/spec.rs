@@ -261,7 +261,9 @@ pub(crate) fn parse(path: &Path, text: String) -> anyhow::Result<Spec> {
                     ),
                 ));
             }
-            Base::File(p)
+            // absolute, so that messages naming it (in rows' reasons) do not depend on how
+            // the campaign file was named on the command line
+            Base::File(std::path::absolute(&p).unwrap_or(p))
         }
     };
     if let (Some(g), false) = (&file.generator, matches!(spec.base, Base::Swarm(_))) {
