@@ -1,6 +1,6 @@
 """Benchmarks of campaigns on Dask (BENCHMARKS.md, "Campaigns on Dask"); not tests.
 
-    python -m formation_campaign.bench throughput [--cases 40] [--reps 2] [--orchestrator PATH]
+    python -m formation_campaign.bench throughput [--cases 40] [--reps 3] [--orchestrator PATH]
         Cases per minute of `orchestrator campaign --jobs 2` and of the driver on a
         `dask scheduler` with two single-threaded `dask worker` processes on 127.0.0.1 (up
         before the clock starts), the paper scenario over --cases fault seeds, in turns.
@@ -103,17 +103,22 @@ def throughput(args) -> dict:
     cluster = Cluster(work)
     local, dask = [], []
     try:
-        for _ in range(args.reps):
-            out = work / "out"
-            shutil.rmtree(out, ignore_errors=True)
-            local.append(run_measured([orchestrator, "campaign", str(campaign), "--out", str(out), "--jobs", "2",
-                                       "--quiet"])[0])
-            reference = (out / "campaign.csv").read_bytes()
-            shutil.rmtree(out)
-            dask.append(run_measured([sys.executable, "-m", "formation_campaign", str(campaign), "--scheduler",
-                                      cluster.address, "--out", str(out), "--orchestrator", orchestrator],
-                                     env=driver_env())[0])
-            assert (out / "campaign.csv").read_bytes() == reference, "campaign.csv differs"
+        out = work / "out"
+        runs = {
+            "local": ([orchestrator, "campaign", str(campaign), "--out", str(out), "--jobs", "2", "--quiet"], None),
+            "dask": ([sys.executable, "-m", "formation_campaign", str(campaign), "--scheduler", cluster.address,
+                      "--out", str(out), "--orchestrator", orchestrator], driver_env()),
+        }
+        tables = set()
+        for rep in range(args.reps):
+            # In turns, the order alternating, so that a drift of the machine's speed
+            # weighs on both.
+            for kind in (("local", "dask") if rep % 2 == 0 else ("dask", "local")):
+                shutil.rmtree(out, ignore_errors=True)
+                argv, env = runs[kind]
+                (local if kind == "local" else dask).append(round(run_measured(argv, env=env)[0], 2))
+                tables.add((out / "campaign.csv").read_bytes())
+        assert len(tables) == 1, "campaign.csv differs between the runs"
     finally:
         cluster.stop()
         shutil.rmtree(work, ignore_errors=True)
@@ -149,7 +154,7 @@ def main(argv=None) -> int:
     sub = p.add_subparsers(dest="what", required=True)
     t = sub.add_parser("throughput")
     t.add_argument("--cases", type=int, default=40)
-    t.add_argument("--reps", type=int, default=2)
+    t.add_argument("--reps", type=int, default=3)
     t.add_argument("--orchestrator")
     m = sub.add_parser("client-memory")
     m.add_argument("--cases", type=int, default=10000)
