@@ -498,56 +498,58 @@ fn step_loop<O: Observer>(master: &mut Master, observers: &mut O, opts: &RunOpti
 
     let pool = master.pool_handle();
     let loop_result = pool.run(|| {
-        crate::fmu::guarded(|| -> Result<(), String> {
-            master
-                .initialize()
-                .map_err(|f| format!("{f} during initialization"))?;
-            let tick = (n / 200).max(1);
-            let mut k = 0u64;
-            loop {
-                let interrupted = cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
-                if k == n || interrupted {
-                    master.final_row(k).map_err(|f| f.to_string())?;
+        stepping(|| {
+            crate::fmu::guarded(|| -> Result<(), String> {
+                master
+                    .initialize()
+                    .map_err(|f| format!("{f} during initialization"))?;
+                let tick = (n / 200).max(1);
+                let mut k = 0u64;
+                loop {
+                    let interrupted = cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+                    if k == n || interrupted {
+                        master.final_row(k).map_err(|f| f.to_string())?;
+                        let t = grid.t(k);
+                        observers.observe(t, master.row());
+                        observed_any = true;
+                        t_end = t;
+                        if let Err(e) = observers.step_complete(k, t, master.row(), true, true) {
+                            observer_error = Some(e);
+                        }
+                        if interrupted && k < n {
+                            return Err(format!(
+                                "interrupted by the user (Ctrl-C) at t = {t} s; results up to that \
+                         time are kept"
+                            ));
+                        }
+                        return Ok(());
+                    }
                     let t = grid.t(k);
-                    observers.observe(t, master.row());
+                    // The observer sees the row of t_k while the instances step to t_k+1 (on the
+                    // pool, beside them). The step is complete once it succeeded: a failing step
+                    // ends results.csv before its start time.
+                    let stepped = master.step_with(k, |row| observers.observe(t, row));
+                    stepped.map_err(|f| f.to_string())?;
+                    steps_done = k + 1;
                     observed_any = true;
                     t_end = t;
-                    if let Err(e) = observers.step_complete(k, t, master.row(), true, true) {
+                    let recorded = k.is_multiple_of(grid.record_every);
+                    if let Err(e) = observers.step_complete(k, t, master.row(), recorded, false) {
+                        let msg = format!("{e:#}");
                         observer_error = Some(e);
+                        return Err(msg);
                     }
-                    if interrupted && k < n {
-                        return Err(format!(
-                            "interrupted by the user (Ctrl-C) at t = {t} s; results up to that \
-                         time are kept"
-                        ));
+                    if let Some(r) = observers.stop_reason() {
+                        return Err(r);
                     }
-                    return Ok(());
-                }
-                let t = grid.t(k);
-                // The observer sees the row of t_k while the instances step to t_k+1 (on the
-                // pool, beside them). The step is complete once it succeeded: a failing step
-                // ends results.csv before its start time.
-                let stepped = master.step_with(k, |row| observers.observe(t, row));
-                stepped.map_err(|f| f.to_string())?;
-                steps_done = k + 1;
-                observed_any = true;
-                t_end = t;
-                let recorded = k.is_multiple_of(grid.record_every);
-                if let Err(e) = observers.step_complete(k, t, master.row(), recorded, false) {
-                    let msg = format!("{e:#}");
-                    observer_error = Some(e);
-                    return Err(msg);
-                }
-                if let Some(r) = observers.stop_reason() {
-                    return Err(r);
-                }
-                if let Some(pb) = &progress {
-                    if k.is_multiple_of(tick) {
-                        pb.set_position(k);
+                    if let Some(pb) = &progress {
+                        if k.is_multiple_of(tick) {
+                            pb.set_position(k);
+                        }
                     }
+                    k += 1;
                 }
-                k += 1;
-            }
+            })
         })
     });
     let wall_time_s = started.elapsed().as_secs_f64();
@@ -571,6 +573,14 @@ fn step_loop<O: Observer>(master: &mut Master, observers: &mut O, opts: &RunOpti
         wall_time_s,
         started,
     }
+}
+
+/// The run's initialization and stepping, on the pool thread. Never inlined:
+/// perf-harness counts a run's stepping by this function's name (callgrind's
+/// --toggle-collect, whose state is per thread).
+#[inline(never)]
+fn stepping<R>(f: impl FnOnce() -> R) -> R {
+    f()
 }
 
 fn make_progress(enabled: bool, n: u64) -> Option<indicatif::ProgressBar> {
