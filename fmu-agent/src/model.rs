@@ -9,8 +9,9 @@ use std::path::Path;
 use std::sync::Arc;
 
 use fmi2_slave::{Ctx, Model, ModelDescription, ModelInfo, Values, VarTable};
-use formation_control::channel::Law;
-use formation_control::channel::{channel_derivative, channel_eval, ChannelInputs, ChannelState};
+use formation_control::channel::{
+    channel_derivative, channel_eval_of, ChannelInputs, ChannelState, ConstantGainLaw, Law, LawKind, PaperLaw,
+};
 use formation_control::integrate::{rk4_step, substeps};
 use formation_control::observer::ReferenceMode;
 use formation_control::perf::REINIT_FACTOR;
@@ -210,7 +211,7 @@ fn channel_states<P: Plant<D>, const D: usize>(x: &[f64]) -> [ChannelState; D] {
 /// controls commanded and the controls applied; `branch_t` picks the branch of the piecewise
 /// signals (docs/model.md#performance-functions) and the side of an actuator fault window's
 /// edge (docs/model.md#actuator-faults).
-fn rhs<P: Plant<D>, const D: usize>(
+fn rhs<P: Plant<D>, L: LawKind, const D: usize>(
     p: &Params<P, D>,
     inputs: &[ChannelInputs; D],
     t: f64,
@@ -224,7 +225,7 @@ fn rhs<P: Plant<D>, const D: usize>(
     let vel = p.plant.velocity(&plant);
     let xc = channel_states::<P, D>(x);
     let channels = array::from_fn(|l| {
-        channel_eval(
+        channel_eval_of::<L>(
             &p.controller.channels[l],
             &xc[l],
             &inputs[l],
@@ -260,6 +261,21 @@ fn rhs<P: Plant<D>, const D: usize>(
         u,
     };
     (s, controls, applied)
+}
+
+/// [`rhs`] under the agent's law, for the evaluations outside the integration loop.
+fn rhs_any<P: Plant<D>, const D: usize>(
+    p: &Params<P, D>,
+    inputs: &[ChannelInputs; D],
+    t: f64,
+    branch_t: f64,
+    x: &[f64],
+    dx: &mut [f64],
+) -> (Steering<D>, P::Controls, P::Controls) {
+    match p.controller.channels[0].law {
+        Law::PrescribedPerformance => rhs::<P, PaperLaw, D>(p, inputs, t, branch_t, x, dx),
+        Law::ConstantGain => rhs::<P, ConstantGainLaw, D>(p, inputs, t, branch_t, x, dx),
+    }
 }
 
 /// Most RK4 steps one `fmi2DoStep` may take: a communication step that would need more
@@ -303,7 +319,7 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
     ) {
         let inputs = vars.controller.inputs(&v.real);
         let mut dx = [0.0; N];
-        let (s, controls, applied) = rhs(p, &inputs, t, t, &self.x, &mut dx);
+        let (s, controls, applied) = rhs_any(p, &inputs, t, t, &self.x, &mut dx);
         if s.channels.iter().any(|c| c.obs.clamped) {
             if self.clamps == 0 {
                 ctx.warning(match p.controller.channels[0].law {
@@ -350,7 +366,7 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
         let (rho_end, rho_eps_end) = (ch.perf.eval(t_end, t_end).rho, ch.perf_eps.eval(t_end, t_end).rho);
         let xi_max = inputs.iter().fold(0.0f64, |m, i| m.max(i.net.xi_p.abs()));
         let mut dx = [0.0; N];
-        let (s, ..) = rhs(p, inputs, t, t, &self.x, &mut dx);
+        let (s, ..) = rhs_any(p, inputs, t, t, &self.x, &mut dx);
         let states = channel_states::<P, D>(&self.x);
         // The smallest ρε that keeps −δ1 ρε < εp − q1 < δ2 ρε in every dimension.
         let (d1, d2) = (ch.vppb.delta1, ch.vppb.delta2);
@@ -453,15 +469,16 @@ where
         if p.controller.rho_reinit {
             self.reinit_bounds(&mut p, &inputs, ctx, t, h);
         }
-        integrate(
-            &mut self.x,
-            t,
-            h,
-            p.controller.max_internal_step,
-            |tt, branch_t, xx, dx| {
-                rhs(&p, &inputs, tt, branch_t, xx, dx);
-            },
-        )?;
+        // One loop per law, each without a branch on the law in its stages.
+        let max_step = p.controller.max_internal_step;
+        match p.controller.channels[0].law {
+            Law::PrescribedPerformance => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
+                rhs::<P, PaperLaw, D>(&p, &inputs, tt, branch_t, xx, dx);
+            }),
+            Law::ConstantGain => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
+                rhs::<P, ConstantGainLaw, D>(&p, &inputs, tt, branch_t, xx, dx);
+            }),
+        }?;
         self.write_outputs(vars, &p, v, ctx, t + h);
         Ok(())
     }

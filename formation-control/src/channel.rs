@@ -161,7 +161,76 @@ pub struct ChannelEval {
     pub vppb: VppbEval,
 }
 
-/// Evaluate the channel at time t (branch_t: midpoint of the current integration step) for agent position `pos`, velocity `vel` and formation offset (h_p, h_v, h_a) in this dimension.
+/// The observer and the controller of one law as a type, so that an agent's integration
+/// loop is compiled once per law and has no branch on the law in its stages
+/// (docs/model.md#constant-gain-baseline).
+pub trait LawKind {
+    /// Eqs. (observer), (alpha) of the law.
+    fn observer(p: &ChannelParams, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval;
+    /// The law's virtual control v for the formation error (εp, εv).
+    fn control(
+        p: &ChannelParams,
+        eps_p: f64,
+        eps_v: f64,
+        aux: &AuxState,
+        perf_eps: &Perf,
+        feedforward: f64,
+    ) -> VppbEval;
+}
+
+/// The paper's prescribed-performance law (`law = 0`).
+pub struct PaperLaw;
+
+/// The constant-gain baseline (`law = 1`, docs/model.md#constant-gain-baseline).
+pub struct ConstantGainLaw;
+
+impl LawKind for PaperLaw {
+    #[inline(always)]
+    fn observer(p: &ChannelParams, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval {
+        observer(&p.obs, x, net, perf)
+    }
+
+    #[inline(always)]
+    fn control(
+        p: &ChannelParams,
+        eps_p: f64,
+        eps_v: f64,
+        aux: &AuxState,
+        perf_eps: &Perf,
+        feedforward: f64,
+    ) -> VppbEval {
+        vppb_control(&p.vppb, eps_p, eps_v, aux, perf_eps, feedforward)
+    }
+}
+
+impl LawKind for ConstantGainLaw {
+    #[inline(always)]
+    fn observer(p: &ChannelParams, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval {
+        observer_constant_gain(&p.obs, p.constant.rho_c, x, net, perf)
+    }
+
+    #[inline(always)]
+    fn control(
+        p: &ChannelParams,
+        eps_p: f64,
+        eps_v: f64,
+        aux: &AuxState,
+        perf_eps: &Perf,
+        feedforward: f64,
+    ) -> VppbEval {
+        constant_gain_control(
+            &p.vppb,
+            p.constant.rho_eps_c,
+            eps_p,
+            eps_v,
+            aux,
+            perf_eps,
+            feedforward,
+        )
+    }
+}
+
+/// Evaluate the channel at time t (branch_t: midpoint of the current integration step) for agent position `pos`, velocity `vel` and formation offset (h_p, h_v, h_a) in this dimension, under `p.law`.
 #[allow(clippy::too_many_arguments)]
 pub fn channel_eval(
     p: &ChannelParams,
@@ -175,28 +244,43 @@ pub fn channel_eval(
     t: f64,
     branch_t: f64,
 ) -> ChannelEval {
+    match p.law {
+        Law::PrescribedPerformance => {
+            channel_eval_of::<PaperLaw>(p, x, inp, pos, vel, h_p, h_v, h_a, t, branch_t)
+        }
+        Law::ConstantGain => {
+            channel_eval_of::<ConstantGainLaw>(p, x, inp, pos, vel, h_p, h_v, h_a, t, branch_t)
+        }
+    }
+}
+
+/// [`channel_eval`] under the law `L`, whatever `p.law` says (the caller has dispatched on it).
+///
+/// Not inlined into the agent's right-hand side: one call per channel and stage, as for the
+/// non-generic function before the baseline existed, keeps the stage loop as fast as it was
+/// (inlined, it measured 35 % slower per UAV step).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+pub fn channel_eval_of<L: LawKind>(
+    p: &ChannelParams,
+    x: &ChannelState,
+    inp: &ChannelInputs,
+    pos: f64,
+    vel: f64,
+    h_p: f64,
+    h_v: f64,
+    h_a: f64,
+    t: f64,
+    branch_t: f64,
+) -> ChannelEval {
     let perf = p.perf.eval(t, branch_t);
     let perf_eps = p.perf_eps.eval(t, branch_t);
-    let obs = match p.law {
-        Law::PrescribedPerformance => observer(&p.obs, &x.obs, &inp.net, &perf),
-        Law::ConstantGain => observer_constant_gain(&p.obs, p.constant.rho_c, &x.obs, &inp.net, &perf),
-    };
+    let obs = L::observer(p, &x.obs, &inp.net, &perf);
     let reference = reference(p.mode, &p.obs, &x.obs, &obs, &inp.leader);
     let eps_p = pos - h_p - reference.p;
     let eps_v = vel - h_v - reference.v;
     let feedforward = h_a + reference.a;
-    let vppb = match p.law {
-        Law::PrescribedPerformance => vppb_control(&p.vppb, eps_p, eps_v, &x.aux, &perf_eps, feedforward),
-        Law::ConstantGain => constant_gain_control(
-            &p.vppb,
-            p.constant.rho_eps_c,
-            eps_p,
-            eps_v,
-            &x.aux,
-            &perf_eps,
-            feedforward,
-        ),
-    };
+    let vppb = L::control(p, eps_p, eps_v, &x.aux, &perf_eps, feedforward);
     ChannelEval {
         obs,
         reference,
