@@ -320,3 +320,45 @@ fn bad_campaign_files_are_input_errors_naming_the_line_and_the_field() {
         assert!(!out.join("cases").exists(), "{what}: nothing ran");
     }
 }
+
+#[test]
+fn a_case_rerun_alone_from_its_folder_gives_the_same_metrics() {
+    let dir = tempfile::tempdir().unwrap();
+    // seeds 1 and 2 through a fault window: the worker runs one network.fmu for both seeds
+    let file = write(
+        dir.path(),
+        "seeds.toml",
+        "base = \"builtin:paper\"\n[experiment]\nstop = 10.5\n[design]\nkind = \"factorial\"\nreplicates = 2\n",
+    );
+    let out = dir.path().join("out");
+    run_campaign(&file, &out, "1", &[]);
+    let metrics = |p: PathBuf| {
+        let mut m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        let o = m.as_object_mut().unwrap();
+        o.remove("wall_time_s");
+        o.remove("real_time_factor");
+        m
+    };
+    let mut seen = Vec::new();
+    for case in list_json(&file, &out) {
+        let id = case["id"].as_str().unwrap();
+        let case_dir = out.join("cases").join(id);
+        let rerun = case_dir.join("rerun");
+        let (code, _, stderr) = run_cli(
+            &[
+                "run",
+                s(&case_dir.join("scenario.toml")),
+                "--out",
+                s(&rerun),
+                "--no-plots",
+                "-q",
+            ],
+            Path::new("."),
+        );
+        assert_eq!(code, 0, "{stderr}");
+        let m = metrics(case_dir.join("metrics.json"));
+        assert_eq!(m, metrics(rerun.join("metrics.json")), "case {id}");
+        seen.push(m["fault_metrics"].clone());
+    }
+    assert_ne!(seen[0], seen[1], "the two seeds draw different faults");
+}

@@ -213,7 +213,11 @@ pub(crate) struct Worker<'a> {
 }
 
 /// Networks kept packed at once: a worker runs one case at a time, so a few suffice.
-const NETWORKS_KEPT: usize = 4;
+const NETWORKS_KEPT: usize = 8;
+
+/// The seed network.fmu files are packed with (each run sets its own through the `seed`
+/// parameter): the paper's, so that the network packed beside uav.fmu serves the paper.
+const SHAPE_SEED: u64 = 1;
 
 impl<'a> Worker<'a> {
     pub(crate) fn new(campaign: &'a Campaign, out: &Path, keep_results: bool) -> Result<Worker<'a>> {
@@ -307,7 +311,19 @@ impl<'a> Worker<'a> {
                 Some("ugv") => self.agent_fmus()?.1,
                 Some("network") => {
                     self.agent_fmus()?;
-                    self.network_fmu(&network)?
+                    // One network.fmu for every seed of a graph: the FMU's parameter `seed`
+                    // overrides its resources' (fmu-network, effective_config), so a seed
+                    // campaign packs once instead of once per case. A start value the
+                    // scenario gives itself wins, as it would over the packed seed.
+                    let mut shape = network.clone();
+                    shape.seed = SHAPE_SEED;
+                    let path = self.network_fmu(&shape)?;
+                    for inst in run.instances.iter_mut().filter(|i| i.fmu == key) {
+                        inst.start
+                            .entry("seed".to_owned())
+                            .or_insert(cosim::StartValue::Int(network.seed as i64));
+                    }
+                    path
                 }
                 _ => continue,
             };
