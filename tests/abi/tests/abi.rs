@@ -960,10 +960,7 @@ fn faulted_agent(kind: Kind, law: i32) -> Inst {
         );
     }
     assert_eq!(i.set_integer(&[kind.vr("law")], &[law]), fmi2OK);
-    let (vr, on) = ([kind.vr("rho_reinit")], [1 as fmi2Boolean]);
-    // SAFETY: both arrays hold one element; `c` is a live instance.
-    let st = unsafe { (i.api.fmi2SetBoolean)(i.c, vr.as_ptr(), 1, on.as_ptr()) };
-    assert_eq!(st, fmi2OK);
+    assert_eq!(i.set_boolean(&[kind.vr("rho_reinit")], &[true]), fmi2OK);
     assert_eq!(i.enter(), fmi2OK);
     assert!(i.exit() <= fmi2Warning, "{:?}", i.take_log());
     i
@@ -1445,7 +1442,7 @@ fn model_description_names_refs_and_structure_are_consistent() {
                 ),
                 Value::Integer(want) => assert_eq!(inst.get_integer(&[vr]), (fmi2OK, vec![*want])),
                 Value::String(want) => assert_eq!(inst.get_string(vr), (fmi2OK, Some(want.clone()))),
-                other => panic!("{kind:?}: unexpected start {other:?} of {}", v.name),
+                Value::Boolean(want) => assert_eq!(inst.get_boolean(&[vr]), (fmi2OK, vec![*want])),
             }
         }
     }

@@ -730,6 +730,20 @@ impl Inst {
         unsafe { (self.api.fmi2SetInteger)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
     }
 
+    pub fn get_boolean(&self, vrs: &[fmi2ValueReference]) -> (fmi2Status, Vec<bool>) {
+        let mut out: Vec<fmi2Boolean> = vec![0; vrs.len()];
+        // SAFETY: both arrays hold vrs.len() elements.
+        let st = unsafe { (self.api.fmi2GetBoolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (st, out.into_iter().map(|b| b != 0).collect())
+    }
+
+    pub fn set_boolean(&self, vrs: &[fmi2ValueReference], vals: &[bool]) -> fmi2Status {
+        assert_eq!(vrs.len(), vals.len());
+        let vals: Vec<fmi2Boolean> = vals.iter().map(|&b| fmi2Boolean::from(b)).collect();
+        // SAFETY: both arrays hold vrs.len() elements.
+        unsafe { (self.api.fmi2SetBoolean)(self.c, vrs.as_ptr(), vrs.len(), vals.as_ptr()) }
+    }
+
     pub fn get_string(&self, vr: fmi2ValueReference) -> (fmi2Status, Option<String>) {
         let mut out: fmi2String = ptr::null();
         // SAFETY: one value reference, one output slot; the returned string is read before
