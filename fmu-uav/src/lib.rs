@@ -274,3 +274,40 @@ impl Plant<3> for UavPlant {
         r[a.u4] = u4;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi2_slave::VarTable;
+
+    /// The quadrotor with its parameters' start values, then `set` applied by name.
+    fn plant(set: &[(&str, f64)]) -> UavPlant {
+        let mut table = VarTable::new();
+        let vars = UavPlant::declare(&mut Decl::new(&mut table));
+        let mut v = table.start_values();
+        for (name, x) in set {
+            v.real[table.find(name).unwrap()] = *x;
+        }
+        UavPlant::read(&vars, &v.real)
+    }
+
+    #[test]
+    fn a_fault_scales_every_channel_and_adds_its_own_bias() {
+        let p = plant(&[
+            ("act_bias_U1", 1.5),
+            ("act_bias_U2", -0.01),
+            ("act_bias_U3", 0.02),
+            ("act_bias_U4", 0.005),
+        ]);
+        let c = [20.0, 0.1, -0.2, 0.04];
+        let want = [
+            0.6 * 20.0 + 1.5,
+            0.6 * 0.1 - 0.01,
+            0.6 * -0.2 + 0.02,
+            0.6 * 0.04 + 0.005,
+        ];
+        assert_eq!(p.faulted(&c, 0.6), want);
+        // The default biases are 0: κ alone.
+        assert_eq!(plant(&[]).faulted(&c, 0.5), c.map(|x| 0.5 * x));
+    }
+}

@@ -200,3 +200,33 @@ impl Plant<2> for UgvPlant {
         r[vars.applied.t2] = applied.t2;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi2_slave::VarTable;
+
+    /// The robot with its parameters' start values, then `set` applied by name.
+    fn plant(set: &[(&str, f64)]) -> UgvPlant {
+        let mut table = VarTable::new();
+        let vars = UgvPlant::declare(&mut Decl::new(&mut table));
+        let mut v = table.start_values();
+        for (name, x) in set {
+            v.real[table.find(name).unwrap()] = *x;
+        }
+        UgvPlant::read(&vars, &v.real)
+    }
+
+    #[test]
+    fn a_fault_scales_both_wheel_torques_adds_their_biases_and_keeps_the_commanded_u() {
+        let p = plant(&[("act_bias_T1", 0.02), ("act_bias_T2", -0.01)]);
+        let act = p.actuate(&[0.0, 0.0, 0.3, 0.5, 0.1], [1.0, -0.5]).1;
+        let f = p.faulted(&act, 0.25);
+        assert_eq!((f.t1, f.t2), (0.25 * act.t1 + 0.02, 0.25 * act.t2 - 0.01));
+        // What the controller believes it realised is the command's.
+        assert_eq!(f.u, act.u);
+        // The plant moves under the faulted torques.
+        let x = [0.0, 0.0, 0.3, 0.5, 0.1];
+        assert_ne!(p.derivative(&x, &f), p.derivative(&x, &act));
+    }
+}
