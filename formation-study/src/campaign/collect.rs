@@ -328,7 +328,7 @@ pub(crate) fn collect(c: &Campaign, out: &Path) -> Result<Collected> {
     }
 
     // Pass 2: the CSV and the statistics.
-    let tmp = out.join(format!(".campaign.csv.tmp-{}", std::process::id()));
+    let tmp = out.join(format!(".campaign.csv.tmp-{}", super::runner::process_token()));
     let file = std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
     let mut w = csv::WriterBuilder::new()
         .terminator(csv::Terminator::Any(b'\n'))

@@ -57,6 +57,18 @@ pub(crate) fn read_row(path: &Path) -> Option<Row> {
     serde_json::from_str(&text).ok()
 }
 
+/// A name part unique to this process, also among processes of other hosts writing into
+/// one shared folder (a Dask cluster on a network file system): the pid and a random word.
+pub(crate) fn process_token() -> &'static str {
+    static TOKEN: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TOKEN.get_or_init(|| {
+        use std::hash::{BuildHasher, Hasher};
+        let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+        h.write_u32(std::process::id());
+        format!("{}-{:08x}", std::process::id(), h.finish() as u32)
+    })
+}
+
 /// Writes `path` through a temporary file in the same folder and a rename, so that a kill
 /// at any moment leaves either the old file, or none, or the whole new one.
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -64,7 +76,7 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let name = path
         .file_name()
         .map_or("file".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let tmp = dir.join(format!(".{name}.tmp-{}", process_token()));
     std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path)
         .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
@@ -351,7 +363,7 @@ impl<'a> Worker<'a> {
         let dir = case_dir(&self.out, &info.id);
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         write_atomic(&dir.join("scenario.toml"), text.as_bytes())?;
-        let work = dir.join(format!(".run-{}", std::process::id()));
+        let work = dir.join(format!(".run-{}", process_token()));
         let _ = std::fs::remove_dir_all(&work);
         let run = self.runnable(&sc)?;
         let opts = RunOptions {
