@@ -306,15 +306,25 @@ fn actuator_fault_windows(
         if end <= start {
             continue;
         }
-        let channels: &[&str] = if a.is_uav {
-            &["thrust", "tau_phi", "tau_theta", "tau_psi"]
-        } else {
-            &["tau_l", "tau_r"]
-        };
         let mut line = format!("{}: kappa {}", a.instance, value("act_kappa").unwrap_or(1.0));
-        for ch in channels {
-            if let Some(b) = value(&format!("act_bias_{ch}")).filter(|b| *b != 0.0) {
-                line.push_str(&format!(", bias {ch} {b}"));
+        // The biases per channel, whatever the FMU calls its channels (act_bias_<channel>).
+        let mut biases: Vec<&str> = sc.instances[k]
+            .start
+            .keys()
+            .map(String::as_str)
+            .chain(
+                models
+                    .get(k)
+                    .into_iter()
+                    .flat_map(|m| m.variables.iter().map(|v| v.name.as_str())),
+            )
+            .filter(|n| n.starts_with("act_bias_"))
+            .collect();
+        biases.sort_unstable();
+        biases.dedup();
+        for var in biases {
+            if let Some(b) = value(var).filter(|b| *b != 0.0) {
+                line.push_str(&format!(", bias {} {b}", &var["act_bias_".len()..]));
             }
         }
         out.push(FaultWindowSpec {

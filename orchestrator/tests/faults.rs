@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use cosim::{Algorithm, RunOptions, Scenario};
+use formation_study::metrics::FaultSource;
 use formation_study::pack::NetworkConfig;
 use formation_study::run_scenario;
 use formation_study::study::{network_table, scenario_from_file, set_network};
@@ -462,5 +463,50 @@ fn the_paper_keeps_its_performance_and_recovers_at_once_from_its_faults() {
         assert_eq!(f.recovery_threshold_m, (2.0 * pre).max(1e-3));
         let rec = f.recovery_time_s.unwrap();
         assert!(rec < 0.002, "recovery {rec} s after [{a}, {b})");
+    }
+}
+
+/// harsh.toml's windows as the metrics find them: its 36 network faults (a delay, noise and
+/// a dropout on each of the 12 links) share [10, 30) s; uav3's actuator window comes from its
+/// start values; a dropout may cut every link, so every agent is cut off at worst, for the
+/// whole of each window. Stopped at 16 s, the run ends inside both windows: "not recovered",
+/// with that reason.
+#[test]
+fn harsh_fault_windows_come_from_the_network_table_and_the_agents_start_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut sc = scenario_from_file(Path::new(HARSH)).unwrap();
+    sc.set_stop(16.0);
+    let out = run(&sc, dir.path());
+    let f = &out.report.as_ref().unwrap().fault_metrics;
+    assert_eq!(f.len(), 2, "{f:?}");
+    let (net, act) = (&f[0], &f[1]);
+    assert_eq!(
+        (net.source, net.start_s, net.end_s),
+        (FaultSource::Network, 10.0, 30.0)
+    );
+    assert_eq!(net.faults.len(), 36);
+    assert_eq!(net.faults[0], "delay (d 0.05 s) on the edge 1 -> 2 (a_21)");
+    assert_eq!(
+        net.faults[2],
+        "dropout (p 0.3, tau 0.02 s, mode hold) on the edge 1 -> 2 (a_21)"
+    );
+    assert_eq!(
+        (act.source, act.start_s, act.end_s),
+        (FaultSource::Actuator, 15.0, 25.0)
+    );
+    assert_eq!(act.agent.as_deref(), Some("uav3"));
+    assert_eq!(act.faults, ["uav3: kappa 0.5"]);
+    for (w, span) in [(net, 20.0), (act, 10.0)] {
+        assert!(w.cut_off_worst_case);
+        let agents: Vec<&str> = w.cut_off.iter().map(|c| c.agent.as_str()).collect();
+        assert_eq!(
+            agents,
+            ["uav1", "uav2", "uav3", "uav4", "uav5", "ugv6", "ugv7", "ugv8", "ugv9"]
+        );
+        assert!(w.cut_off.iter().all(|c| c.duration_s == span), "{:?}", w.cut_off);
+        assert!(!w.recovered && w.recovery_time_s.is_none());
+        let why = w.not_recovered_reason.as_deref().unwrap();
+        assert!(why.contains("the run ended before the window did"), "{why}");
+        assert!(w.formation_peak_in_m.is_some() && w.formation_peak_after_m.is_none());
     }
 }

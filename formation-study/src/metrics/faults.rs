@@ -89,7 +89,8 @@ pub struct FaultMetrics {
     pub performance_lost: bool,
     /// The first time it was lost, s.
     pub performance_lost_at_s: Option<f64>,
-    /// Who lost it first and how (`uav2 y: observer clamped`, `uav4 x: VPPB crossed`).
+    /// Who lost it first and how: `uav2 y: xi_p/rho outside (-1, 1)`, `uav1: observer
+    /// clamped (xi_p/rho at +-1)`, `uav4 x: formation error outside its VPPB`.
     pub performance_lost_by: Option<String>,
     /// (point, agent) pairs in `[start, end + 5 s)` at which an observer clamped.
     pub observer_clamp_points: u64,
@@ -359,8 +360,9 @@ impl FaultTracker {
         let name = |i: usize| self.agents.get(i).map_or("?", |a| a.0.as_str());
         let dim = |i: usize, k: usize| dim_name(self.agents.get(i).is_some_and(|a| a.1), k);
         match l {
-            Loss::Clamp(i) => format!("{}: observer clamped (|xi_p/rho| >= 1)", name(i)),
-            Loss::Ratio(i, k) => format!("{} {}: |xi_p/rho| >= 1", name(i), dim(i, k)),
+            // No `|` in these texts: they go into Markdown table cells.
+            Loss::Clamp(i) => format!("{}: observer clamped (xi_p/rho at +-1)", name(i)),
+            Loss::Ratio(i, k) => format!("{} {}: xi_p/rho outside (-1, 1)", name(i), dim(i, k)),
             Loss::Vppb(i, k) => format!("{} {}: formation error outside its VPPB", name(i), dim(i, k)),
         }
     }
@@ -554,7 +556,7 @@ mod tests {
         assert!((m.performance_lost_at_s.unwrap() - 15.201).abs() < 1e-9);
         assert_eq!(
             m.performance_lost_by.as_deref(),
-            Some("uav2: observer clamped (|xi_p/rho| >= 1)")
+            Some("uav2: observer clamped (xi_p/rho at +-1)")
         );
         assert_eq!(m.observer_clamp_points, 1);
         assert!((m.pre_window_rms_m.unwrap() - 1e-3).abs() < 1e-15);
