@@ -16,7 +16,72 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::instance::{Instance, LogMessage, Snapshot, Status};
 use crate::uri::file_uri_to_path;
-use crate::Model;
+use crate::{Model, ModelDescription};
+
+/// A model's instantiation kept for the next instance of the same resources: the fresh
+/// state to clone, and the description and static data while an instance holds them.
+struct Prototype {
+    model: std::any::TypeId,
+    resources: Option<std::path::PathBuf>,
+    desc: std::sync::Weak<ModelDescription>,
+    /// `(M, Weak<M::Static>)`.
+    rest: Box<dyn std::any::Any + Send>,
+}
+
+/// The prototypes of this FMU binary's live instances. A swarm instantiates one agent FMU
+/// ten thousand times: each `Model::instantiate` builds the same description (every
+/// variable's name, description, unit: about 40 kB) and static data, 400 MB in all, which
+/// the instances now share. A plain static with no destructor: nothing runs at dlclose.
+static PROTOTYPES: std::sync::Mutex<Vec<Prototype>> = std::sync::Mutex::new(Vec::new());
+
+fn prototypes() -> std::sync::MutexGuard<'static, Vec<Prototype>> {
+    // A panic while the list was held leaves it consistent (pushes and retains only).
+    PROTOTYPES.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// [`Model::instantiate`], or a clone of the instantiation of an instance of the same model
+/// and resources folder that is still alive (the contract of `Model::instantiate`: its
+/// result depends on the resources only).
+#[allow(clippy::type_complexity)]
+fn instantiate_shared<M: Model + Send>(
+    resources: Option<&std::path::Path>,
+) -> Result<(M, std::sync::Arc<M::Static>, std::sync::Arc<ModelDescription>), String>
+where
+    M::Static: Send + Sync,
+{
+    use std::sync::Arc;
+    let id = std::any::TypeId::of::<M>();
+    let mut list = prototypes();
+    list.retain(|p| p.desc.strong_count() > 0);
+    for p in list.iter() {
+        if p.model != id || p.resources.as_deref() != resources {
+            continue;
+        }
+        let (Some(desc), Some((model, st))) = (
+            p.desc.upgrade(),
+            p.rest.downcast_ref::<(M, std::sync::Weak<M::Static>)>(),
+        ) else {
+            continue;
+        };
+        if let Some(st) = st.upgrade() {
+            return Ok((model.clone(), st, desc));
+        }
+    }
+    drop(list);
+    let (model, st, desc) = M::instantiate(resources)?;
+    prototypes().push(Prototype {
+        model: id,
+        resources: resources.map(std::path::Path::to_path_buf),
+        desc: Arc::downgrade(&desc),
+        rest: Box::new((model.clone(), Arc::downgrade(&st))),
+    });
+    Ok((model, st, desc))
+}
+
+/// Forgets the prototypes of models whose instances are all freed.
+fn forget_dead_prototypes() {
+    prototypes().retain(|p| p.desc.strong_count() > 0);
+}
 
 #[cfg(test)]
 mod tests;
@@ -293,7 +358,7 @@ pub fn get_version() -> *const c_char {
 /// NUL-terminated strings; `functions` is NULL or points to an `fmi2CallbackFunctions`
 /// whose `logger` (if any) can be called with `component_environment` until the instance
 /// is freed (the struct itself may be freed right after this call: it is copied).
-pub unsafe fn instantiate<M: Model>(
+pub unsafe fn instantiate<M: Model + Send>(
     instance_name: fmi2String,
     fmu_type: fmi2Type,
     guid: fmi2String,
@@ -301,7 +366,10 @@ pub unsafe fn instantiate<M: Model>(
     functions: *const fmi2CallbackFunctions,
     _visible: fmi2Boolean,
     logging_on: fmi2Boolean,
-) -> fmi2Component {
+) -> fmi2Component
+where
+    M::Static: Send + Sync,
+{
     if functions.is_null() {
         return std::ptr::null_mut();
     }
@@ -328,7 +396,7 @@ pub unsafe fn instantiate<M: Model>(
                 Some(uri) if !uri.is_empty() => Some(file_uri_to_path(&uri).map_err(fail)?),
                 _ => None,
             };
-            let (model, st, desc) = M::instantiate(resources.as_deref()).map_err(fail)?;
+            let (model, st, desc) = instantiate_shared::<M>(resources.as_deref()).map_err(fail)?;
             // SAFETY: `fmuGUID` is NULL or an fmi2String (this function's contract).
             let given = unsafe { opt_str(guid) }.unwrap_or_default();
             if given != desc.guid {
@@ -388,7 +456,9 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     // reference above is not used again, so ownership returns to Rust exactly once.
     let comp = unsafe { Box::from_raw(c.cast::<Component<M>>()) };
     // Dropping runs the model's destructors: a panic there must not unwind into the host.
-    if let Err(p) = catch_unwind(AssertUnwindSafe(|| drop(comp))) {
+    let dropped = catch_unwind(AssertUnwindSafe(|| drop(comp)));
+    forget_dead_prototypes();
+    if let Err(p) = dropped {
         // SAFETY: `logger` and `env` were copied from the importer's callbacks in
         // `instantiate`; FMI 2.0 §2.1.5 keeps them valid during fmi2FreeInstance.
         unsafe {

@@ -128,7 +128,9 @@ pub trait Model: Clone + serde::Serialize + serde::de::DeserializeOwned + 'stati
     const LAZY_OUTPUTS: bool = false;
 
     /// Builds the model description, the static data and a fresh state; `resources` is the
-    /// unpacked `resources/` folder when the importer gave one.
+    /// unpacked `resources/` folder when the importer gave one. The result must depend on
+    /// the resources only: while an instance of the same resources lives, a new instance
+    /// gets a clone of its fresh state and shares its description and static data.
     #[allow(clippy::type_complexity)]
     fn instantiate(
         resources: Option<&Path>,
