@@ -121,11 +121,18 @@ impl PlotOptions {
         }
     }
 
-    /// The defaults, with the fault windows of the metrics when there are any metrics.
+    /// The defaults, with the fault windows of the metrics when there are any metrics: the
+    /// network's (`fault_windows`), then the actuator windows of `fault_metrics` that are
+    /// not among them.
     pub(crate) fn for_metrics(metrics: Option<&MetricsReport>) -> Self {
         let mut o = PlotOptions::default();
         if let Some(m) = metrics {
             o.fault_windows.clone_from(&m.fault_windows);
+            for f in &m.fault_metrics {
+                if !o.fault_windows.contains(&(f.start_s, f.end_s)) {
+                    o.fault_windows.push((f.start_s, f.end_s));
+                }
+            }
         }
         o
     }

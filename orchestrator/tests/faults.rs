@@ -509,4 +509,7 @@ fn harsh_fault_windows_come_from_the_network_table_and_the_agents_start_values()
         assert!(why.contains("the run ended before the window did"), "{why}");
         assert!(w.formation_peak_in_m.is_some() && w.formation_peak_after_m.is_none());
     }
+    // The figures shade the actuator window too.
+    let windows = formation_study::plots::PlotOptions::for_run(&out.out_dir).fault_windows;
+    assert_eq!(windows, [(10.0, 30.0), (15.0, 25.0)]);
 }
