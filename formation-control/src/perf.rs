@@ -112,7 +112,10 @@ impl PerformanceFunction {
             return self;
         }
         let a = FRAC_PI_2 / self.t_conv;
-        let tau_r = (self.rho_inf / rho0).asin() / a;
+        // τ_r is at least 1e-9 max(1, |t_r|): far above the rounding of t + (τ_r − t_r), so
+        // that ρ(t_r) stays finite and positive for any error; a larger ρ0 (above some
+        // 10⁸ ρ∞ T / s at t_r = 1 s) starts at that cap, and the clamp takes the rest.
+        let tau_r = ((self.rho_inf / rho0).asin() / a).max(1e-9 * t_r.abs().max(1.0));
         Self {
             clock_shift: tau_r - t_r,
             ..self
@@ -196,6 +199,20 @@ mod tests {
         assert!((at(t_end).rho - 0.1).abs() < 1e-12);
         assert_eq!(at(t_end + 1e-3), Perf::constant(0.1));
         assert_eq!(at(t_r + 40.0), Perf::constant(0.1));
+    }
+
+    #[test]
+    fn a_restart_for_a_huge_error_is_capped_but_finite() {
+        let f = PerformanceFunction::observer_paper();
+        for t_r in [0.5, 12.0, 1e6] {
+            let g = f.restarted_at(t_r, 1e300);
+            let p = g.eval(t_r, t_r);
+            assert!(p.rho.is_finite() && p.rho > 100.0, "t_r = {t_r}: {p:?}");
+            assert!(
+                p.rho_dot.is_finite() && p.rho_ddot.is_finite(),
+                "t_r = {t_r}: {p:?}"
+            );
+        }
     }
 
     #[test]
