@@ -182,7 +182,19 @@ unsafe fn emit(
 }
 
 impl<M: Model> Component<M> {
+    /// Hands the queued messages to the logger. Inline and empty in the common case: it
+    /// runs after every call, and a call of its own cost some 40 instructions each time.
+    #[inline]
     fn flush_log(&mut self) {
+        if self.inst.log_is_empty() {
+            return;
+        }
+        self.flush_queued_log();
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn flush_queued_log(&mut self) {
         let msgs: Vec<LogMessage> = self.inst.drain_log();
         for m in msgs {
             // SAFETY: `logger` and `env` were copied from the importer's callbacks in

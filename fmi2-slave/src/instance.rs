@@ -179,6 +179,11 @@ impl<M: Model> Instance<M> {
 
     /// Messages queued since the last drain that pass the debug-logging filter; errors and
     /// fatal messages always pass.
+    #[inline]
+    pub(crate) fn log_is_empty(&self) -> bool {
+        self.log.is_empty()
+    }
+
     pub(crate) fn drain_log(&mut self) -> Vec<LogMessage> {
         if self.log.is_empty() {
             return Vec::new();
@@ -415,7 +420,24 @@ impl<M: Model> Instance<M> {
         Status::Ok
     }
 
+    /// The name of the first non-finite Real output, if any. Runs after every step: the
+    /// common case (all finite) is one pass without a branch per value, which the compiler
+    /// vectorises; only a hit searches for the name.
+    #[inline]
     fn non_finite_output(&self) -> Option<&str> {
+        let real = &self.cur.values.real;
+        let any = self.real_outputs.iter().fold(false, |acc, r| {
+            acc | real[r.clone()].iter().fold(false, |a, x| a | !x.is_finite())
+        });
+        if !any {
+            return None;
+        }
+        self.first_non_finite_output()
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn first_non_finite_output(&self) -> Option<&str> {
         let real = &self.cur.values.real;
         let i = self.real_outputs.iter().find_map(|r| {
             real[r.clone()]
