@@ -241,12 +241,13 @@ fn rhs<P: Plant<D>, L: LawKind, const D: usize>(
     let v = channels.map(|c| c.vppb.v);
     let (u, controls) = p.plant.actuate(&plant, v);
     // The controller's u (and so Δu) is the commanded one: it does not know the fault.
+    // κ·c + b is computed in every stage and only selected inside the window: a few
+    // multiply-adds, but no branch around the plant's derivative, which would keep the
+    // compiler from sharing its sin/cos of the attitude with `velocity` (a branch here cost
+    // the UGV one more sincos per stage, 9 % of its step).
     let fault = &p.controller.fault;
-    let applied = if fault.active(branch_t) {
-        p.plant.faulted(&controls, fault.kappa)
-    } else {
-        controls
-    };
+    let faulted = p.plant.faulted(&controls, fault.kappa);
+    let applied = if fault.active(branch_t) { faulted } else { controls };
     dx[..P::State::LEN].copy_from_slice(p.plant.derivative(&plant, &applied).as_slice());
     for l in 0..D {
         // The auxiliary system is driven by Δu = u − v (docs/model.md#formation-controller).
