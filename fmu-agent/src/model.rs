@@ -209,9 +209,9 @@ fn channel_states<P: Plant<D>, const D: usize>(x: &[f64]) -> [ChannelState; D] {
 
 /// ẋ of the whole agent at (t, x), and what the outputs show of it: the steering, the
 /// controls commanded and the controls applied; `branch_t` picks the branch of the piecewise
-/// signals (docs/model.md#performance-functions) and the side of an actuator fault window's
-/// edge (docs/model.md#actuator-faults).
-fn rhs<P: Plant<D>, L: LawKind, const D: usize>(
+/// signals (docs/model.md#performance-functions), `FAULT` says whether the actuator fault
+/// acts ([`rhs_of`] decides it from the window at `branch_t`, docs/model.md#actuator-faults).
+fn rhs<P: Plant<D>, L: LawKind, const FAULT: bool, const D: usize>(
     p: &Params<P, D>,
     inputs: &[ChannelInputs; D],
     t: f64,
@@ -241,13 +241,14 @@ fn rhs<P: Plant<D>, L: LawKind, const D: usize>(
     let v = channels.map(|c| c.vppb.v);
     let (u, controls) = p.plant.actuate(&plant, v);
     // The controller's u (and so Δu) is the commanded one: it does not know the fault.
-    // κ·c + b is computed in every stage and only selected inside the window: a few
-    // multiply-adds, but no branch around the plant's derivative, which would keep the
-    // compiler from sharing its sin/cos of the attitude with `velocity` (a branch here cost
-    // the UGV one more sincos per stage, 9 % of its step).
-    let fault = &p.controller.fault;
-    let faulted = p.plant.faulted(&controls, fault.kappa);
-    let applied = if fault.active(branch_t) { faulted } else { controls };
+    // FAULT is decided by the caller, per RK4 step, from the window: a branch here, around
+    // the plant's derivative, would keep the compiler from sharing its sin/cos of the
+    // attitude with `velocity` (it cost the UGV one more sincos per stage, 9 % of its step).
+    let applied = if FAULT {
+        p.plant.faulted(&controls, p.controller.fault.kappa)
+    } else {
+        controls
+    };
     dx[..P::State::LEN].copy_from_slice(p.plant.derivative(&plant, &applied).as_slice());
     for l in 0..D {
         // The auxiliary system is driven by Δu = u − v (docs/model.md#formation-controller).
@@ -264,6 +265,23 @@ fn rhs<P: Plant<D>, L: LawKind, const D: usize>(
     (s, controls, applied)
 }
 
+/// [`rhs`] under the law `L` and the actuator fault window at `branch_t`.
+#[inline(always)]
+fn rhs_of<P: Plant<D>, L: LawKind, const D: usize>(
+    p: &Params<P, D>,
+    inputs: &[ChannelInputs; D],
+    t: f64,
+    branch_t: f64,
+    x: &[f64],
+    dx: &mut [f64],
+) -> (Steering<D>, P::Controls, P::Controls) {
+    if p.controller.fault.active(branch_t) {
+        rhs::<P, L, true, D>(p, inputs, t, branch_t, x, dx)
+    } else {
+        rhs::<P, L, false, D>(p, inputs, t, branch_t, x, dx)
+    }
+}
+
 /// [`rhs`] under the agent's law, for the evaluations outside the integration loop.
 fn rhs_any<P: Plant<D>, const D: usize>(
     p: &Params<P, D>,
@@ -274,8 +292,8 @@ fn rhs_any<P: Plant<D>, const D: usize>(
     dx: &mut [f64],
 ) -> (Steering<D>, P::Controls, P::Controls) {
     match p.controller.channels[0].law {
-        Law::PrescribedPerformance => rhs::<P, PaperLaw, D>(p, inputs, t, branch_t, x, dx),
-        Law::ConstantGain => rhs::<P, ConstantGainLaw, D>(p, inputs, t, branch_t, x, dx),
+        Law::PrescribedPerformance => rhs_of::<P, PaperLaw, D>(p, inputs, t, branch_t, x, dx),
+        Law::ConstantGain => rhs_of::<P, ConstantGainLaw, D>(p, inputs, t, branch_t, x, dx),
     }
 }
 
@@ -474,10 +492,10 @@ where
         let max_step = p.controller.max_internal_step;
         match p.controller.channels[0].law {
             Law::PrescribedPerformance => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
-                rhs::<P, PaperLaw, D>(&p, &inputs, tt, branch_t, xx, dx);
+                rhs_of::<P, PaperLaw, D>(&p, &inputs, tt, branch_t, xx, dx);
             }),
             Law::ConstantGain => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
-                rhs::<P, ConstantGainLaw, D>(&p, &inputs, tt, branch_t, xx, dx);
+                rhs_of::<P, ConstantGainLaw, D>(&p, &inputs, tt, branch_t, xx, dx);
             }),
         }?;
         self.write_outputs(vars, &p, v, ctx, t + h);
