@@ -45,6 +45,9 @@ pub struct RunOptions {
     /// What to do with an FMU whose modelDescription.xml breaks FMI 2.0 (default: refuse
     /// it; the CLI's `--no-validate` gives `Validation::Warn`).
     pub validation: crate::fmu::Validation,
+    /// FMU files already loaded by earlier runs of this process (a campaign worker's), used
+    /// instead of loading them again; `None`: every run loads its own.
+    pub fmu_cache: Option<Arc<crate::fmu::FmuCache>>,
 }
 
 /// One worker thread per core.
@@ -158,7 +161,7 @@ impl RunOutcome {
 
 /// The FMU files of a scenario, loaded, plus which file each instance uses.
 pub struct LoadedFmus {
-    pub files: Vec<FmuFile>,
+    pub files: Vec<Arc<FmuFile>>,
     /// Per instance: index into `files`.
     pub instance_file: Vec<usize>,
     /// `[fmus]` key of each file.
@@ -168,15 +171,16 @@ pub struct LoadedFmus {
 /// Packs the builtin FMUs (if the scenario uses any) into `<out_dir>/fmus` through the
 /// scenario's resolver and loads every FMU file the instances use.
 pub fn load_fmus(sc: &Scenario, out_dir: &Path) -> Result<LoadedFmus> {
-    load_fmus_with(sc, out_dir, crate::fmu::Validation::Strict)
+    load_fmus_with(sc, out_dir, crate::fmu::Validation::Strict, None)
 }
 
 /// [`load_fmus`], with `validation` saying what to do with an FMU whose
-/// modelDescription.xml breaks FMI 2.0.
+/// modelDescription.xml breaks FMI 2.0, taking the files `cache` holds from it.
 pub fn load_fmus_with(
     sc: &Scenario,
     out_dir: &Path,
     validation: crate::fmu::Validation,
+    cache: Option<&crate::fmu::FmuCache>,
 ) -> Result<LoadedFmus> {
     let mut sources = Vec::new();
     for key in sc.fmus.keys() {
@@ -208,8 +212,11 @@ pub fn load_fmus_with(
                 anyhow::anyhow!("internal error: the resolver packed no FMU for builtin:{b}")
             })?,
         };
-        let f = FmuFile::load_with(&path, validation)
-            .map_err(|e| sc.field_error(&[Seg::Key("fmus"), Seg::Key(&key)], format!("{e:#}")))?;
+        let f = match cache {
+            Some(c) => c.load(&path, validation),
+            None => FmuFile::load_with(&path, validation).map(Arc::new),
+        }
+        .map_err(|e| sc.field_error(&[Seg::Key("fmus"), Seg::Key(&key)], format!("{e:#}")))?;
         files.push(f);
         keys.push(key);
     }
@@ -308,7 +315,7 @@ pub fn run_scenario_with<O: Observer>(
         (None, Some(_)) => sc.field_error(&[Seg::Key("output"), Seg::Key("dir")], format!("{e:#}")),
         _ => e,
     })?;
-    let loaded = load_fmus_with(sc, &out_dir, opts.validation)?;
+    let loaded = load_fmus_with(sc, &out_dir, opts.validation, opts.fmu_cache.as_deref())?;
     let models: Vec<&ModelDescription> = loaded
         .instance_file
         .iter()

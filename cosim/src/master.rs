@@ -474,7 +474,7 @@ pub struct Master {
     /// Per instance: index into `fmus`.
     instance_fmu: Vec<usize>,
     starts: Vec<Vec<(usize, Value)>>,
-    fmus: Vec<FmuFile>,
+    fmus: Vec<std::sync::Arc<FmuFile>>,
 }
 
 /// A [`plan::Stage`] with what stepping it on the pool learns.
@@ -729,7 +729,7 @@ pub enum ColumnNames {
 
 /// What the master is built from.
 pub struct MasterSpec<'a> {
-    pub fmus: Vec<FmuFile>,
+    pub fmus: Vec<std::sync::Arc<FmuFile>>,
     /// Per instance: its name and the index of its FMU in `fmus`.
     pub instances: Vec<(String, usize)>,
     pub wiring: &'a Wiring,
@@ -777,7 +777,7 @@ impl Master {
             logging_on,
             threads,
         } = spec;
-        let models: Vec<&ModelDescription> = fmus.iter().map(FmuFile::desc).collect();
+        let models: Vec<&ModelDescription> = fmus.iter().map(|f| f.desc()).collect();
         let Plan {
             store_len,
             units: unit_plans,

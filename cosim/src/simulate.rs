@@ -429,7 +429,7 @@ fn single_master(
     };
     let columns: Vec<(usize, usize)> = fmpy_output_columns(md).into_iter().map(|vi| (0, vi)).collect();
     Master::new(MasterSpec {
-        fmus: vec![file],
+        fmus: vec![std::sync::Arc::new(file)],
         instances: vec![(md.model_name.clone(), 0)],
         wiring: &wiring,
         columns,

@@ -717,7 +717,16 @@ impl<M: Model> Instance<M> {
             let var = &self.desc.vars.vars()[i];
             let xf = f64::from(*x);
             if var.min.is_some_and(|m| xf < m) || var.max.is_some_and(|m| xf > m) {
-                let msg = format!("{} = {x} is out of range", var.name);
+                let range = match (var.min, var.max) {
+                    (Some(lo), Some(hi)) => format!("from {lo} to {hi}"),
+                    (Some(lo), None) => format!("of at least {lo}"),
+                    (None, Some(hi)) => format!("of at most {hi}"),
+                    (None, None) => "of any value".to_owned(),
+                };
+                let msg = format!(
+                    "{} = {x} is out of range: it takes integers {range} ({}); give one of them",
+                    var.name, var.description
+                );
                 return self.fail(F, msg);
             }
         }

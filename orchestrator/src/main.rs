@@ -567,6 +567,7 @@ fn run(args: RunArgs, quiet: bool) -> Result<()> {
         } else {
             cosim::fmu::Validation::Strict
         },
+        fmu_cache: None,
     };
     let study = formation_study::StudyOptions {
         stop_on_claim_failure,

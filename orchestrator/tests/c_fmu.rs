@@ -12,6 +12,44 @@ use cosim::scenario::Origin;
 use cosim::{run_scenario, simulate_fmu, Algorithm, RunOptions, Scenario, SimulateOptions, StartValue};
 use fmi::fmi2::instance::{CoSimulation, Common};
 
+/// The cache of a campaign worker: the same loaded file while the file is unchanged, a
+/// fresh load once it has been rewritten or forgotten, and a failed load not kept.
+#[test]
+fn the_fmu_cache_reuses_a_file_until_it_changes_or_is_forgotten() {
+    use cosim::fmu::{FmuCache, Validation};
+    let (_dir, path) = lag_fmu();
+    let cache = FmuCache::default();
+    let a = cache.load(&path, Validation::Strict).unwrap();
+    let b = cache.load(&path, Validation::Strict).unwrap();
+    assert!(Arc::ptr_eq(&a, &b));
+    assert_eq!(cache.len(), 1);
+    // the same bytes written again: a new modification time
+    let bytes = std::fs::read(&path).unwrap();
+    let later = std::time::SystemTime::now() + std::time::Duration::from_secs(5);
+    std::fs::write(&path, &bytes).unwrap();
+    std::fs::File::options()
+        .write(true)
+        .open(&path)
+        .unwrap()
+        .set_modified(later)
+        .unwrap();
+    let c = cache.load(&path, Validation::Strict).unwrap();
+    assert!(!Arc::ptr_eq(&a, &c));
+    assert_eq!(cache.len(), 1);
+    cache.forget(&path);
+    assert!(cache.is_empty());
+    let d = cache.load(&path, Validation::Strict).unwrap();
+    assert!(!Arc::ptr_eq(&c, &d));
+    // instances of a cached file are independent
+    let mut x = d.instantiate("x", false).unwrap();
+    let mut y = d.instantiate("y", false).unwrap();
+    x.setup_experiment(None, 0.0, None).unwrap();
+    y.setup_experiment(None, 0.0, None).unwrap();
+    std::fs::write(&path, b"not a zip").unwrap();
+    assert!(cache.load(&path, Validation::Strict).is_err());
+    assert!(cache.is_empty(), "a failed load is not kept");
+}
+
 #[test]
 fn loads_and_instantiates_twice() {
     let (_dir, path) = lag_fmu();

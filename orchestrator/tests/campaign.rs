@@ -373,3 +373,77 @@ fn the_shipped_campaigns_load_and_list_their_cases() {
         assert_eq!(listed.len(), cases, "{name}");
     }
 }
+
+/// A worker loads each FMU file once for all its cases: the folders the importer unpacks
+/// into (the `fmi` crate's `fmi-rs*` under TMPDIR) are the same ones after its first case
+/// and after its third — a run loading its own FMUs would have removed them at its end.
+#[test]
+fn a_worker_unpacks_each_fmu_once_for_all_its_cases() {
+    use std::io::{BufRead as _, BufReader, Write as _};
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(
+        dir.path(),
+        "gains.toml",
+        r#"
+base = "builtin:paper"
+
+[experiment]
+stop = 0.2
+
+[design]
+kind = "factorial"
+
+[[factor]]
+name = "k1"
+start = "uav*.k1"
+levels = [1.5, 2.0, 2.5]
+"#,
+    );
+    let out = dir.path().join("out");
+    let tmp = dir.path().join("tmp");
+    std::fs::create_dir_all(&tmp).unwrap();
+    let ids: Vec<String> = list_json(&file, &out)
+        .iter()
+        .map(|c| c["id"].as_str().unwrap().to_owned())
+        .collect();
+    assert_eq!(ids.len(), 3);
+    let unpacked = || {
+        let mut v: Vec<String> = std::fs::read_dir(&tmp)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with("fmi-rs"))
+            .collect();
+        v.sort();
+        v
+    };
+    let mut child = Command::new(env!("CARGO_BIN_EXE_orchestrator"))
+        .args(["campaign", s(&file), "--out", s(&out), "--serve"])
+        .env("TMPDIR", &tmp)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let mut answers = BufReader::new(child.stdout.take().unwrap()).lines();
+    let mut ask = |id: &str| {
+        writeln!(stdin, "{id}").unwrap();
+        stdin.flush().unwrap();
+        let answer = answers.next().unwrap().unwrap();
+        assert_eq!(answer, format!("done {id}"));
+    };
+    ask(&ids[0]);
+    let after_first = unpacked();
+    ask(&ids[1]);
+    ask(&ids[2]);
+    let after_third = unpacked();
+    drop(stdin);
+    assert!(child.wait().unwrap().success());
+    assert_eq!(
+        after_first.len(),
+        3,
+        "uav.fmu, ugv.fmu and network.fmu unpacked once each: {after_first:?}"
+    );
+    assert_eq!(after_third, after_first);
+    assert!(unpacked().is_empty(), "the worker removes its folders at its end");
+}

@@ -387,7 +387,12 @@ fn real_outside_its_bounds_is_refused() {
 fn integer_below_its_minimum_is_refused() {
     let mut i = fresh(false);
     let st = i.set_integer(&[vr32(vr::N)], &[0]);
-    assert_refused(&mut i, st, "fmi2SetInteger", "n = 0 is out of range");
+    assert_refused(
+        &mut i,
+        st,
+        "fmi2SetInteger",
+        "n = 0 is out of range: it takes integers of at least 1 (rate multiplier)",
+    );
     assert_eq!(i.cur.values.int[vr::N], 3);
 }
 

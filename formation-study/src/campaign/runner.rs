@@ -2,9 +2,12 @@
 //! writes each one's `row.json` atomically.
 //!
 //! The builtin FMUs are packed once per worker: uav.fmu and ugv.fmu at the first case,
-//! network.fmu once per distinct network (a seed campaign has one per case, a start-value
-//! sweep one for all); each case then runs the packed files through `[fmus]` paths, while
-//! the effective scenario written next to its row keeps `builtin:` so that it reruns alone.
+//! network.fmu once per distinct graph (every seed of a graph shares one file: the run sets
+//! the FMU's `seed` parameter); each case then runs the packed files through `[fmus]` paths,
+//! while the effective scenario written next to its row keeps `builtin:` so that it reruns
+//! alone. Every FMU file a case names, packed or the user's, is loaded (unpacked, parsed,
+//! its library opened) once per worker too: the cases share a [`cosim::fmu::FmuCache`] and
+//! create their own instances from it.
 
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::io::{BufRead, Write};
@@ -216,7 +219,11 @@ pub(crate) struct Worker<'a> {
     campaign: &'a Campaign,
     out: PathBuf,
     keep_results: bool,
+    /// The FMU files this worker packs: uav.fmu and ugv.fmu once, network.fmu per graph.
     fmus: tempfile::TempDir,
+    /// The FMU files loaded (checked, unpacked into folders of their own, parsed, their
+    /// libraries open) once for all the worker's cases.
+    loaded: std::sync::Arc<cosim::fmu::FmuCache>,
     agents: Option<(PathBuf, PathBuf)>,
     /// (hash of the network, its packed FMU), most recent last.
     networks: VecDeque<(String, PathBuf)>,
@@ -238,6 +245,7 @@ impl<'a> Worker<'a> {
             out: out.to_owned(),
             keep_results,
             fmus: tempfile::Builder::new().prefix("campaign-fmus-").tempdir()?,
+            loaded: Default::default(),
             agents: None,
             networks: VecDeque::new(),
             ids: HashMap::new(),
@@ -303,6 +311,7 @@ impl<'a> Worker<'a> {
         while self.networks.len() > NETWORKS_KEPT {
             if let Some((_, old)) = self.networks.pop_front() {
                 // only the network's own file: the first one sits beside uav.fmu and ugv.fmu
+                self.loaded.forget(&old);
                 let _ = std::fs::remove_file(&old);
             }
         }
@@ -373,6 +382,7 @@ impl<'a> Worker<'a> {
             fmu_logging: false,
             threads: Some(1),
             validation: cosim::fmu::Validation::Strict,
+            fmu_cache: Some(self.loaded.clone()),
         };
         let mut row = Row {
             index,
