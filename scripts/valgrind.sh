@@ -25,10 +25,12 @@ if ! command -v valgrind >/dev/null 2>&1; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq valgrind >/dev/null
 fi
 
-# The cdylibs under test (cargo test does not build them) and the test executables.
-cargo build --release -p fmu-uav-export -p fmu-ugv-export -p fmu-network-export
+# The cdylibs under test (cargo test does not build them) and the test executables. Built
+# for the whole workspace, as scripts/test.sh has just done: a subset (-p ...) would unify
+# the dependencies' features differently and compile a second copy of them.
+cargo build --release --workspace
 mapfile -t bins < <(
-  cargo test --release -p abi-tests --no-run --message-format=json 2>/dev/null |
+  cargo test --release --workspace --no-run --message-format=json 2>/dev/null |
     python3 -c '
 import json, sys
 for line in sys.stdin:
@@ -36,7 +38,8 @@ for line in sys.stdin:
         m = json.loads(line)
     except ValueError:
         continue
-    if m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["kind"] == ["test"]:
+    if (m.get("reason") == "compiler-artifact" and m.get("executable") and m["target"]["kind"] == ["test"]
+            and "#abi-tests@" in m.get("package_id", "")):
         print(m["executable"])
 '
 )

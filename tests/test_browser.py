@@ -23,8 +23,6 @@ import pytest
 from conftest import ROOT, sh
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-pytestmark = pytest.mark.skipif(
-    CHROMIUM is None, reason="chromium is not installed (scripts/ensure-deps.sh installs Debian's chromium)")
 
 # A campaign of four short cases over two factors: pass rates, box plots per factor level
 # and a heat map over the two.
@@ -240,6 +238,9 @@ def check_page(browser, page: Path):
 
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
+    # Not a skip: a suite that passes without looking at the pages would prove nothing.
+    assert CHROMIUM is not None, ("chromium is not installed: run scripts/ensure-deps.sh (it installs Debian's "
+                                  "chromium) or put chromium on PATH")
     b = Chromium(tmp_path_factory.mktemp("chromium-profile"))
     yield b
     b.close()

@@ -10,7 +10,13 @@
         (tests/campaign_fake_orchestrator.py), so what is measured is the listing, the
         submission window and the streamed results. The scheduler's peak RSS is printed too.
 
-Both print one JSON object. Run them on a quiet machine.
+    python -m formation_campaign.bench overhead [--cases 10] [--reps 3] [--orchestrator PATH]
+        The per-case overhead of `orchestrator campaign --jobs 1` against
+        `orchestrator run --no-plots --threads 1` of each case's own scenario.toml, one
+        after the other (the paper scenario over --cases fault seeds), in turns with the
+        order alternating; the median and the range of the paired ratios.
+
+All print one JSON object. Run them on a quiet machine.
 """
 from __future__ import annotations
 
@@ -123,10 +129,16 @@ def throughput(args) -> dict:
         cluster.stop()
         shutil.rmtree(work, ignore_errors=True)
     best_local, best_dask = min(local), min(dask)
+    # the project's way (BENCHMARKS.md): the median of the ratios of the pairs run back to back
+    ratios = sorted(a / b for a, b in zip(local, dask))
+    n = len(ratios)
+    median = ratios[n // 2] if n % 2 else (ratios[n // 2 - 1] + ratios[n // 2]) / 2
     return {"cases": args.cases, "reps": args.reps, "local_jobs2_s": local, "dask_2_workers_s": dask,
             "local_jobs2_cases_per_min": round(60 * args.cases / best_local, 1),
             "dask_2_workers_cases_per_min": round(60 * args.cases / best_dask, 1),
-            "dask_over_local": round(best_local / best_dask, 3)}
+            "dask_over_local_best": round(best_local / best_dask, 3),
+            "dask_over_local_paired_median": round(median, 3),
+            "dask_over_local_paired_range": [round(ratios[0], 3), round(ratios[-1], 3)]}
 
 
 def client_memory(args) -> dict:
@@ -149,6 +161,52 @@ def client_memory(args) -> dict:
             "tasks_per_s": round(args.cases / wall, 1), "scheduler_peak_rss_mb": round(scheduler, 1)}
 
 
+def overhead(args) -> dict:
+    orchestrator = check_orchestrator(args.orchestrator or default_orchestrator())
+    work = Path(tempfile.mkdtemp(prefix="campaign-bench-"))
+    campaign = work / "seeds.toml"
+    campaign.write_text(f'base = "builtin:paper"\n\n[design]\nkind = "factorial"\nreplicates = {args.cases}\n')
+    out = work / "out"
+    try:
+        # the cases' own scenarios, as a user reruns one alone
+        run_measured([orchestrator, "campaign", str(campaign), "--out", str(out), "--jobs", "1", "--quiet"])
+        scenarios = sorted((out / "cases").glob("*/scenario.toml"))
+        assert len(scenarios) == args.cases, f"{len(scenarios)} case folders"
+        single = work / "single"
+
+        def alone() -> float:
+            total = 0.0
+            for sc in scenarios:
+                shutil.rmtree(single, ignore_errors=True)
+                total += run_measured([orchestrator, "run", str(sc), "--out", str(single), "--no-plots",
+                                       "--threads", "1", "--quiet"])[0]
+            return total
+
+        def as_campaign() -> float:
+            shutil.rmtree(out, ignore_errors=True)
+            return run_measured([orchestrator, "campaign", str(campaign), "--out", str(out), "--jobs", "1",
+                                 "--quiet"])[0]
+
+        pairs = []
+        for rep in range(args.reps):
+            if rep % 2 == 0:
+                c, a = as_campaign(), alone()
+            else:
+                a, c = alone(), as_campaign()
+            pairs.append((round(c, 3), round(a, 3)))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    ratios = sorted(c / a for c, a in pairs)
+    median = ratios[len(ratios) // 2] if len(ratios) % 2 else (ratios[len(ratios) // 2 - 1] + ratios[len(ratios) // 2]) / 2
+    best_c = min(c for c, _ in pairs)
+    return {"cases": args.cases, "reps": args.reps, "campaign_jobs1_s": [c for c, _ in pairs],
+            "runs_alone_s": [a for _, a in pairs],
+            "campaign_over_alone_median": round(median, 4),
+            "campaign_over_alone_range": [round(ratios[0], 4), round(ratios[-1], 4)],
+            "per_case_overhead_percent": round(100 * (median - 1), 2),
+            "local_jobs1_cases_per_min": round(60 * args.cases / best_c, 1)}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m formation_campaign.bench", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="what", required=True)
@@ -159,8 +217,12 @@ def main(argv=None) -> int:
     m = sub.add_parser("client-memory")
     m.add_argument("--cases", type=int, default=10000)
     m.add_argument("--orchestrator")
+    o = sub.add_parser("overhead")
+    o.add_argument("--cases", type=int, default=10)
+    o.add_argument("--reps", type=int, default=3)
+    o.add_argument("--orchestrator")
     args = p.parse_args(argv)
-    result = throughput(args) if args.what == "throughput" else client_memory(args)
+    result = {"throughput": throughput, "client-memory": client_memory, "overhead": overhead}[args.what](args)
     print(json.dumps(result))
     return 0
 
