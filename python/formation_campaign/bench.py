@@ -25,6 +25,7 @@ import json
 import os
 import shutil
 import socket
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -97,6 +98,17 @@ def run_measured(argv: list[str], env=None) -> tuple[float, float]:
     return wall, usage.ru_maxrss / 1024
 
 
+def seed_campaign(path: Path, cases: int) -> Path:
+    """The paper scenario over `cases` fault seeds, as a campaign file at `path`."""
+    path.write_text(f'base = "builtin:paper"\n\n[design]\nkind = "factorial"\nreplicates = {cases}\n')
+    return path
+
+
+def paired(ratios: list[float]) -> tuple[float, float, float]:
+    """(median, lowest, highest) of the ratios of pairs run back to back (BENCHMARKS.md)."""
+    return statistics.median(ratios), min(ratios), max(ratios)
+
+
 def driver_env() -> dict:
     return {**os.environ, "PYTHONPATH": str(ROOT / "python")}
 
@@ -104,8 +116,7 @@ def driver_env() -> dict:
 def throughput(args) -> dict:
     orchestrator = check_orchestrator(args.orchestrator or default_orchestrator())
     work = Path(tempfile.mkdtemp(prefix="campaign-bench-"))
-    campaign = work / "seeds.toml"
-    campaign.write_text(f'base = "builtin:paper"\n\n[design]\nkind = "factorial"\nreplicates = {args.cases}\n')
+    campaign = seed_campaign(work / "seeds.toml", args.cases)
     cluster = Cluster(work)
     local, dask = [], []
     try:
@@ -129,23 +140,19 @@ def throughput(args) -> dict:
         cluster.stop()
         shutil.rmtree(work, ignore_errors=True)
     best_local, best_dask = min(local), min(dask)
-    # the project's way (BENCHMARKS.md): the median of the ratios of the pairs run back to back
-    ratios = sorted(a / b for a, b in zip(local, dask))
-    n = len(ratios)
-    median = ratios[n // 2] if n % 2 else (ratios[n // 2 - 1] + ratios[n // 2]) / 2
+    median, lo, hi = paired([a / b for a, b in zip(local, dask)])
     return {"cases": args.cases, "reps": args.reps, "local_jobs2_s": local, "dask_2_workers_s": dask,
             "local_jobs2_cases_per_min": round(60 * args.cases / best_local, 1),
             "dask_2_workers_cases_per_min": round(60 * args.cases / best_dask, 1),
             "dask_over_local_best": round(best_local / best_dask, 3),
             "dask_over_local_paired_median": round(median, 3),
-            "dask_over_local_paired_range": [round(ratios[0], 3), round(ratios[-1], 3)]}
+            "dask_over_local_paired_range": [round(lo, 3), round(hi, 3)]}
 
 
 def client_memory(args) -> dict:
     orchestrator = check_orchestrator(args.orchestrator or default_orchestrator())
     work = Path(tempfile.mkdtemp(prefix="campaign-bench-"))
-    real = work / "big.toml"
-    real.write_text(f'base = "builtin:paper"\n\n[design]\nkind = "factorial"\nreplicates = {args.cases}\n')
+    real = seed_campaign(work / "big.toml", args.cases)
     fake = work / "big-fake.toml"
     fake.write_text(f'cases = {args.cases}\nreal = "{orchestrator}"\nreal_campaign = "{real}"\n')
     cluster = Cluster(work)
@@ -164,8 +171,7 @@ def client_memory(args) -> dict:
 def overhead(args) -> dict:
     orchestrator = check_orchestrator(args.orchestrator or default_orchestrator())
     work = Path(tempfile.mkdtemp(prefix="campaign-bench-"))
-    campaign = work / "seeds.toml"
-    campaign.write_text(f'base = "builtin:paper"\n\n[design]\nkind = "factorial"\nreplicates = {args.cases}\n')
+    campaign = seed_campaign(work / "seeds.toml", args.cases)
     out = work / "out"
     try:
         # the cases' own scenarios, as a user reruns one alone
@@ -196,13 +202,12 @@ def overhead(args) -> dict:
             pairs.append((round(c, 3), round(a, 3)))
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    ratios = sorted(c / a for c, a in pairs)
-    median = ratios[len(ratios) // 2] if len(ratios) % 2 else (ratios[len(ratios) // 2 - 1] + ratios[len(ratios) // 2]) / 2
+    median, lo, hi = paired([c / a for c, a in pairs])
     best_c = min(c for c, _ in pairs)
     return {"cases": args.cases, "reps": args.reps, "campaign_jobs1_s": [c for c, _ in pairs],
             "runs_alone_s": [a for _, a in pairs],
             "campaign_over_alone_median": round(median, 4),
-            "campaign_over_alone_range": [round(ratios[0], 4), round(ratios[-1], 4)],
+            "campaign_over_alone_range": [round(lo, 4), round(hi, 4)],
             "per_case_overhead_percent": round(100 * (median - 1), 2),
             "local_jobs1_cases_per_min": round(60 * args.cases / best_c, 1)}
 
