@@ -138,6 +138,11 @@ fn count_problems(n: usize) -> String {
 /// own instances, so nothing of one run's model state reaches another. An entry is reused
 /// only while the file's size and modification time are those it was loaded with, under
 /// the same [`Validation`]; a failed load is not kept (the next run reports it again).
+///
+/// An FMU that declares `canBeInstantiatedOnlyOncePerProcess="true"` keeps state in its
+/// library's globals, which outlive its instances: it is never kept, so that every run
+/// unpacks it afresh and opens a library of its own, and a case cannot see what the
+/// previous one left there.
 #[derive(Default)]
 pub struct FmuCache {
     files: std::sync::Mutex<Vec<CachedFmu>>,
@@ -185,6 +190,14 @@ impl FmuCache {
             }
         }
         let file = std::sync::Arc::new(FmuFile::load_with(path, validation)?);
+        if file
+            .desc
+            .co_simulation
+            .as_ref()
+            .is_some_and(|cs| cs.can_be_instantiated_only_once_per_process)
+        {
+            return Ok(file);
+        }
         self.entries().push(CachedFmu {
             path: path.to_owned(),
             stamp: now,

@@ -50,6 +50,33 @@ fn the_fmu_cache_reuses_a_file_until_it_changes_or_is_forgotten() {
     assert!(cache.is_empty(), "a failed load is not kept");
 }
 
+/// An FMU whose globals outlive its instances (canBeInstantiatedOnlyOncePerProcess) is
+/// loaded afresh for every run, a library of its own each time.
+#[test]
+fn the_fmu_cache_never_keeps_an_fmu_that_can_be_instantiated_only_once_per_process() {
+    use cosim::fmu::{FmuCache, Validation};
+    let dir = tempfile::tempdir().unwrap();
+    let xml = LAG_XML.replace(
+        r#"canHandleVariableCommunicationStepSize="true""#,
+        r#"canHandleVariableCommunicationStepSize="true"
+    canBeInstantiatedOnlyOncePerProcess="true""#,
+    );
+    assert_ne!(xml, LAG_XML);
+    let path = build_fmu(
+        dir.path(),
+        "lag_once",
+        &Variant {
+            xml: Some(xml),
+            ..Default::default()
+        },
+    );
+    let cache = FmuCache::default();
+    let a = cache.load(&path, Validation::Strict).unwrap();
+    let b = cache.load(&path, Validation::Strict).unwrap();
+    assert!(!Arc::ptr_eq(&a, &b));
+    assert!(cache.is_empty());
+}
+
 #[test]
 fn loads_and_instantiates_twice() {
     let (_dir, path) = lag_fmu();
