@@ -390,9 +390,7 @@ base = "builtin:paper"
 [experiment]
 stop = 0.2
 
-[design]
-kind = "factorial"
-
+# no [design]: the full factorial, once each
 [[factor]]
 name = "k1"
 start = "uav*.k1"

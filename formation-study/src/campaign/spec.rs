@@ -21,7 +21,9 @@ struct CampaignFile {
     generator: Option<Spanned<toml::Table>>,
     #[serde(default)]
     experiment: Option<Spanned<ExperimentFile>>,
-    design: Spanned<DesignFile>,
+    /// Optional: without it, the full factorial of the factors, once each.
+    #[serde(default)]
+    design: Option<Spanned<DesignFile>>,
     #[serde(default, rename = "factor")]
     factors: Vec<Spanned<FactorFile>>,
 }
@@ -38,7 +40,8 @@ pub(crate) struct ExperimentFile {
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 struct DesignFile {
-    kind: Spanned<String>,
+    /// Optional: "factorial" when left out.
+    kind: Option<Spanned<String>>,
     samples: Option<Spanned<i64>>,
     seed: Option<Spanned<i64>>,
     replicates: Option<Spanned<i64>>,
@@ -360,18 +363,26 @@ fn field_near(text: &str, span: Option<Range<usize>>) -> String {
     }
 }
 
-fn design(spec: &Spec, d: &Spanned<DesignFile>) -> anyhow::Result<Design> {
+fn design(spec: &Spec, d: &Option<Spanned<DesignFile>>) -> anyhow::Result<Design> {
+    let Some(d) = d else {
+        return Ok(Design {
+            kind: DesignKind::Factorial,
+            samples: 0,
+            seed: 1,
+            replicates: 1,
+        });
+    };
     let text = &spec.text;
     let at = |s: Range<usize>| line_at(text, s.start);
     let d_line = at(d.span());
     let d = d.get_ref();
-    let kind = match d.kind.get_ref().as_str() {
-        "factorial" => DesignKind::Factorial,
-        "random" => DesignKind::Random,
-        "lhs" => DesignKind::Lhs,
-        other => {
+    let kind = match d.kind.as_ref().map(|k| (k.get_ref().as_str(), k.span())) {
+        None | Some(("factorial", _)) => DesignKind::Factorial,
+        Some(("random", _)) => DesignKind::Random,
+        Some(("lhs", _)) => DesignKind::Lhs,
+        Some((other, span)) => {
             return Err(spec.error(
-                at(d.kind.span()),
+                at(span),
                 "design.kind",
                 format!("unknown design {other:?}; use \"factorial\", \"random\" or \"lhs\""),
             ))
