@@ -4,7 +4,9 @@ dropping on [10, 30) s, uav3 at half effectiveness on [15, 25) s).
 
 * The Python master (tests/fmpy_master.py on fmpy's FMU2Slave) reproduces `orchestrator
   run` to 1e-9 absolute at every recorded time and output, Gauss-Seidel, under the paper's
-  law and (link-loss) the constant-gain baseline (`law = 1` on every agent). The runs stop
+  law and (link-loss) the constant-gain baseline (`law = 1` on every agent), and both
+  scenarios with Jacobi too (harsh: every fault kind with state, delay history, held
+  dropouts, noise draws and the actuator window, under the other master algorithm). The runs stop
   1 s after the last window ends (26.001 s and 31.001 s instead of 40 s), so that every
   fault window, every onset and every recovery is inside them, at about half the time.
 * fmpy's SSP master (`fmpy.ssp.simulation.simulate_ssp`) runs the SSP export of each
@@ -77,13 +79,17 @@ def fault_fmus(orchestrator, tmp_path_factory):
     return dirs
 
 
-@pytest.mark.parametrize("name, law", [("link-loss", 0), ("link-loss", 1), ("harsh", 0)],
-                         ids=["link-loss-paper-law", "link-loss-baseline", "harsh-paper-law"])
-def test_python_master_matches_orchestrator_on_the_fault_scenarios(orchestrator, fault_fmus, tmp_path, name, law):
+@pytest.mark.parametrize("name, law, algorithm",
+                         [("link-loss", 0, "gauss-seidel"), ("link-loss", 1, "gauss-seidel"),
+                          ("link-loss", 0, "jacobi"), ("harsh", 0, "gauss-seidel"), ("harsh", 0, "jacobi")],
+                         ids=["link-loss-paper-law", "link-loss-baseline", "link-loss-paper-law-jacobi",
+                              "harsh-paper-law", "harsh-paper-law-jacobi"])
+def test_python_master_matches_orchestrator_on_the_fault_scenarios(orchestrator, fault_fmus, tmp_path, name, law,
+                                                                   algorithm):
     stop = STOP[name]
-    out = orchestrator_run(orchestrator, name, tmp_path / "orchestrator", stop, law)
+    out = orchestrator_run(orchestrator, name, tmp_path / "orchestrator", stop, law, algorithm)
     py = tmp_path / "python.csv"
-    fmpy_master.run(variant(name, tmp_path, stop, law), fault_fmus[name], py)
+    fmpy_master.run(variant(name, tmp_path, stop, law, algorithm), fault_fmus[name], py)
     ours, theirs = read_table(py), read_table(out / "results.csv")
     assert ours.names == theirs.names
     assert abs(ours.time[-1] - stop) < 1e-9 and len(ours.time) == len(theirs.time)
