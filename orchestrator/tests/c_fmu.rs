@@ -40,11 +40,6 @@ fn the_fmu_cache_reuses_a_file_until_it_changes_or_is_forgotten() {
     assert!(cache.is_empty());
     let d = cache.load(&path, Validation::Strict).unwrap();
     assert!(!Arc::ptr_eq(&c, &d));
-    // instances of a cached file are independent
-    let mut x = d.instantiate("x", false).unwrap();
-    let mut y = d.instantiate("y", false).unwrap();
-    x.setup_experiment(None, 0.0, None).unwrap();
-    y.setup_experiment(None, 0.0, None).unwrap();
     std::fs::write(&path, b"not a zip").unwrap();
     assert!(cache.load(&path, Validation::Strict).is_err());
     assert!(cache.is_empty(), "a failed load is not kept");

@@ -51,6 +51,14 @@ fn run_campaign(file: &Path, out: &Path, jobs: &str, extra: &[&str]) -> String {
     std::fs::read_to_string(out.join("campaign.csv")).unwrap()
 }
 
+/// The case ids of `--list --json`, in case order.
+fn case_ids(file: &Path, out: &Path) -> Vec<String> {
+    list_json(file, out)
+        .iter()
+        .map(|c| c["id"].as_str().unwrap().to_owned())
+        .collect()
+}
+
 fn list_json(file: &Path, out: &Path) -> Vec<serde_json::Value> {
     let (code, stdout, stderr) = run_cli(
         &["campaign", s(file), "--out", s(out), "--list", "--json"],
@@ -87,10 +95,7 @@ fn the_listing_is_deterministic_in_case_order_and_ids_depend_only_on_the_effecti
     )
         + "\n# k1 last\n[[factor]]\nname = \"k1\"\nstart = \"uav*.k1\"\nlevels = [1.5, 2.0, 2.5]\n";
     let b = write(dir.path(), "b.toml", &swapped);
-    let mut other: Vec<String> = list_json(&b, &out)
-        .iter()
-        .map(|c| c["id"].as_str().unwrap().to_owned())
-        .collect();
+    let mut other: Vec<String> = case_ids(&b, &out);
     let mut mine: Vec<String> = ids.iter().map(|s| (*s).to_owned()).collect();
     other.sort();
     mine.sort();
@@ -143,10 +148,7 @@ fn serve_answers_done_per_id_and_collect_of_its_rows_equals_the_local_run() {
     let file = write(dir.path(), "small.toml", SMALL);
     let local = run_campaign(&file, &dir.path().join("local"), "2", &[]);
     let served = dir.path().join("served");
-    let ids: Vec<String> = list_json(&file, &served)
-        .iter()
-        .map(|c| c["id"].as_str().unwrap().to_owned())
-        .collect();
+    let ids: Vec<String> = case_ids(&file, &served);
     // half now: collect counts the rest as missing and lists only complete rows
     let half: String = ids.iter().rev().take(6).map(|i| format!("{i}\n")).collect();
     let serve = |input: String| {
@@ -400,10 +402,7 @@ levels = [1.5, 2.0, 2.5]
     let out = dir.path().join("out");
     let tmp = dir.path().join("tmp");
     std::fs::create_dir_all(&tmp).unwrap();
-    let ids: Vec<String> = list_json(&file, &out)
-        .iter()
-        .map(|c| c["id"].as_str().unwrap().to_owned())
-        .collect();
+    let ids: Vec<String> = case_ids(&file, &out);
     assert_eq!(ids.len(), 3);
     let unpacked = || {
         let mut v: Vec<String> = std::fs::read_dir(&tmp)

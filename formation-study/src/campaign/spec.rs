@@ -37,7 +37,7 @@ pub(crate) struct ExperimentFile {
     pub algorithm: Option<String>,
 }
 
-#[derive(Deserialize, Debug)]
+#[derive(Deserialize, Debug, Default)]
 #[serde(deny_unknown_fields)]
 struct DesignFile {
     /// Optional: "factorial" when left out.
@@ -276,7 +276,7 @@ pub(crate) fn parse(path: &Path, text: String) -> anyhow::Result<Spec> {
             "a [generator] table only applies to base = \"generator:swarm\"; remove it or change the base",
         ));
     }
-    spec.design = design(&spec, &file.design)?;
+    spec.design = design(&spec, file.design.as_ref())?;
     for (k, f) in file.factors.iter().enumerate() {
         let factor = factor(&spec, k, f)?;
         if spec.factors.iter().any(|g| g.name == factor.name) {
@@ -363,19 +363,16 @@ fn field_near(text: &str, span: Option<Range<usize>>) -> String {
     }
 }
 
-fn design(spec: &Spec, d: &Option<Spanned<DesignFile>>) -> anyhow::Result<Design> {
-    let Some(d) = d else {
-        return Ok(Design {
-            kind: DesignKind::Factorial,
-            samples: 0,
-            seed: 1,
-            replicates: 1,
-        });
-    };
+/// The design of `[design]`; without the table, that of an empty one (every field has its
+/// default: the full factorial, once each).
+fn design(spec: &Spec, d: Option<&Spanned<DesignFile>>) -> anyhow::Result<Design> {
     let text = &spec.text;
     let at = |s: Range<usize>| line_at(text, s.start);
-    let d_line = at(d.span());
-    let d = d.get_ref();
+    let empty = DesignFile::default();
+    let (d, d_line) = match d {
+        Some(d) => (d.get_ref(), at(d.span())),
+        None => (&empty, 1),
+    };
     let kind = match d.kind.as_ref().map(|k| (k.get_ref().as_str(), k.span())) {
         None | Some(("factorial", _)) => DesignKind::Factorial,
         Some(("random", _)) => DesignKind::Random,
