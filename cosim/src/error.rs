@@ -86,43 +86,12 @@ pub fn simulation(msg: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(SimulationError(msg.into()))
 }
 
-/// Levenshtein distance, for "did you mean" suggestions.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let a: Vec<char> = a.chars().collect();
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    let mut cur = vec![0; b.len() + 1];
-    for (i, ca) in a.iter().enumerate() {
-        cur[0] = i + 1;
-        for (j, cb) in b.iter().enumerate() {
-            let sub = prev[j] + usize::from(ca != cb);
-            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        std::mem::swap(&mut prev, &mut cur);
-    }
-    prev[b.len()]
-}
-
-/// The candidate closest to `word`, if it is a plausible typo of it.
-fn suggest<'a, I>(word: &str, candidates: I) -> Option<&'a str>
-where
-    I: IntoIterator<Item = &'a str>,
-{
-    let limit = (word.chars().count() / 3).max(2);
-    candidates
-        .into_iter()
-        .map(|c| (edit_distance(&word.to_lowercase(), &c.to_lowercase()), c))
-        .filter(|(d, _)| *d <= limit)
-        .min_by_key(|(d, _)| *d)
-        .map(|(_, c)| c)
-}
-
 /// `" (did you mean `x`?)"` or an empty string.
 pub(crate) fn did_you_mean<'a, I>(word: &str, candidates: I) -> String
 where
     I: IntoIterator<Item = &'a str>,
 {
-    match suggest(word, candidates) {
+    match fmi2_model::hint::did_you_mean(word, candidates) {
         Some(s) => format!(" (did you mean `{s}`?)"),
         None => String::new(),
     }
@@ -133,11 +102,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn distance_and_suggestion() {
-        assert_eq!(edit_distance("stop", "stpo"), 2);
-        assert_eq!(edit_distance("", "abc"), 3);
-        assert_eq!(suggest("stpo", ["start", "stop", "step"]), Some("stop"));
-        assert_eq!(suggest("zzzzzz", ["start", "stop"]), None);
+    fn a_typo_gets_its_suggestion_in_backquotes() {
+        assert_eq!(
+            did_you_mean("stpo", ["start", "stop", "step"]),
+            " (did you mean `stop`?)"
+        );
+        assert_eq!(did_you_mean("zzzzzz", ["start", "stop"]), "");
     }
 
     #[test]

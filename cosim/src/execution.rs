@@ -10,7 +10,6 @@
 //! is always written, and a failing FMU or an interrupt gives an `Ok` outcome with
 //! `complete == false` and the reason (exit code 1 in the CLI).
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -591,14 +590,7 @@ fn stepping<R>(f: impl FnOnce() -> R) -> R {
 }
 
 fn make_progress(enabled: bool, n: u64) -> Option<indicatif::ProgressBar> {
-    if !enabled || !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let pb = indicatif::ProgressBar::new(n);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps (eta {eta})",
-    ) {
-        pb.set_style(style);
-    }
-    Some(pb)
+    // None rather than a hidden bar: the stepping loop then skips the position updates.
+    let pb = crate::progress::bar(enabled, n, "steps");
+    (!pb.is_hidden()).then_some(pb)
 }

@@ -33,6 +33,7 @@ pub mod info;
 pub mod master;
 pub mod observer;
 pub(crate) mod plan;
+pub mod progress;
 pub mod recorder;
 pub mod scenario;
 pub mod simulate;

@@ -11,6 +11,8 @@
 //!   modelDescription.xml with it.
 //! * `validate`: [`validate`], the schema (`schema`, checked while reading) and the rules of
 //!   the standard's text, each with an id ([`RULES`]).
+//! * `hint`, `time`: the one "did you mean" rule and the one time tolerance of the
+//!   project, shared by the exporter, the importer and the models.
 //! * `xs`: the XML Schema datatypes ([`parse_xs_double`], [`parse_value`]).
 //!
 //! Why an own reader next to the `fmi` crate's (which must accept the file too, or the FMU
@@ -21,8 +23,10 @@
 //! direct feedthrough), and it reports no lines.
 
 mod dom;
+pub mod hint;
 mod parse;
 mod schema;
+pub mod time;
 mod types;
 mod validate;
 mod write;
@@ -39,3 +43,7 @@ pub use types::{
 pub use validate::{validate, Problem, RULES};
 pub use write::write;
 pub use xs::{parse_value, parse_xs_double};
+
+/// Escapes `&`, `<`, `>`, `'` and `"` for XML and HTML text and attribute values: the one
+/// escaper of the project (modelDescription.xml, the FMUs' documentation, the reports).
+pub use quick_xml::escape::escape;

@@ -7,7 +7,7 @@
 //! that dies mid-case has its case given to another (once).
 
 use std::collections::{HashSet, VecDeque};
-use std::io::{BufRead, BufReader, IsTerminal, Write};
+use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -91,16 +91,8 @@ fn spawn(o: &LocalOptions, k: usize, tx: &mpsc::Sender<Event>) -> Result<Slot> {
 }
 
 fn progress_bar(quiet: bool, n: usize) -> indicatif::ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let pb = indicatif::ProgressBar::new(n as u64);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} cases, {msg} (time left {eta})",
-    ) {
-        pb.set_style(style);
-    }
-    pb.set_message("0 failed");
+    let pb = cosim::progress::bar(!quiet, n as u64, "cases");
+    pb.set_message(", 0 failed");
     pb
 }
 
@@ -202,7 +194,7 @@ pub fn run_local(c: &Campaign, o: &LocalOptions) -> Result<LocalOutcome> {
                         ran += 1;
                         if read_row(&case_dir(&o.out, &id).join("row.json")).is_none_or(|r| r.failed()) {
                             failed += 1;
-                            pb.set_message(format!("{failed} failed"));
+                            pb.set_message(format!(", {failed} failed"));
                         }
                     }
                     "error" => {
