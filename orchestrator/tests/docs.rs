@@ -130,3 +130,168 @@ fn every_cited_docs_anchor_exists() {
         missing.join("\n")
     );
 }
+
+#[path = "docs_cite/resolve.rs"]
+mod resolve;
+
+/// The documents whose citations must resolve: every Markdown file of the repository.
+fn markdown_files() -> Vec<PathBuf> {
+    text_files()
+        .into_iter()
+        .filter(|f| f.extension().is_some_and(|x| x == "md"))
+        .collect()
+}
+
+/// The code spans of a Markdown text outside fenced blocks, with their line numbers.
+fn code_spans(text: &str) -> Vec<(usize, String)> {
+    let mut out = Vec::new();
+    let mut fenced = false;
+    for (n, line) in text.lines().enumerate() {
+        if line.trim_start().starts_with("```") {
+            fenced = !fenced;
+            continue;
+        }
+        if fenced {
+            continue;
+        }
+        out.extend(line.split('`').skip(1).step_by(2).map(|s| (n + 1, s.to_string())));
+    }
+    out
+}
+
+/// `a::b::C` (optionally with `()`), split at `::`, when the span is nothing else.
+fn rust_path(span: &str) -> Option<Vec<&str>> {
+    let s = span.strip_suffix("()").unwrap_or(span);
+    let segs: Vec<&str> = s.split("::").collect();
+    let ident = |x: &str| {
+        x.chars().next().is_some_and(|c| c.is_alphabetic() || c == '_')
+            && x.chars().all(|c| c.is_alphanumeric() || c == '_')
+    };
+    (segs.len() >= 2 && segs.iter().all(|x| ident(x))).then_some(segs)
+}
+
+#[test]
+fn every_cited_rust_item_exists() {
+    let ws = resolve::Workspace::load(&repo());
+    let mut missing = Vec::new();
+    for f in markdown_files() {
+        let text = std::fs::read_to_string(&f).unwrap_or_default();
+        for (n, span) in code_spans(&text) {
+            let Some(path) = rust_path(&span) else { continue };
+            let ok = if ws.has_crate(path[0]) {
+                ws.resolves(&path)
+            } else if path.len() == 2 && path[0].starts_with(|c: char| c.is_ascii_uppercase()) {
+                // `Type::member` without its crate: checked when the workspace has that type
+                ws.type_member(path[0], path[1]).unwrap_or(true)
+            } else {
+                true
+            };
+            if !ok {
+                missing.push(format!("{}:{n}: `{span}`", f.display()));
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "Rust items cited that do not exist (renamed or moved? cite the item as it is now):\n{}",
+        missing.join("\n")
+    );
+}
+
+#[test]
+fn the_resolver_finds_items_through_modules_reexports_and_impls_and_rejects_others() {
+    let ws = resolve::Workspace::load(&repo());
+    // a module's function, a re-export at the crate root, a method, a field, a variant
+    assert!(ws.resolves(&["fmi2_model", "hint", "did_you_mean"]));
+    assert!(ws.resolves(&["cosim", "Scenario"]));
+    assert!(ws.resolves(&["cosim", "scenario", "Scenario", "from_file"]));
+    assert!(ws.resolves(&["cosim", "RunOptions", "out_dir"]));
+    assert!(ws.resolves(&["cosim", "Algorithm", "Jacobi"]));
+    // what does not exist, and a private item's path through a module that does not export it
+    assert!(!ws.resolves(&["cosim", "no_such_item"]));
+    assert!(!ws.resolves(&["cosim", "scenario", "Scenario", "no_such_method"]));
+    assert!(!ws.resolves(&["fmu_uav", "rhs"]));
+    assert_eq!(ws.type_member("Scenario", "from_file"), Some(true));
+    assert_eq!(ws.type_member("Scenario", "no_such_method"), Some(false));
+    assert_eq!(ws.type_member("NoSuchType", "x"), None);
+    // through a type alias (`type Uav = AgentModel<..>`)
+    assert_eq!(ws.type_member("Uav", "write_outputs"), Some(true));
+    assert_eq!(ws.type_member("Uav", "no_such_method"), Some(false));
+}
+
+/// Paths in a code span or a link target that name a repository file (a top-level folder
+/// of the repository first, a file extension last).
+fn cited_files(text: &str) -> Vec<(usize, String)> {
+    const EXT: [&str; 11] = [
+        ".rs", ".md", ".toml", ".py", ".sh", ".c", ".h", ".json", ".xml", ".html", ".txt",
+    ];
+    let mut out = Vec::new();
+    let mut fenced = false;
+    for (n, line) in text.lines().enumerate() {
+        if line.trim_start().starts_with("```") {
+            fenced = !fenced;
+            continue;
+        }
+        if fenced {
+            continue;
+        }
+        let spans = line
+            .split('`')
+            .skip(1)
+            .step_by(2)
+            .flat_map(|s| s.split_whitespace());
+        let links = line.match_indices("](").filter_map(|(i, _)| {
+            let rest = &line[i + 2..];
+            rest.find(')').map(|j| &rest[..j])
+        });
+        for cand in spans.chain(links) {
+            let cand = cand
+                .split('#')
+                .next()
+                .unwrap_or("")
+                .trim_end_matches([',', '.', ':', ';']);
+            let file_like = cand.contains('/')
+                && EXT.iter().any(|e| cand.ends_with(e))
+                && !cand.contains(['*', '<', '>', '{', '$', '?'])
+                && !cand.starts_with("http");
+            if file_like {
+                out.push((n + 1, cand.to_string()));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_cited_repository_file_exists() {
+    let root = repo();
+    // folders a fresh clone has (not build output or what a run writes)
+    let tops: BTreeSet<String> = std::fs::read_dir(&root)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().is_dir())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.') && !["target", "out", "node_modules"].contains(&n.as_str()))
+        .collect();
+    let mut missing = Vec::new();
+    for f in markdown_files() {
+        let text = std::fs::read_to_string(&f).unwrap_or_default();
+        let dir = f.parent().unwrap();
+        for (n, p) in cited_files(&text) {
+            let rel = p.trim_start_matches("./");
+            let in_repo = tops.contains(rel.split('/').next().unwrap_or(""));
+            let relative_to_doc = rel.starts_with("../") || dir.join(rel).exists();
+            if !in_repo && !relative_to_doc {
+                continue;
+            }
+            if !root.join(rel).exists() && !dir.join(rel).exists() {
+                missing.push(format!("{}:{n}: {p}", f.display()));
+            }
+        }
+    }
+    assert!(
+        missing.is_empty(),
+        "files cited that do not exist (moved? cite the file where it is now):\n{}",
+        missing.join("\n")
+    );
+}

@@ -1,12 +1,14 @@
 //! Results that must not change by a bit: the paper run, scenarios/second.toml, a 90-agent
 //! swarm and an SSP round trip of the paper scenario, against fixtures produced by commit
-//! 0f0f5ea (before the split into cosim / formation-study) with `scripts/golden-runs.sh`.
+//! 0f0f5ea (before the split into cosim / formation-study); `scripts/golden-runs.sh`
+//! writes them anew.
 //!
 //! The fixtures are the SHA-256 of each results.csv (33 MB for the paper run: too big to
 //! commit) and each metrics.json without its wall-time fields (every key of it must keep its
 //! value; keys added since may be there too). A change of the numerics, of
 //! the master's order of calls or of the CSV formatting shows here. When a change of
-//! results is intended, regenerate them with that script and say why in the commit.
+//! results is intended, regenerate them with that script (it writes into
+//! tests/fixtures/golden) and say why in the commit.
 //!
 //! These tests run the real FMUs: `cargo build --workspace` (same profile) first.
 
