@@ -17,6 +17,8 @@
 
 use std::collections::HashSet;
 
+use nalgebra::{Dyn, MatrixView, MatrixViewMut, U1};
+
 use crate::topology::{Dim, NetworkConfig};
 
 /// Largest strongly connected component factored densely: its block takes
@@ -57,7 +59,7 @@ struct BlockLu {
     off_ptr: Vec<usize>,
     off_src: Vec<usize>,
     off_a: Vec<f64>,
-    /// Component c's s×s LU factors (row-major, unit lower part implied) at lu_ptr[c].
+    /// Component c's s×s LU factors (row-major, unit lower part implied) at lu_ptr[c]; [`block`] views them as a matrix.
     lu_ptr: Vec<usize>,
     lu: Vec<f64>,
     /// Row exchanged with row a at elimination step a, per position (LAPACK ipiv, 0-based within the block).
@@ -148,38 +150,51 @@ fn tarjan_scc(n: usize, ptr: &[usize], adj: &[usize]) -> Vec<Vec<usize>> {
     comps
 }
 
-/// In-place LU with partial pivoting of the s×s row-major `m`; `piv[a]` is the
-/// row swapped into place a. Err(step) if the block is numerically singular.
-fn lu_factor(m: &mut [f64], s: usize, piv: &mut [usize]) -> Result<(), usize> {
-    let norm = (0..s)
-        .map(|r| m[r * s..(r + 1) * s].iter().map(|x| x.abs()).sum::<f64>())
+/// A dense block stored row-major (rows contiguous: the substitutions of
+/// [`DimGraph::solve`] walk along rows), as a matrix.
+type Block<'a> = MatrixView<'a, f64, Dyn, Dyn, Dyn, U1>;
+/// [`Block`], writable.
+type BlockMut<'a> = MatrixViewMut<'a, f64, Dyn, Dyn, Dyn, U1>;
+
+/// The s×s block stored row-major at the start of `data`.
+fn block(data: &[f64], s: usize) -> Block<'_> {
+    Block::from_slice_with_strides_generic(data, Dyn(s), Dyn(s), Dyn(s), U1)
+}
+
+/// [`block`], writable.
+fn block_mut(data: &mut [f64], s: usize) -> BlockMut<'_> {
+    BlockMut::from_slice_with_strides_generic(data, Dyn(s), Dyn(s), Dyn(s), U1)
+}
+
+/// In-place LU with partial pivoting of the square `m`; `piv[a]` is the row
+/// swapped into place a. Err(step) if the block is numerically singular.
+///
+/// Written out rather than nalgebra's `LU`, which multiplies by the pivot's
+/// reciprocal instead of dividing by it, so its factors differ in the last bits
+/// (docs/decisions.md#nalgebra-where-it-keeps-the-bits).
+fn lu_factor(mut m: BlockMut<'_>, piv: &mut [usize]) -> Result<(), usize> {
+    let s = m.nrows();
+    let norm = m
+        .row_iter()
+        .map(|row| row.iter().map(|x| x.abs()).sum::<f64>())
         .fold(0.0, f64::max);
     // Below this a pivot is rounding noise: the block's condition number would exceed 1/ε.
     let tiny = norm * f64::EPSILON * s as f64;
     for k in 0..s {
         // First largest, so a diagonally dominant column keeps its own row.
-        let mut p = k;
-        for r in k + 1..s {
-            if m[r * s + k].abs() > m[p * s + k].abs() {
-                p = r;
-            }
-        }
+        let p = k + m.view_range(k.., k).icamax();
         piv[k] = p;
-        let pivot = m[p * s + k];
+        let pivot = m[(p, k)];
         if !(pivot.abs() > tiny && pivot.is_finite()) {
             return Err(k);
         }
-        if p != k {
-            for c in 0..s {
-                m.swap(k * s + c, p * s + c);
-            }
-        }
+        m.swap_rows(k, p);
         for r in k + 1..s {
-            let f = m[r * s + k] / pivot;
-            m[r * s + k] = f;
+            let f = m[(r, k)] / pivot;
+            m[(r, k)] = f;
             if f != 0.0 {
                 for c in k + 1..s {
-                    m[r * s + c] -= f * m[k * s + c];
+                    m[(r, c)] -= f * m[(k, c)];
                 }
             }
         }
@@ -310,21 +325,21 @@ impl DimGraph {
             }
             let base = lu.len();
             lu.resize(base + s * s, 0.0);
-            let block = &mut lu[base..];
+            let mut block = block_mut(&mut lu[base..], s);
             for (p, &i) in comp.iter().enumerate() {
                 pos_in_block[i] = p;
             }
             for (r, &i) in comp.iter().enumerate() {
-                block[r * s + r] = d[i];
+                block[(r, r)] = d[i];
                 for e in in_ptr[i]..in_ptr[i + 1] {
                     let j = in_src[e];
                     if comp_of[j] == c {
-                        block[r * s + pos_in_block[j]] -= in_a[e];
+                        block[(r, pos_in_block[j])] -= in_a[e];
                     }
                 }
             }
             let k0 = comp_ptr[c];
-            if let Err(step) = lu_factor(block, s, &mut piv[k0..k0 + s]) {
+            if let Err(step) = lu_factor(block, &mut piv[k0..k0 + s]) {
                 let ids = comp.iter().map(|&l| agents[l].to_string()).collect::<Vec<_>>();
                 return Err(format!(
                     "dimension {}: the Laplacian block of agents {} is numerically singular \
@@ -467,30 +482,34 @@ impl DimGraph {
                 out[f.order[k]] = rhs;
             }
             let m = &f.order[k0..k1];
-            let lu = &f.lu[f.lu_ptr[c]..f.lu_ptr[c + 1]];
             let s = m.len();
             if s == 1 {
-                out[m[0]] /= lu[0];
+                out[m[0]] /= f.lu[f.lu_ptr[c]];
                 continue;
             }
+            let lu = block(&f.lu[f.lu_ptr[c]..f.lu_ptr[c + 1]], s);
             for (a, &p) in f.piv[k0..k1].iter().enumerate() {
                 if p != a {
                     out.swap(m[a], m[p]);
                 }
             }
+            // Written out rather than nalgebra's triangular solves: those need the
+            // block's right-hand side gathered into a vector of its own, and its
+            // backward solve subtracts the columns right to left, which rounds
+            // differently (docs/decisions.md#nalgebra-where-it-keeps-the-bits).
             for r in 1..s {
                 let mut acc = out[m[r]];
                 for col in 0..r {
-                    acc -= lu[r * s + col] * out[m[col]];
+                    acc -= lu[(r, col)] * out[m[col]];
                 }
                 out[m[r]] = acc;
             }
             for r in (0..s).rev() {
                 let mut acc = out[m[r]];
                 for col in r + 1..s {
-                    acc -= lu[r * s + col] * out[m[col]];
+                    acc -= lu[(r, col)] * out[m[col]];
                 }
-                out[m[r]] = acc / lu[r * s + r];
+                out[m[r]] = acc / lu[(r, r)];
             }
         }
     }

@@ -3,6 +3,8 @@
 //! State order [x, y, z, vx, vy, vz, φ, θ, ψ, φ̇, θ̇, ψ̇]; the Euler-angle rates are the
 //! body rates, as the paper writes them.
 
+use nalgebra::{Matrix3, Vector3};
+
 /// Physical parameters of eq. (UAV).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct UavPlantParams {
@@ -42,28 +44,59 @@ impl UavPlantParams {
     }
 }
 
-/// ẋ of eq. (UAV) for controls U = [U1, U2, U3, U4].
-pub(crate) fn uav_derivative(x: &[f64; 12], u: &[f64; 4], p: &UavPlantParams) -> [f64; 12] {
-    let [_, _, _, vx, vy, vz, phi, theta, psi, phi_dot, theta_dot, psi_dot] = *x;
-    let [u1, u2, u3, u4] = *u;
+/// R(φ, θ, ψ) = R_z(ψ) R_y(θ) R_x(φ), body to world: its third column is the thrust axis of eq. (UAV) (docs/model.md#uav-plant).
+///
+/// Each entry is written as eq. (UAV) prints it, factor by factor, so that the products round
+/// as the paper's formula does (nalgebra's `Rotation3::from_euler_angles` groups them otherwise).
+pub(crate) fn rotation(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
     let (s_phi, c_phi) = phi.sin_cos();
     let (s_theta, c_theta) = theta.sin_cos();
     let (s_psi, c_psi) = psi.sin_cos();
-    let thrust_acc = u1 / p.mass;
-    [
-        vx,
-        vy,
-        vz,
-        (c_phi * s_theta * c_psi + s_phi * s_psi) * thrust_acc,
-        (c_phi * s_theta * s_psi - s_phi * c_psi) * thrust_acc,
-        c_phi * c_theta * thrust_acc - p.g,
-        phi_dot,
-        theta_dot,
-        psi_dot,
-        theta_dot * psi_dot * (p.iy - p.iz) / p.ix - p.ir / p.ix * theta_dot * p.omega_bar + u2 / p.ix,
-        phi_dot * psi_dot * (p.iz - p.ix) / p.iy - p.ir / p.iy * phi_dot * p.omega_bar + u3 / p.iy,
-        phi_dot * theta_dot * (p.ix - p.iy) / p.iz + u4 / p.iz,
-    ]
+    Matrix3::new(
+        c_theta * c_psi,
+        s_phi * s_theta * c_psi - c_phi * s_psi,
+        c_phi * s_theta * c_psi + s_phi * s_psi,
+        c_theta * s_psi,
+        s_phi * s_theta * s_psi + c_phi * c_psi,
+        c_phi * s_theta * s_psi - s_phi * c_psi,
+        -s_theta,
+        s_phi * c_theta,
+        c_phi * c_theta,
+    )
+}
+
+/// ẋ of eq. (UAV) for controls U = [U1, U2, U3, U4] (docs/model.md#uav-plant).
+pub(crate) fn uav_derivative(x: &[f64; 12], u: &[f64; 4], p: &UavPlantParams) -> [f64; 12] {
+    let [_, _, _, vx, vy, vz, phi, theta, psi, phi_dot, theta_dot, psi_dot] = *x;
+    let [u1, u2, u3, u4] = *u;
+    let velocity = Vector3::new(vx, vy, vz);
+    let rates = Vector3::new(phi_dot, theta_dot, psi_dot);
+    let inertia = Vector3::new(p.ix, p.iy, p.iz);
+    let gravity = Vector3::new(0.0, 0.0, p.g);
+
+    // m ẍ = R e₃ U1 − m g e₃.
+    let acceleration = rotation(phi, theta, psi).column(2) * (u1 / p.mass) - gravity;
+
+    // Euler's equations axis by axis: the other two rates times the inertia difference, the
+    // rotor's gyroscopic term (none about z), the torque.
+    let coupling = Vector3::new(theta_dot * psi_dot, phi_dot * psi_dot, phi_dot * theta_dot)
+        .component_mul(&Vector3::new(p.iy - p.iz, p.iz - p.ix, p.ix - p.iy))
+        .component_div(&inertia);
+    let gyroscopic = Vector3::new(
+        p.ir / p.ix * theta_dot * p.omega_bar,
+        p.ir / p.iy * phi_dot * p.omega_bar,
+        0.0,
+    );
+    let angular_acceleration = coupling - gyroscopic + Vector3::new(u2, u3, u4).component_div(&inertia);
+
+    let mut dx = [0.0; 12];
+    for (chunk, part) in dx
+        .chunks_exact_mut(3)
+        .zip([velocity, acceleration, rates, angular_acceleration])
+    {
+        chunk.copy_from_slice(part.as_slice());
+    }
+    dx
 }
 
 #[cfg(test)]
@@ -78,6 +111,22 @@ mod tests {
         let mut x = [0.0; 12];
         x[..3].copy_from_slice(&[1.0, -2.0, 4.0]);
         x
+    }
+
+    #[test]
+    fn the_rotation_is_nalgebras_zyx_euler_rotation() {
+        use nalgebra::Rotation3;
+        for (phi, theta, psi) in [
+            (0.3, -0.2, 1.1),
+            (-1.2, 0.7, -2.5),
+            (0.0, 0.0, 0.0),
+            (2.0, 1.5, 3.0),
+        ] {
+            let want = Rotation3::from_euler_angles(phi, theta, psi);
+            let r = rotation(phi, theta, psi);
+            assert!((r - want.matrix()).abs().max() < 1e-15, "{r} vs {want}");
+            assert!((r.transpose() * r - Matrix3::identity()).abs().max() < 1e-15);
+        }
     }
 
     #[test]

@@ -2,28 +2,29 @@
 //! offset point at L_r ahead of the wheel axle, the point the formation controller steers.
 
 use formation_control::ugv::UgvParams;
+use nalgebra::{Rotation2, Vector2};
 
-/// ẋ of eq. (UGV) for wheel torques T1 (right), T2 (left).
+/// ẋ of eq. (UGV) for wheel torques T1 (right), T2 (left) (docs/model.md#ugv-plant).
 ///
 /// State [x, y, θ, v, ω]: ẋ = v cosθ − L_r ω sinθ, ẏ = v sinθ + L_r ω cosθ, θ̇ = ω,
 /// v̇ = (T1 + T2)/(m r), ω̇ = (T1 − T2) d/(J r).
 pub(crate) fn ugv_derivative(x: &[f64; 5], t1: f64, t2: f64, p: &UgvParams) -> [f64; 5] {
-    let [_, _, theta, v, omega] = *x;
-    let (s_th, c_th) = theta.sin_cos();
+    let [_, _, _, _, omega] = *x;
+    let [x_dot, y_dot] = offset_point_velocity(x, p.l_r);
     [
-        v * c_th - p.l_r * omega * s_th,
-        v * s_th + p.l_r * omega * c_th,
+        x_dot,
+        y_dot,
         omega,
         (t1 + t2) / (p.mass * p.r),
         (t1 - t2) * p.d / (p.inertia * p.r),
     ]
 }
 
-/// Velocity of the offset point, [v cosθ − L_r ω sinθ, v sinθ + L_r ω cosθ] (eq. UGV).
+/// Velocity of the offset point, R(θ) [v, L_r ω]ᵀ: the axle's speed along the heading and the
+/// offset's swing across it, turned into the world frame (eq. UGV, docs/model.md#ugv-plant).
 pub(crate) fn offset_point_velocity(x: &[f64; 5], l_r: f64) -> [f64; 2] {
     let [_, _, theta, v, omega] = *x;
-    let (s, c) = theta.sin_cos();
-    [v * c - l_r * omega * s, v * s + l_r * omega * c]
+    (Rotation2::new(theta) * Vector2::new(v, l_r * omega)).into()
 }
 
 #[cfg(test)]

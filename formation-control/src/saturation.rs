@@ -21,6 +21,7 @@
 //! A step whose limit is inactive leaves its components untouched, so an unsaturated v comes
 //! back bit-identical (Δu = 0 exactly, the auxiliary system stays at rest).
 
+use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
@@ -72,7 +73,8 @@ impl UavLimits {
 ///
 /// See the module docs for the exact order and the choices made.
 pub fn saturate_uav(v: [f64; 3], lim: &UavLimits) -> [f64; 3] {
-    let [mut a_x, mut a_y, mut a_z] = v;
+    let [a_x, a_y, mut a_z] = v;
+    let mut horizontal = Vector2::new(a_x, a_y);
     let t_max = lim.thrust_max / lim.mass;
     let t_min = lim.az_min_frac * lim.g;
 
@@ -89,30 +91,25 @@ pub fn saturate_uav(v: [f64; 3], lim: &UavLimits) -> [f64; 3] {
 
     // 2. tilt cone.
     let radius = lim.tan_tilt() * t_z.max(0.0);
-    let h = (a_x * a_x + a_y * a_y).sqrt();
+    let h = horizontal.norm();
     if h > radius {
-        let k = radius / h;
-        a_x *= k;
-        a_y *= k;
+        horizontal *= radius / h;
     }
 
     // 3. total thrust.
-    let h2 = a_x * a_x + a_y * a_y;
+    let h2 = horizontal.norm_squared();
     if h2 + t_z * t_z > t_max * t_max {
         let room = t_max * t_max - t_z * t_z;
         if room > 0.0 {
-            let scale = (room / h2).sqrt();
-            a_x *= scale;
-            a_y *= scale;
+            horizontal *= (room / h2).sqrt();
         } else {
-            a_x = 0.0;
-            a_y = 0.0;
+            horizontal = Vector2::zeros();
             if t_z > t_max {
                 a_z = t_max - lim.g;
             }
         }
     }
-    [a_x, a_y, a_z]
+    [horizontal.x, horizontal.y, a_z]
 }
 
 /// Desired attitude handed to the inner loop (docs/model.md#attitude-command-and-thrust).
@@ -135,7 +132,7 @@ pub struct AttitudeCommand {
 pub fn attitude_command(u: [f64; 3], psi_d: f64, lim: &UavLimits) -> AttitudeCommand {
     let [a_x, a_y, a_z] = u;
     let t_z = lim.g + a_z;
-    let norm = (a_x * a_x + a_y * a_y + t_z * t_z).sqrt();
+    let norm = Vector3::new(a_x, a_y, t_z).norm();
     let (sin_psi, cos_psi) = psi_d.sin_cos();
     let sin_phi = if norm > 0.0 {
         ((a_x * sin_psi - a_y * cos_psi) / norm).clamp(-1.0, 1.0)

@@ -7,6 +7,7 @@
 //! the wheel torques through v̇ = (T1 + T2)/(m r), ω̇ = (T1 − T2) d/(J r) makes the offset
 //! point a double integrator, as long as L_r ≠ 0 and no torque saturates.
 
+use nalgebra::{Rotation2, Vector2};
 use serde::{Deserialize, Serialize};
 
 /// UGV parameters of eq. (UGV) and its actuator limits (docs/model.md#parameters,
@@ -70,10 +71,10 @@ pub struct UgvActuation {
 /// is realised.
 pub fn ugv_actuation(u_cmd: [f64; 2], theta: f64, v: f64, omega: f64, p: &UgvParams) -> UgvActuation {
     let accel_max = p.accel_max.abs();
-    let [u_x, u_y] = u_cmd.map(|u| u.max(-accel_max).min(accel_max));
-    let (sin_th, cos_th) = theta.sin_cos();
-    let a_par = u_x * cos_th + u_y * sin_th;
-    let a_perp = -u_x * sin_th + u_y * cos_th;
+    let u = Vector2::from(u_cmd.map(|u| u.max(-accel_max).min(accel_max)));
+    // R(θ) maps the body frame (along the heading, across it) into the world frame.
+    let heading = Rotation2::new(theta);
+    let [a_par, a_perp]: [f64; 2] = heading.inverse_transform_vector(&u).into();
     let v_dot_d = a_par + p.l_r * omega * omega;
     let omega_dot_d = (a_perp - v * omega) / p.l_r;
     let t_sum = p.mass * p.r * v_dot_d;
@@ -91,7 +92,7 @@ pub fn ugv_actuation(u_cmd: [f64; 2], theta: f64, v: f64, omega: f64, p: &UgvPar
     UgvActuation {
         t1,
         t2,
-        u: [along * cos_th - across * sin_th, along * sin_th + across * cos_th],
+        u: (heading * Vector2::new(along, across)).into(),
         v_dot,
         omega_dot,
         torque_limited,
