@@ -74,7 +74,7 @@ pub(crate) fn uav_derivative(x: &[f64; 12], u: &[f64; 4], p: &UavPlantParams) ->
     let inertia = Vector3::new(p.ix, p.iy, p.iz);
     let gravity = Vector3::new(0.0, 0.0, p.g);
 
-    // m ẍ = R e₃ U1 − m g e₃.
+    // ẍ = R e₃ U1/m − g e₃: the thrust along the body z axis, gravity along the world one.
     let acceleration = rotation(phi, theta, psi).column(2) * (u1 / p.mass) - gravity;
 
     // Euler's equations axis by axis: the other two rates times the inertia difference, the
@@ -89,14 +89,10 @@ pub(crate) fn uav_derivative(x: &[f64; 12], u: &[f64; 4], p: &UavPlantParams) ->
     );
     let angular_acceleration = coupling - gyroscopic + Vector3::new(u2, u3, u4).component_div(&inertia);
 
-    let mut dx = [0.0; 12];
-    for (chunk, part) in dx
-        .chunks_exact_mut(3)
-        .zip([velocity, acceleration, rates, angular_acceleration])
-    {
-        chunk.copy_from_slice(part.as_slice());
-    }
-    dx
+    let (v, a, w, w_dot) = (velocity, acceleration, rates, angular_acceleration);
+    [
+        v.x, v.y, v.z, a.x, a.y, a.z, w.x, w.y, w.z, w_dot.x, w_dot.y, w_dot.z,
+    ]
 }
 
 #[cfg(test)]
