@@ -8,7 +8,7 @@ use formation_control::actuator::ActuatorFault;
 use formation_control::channel::{
     ChannelEval, ChannelInputs, ChannelParams, ChannelState, ConstantGains, Law,
 };
-use formation_control::observer::{NetworkInputs, ObserverGains, Reference, ReferenceMode};
+use formation_control::observer::{NetworkInputs, ObserverGains, Reference, ReferenceMode, RATIO_CLAMP};
 use formation_control::perf::PerformanceFunction;
 use formation_control::trajectory::FormationOffset;
 use formation_control::vppb::VppbGains;
@@ -97,6 +97,8 @@ variables! {
             "Constant observer bound of the baseline law (law = 1): gains k1/rho_c^2 and p/rho_c^2 on xi_p (see the model docs: constant-gain-baseline)"),
         rho_eps_c: parameter("rho_eps_c", c.rho_eps_c, M, 1e-9..=INF,
             "Constant formation bound of the baseline law (law = 1): gain k_s/rho_eps_c on the sliding surface (see the model docs: constant-gain-baseline)"),
+        ratio_clamp: parameter("ratio_clamp", RATIO_CLAMP, None, 1e-6..=1.0 - 1e-15,
+            "Largest |xi_p/rho| the observer's transformation uses: beyond it (inside the funnel or outside it) the gain is held at its value there, at most k1 atanh(c)/(rho (1 - c^2)); the default keeps the paper's runs as they were (see the model docs: loss-of-prescribed-performance)"),
         rho_reinit: parameter_bool("rho_reinit", false,
             "Remedy: re-initialise rho (rho_eps) above the error when the observer (formation) error leaves it, instead of clamping (see the model docs: rho-re-initialisation)"),
         act_fault_start: parameter("act_fault_start", f.start, S, ..,
@@ -277,6 +279,12 @@ impl<const D: usize> ControllerVars<D> {
                 ));
             }
         }
+        let clamp = r[l.ratio_clamp];
+        if !(clamp > 0.0 && clamp < 1.0) {
+            return Err(format!(
+                "parameter ratio_clamp = {clamp} is outside (0, 1): it is the largest |xi_p/rho| the observer uses (default {RATIO_CLAMP}; 0.99 bounds the gain at 133 k1/rho)"
+            ));
+        }
         for (name, vr) in [("rho_c", l.rho_c), ("rho_eps_c", l.rho_eps_c)] {
             if !(r[vr] > 0.0 && r[vr].is_finite()) {
                 return Err(format!(
@@ -314,6 +322,7 @@ impl<const D: usize> ControllerVars<D> {
             p: r[s.p],
             varsigma1: r[s.varsigma1],
             varsigma2: r[s.varsigma2],
+            ratio_clamp: r[l.ratio_clamp],
         };
         let perf = PerformanceFunction {
             rho_inf: r[s.rho_inf],

@@ -11,8 +11,9 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
 
-/// The largest |ξp/ρ| used once the prescribed performance has been lost
-/// (docs/decisions.md#loss-of-prescribed-performance).
+/// The default of [`ObserverGains::ratio_clamp`], the largest |ξp/ρ| used once the
+/// prescribed performance has been lost (docs/model.md#loss-of-prescribed-performance):
+/// the paper's runs keep it, so that their results do not change.
 pub const RATIO_CLAMP: f64 = 1.0 - 1e-9;
 
 /// Gains of eq. (alpha) and the filter time constants of eq. (observer).
@@ -30,10 +31,14 @@ pub struct ObserverGains {
     pub varsigma1: f64,
     /// ς2 of eq. (observer).
     pub varsigma2: f64,
+    /// c, the largest |ξp/ρ| the transformation uses: outside the funnel the gain is held at
+    /// its value at c, k1 r ε ≤ k1 atanh(c)/(ρ(1 − c²)) (docs/model.md#loss-of-prescribed-performance).
+    pub ratio_clamp: f64,
 }
 
 impl ObserverGains {
-    /// The paper's gains (docs/model.md#parameters): k1 = 2, k2 = 50, η = 1, p = 1, ς1 = ς2 = 0.01.
+    /// The paper's gains (docs/model.md#parameters): k1 = 2, k2 = 50, η = 1, p = 1,
+    /// ς1 = ς2 = 0.01, and the clamp [`RATIO_CLAMP`].
     pub fn paper() -> Self {
         Self {
             k1: 2.0,
@@ -42,6 +47,7 @@ impl ObserverGains {
             p: 1.0,
             varsigma1: 0.01,
             varsigma2: 0.01,
+            ratio_clamp: RATIO_CLAMP,
         }
     }
 }
@@ -83,7 +89,7 @@ pub struct ObserverEval {
     pub alpha2: f64,
     /// ξp/ρ before clamping.
     pub ratio: f64,
-    /// |ξp/ρ| ≥ 1: clamped to ±(1−1e−9).
+    /// |ξp/ρ| ≥ 1: clamped to ±c ([`ObserverGains::ratio_clamp`]).
     pub clamped: bool,
     /// ε = ½ ln((1+x)/(1−x)) of the clamped ratio (eq. transformation).
     pub epsilon: f64,
@@ -97,7 +103,7 @@ pub struct ObserverEval {
 pub struct ObserverTransform {
     /// ξp/ρ before clamping.
     pub ratio: f64,
-    /// The ratio actually used: ξp/ρ, or ±(1−1e−9) when clamped.
+    /// The ratio actually used: ξp/ρ, or ±c when clamped.
     pub x: f64,
     /// |ξp/ρ| ≥ 1 (prescribed performance lost).
     pub clamped: bool,
@@ -108,12 +114,15 @@ pub struct ObserverTransform {
 }
 
 /// ε and r of eq. (transformation)/(dot_transformation) for ξp against the bound ρ
-/// (docs/model.md#error-transformation).
-pub fn observer_transform(xi_p: f64, rho: f64) -> ObserverTransform {
+/// (docs/model.md#error-transformation), the ratio clamped to ±`clamp` once it leaves the
+/// open funnel (|ξp/ρ| ≥ 1) or passes the clamp.
+pub fn observer_transform(xi_p: f64, rho: f64, clamp: f64) -> ObserverTransform {
     let ratio = xi_p / rho;
     let clamped = ratio.abs() >= 1.0;
-    let x = if clamped {
-        RATIO_CLAMP.copysign(ratio)
+    // a ratio inside the funnel but beyond a clamp below 1 is held at the clamp too (its
+    // gain is bounded as outside), without counting as lost performance
+    let x = if clamped || ratio.abs() > clamp {
+        clamp.copysign(ratio)
     } else {
         ratio
     };
@@ -136,7 +145,7 @@ pub fn observer_transform(xi_p: f64, rho: f64) -> ObserverTransform {
 /// Eqs. (observer) and (alpha) for one agent and dimension, given the network's inputs
 /// (docs/model.md#observer-and-virtual-laws).
 pub fn observer(gains: &ObserverGains, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval {
-    let tr = observer_transform(net.xi_p, perf.rho);
+    let tr = observer_transform(net.xi_p, perf.rho, gains.ratio_clamp);
     let gamma = perf.gamma();
     let alpha1 = -gains.k1 * tr.r * tr.epsilon + gamma * net.linv_xi;
     let alpha2 = -gains.eta * gains.k2 * net.xi_v - gains.eta * net.lt_w;
@@ -159,7 +168,7 @@ pub fn observer(gains: &ObserverGains, x: &ObserverState, net: &NetworkInputs, p
 
 /// w = r p ε, what the agent sends the network for [Lᵀw]_i (docs/model.md#non-local-terms).
 pub fn observer_w(gains: &ObserverGains, xi_p: f64, perf: &Perf) -> f64 {
-    let tr = observer_transform(xi_p, perf.rho);
+    let tr = observer_transform(xi_p, perf.rho, gains.ratio_clamp);
     tr.r * gains.p * tr.epsilon
 }
 

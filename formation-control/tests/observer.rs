@@ -77,13 +77,14 @@ fn alpha1_and_alpha2_hand_values() {
 fn epsilon_is_the_log_transformation_and_r_its_derivative() {
     let rho = 0.2;
     for &xi in &[-0.19, -0.1, -0.01, 0.0, 0.003, 0.05, 0.15, 0.199] {
-        let tr = observer_transform(xi, rho);
+        let tr = observer_transform(xi, rho, RATIO_CLAMP);
         let x: f64 = xi / rho;
         assert!((tr.epsilon - 0.5 * ((1.0 + x) / (1.0 - x)).ln()).abs() < 1e-12 * (1.0 + tr.epsilon.abs()));
         // r = ∂ε/∂ξp, by central difference.
         let h = 1e-7;
-        let fd =
-            (observer_transform(xi + h, rho).epsilon - observer_transform(xi - h, rho).epsilon) / (2.0 * h);
+        let fd = (observer_transform(xi + h, rho, RATIO_CLAMP).epsilon
+            - observer_transform(xi - h, rho, RATIO_CLAMP).epsilon)
+            / (2.0 * h);
         assert!((fd - tr.r).abs() < 1e-5 * tr.r, "xi={xi}: {fd} vs {}", tr.r);
         // Inequality (inequ:2): |ξp/ρ| ≤ |ε|.
         assert!(x.abs() <= tr.epsilon.abs() + 1e-15);
@@ -107,7 +108,7 @@ fn lost_performance_is_clamped_and_reported() {
         // ½ ln((2 − 1e−9)/1e−9) ≈ 10.7.
         assert!((eps_clamp - 0.5 * (2e9f64).ln()).abs() < 1e-6);
     }
-    let inside = observer_transform(0.0999, 0.1);
+    let inside = observer_transform(0.0999, 0.1, RATIO_CLAMP);
     assert!(!inside.clamped && inside.x == inside.ratio);
 }
 
@@ -209,4 +210,32 @@ fn single_agent_observer_converges_inside_its_bound() {
     }
     assert!(max_ratio < 1.0, "{max_ratio}");
     assert!((x[0] - leader(t).0).abs() < 0.02, "{}", x[0] - leader(t).0);
+}
+
+#[test]
+fn a_lower_clamp_bounds_the_gain_inside_and_outside_the_funnel() {
+    let c = 0.99;
+    let (rho, k1) = (0.1, ObserverGains::paper().k1);
+    // the gain k1 r ε at the clamp: atanh(c)/(ρ(1 − c²)) per unit k1
+    let held = observer_transform(0.0, rho, c);
+    assert!(!held.clamped && held.epsilon == 0.0);
+    let at_clamp = observer_transform(c * rho, rho, c);
+    let bound = k1 * at_clamp.r * at_clamp.epsilon;
+    assert!((bound - k1 * c.atanh() / (rho * (1.0 - c * c))).abs() < 1e-9 * bound);
+    for ratio in [0.995, 1.0, 3.0, 1e9] {
+        let tr = observer_transform(ratio * rho, rho, c);
+        // held at the clamp: the same ε and r, so the same gain, whatever the error
+        assert_eq!(
+            (tr.x, tr.epsilon, tr.r),
+            (c, at_clamp.epsilon, at_clamp.r),
+            "ratio {ratio}"
+        );
+        // only leaving the funnel itself counts as lost performance
+        assert_eq!(tr.clamped, ratio >= 1.0, "ratio {ratio}");
+        let neg = observer_transform(-ratio * rho, rho, c);
+        assert_eq!((neg.x, neg.epsilon), (-c, -at_clamp.epsilon));
+    }
+    // the paper's clamp at ρ = ρ∞ = 0.1 m: r alone is 5·10⁹ /m, the gain 4·10⁷ times that at 0.99
+    let paper = observer_transform(rho, rho, RATIO_CLAMP);
+    assert!(paper.r > 4.9e9 && paper.r * paper.epsilon > 4e7 * bound / k1);
 }
