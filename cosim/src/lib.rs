@@ -2,7 +2,7 @@
 //!
 //! The parts, in the spirit of OSP libcosim:
 //! - import: [`fmu`] (loading any FMI 2.0 co-simulation FMU through the `fmi` crate, with
-//!   our own [`fmi2_model`] reading of its modelDescription.xml), [`elf`], [`info`];
+//!   our own [`fmi2_model`] reading of its modelDescription.xml), [`info`];
 //! - system description: [`scenario`] (instances, connections, time grid, start values,
 //!   records; study tables pass through as extensions handled by a [`scenario::Resolver`]);
 //! - algorithm: [`master`] (Gauss–Seidel and Jacobi over a pure plan of the store, the
@@ -21,11 +21,17 @@
 //! # Ok::<(), anyhow::Error>(())
 //! ```
 //!
-//! No global state: everything a run needs lives in the values it creates, so several runs
-//! may go on in one process (each FMU instance is used by one thread at a time).
+//! No global state of its own but the FMU error capture: everything a run needs lives in the
+//! values it creates, so several runs may go on in one process (each FMU instance is used
+//! by one thread at a time). What is global is the `log` backend (one per process, as the
+//! `log` crate has it; [`fmu::install_logger`] installs one that passes every record on and
+//! keeps nothing itself) and, behind it, a thread-local list of the error messages FMU
+//! instances logged, by instance name. An FMU logs on the thread that called it and the
+//! master reads the list right after that call, on the same thread, so other runs do not
+//! mix in; the list only words the reason of a failure, never a result (see
+//! `cosim::fmu::capture`).
 
 pub mod checks;
-pub mod elf;
 pub mod error;
 pub mod execution;
 pub mod fmu;

@@ -82,19 +82,21 @@ fn run_bounded(args: &[&str], cwd: &Path, info: bool) -> (i32, String) {
 }
 
 /// What every message of odd_logger.c must look like, once per step.
+///
+/// There are no dangling pointers (as instance name, category, format or `%s` argument) and
+/// no directives without their arguments among them: those are undefined behaviour in C,
+/// which the logger (a C function taking its arguments with `va_arg`) cannot detect; such
+/// an FMU crashes, which is for the master's crash isolation to contain, not the logger.
 const SANITISED: &[&str] = &[
     "warn: [lag] (logged with status 42, which is not an fmi2Status) odd status 42",
     "warn: [lag] (logged with status 4294967295, which is not an fmi2Status) odd status -1",
     "warn: [lag] NULL category",
-    "warn: [lag] dangling category",
     "warn: [(instance name NULL)] NULL instance name",
-    "warn: [(instance name unreadable)] dangling instance name",
     "warn: [lag] (the FMU logged a NULL message)",
-    "warn: [lag] (the FMU logged a message at an unreadable address)",
     "warn: [lag] (null)",
-    "warn: [lag] dangling (unreadable string)",
-    "warn: [lag] directives without arguments: ",
     "warn: [lag] %n with a pointer: done",
+    "warn: [lag] wide w\u{ef}de ☺ (null)|, long double 2.500 1e+600, 44 12     ab|",
+    "warn: [lag] unknown 3  [the rest is not shown: \"%y\" is not a printf directive]",
     "warn: [lag] escape \\u{1b}[2J\\u{1b}[31mred\\r\\nnew line \u{fffd}\u{fffd} end",
     " floats 1.5 2.5 3.5 4.5 5.5 6.5 7.5 8.5 9.5 10.5",
     " […cut: the message is longer than 8 KiB]",
@@ -128,6 +130,10 @@ fn assert_sanitised(err: &str, steps: usize) {
         "control characters are escaped"
     );
     assert!(!err.contains("wrote through %n"), "%n writes nothing");
+    assert!(
+        !err.contains("never read"),
+        "nothing after an unknown directive is formatted"
+    );
     assert!(
         !err.contains("panicked") && !err.contains("internal error"),
         "{}",
@@ -365,5 +371,54 @@ fn a_model_exchange_only_fmu_is_refused_saying_what_it_is_and_what_is_supported(
     assert!(
         out.contains("Validation: modelDescription.xml follows FMI 2.0"),
         "{out}"
+    );
+}
+
+#[test]
+fn a_binary_that_does_not_load_is_refused_quoting_the_loader() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let junk = d.join("junk.so");
+    std::fs::write(&junk, b"not a shared library").unwrap();
+    let fmu = d.join("junk.fmu");
+    zip_fmu(&fmu, LAG_XML, Some((&junk, "lag.so")));
+    let e = format!("{:#}", FmuFile::load(&fmu).unwrap_err());
+    for needle in [
+        "junk.fmu: binaries/linux64/lag.so cannot be loaded: the loader says",
+        "lag.so: ", // dlopen's own message names the file it read
+        "check that it is a shared library for Linux",
+        "`ldd binaries/linux64/lag.so`",
+    ] {
+        assert!(e.contains(needle), "{needle:?} missing in {e}");
+    }
+}
+
+#[test]
+fn a_library_without_the_fmi_functions_is_refused_naming_every_missing_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let src = d.join("bare.c");
+    std::fs::write(&src, "int fmi2DoStep(void) { return 0; }\n").unwrap();
+    let so = d.join("bare.so");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let status = Command::new(&cc)
+        .args(["-shared", "-fPIC", "-o"])
+        .arg(&so)
+        .arg(&src)
+        .status()
+        .unwrap_or_else(|e| panic!("cannot run the C compiler {cc:?} (install gcc): {e}"));
+    assert!(status.success(), "compiling bare.c failed");
+    let fmu = d.join("bare.fmu");
+    zip_fmu(&fmu, LAG_XML, Some((&so, "lag.so")));
+    let e = format!("{:#}", FmuFile::load(&fmu).unwrap_err());
+    assert!(
+        e.contains(
+            "bare.fmu: binaries/linux64/lag.so does not export the FMI 2.0 function(s) \
+             fmi2Instantiate, fmi2FreeInstance, fmi2SetupExperiment, \
+             fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2Terminate, \
+             fmi2GetReal, fmi2GetInteger, fmi2GetBoolean, fmi2GetString, fmi2SetReal, \
+             fmi2SetInteger, fmi2SetBoolean, fmi2SetString, fmi2SetDebugLogging;"
+        ) && e.contains("nm -D --defined-only"),
+        "{e}"
     );
 }
