@@ -791,7 +791,8 @@ fn main() {
         .format(|buf, record| {
             use std::io::Write as _;
             let level = record.level().as_str().to_lowercase();
-            // The fmi crate forwards FMU log messages with the instance name as target.
+            // The FMUs' log messages come through cosim's logger callback, with module path
+            // "logger" and the instance name as target.
             if record.module_path() == Some("logger") {
                 writeln!(buf, "{level}: [{}] {}", record.target(), record.args())
             } else {
