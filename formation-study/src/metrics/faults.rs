@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::T_EPS;
+use fmi2_model::time::TOLERANCE;
 
 /// The span after a window whose peaks are reported (`*_after`), s.
 pub(crate) const AFTER_S: f64 = 5.0;
@@ -183,13 +183,13 @@ impl Recovery {
 
     /// One point; points before `end` are ignored. NaN counts as above the threshold.
     pub(crate) fn observe(&mut self, t: f64, e: f64) {
-        if self.recovered_at.is_some() || t < self.end - T_EPS {
+        if self.recovered_at.is_some() || t < self.end - TOLERANCE {
             return;
         }
         self.last_t = Some(t);
         if e < self.threshold {
             let since = *self.candidate.get_or_insert(t);
-            if t - since >= HOLD_S - T_EPS {
+            if t - since >= HOLD_S - TOLERANCE {
                 self.recovered_at = Some(since);
             }
         } else {
@@ -307,9 +307,9 @@ impl FaultTracker {
     /// One communication point (t ≥ t_start).
     pub(crate) fn observe(&mut self, t: f64, p: &PointSample) {
         for (w, a) in self.specs.iter().zip(self.acc.iter_mut()) {
-            let before = t >= w.start - BEFORE_S - T_EPS && t < w.start - T_EPS;
-            let inside = t >= w.start - T_EPS && t < w.end - T_EPS;
-            let after = t >= w.end - T_EPS && t < w.end + AFTER_S - T_EPS;
+            let before = t >= w.start - BEFORE_S - TOLERANCE && t < w.start - TOLERANCE;
+            let inside = t >= w.start - TOLERANCE && t < w.end - TOLERANCE;
+            let after = t >= w.end - TOLERANCE && t < w.end + AFTER_S - TOLERANCE;
             if before && p.has_err {
                 a.pre_sum_sq += p.err_max * p.err_max;
                 a.pre_n += 1;
@@ -346,7 +346,7 @@ impl FaultTracker {
                     a.lost = how.map(|h| (t, h));
                 }
             }
-            if t >= w.end - T_EPS {
+            if t >= w.end - TOLERANCE {
                 let rec = a.recovery.get_or_insert_with(|| {
                     let rms = (a.pre_n > 0).then(|| (a.pre_sum_sq / a.pre_n as f64).sqrt());
                     Recovery::new(w.end, threshold(rms))
@@ -431,7 +431,7 @@ mod tests {
         let mut k = 0;
         loop {
             let t = k as f64 * 0.01;
-            if t > t_stop + 1e-9 {
+            if t > t_stop + TOLERANCE {
                 break;
             }
             r.observe(t, e(t));

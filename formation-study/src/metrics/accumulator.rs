@@ -1,69 +1,24 @@
-//! Streaming metrics of a co-simulation run (docs/model.md#claims; the keys of `metrics.json`
-//! in docs/model.md#metrics-json).
-//!
-//! The master calls [`MetricsAccumulator::observe`] at every communication point with the
-//! full output row; the accumulator keeps only running maxima, sums and counters, so a run
-//! of any length costs O(columns used) per point and no allocation after
-//! [`MetricsAccumulator::new`]. [`MetricsAccumulator::finish`] turns the counters into a
-//! [`MetricsReport`], which serialises to `metrics.json` ([`MetricsReport::to_json`]) and
-//! prints as a table ([`MetricsReport::summary`]).
-//!
-//! # Columns
-//! Columns are `instance.variable` names. For an agent instance `A` (UAV dims `x,y,z`, UGV
-//! dims `x,y`) the metrics read `A.pos_l`, `A.h_p_l`, `A.zeta_p_l`, `A.form_err_l`,
-//! `A.vppb_lo_l`, `A.vppb_hi_l`, `A.v_l`, `A.u_l`, `A.rho`, UAV `A.phi`, `A.theta`, `A.U1`,
-//! UGV `A.T1`, `A.T2`; from the network instance `N` they read `N.a<i>_xi_p_l`
-//! (`i` = [`AgentRef::network_index`]) and `N.leader_p_l`. A metric whose columns are absent
-//! is reported as `null` (and the absent columns are listed in `missing_columns`); nothing
-//! here panics on a missing column or a short row.
-//!
-//! # Conventions
-//! * Only points with `t ≥ t_start` are used (all time comparisons use a tolerance of
-//!   1e-9 s, so that `t0 + k·h` landing a hair below 10 s still counts as 10 s).
-//! * Lists "per dimension" are in the order `x, y, z` (UAV) or `x, y` (UGV).
-//! * Lists "per UGV" follow the order of the UGVs in [`MetricsInfo::agents`]; their names
-//!   are in `hull_ugvs`.
-//! * Formation error is against the *true* leader: `e = pos − h_p − leader_p`, Euclidean
-//!   norm over the agent's dims.
-//! * Convex hull: of the XY positions of all UAVs (Andrew's monotone chain). A UGV is
-//!   *inside* when its signed distance to the hull boundary is strictly positive, i.e. it is
-//!   in the open interior; a degenerate hull (all UAVs collinear or coincident) contains
-//!   nothing. The margin is positive inside, negative outside (minus the distance to the
-//!   hull).
-//! * `max_tilt_deg` is the largest single Euler angle, max(|φ|, |θ|), which is what the
-//!   UAV's 30° attitude limit bounds; `max_true_tilt_deg` is the angle between body z and
-//!   world z, acos(cos φ cos θ).
-//! * Non-finite values poison the maxima they enter (they then serialise as `null`, since
-//!   JSON has no NaN) and make the claims that depend on them fail; `nonfinite_values`
-//!   counts them and `first_nonfinite` says where the first one was.
+//! The metrics' accumulator: which columns each metric reads ([`Lookup`], once, when the
+//! run starts) and the update at every communication point
+//! ([`MetricsAccumulator::observe`]: running maxima, sums and counters only, no allocation),
+//! turned into the report at the end ([`MetricsAccumulator::finish`]).
 
 use std::collections::{BTreeMap, HashMap, HashSet};
-use std::fmt::Write as _;
-use std::path::Path;
 
-use anyhow::{Context, Result};
-use serde::{Deserialize, Serialize};
+use fmi2_model::time::TOLERANCE;
 
-mod faults;
+use super::faults::{FaultTracker, FaultWindowSpec, PointSample};
+use super::hull::{convex_hull_into, signed_margin};
+use super::{claims, dim_names, MetricsReport, HULL_KEYS};
 
-pub(crate) use faults::FaultWindowSpec;
-pub use faults::{CutOff, FaultMetrics, FaultSource};
-use faults::{FaultTracker, PointSample};
-
-/// Tolerance of every time comparison, in seconds.
-const T_EPS: f64 = 1e-9;
 /// |u − v| above this counts as an active saturation.
 const SAT_EPS: f64 = 1e-12;
-/// Times at which hull containment is sampled.
+/// Times at which hull containment is sampled (the snapshots of [`HULL_KEYS`]).
 const HULL_TIMES: [f64; 3] = [10.0, 20.0, 30.0];
-/// Keys of the hull snapshots in `hull_inside`.
-const HULL_KEYS: [&str; 3] = ["10", "20", "30"];
 /// Interval of `hull_fraction_10_35`.
 const HULL_RANGE: (f64, f64) = (10.0, 35.0);
 /// Formation error statistics start here.
 const FORMATION_FROM: f64 = 10.0;
-/// Claim threshold of the formation error peak after 10 s (1 cm).
-const FORMATION_PEAK_LIMIT_M: f64 = 0.01;
 
 /// One agent of the scenario.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -105,139 +60,6 @@ pub(crate) struct RunInfo {
     /// Simulated duration (`t_end_reached − t_start`).
     pub(crate) sim_duration_s: f64,
 }
-
-/// One of the paper's claims, checked on the run.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Claim {
-    /// Short identifier.
-    pub name: String,
-    /// Measured value (`null` when the columns are missing or the value is not finite).
-    pub value: Option<f64>,
-    /// The bound the value is compared against.
-    pub threshold: f64,
-    /// Comparison: `"<"` or `"=="`.
-    pub op: String,
-    /// Whether the needed columns/points were there at all.
-    pub evaluated: bool,
-    /// Whether the claim holds (false when not evaluated).
-    pub pass: bool,
-}
-
-/// The metrics of a run; serialises to `metrics.json`. Field names are a contract
-/// (docs/model.md#metrics-json).
-///
-/// Reading a `metrics.json` back needs only the run's outcome and the claims: they are in
-/// every version of the file, and cosim's report of a plain run has no claims, so the two
-/// kinds of file cannot be mistaken for each other. Every other field has a default
-/// (`null`, empty, 0), so that a file with fewer keys (an older run) still loads.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct MetricsReport {
-    /// The run reached its stop time.
-    pub complete: bool,
-    /// Why it stopped early (`null` when complete).
-    pub reason: Option<String>,
-    /// Last communication time reached, s.
-    pub t_end_reached: f64,
-    /// Wall-clock time, s.
-    pub wall_time_s: f64,
-    /// Simulated duration, s.
-    pub sim_duration_s: f64,
-    /// `sim_duration_s / wall_time_s` (`null` when the wall time is 0).
-    pub real_time_factor: Option<f64>,
-    /// First time used by the metrics, s.
-    #[serde(default)]
-    pub t_start: f64,
-    /// Communication points observed with `t ≥ t_start`.
-    #[serde(default)]
-    pub points_observed: u64,
-
-    /// max over t, agents and dims of |ξ_p / ρ|.
-    pub observer_max_ratio: Option<f64>,
-    /// agent → [max |ξ_p / ρ| per dimension].
-    #[serde(default)]
-    pub observer_max_ratio_per_agent: BTreeMap<String, Vec<Option<f64>>>,
-    /// max over t, agents and dims of |ζ_p − ζ_0| / ρ.
-    pub observer_max_estimate_ratio: Option<f64>,
-    /// agent → [max |ζ_p − ζ_0| / ρ per dimension].
-    #[serde(default)]
-    pub observer_max_estimate_ratio_per_agent: BTreeMap<String, Vec<Option<f64>>>,
-
-    /// Count of (point, agent, dim) with ε_p outside the open boundary (lo, hi).
-    pub vppb_violations: Option<u64>,
-    /// agent → violation count.
-    #[serde(default)]
-    pub vppb_violations_per_agent: BTreeMap<String, Option<u64>>,
-
-    /// max over t ≥ 10 s and agents of |pos − h − ζ_0|, m.
-    pub formation_peak_after_10s_m: Option<f64>,
-    /// agent → peak formation error after 10 s, m.
-    #[serde(default)]
-    pub formation_peak_after_10s_per_agent_m: BTreeMap<String, Option<f64>>,
-    /// RMS over agents and points with t ≥ 10 s, m.
-    pub formation_rms_after_10s_m: Option<f64>,
-    /// The fault windows `[start, end)` used below.
-    #[serde(default)]
-    pub fault_windows: Vec<(f64, f64)>,
-    /// RMS over agents and points inside each fault window, m (one per window).
-    pub formation_rms_fault_windows_m: Option<Vec<Option<f64>>>,
-    /// RMS over agents and points with t ≥ 10 s outside every fault window, m.
-    pub formation_rms_outside_faults_m: Option<f64>,
-
-    /// Names of the UGVs, the order of every per-UGV list.
-    #[serde(default)]
-    pub hull_ugvs: Vec<String>,
-    /// "10"/"20"/"30" → [inside per UGV] at the first point with t ≥ 10/20/30 s
-    /// (`null` entry when that time was not reached).
-    pub hull_inside: Option<BTreeMap<String, Option<Vec<bool>>>>,
-    /// "10"/"20"/"30" → time of the point used for `hull_inside`.
-    pub hull_snapshot_t: Option<BTreeMap<String, Option<f64>>>,
-    /// Fraction of the points with 10 ≤ t ≤ 35 s at which each UGV is inside.
-    pub hull_fraction_10_35: Option<Vec<f64>>,
-    /// Minimum over UGVs and those points of the signed distance to the hull boundary, m.
-    pub hull_min_margin_m: Option<f64>,
-    /// Per UGV minimum signed distance over those points, m.
-    pub hull_min_margin_per_ugv_m: Option<Vec<Option<f64>>>,
-
-    /// "agent.dim" → fraction of points with |u − v| > 1e-12.
-    #[serde(default)]
-    pub saturation_fraction: BTreeMap<String, Option<f64>>,
-    /// max over UAVs and t of max(|φ|, |θ|), degrees.
-    pub max_tilt_deg: Option<f64>,
-    /// max over UAVs and t of acos(cos φ cos θ), degrees.
-    pub max_true_tilt_deg: Option<f64>,
-    /// max over UAVs and t of U1, N.
-    pub max_thrust_n: Option<f64>,
-    /// max over UGVs and t of |T1|, |T2|, N·m.
-    pub max_wheel_torque_nm: Option<f64>,
-
-    /// Count of non-finite values read from the used columns.
-    #[serde(default)]
-    pub nonfinite_values: u64,
-    /// Where the first non-finite value was (`column at t = ...`).
-    pub first_nonfinite: Option<String>,
-    /// Columns the metrics wanted but the run did not provide.
-    #[serde(default)]
-    pub missing_columns: Vec<String>,
-
-    /// The paper's claims.
-    pub claims: Vec<Claim>,
-    /// At least one claim was evaluated and every evaluated claim passed (claims the run did
-    /// not cover are n/a).
-    pub claims_pass: bool,
-    /// The scenario's checks (`[[checks]]`), evaluated on this run.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub checks: Vec<cosim::checks::CheckResult>,
-    /// Every evaluated check passed (absent when the scenario has no checks).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub checks_pass: Option<bool>,
-    /// The metrics of every fault window, network and actuator
-    /// (docs/model.md#fault-metrics).
-    #[serde(default)]
-    pub fault_metrics: Vec<FaultMetrics>,
-}
-
-// ---------------------------------------------------------------------------------------
-// Column lookup
 
 #[derive(Debug, Clone, Copy, Default)]
 struct DimCols {
@@ -414,15 +236,7 @@ fn opt_max(m: f64, n: u64) -> Option<f64> {
 
 #[inline]
 fn in_window(t: f64, w: (f64, f64)) -> bool {
-    t >= w.0 - T_EPS && t < w.1 - T_EPS
-}
-
-fn dim_names(is_uav: bool) -> &'static [&'static str] {
-    if is_uav {
-        &["x", "y", "z"]
-    } else {
-        &["x", "y"]
-    }
+    t >= w.0 - TOLERANCE && t < w.1 - TOLERANCE
 }
 
 /// Finds columns by name, remembering the ones read (for the non-finite check) and the
@@ -593,6 +407,97 @@ impl HullState {
             ugv_xy,
         })
     }
+
+    fn totals(&self) -> HullTotals {
+        let mut inside = BTreeMap::new();
+        let mut snap_t = BTreeMap::new();
+        for ((key, snap), snap_inside) in HULL_KEYS.iter().zip(&self.snap).zip(&self.snap_inside) {
+            inside.insert(key.to_string(), snap.map(|_| snap_inside.clone()));
+            snap_t.insert(key.to_string(), *snap);
+        }
+        let in_range = self.range_n > 0;
+        let fraction = in_range.then(|| {
+            self.inside_n
+                .iter()
+                .map(|&n| n as f64 / self.range_n as f64)
+                .collect::<Vec<_>>()
+        });
+        let min_per: Option<Vec<Option<f64>>> =
+            in_range.then(|| self.min_margin.iter().map(|&m| Some(m)).collect());
+        let mut min: Option<f64> = None;
+        if in_range {
+            for &m in &self.min_margin {
+                min = Some(match min {
+                    None => m,
+                    Some(a) if a.is_nan() || m.is_nan() => f64::NAN,
+                    Some(a) => a.min(m),
+                });
+            }
+        }
+        HullTotals {
+            inside,
+            snap_t,
+            fraction,
+            min,
+            min_per,
+        }
+    }
+
+    fn observe(&mut self, t: f64, row: &[f64]) {
+        let want_snap =
+            (0..HULL_TIMES.len()).any(|k| self.snap[k].is_none() && t >= HULL_TIMES[k] - TOLERANCE);
+        let in_range = t >= HULL_RANGE.0 - TOLERANCE && t <= HULL_RANGE.1 + TOLERANCE;
+        if !want_snap && !in_range {
+            return;
+        }
+        let mut finite = true;
+        for (p, &(ix, iy)) in self.pts.iter_mut().zip(&self.uav_xy) {
+            let x = row.get(ix).copied().unwrap_or(f64::NAN);
+            let y = row.get(iy).copied().unwrap_or(f64::NAN);
+            finite &= x.is_finite() && y.is_finite();
+            *p = [x, y];
+        }
+        if finite {
+            convex_hull_into(&mut self.pts, &mut self.hull);
+        }
+        for (m, &(ix, iy)) in self.margin_now.iter_mut().zip(&self.ugv_xy) {
+            let q = [
+                row.get(ix).copied().unwrap_or(f64::NAN),
+                row.get(iy).copied().unwrap_or(f64::NAN),
+            ];
+            *m = if finite && q[0].is_finite() && q[1].is_finite() {
+                signed_margin(&self.hull, q)
+            } else {
+                f64::NAN
+            };
+        }
+        for ((target, snap), snap_inside) in HULL_TIMES
+            .iter()
+            .zip(self.snap.iter_mut())
+            .zip(self.snap_inside.iter_mut())
+        {
+            if snap.is_none() && t >= target - TOLERANCE {
+                *snap = Some(t);
+                for (s, &m) in snap_inside.iter_mut().zip(&self.margin_now) {
+                    *s = m > 0.0;
+                }
+            }
+        }
+        if in_range {
+            self.range_n += 1;
+            for ((n, min), &m) in self
+                .inside_n
+                .iter_mut()
+                .zip(self.min_margin.iter_mut())
+                .zip(&self.margin_now)
+            {
+                if m > 0.0 {
+                    *n += 1;
+                }
+                upd_min(min, m);
+            }
+        }
+    }
 }
 
 impl MetricsAccumulator {
@@ -678,7 +583,7 @@ impl MetricsAccumulator {
 
     /// Called at EVERY communication point (hot path: no allocation, O(columns used)).
     pub(crate) fn observe(&mut self, t: f64, row: &[f64]) {
-        if t.is_nan() || t < self.t_start - T_EPS {
+        if t.is_nan() || t < self.t_start - TOLERANCE {
             return;
         }
         self.points += 1;
@@ -694,7 +599,7 @@ impl MetricsAccumulator {
             }
         }
 
-        let after10 = t >= FORMATION_FROM - T_EPS;
+        let after10 = t >= FORMATION_FROM - TOLERANCE;
         // The windows holding t, found once per point rather than once per agent.
         self.active_windows.clear();
         for (k, &w) in self.windows.iter().enumerate() {
@@ -918,11 +823,8 @@ impl MetricsAccumulator {
             checks_pass: None,
             fault_metrics: self.faults.finish(),
         };
-        report.claims = build_claims(&report);
-        // A claim the run did not cover (a hull snapshot beyond the stop time, a missing
-        // column) is n/a: it neither passes nor fails the run.
-        report.claims_pass =
-            report.claims.iter().any(|c| c.evaluated) && report.claims.iter().all(|c| !c.evaluated || c.pass);
+        report.claims = claims::build_claims(&report);
+        report.claims_pass = claims::claims_pass(&report.claims);
         report
     }
 }
@@ -1005,587 +907,6 @@ struct HullTotals {
     fraction: Option<Vec<f64>>,
     min: Option<f64>,
     min_per: Option<Vec<Option<f64>>>,
-}
-
-fn build_claims(r: &MetricsReport) -> Vec<Claim> {
-    let less = |name: &str, value: Option<f64>, threshold: f64| Claim {
-        name: name.to_string(),
-        value: value.filter(|v| v.is_finite()),
-        threshold,
-        op: "<".to_string(),
-        evaluated: value.is_some(),
-        pass: value.is_some_and(|v| v < threshold),
-    };
-    let mut claims = vec![
-        less("observer_max_ratio", r.observer_max_ratio, 1.0),
-        Claim {
-            name: "vppb_violations".to_string(),
-            value: r.vppb_violations.map(|v| v as f64),
-            threshold: 0.0,
-            op: "==".to_string(),
-            evaluated: r.vppb_violations.is_some(),
-            pass: r.vppb_violations == Some(0),
-        },
-    ];
-    let n_ugv = r.hull_ugvs.len();
-    for key in HULL_KEYS {
-        let snap = r
-            .hull_inside
-            .as_ref()
-            .and_then(|m| m.get(key))
-            .and_then(|s| s.as_ref());
-        let inside = snap.map(|s| s.iter().filter(|&&b| b).count() as f64);
-        let evaluated = snap.is_some() && n_ugv > 0;
-        claims.push(Claim {
-            name: format!("hull_inside_{key}s_all_ugvs"),
-            value: inside,
-            threshold: n_ugv as f64,
-            op: "==".to_string(),
-            evaluated,
-            pass: evaluated && inside == Some(n_ugv as f64),
-        });
-    }
-    claims.push(less(
-        "formation_peak_after_10s_m",
-        r.formation_peak_after_10s_m,
-        FORMATION_PEAK_LIMIT_M,
-    ));
-    claims
-}
-
-impl HullState {
-    fn totals(&self) -> HullTotals {
-        let mut inside = BTreeMap::new();
-        let mut snap_t = BTreeMap::new();
-        for ((key, snap), snap_inside) in HULL_KEYS.iter().zip(&self.snap).zip(&self.snap_inside) {
-            inside.insert(key.to_string(), snap.map(|_| snap_inside.clone()));
-            snap_t.insert(key.to_string(), *snap);
-        }
-        let in_range = self.range_n > 0;
-        let fraction = in_range.then(|| {
-            self.inside_n
-                .iter()
-                .map(|&n| n as f64 / self.range_n as f64)
-                .collect::<Vec<_>>()
-        });
-        let min_per: Option<Vec<Option<f64>>> =
-            in_range.then(|| self.min_margin.iter().map(|&m| Some(m)).collect());
-        let mut min: Option<f64> = None;
-        if in_range {
-            for &m in &self.min_margin {
-                min = Some(match min {
-                    None => m,
-                    Some(a) if a.is_nan() || m.is_nan() => f64::NAN,
-                    Some(a) => a.min(m),
-                });
-            }
-        }
-        HullTotals {
-            inside,
-            snap_t,
-            fraction,
-            min,
-            min_per,
-        }
-    }
-
-    fn observe(&mut self, t: f64, row: &[f64]) {
-        let want_snap = (0..HULL_TIMES.len()).any(|k| self.snap[k].is_none() && t >= HULL_TIMES[k] - T_EPS);
-        let in_range = t >= HULL_RANGE.0 - T_EPS && t <= HULL_RANGE.1 + T_EPS;
-        if !want_snap && !in_range {
-            return;
-        }
-        let mut finite = true;
-        for (p, &(ix, iy)) in self.pts.iter_mut().zip(&self.uav_xy) {
-            let x = row.get(ix).copied().unwrap_or(f64::NAN);
-            let y = row.get(iy).copied().unwrap_or(f64::NAN);
-            finite &= x.is_finite() && y.is_finite();
-            *p = [x, y];
-        }
-        if finite {
-            convex_hull_into(&mut self.pts, &mut self.hull);
-        }
-        for (m, &(ix, iy)) in self.margin_now.iter_mut().zip(&self.ugv_xy) {
-            let q = [
-                row.get(ix).copied().unwrap_or(f64::NAN),
-                row.get(iy).copied().unwrap_or(f64::NAN),
-            ];
-            *m = if finite && q[0].is_finite() && q[1].is_finite() {
-                signed_margin(&self.hull, q)
-            } else {
-                f64::NAN
-            };
-        }
-        for ((target, snap), snap_inside) in HULL_TIMES
-            .iter()
-            .zip(self.snap.iter_mut())
-            .zip(self.snap_inside.iter_mut())
-        {
-            if snap.is_none() && t >= target - T_EPS {
-                *snap = Some(t);
-                for (s, &m) in snap_inside.iter_mut().zip(&self.margin_now) {
-                    *s = m > 0.0;
-                }
-            }
-        }
-        if in_range {
-            self.range_n += 1;
-            for ((n, min), &m) in self
-                .inside_n
-                .iter_mut()
-                .zip(self.min_margin.iter_mut())
-                .zip(&self.margin_now)
-            {
-                if m > 0.0 {
-                    *n += 1;
-                }
-                upd_min(min, m);
-            }
-        }
-    }
-}
-
-// ---------------------------------------------------------------------------------------
-// Geometry
-
-/// (b − a) × (q − a): positive when q is left of a→b.
-#[inline]
-fn cross(a: [f64; 2], b: [f64; 2], q: [f64; 2]) -> f64 {
-    (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])
-}
-
-#[inline]
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
-/// Distance from q to the segment a–b.
-fn seg_dist(a: [f64; 2], b: [f64; 2], q: [f64; 2]) -> f64 {
-    let d = [b[0] - a[0], b[1] - a[1]];
-    let len2 = d[0] * d[0] + d[1] * d[1];
-    if len2 == 0.0 {
-        return dist(a, q);
-    }
-    let s = (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / len2).clamp(0.0, 1.0);
-    dist([a[0] + s * d[0], a[1] + s * d[1]], q)
-}
-
-/// Convex hull of `pts` (reordered in place) into `hull`, counter-clockwise, without
-/// duplicate or collinear vertices (Andrew's monotone chain). One distinct point gives one
-/// vertex, collinear points give the two extreme ones. Allocation-free when `hull` has a
-/// capacity of at least `2·pts.len() + 2`.
-fn convex_hull_into(pts: &mut [[f64; 2]], hull: &mut Vec<[f64; 2]>) {
-    hull.clear();
-    pts.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    let mut m = 0;
-    for i in 0..pts.len() {
-        if m == 0 || pts[i] != pts[m - 1] {
-            pts[m] = pts[i];
-            m += 1;
-        }
-    }
-    let pts = &pts[..m];
-    if m <= 2 {
-        hull.extend_from_slice(pts);
-        return;
-    }
-    for &p in pts {
-        while hull.len() >= 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
-            hull.pop();
-        }
-        hull.push(p);
-    }
-    let lower = hull.len() + 1;
-    for &p in pts.iter().rev().skip(1) {
-        while hull.len() >= lower && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
-            hull.pop();
-        }
-        hull.push(p);
-    }
-    hull.pop();
-}
-
-/// Signed distance from q to the boundary of the convex polygon `hull` (counter-clockwise):
-/// positive inside, negative outside; a point or segment hull has no interior, so the value
-/// is minus the distance to it (0 on it).
-fn signed_margin(hull: &[[f64; 2]], q: [f64; 2]) -> f64 {
-    match hull.len() {
-        0 => f64::NAN,
-        1 => -dist(hull[0], q),
-        2 => -seg_dist(hull[0], hull[1], q),
-        n => {
-            let mut inside = f64::INFINITY;
-            let mut is_inside = true;
-            for k in 0..n {
-                let (a, b) = (hull[k], hull[(k + 1) % n]);
-                let d = cross(a, b, q) / dist(a, b);
-                if d < 0.0 {
-                    is_inside = false;
-                    break;
-                }
-                inside = inside.min(d);
-            }
-            if is_inside {
-                return inside;
-            }
-            let mut outside = f64::INFINITY;
-            for k in 0..n {
-                outside = outside.min(seg_dist(hull[k], hull[(k + 1) % n], q));
-            }
-            -outside
-        }
-    }
-}
-
-// ---------------------------------------------------------------------------------------
-// Output
-
-fn fmt_opt(v: Option<f64>, scale: f64, prec: usize) -> String {
-    match v {
-        Some(x) if x.is_finite() => format!("{:.*}", prec, x * scale),
-        Some(x) => format!("{x}"),
-        None => "n/a".to_string(),
-    }
-}
-
-/// The rows of [`MetricsReport::summary`]'s table.
-struct SummaryTable<'s>(&'s mut String);
-
-impl SummaryTable<'_> {
-    fn row(&mut self, name: &str, value: String, threshold: &str, result: &str) {
-        let _ = writeln!(self.0, "{name:<40} {value:>14} {threshold:>12}  {result}");
-    }
-
-    /// A row without a threshold or verdict.
-    fn info(&mut self, name: &str, value: String) {
-        self.row(name, value, "", "");
-    }
-}
-
-fn verdict(c: Option<&Claim>) -> &'static str {
-    match c {
-        Some(c) if !c.evaluated => "n/a",
-        Some(c) if c.pass => "PASS",
-        Some(_) => "FAIL",
-        None => "",
-    }
-}
-
-impl MetricsReport {
-    /// Pretty-printed JSON (`metrics.json`).
-    pub(crate) fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).expect("metrics report serialises")
-    }
-
-    fn claim(&self, name: &str) -> Option<&Claim> {
-        self.claims.iter().find(|c| c.name == name)
-    }
-
-    /// A compact human-readable table: metric, value, threshold, pass/fail.
-    pub(crate) fn summary(&self) -> String {
-        let mut s = String::new();
-        let status = if self.complete {
-            "complete".to_string()
-        } else {
-            format!(
-                "INCOMPLETE: {}",
-                self.reason.as_deref().unwrap_or("no reason given")
-            )
-        };
-        let _ = writeln!(
-            s,
-            "run {status}; t_end {} s, wall {:.3} s, real-time factor {}",
-            self.t_end_reached,
-            self.wall_time_s,
-            fmt_opt(self.real_time_factor, 1.0, 1)
-        );
-        let _ = writeln!(s, "{:<40} {:>14} {:>12}  result", "metric", "value", "threshold");
-        let _ = writeln!(s, "{}", "-".repeat(76));
-        let mut t = SummaryTable(&mut s);
-        self.summary_observer_and_formation(&mut t);
-        self.summary_hull(&mut t);
-        self.summary_actuators(&mut t);
-        let _ = writeln!(s, "{}", "-".repeat(76));
-        self.summary_per_agent(&mut s);
-        self.summary_faults(&mut s);
-        self.summary_diagnostics(&mut s);
-        s
-    }
-
-    /// One paragraph per fault window (docs/model.md#fault-metrics).
-    fn summary_faults(&self, s: &mut String) {
-        if self.fault_metrics.is_empty() {
-            return;
-        }
-        let _ = writeln!(
-            s,
-            "fault windows: peaks in the window / in the 5 s after, recovery (error below \
-             max(2 x RMS of the 5 s before, 1 mm) for 1 s)"
-        );
-        for m in &self.fault_metrics {
-            let what = match m.source {
-                FaultSource::Network => format!("network, {} fault(s)", m.faults.len()),
-                FaultSource::Actuator => format!("actuator {}", m.agent.as_deref().unwrap_or("?")),
-            };
-            let _ = writeln!(s, "  [{}, {}) s {what}", m.start_s, m.end_s);
-            let _ = writeln!(
-                s,
-                "    formation peak {} / {} mm, observer |xi_p/rho| peak {} / {}",
-                fmt_opt(m.formation_peak_in_m, 1e3, 3),
-                fmt_opt(m.formation_peak_after_m, 1e3, 3),
-                fmt_opt(m.observer_ratio_peak_in, 1.0, 4),
-                fmt_opt(m.observer_ratio_peak_after, 1.0, 4)
-            );
-            let lost = match (m.performance_lost_at_s, &m.performance_lost_by) {
-                (Some(t), Some(by)) => format!(
-                    "LOST at {t} s ({by}); clamp points {}, VPPB violations {}",
-                    m.observer_clamp_points, m.vppb_violations
-                ),
-                _ => "kept".to_string(),
-            };
-            let reinit = m
-                .rho_reinits
-                .map_or(String::new(), |n| format!(", rho re-initialised {n} times"));
-            let _ = writeln!(s, "    prescribed performance {lost}{reinit}");
-            if !m.cut_off.is_empty() {
-                let list: Vec<String> = m
-                    .cut_off
-                    .iter()
-                    .map(|c| {
-                        format!(
-                            "{} ({}) {} s",
-                            c.agent,
-                            c.dims.join(", "),
-                            cosim::scenario::shortest(c.duration_s)
-                        )
-                    })
-                    .collect();
-                let may = if m.cut_off_worst_case { " (at worst)" } else { "" };
-                let _ = writeln!(s, "    cut off from the leader{may}: {}", list.join(", "));
-            }
-            let rec = match (m.recovery_time_s, &m.not_recovered_reason) {
-                (Some(r), _) => format!(
-                    "{r:.3} s after the window (threshold {:.3} mm)",
-                    m.recovery_threshold_m * 1e3
-                ),
-                (None, Some(why)) => format!("NOT RECOVERED: {why}"),
-                (None, None) => "n/a".to_string(),
-            };
-            let _ = writeln!(s, "    recovery {rec}");
-        }
-    }
-
-    fn summary_observer_and_formation(&self, t: &mut SummaryTable<'_>) {
-        t.row(
-            "observer max |xi_p/rho|",
-            fmt_opt(self.observer_max_ratio, 1.0, 4),
-            "< 1",
-            verdict(self.claim("observer_max_ratio")),
-        );
-        t.info(
-            "observer max |zeta_p - zeta_0|/rho",
-            fmt_opt(self.observer_max_estimate_ratio, 1.0, 4),
-        );
-        t.row(
-            "VPPB violations (points x dims)",
-            self.vppb_violations.map_or("n/a".to_string(), |v| v.to_string()),
-            "== 0",
-            verdict(self.claim("vppb_violations")),
-        );
-        t.row(
-            "formation peak after 10 s [mm]",
-            fmt_opt(self.formation_peak_after_10s_m, 1e3, 3),
-            "< 10",
-            verdict(self.claim("formation_peak_after_10s_m")),
-        );
-        t.info(
-            "formation RMS after 10 s [mm]",
-            fmt_opt(self.formation_rms_after_10s_m, 1e3, 3),
-        );
-        for (k, w) in self.fault_windows.iter().enumerate() {
-            let v = self
-                .formation_rms_fault_windows_m
-                .as_ref()
-                .and_then(|l| l.get(k).copied().flatten());
-            t.info(
-                &format!("formation RMS fault [{}, {}) s [mm]", w.0, w.1),
-                fmt_opt(v, 1e3, 3),
-            );
-        }
-        t.info(
-            "formation RMS outside faults [mm]",
-            fmt_opt(self.formation_rms_outside_faults_m, 1e3, 3),
-        );
-    }
-
-    fn summary_hull(&self, t: &mut SummaryTable<'_>) {
-        let n_ugv = self.hull_ugvs.len();
-        for key in HULL_KEYS {
-            let c = self.claim(&format!("hull_inside_{key}s_all_ugvs"));
-            t.row(
-                &format!("UGVs inside UAV hull at {key} s"),
-                c.and_then(|c| c.value)
-                    .map_or("n/a".to_string(), |v| format!("{v}/{n_ugv}")),
-                &format!("{n_ugv}/{n_ugv}"),
-                verdict(c),
-            );
-        }
-        let min_fraction = self
-            .hull_fraction_10_35
-            .as_ref()
-            .and_then(|f| f.iter().copied().reduce(f64::min));
-        t.info(
-            "min hull fraction over [10, 35] s",
-            fmt_opt(min_fraction, 100.0, 1) + " %",
-        );
-        t.info(
-            "min hull margin over [10, 35] s [m]",
-            fmt_opt(self.hull_min_margin_m, 1.0, 3),
-        );
-    }
-
-    fn summary_actuators(&self, t: &mut SummaryTable<'_>) {
-        let max_sat = self
-            .saturation_fraction
-            .values()
-            .flatten()
-            .copied()
-            .reduce(f64::max);
-        t.info(
-            "max saturation fraction (channel)",
-            fmt_opt(max_sat, 100.0, 2) + " %",
-        );
-        t.info(
-            "max tilt max(|phi|,|theta|) [deg]",
-            fmt_opt(self.max_tilt_deg, 1.0, 2),
-        );
-        t.info(
-            "max true tilt acos(cos phi cos theta)",
-            fmt_opt(self.max_true_tilt_deg, 1.0, 2),
-        );
-        t.info("max thrust U1 [N]", fmt_opt(self.max_thrust_n, 1.0, 3));
-        t.info(
-            "max wheel torque [N m]",
-            fmt_opt(self.max_wheel_torque_nm, 1.0, 4),
-        );
-        if self.nonfinite_values > 0 {
-            t.row(
-                "non-finite values",
-                self.nonfinite_values.to_string(),
-                "== 0",
-                "FAIL",
-            );
-        }
-    }
-
-    fn summary_per_agent(&self, s: &mut String) {
-        let _ = writeln!(
-            s,
-            "per agent: max |xi_p/rho| per dim, VPPB violations, peak after 10 s [mm]"
-        );
-        for (name, ratios) in &self.observer_max_ratio_per_agent {
-            let r: Vec<String> = ratios.iter().map(|&r| fmt_opt(r, 1.0, 4)).collect();
-            let viol = self
-                .vppb_violations_per_agent
-                .get(name)
-                .copied()
-                .flatten()
-                .map_or("n/a".to_string(), |v| v.to_string());
-            let peak = self
-                .formation_peak_after_10s_per_agent_m
-                .get(name)
-                .copied()
-                .flatten();
-            let _ = writeln!(
-                s,
-                "  {name:<10} [{}]  viol {viol}  peak {}",
-                r.join(", "),
-                fmt_opt(peak, 1e3, 3)
-            );
-        }
-        if let Some(fr) = &self.hull_fraction_10_35 {
-            let _ = writeln!(s, "hull fraction over [10, 35] s per UGV:");
-            for (k, name) in self.hull_ugvs.iter().enumerate() {
-                let margin = self
-                    .hull_min_margin_per_ugv_m
-                    .as_ref()
-                    .and_then(|m| m.get(k).copied().flatten());
-                let _ = writeln!(
-                    s,
-                    "  {name:<10} {:>6.1} %  min margin {} m",
-                    fr.get(k).copied().unwrap_or(f64::NAN) * 100.0,
-                    fmt_opt(margin, 1.0, 3)
-                );
-            }
-        }
-    }
-
-    fn summary_diagnostics(&self, s: &mut String) {
-        if !self.missing_columns.is_empty() {
-            let _ = writeln!(
-                s,
-                "missing columns ({}): {}",
-                self.missing_columns.len(),
-                self.missing_columns.join(", ")
-            );
-        }
-        if let Some(f) = &self.first_nonfinite {
-            let _ = writeln!(s, "first non-finite value: {f}");
-        }
-        let not_covered = self.claims.iter().filter(|c| !c.evaluated).count();
-        let _ = writeln!(
-            s,
-            "claims: {}{}",
-            if self.claims_pass {
-                "ALL PASS"
-            } else {
-                "NOT ALL PASS"
-            },
-            match not_covered {
-                0 => String::new(),
-                n => format!(" ({n} n/a: not covered by this run)"),
-            }
-        );
-        if !self.checks.is_empty() {
-            s.push_str(&cosim::checks::table(&self.checks));
-        }
-    }
-}
-
-/// What a run folder's `metrics.json` holds.
-#[derive(Debug)]
-pub(crate) enum MetricsFile {
-    /// The study's metrics.
-    Study(Box<MetricsReport>),
-    /// cosim's report of a plain co-simulation: the run had no formation agents.
-    Plain,
-}
-
-/// The keys by which cosim's `RunReport` (a plain run's `metrics.json`) is recognised:
-/// the study's metrics have none of them.
-#[derive(Deserialize)]
-#[allow(dead_code)] // only their presence is checked
-struct PlainRunKeys {
-    steps: u64,
-    rows_written: u64,
-    instances: Vec<String>,
-}
-
-impl MetricsFile {
-    /// Reads `RUN_DIR/metrics.json`; `None` when the run folder has none.
-    pub(crate) fn read(run_dir: &Path) -> Result<Option<MetricsFile>> {
-        let path = run_dir.join("metrics.json");
-        let text = match std::fs::read_to_string(&path) {
-            Ok(text) => text,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
-        };
-        match serde_json::from_str::<MetricsReport>(&text) {
-            Ok(m) => Ok(Some(MetricsFile::Study(Box::new(m)))),
-            Err(_) if serde_json::from_str::<PlainRunKeys>(&text).is_ok() => Ok(Some(MetricsFile::Plain)),
-            Err(e) => Err(e).with_context(|| format!("parsing {}", path.display())),
-        }
-    }
 }
 
 #[cfg(test)]
@@ -1886,58 +1207,8 @@ mod tests {
     }
 
     #[test]
-    fn hull_of_collinear_and_duplicate_points() {
-        let mut hull = Vec::with_capacity(32);
-        // Square with duplicates, an edge midpoint and an interior point.
-        let mut pts = vec![
-            [1.0, 1.0],
-            [-1.0, 1.0],
-            [1.0, 1.0],
-            [-1.0, -1.0],
-            [0.0, -1.0],
-            [1.0, -1.0],
-            [0.0, 0.0],
-            [-1.0, -1.0],
-        ];
-        convex_hull_into(&mut pts, &mut hull);
-        assert_eq!(hull, vec![[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]);
-        assert!((signed_margin(&hull, [0.0, 0.0]) - 1.0).abs() < 1e-12);
-        assert!((signed_margin(&hull, [0.0, 0.9]) - 0.1).abs() < 1e-12);
-        assert!((signed_margin(&hull, [4.0, 5.0]) + 5.0).abs() < 1e-12);
-        assert_eq!(signed_margin(&hull, [1.0, 0.0]), 0.0);
-
-        // All collinear: the two extremes; nothing is strictly inside.
-        let mut pts = vec![[0.0, 0.0], [2.0, 2.0], [1.0, 1.0], [3.0, 3.0], [1.0, 1.0]];
-        convex_hull_into(&mut pts, &mut hull);
-        assert_eq!(hull, vec![[0.0, 0.0], [3.0, 3.0]]);
-        assert_eq!(signed_margin(&hull, [1.5, 1.5]), 0.0);
-        assert!((signed_margin(&hull, [1.0, 2.0]) + 0.5f64.sqrt()).abs() < 1e-12);
-
-        // All the same point.
-        let mut pts = vec![[1.0, 2.0]; 5];
-        convex_hull_into(&mut pts, &mut hull);
-        assert_eq!(hull, vec![[1.0, 2.0]]);
-        assert!((signed_margin(&hull, [4.0, 6.0]) + 5.0).abs() < 1e-12);
-
-        // A triangle, then a pentagon given clockwise with a collinear vertex.
-        let mut pts = vec![[0.0, 0.0], [4.0, 0.0], [0.0, 3.0]];
-        convex_hull_into(&mut pts, &mut hull);
-        assert_eq!(hull.len(), 3);
-        assert!((signed_margin(&hull, [1.0, 0.5]) - 0.5).abs() < 1e-12);
-        assert!((signed_margin(&hull, [2.0, 1.5]) - 0.0).abs() < 1e-12);
-        let mut pts = vec![
-            [0.0, 2.0],
-            [2.0, 0.0],
-            [1.0, -2.0],
-            [0.0, -2.0],
-            [-1.0, -2.0],
-            [-2.0, 0.0],
-        ];
-        convex_hull_into(&mut pts, &mut hull);
-        assert_eq!(hull.len(), 5);
-        assert!(!hull.contains(&[0.0, -2.0]));
-
-        // Degenerate UAV formation in a run: the UGV on the segment is not inside.
+    fn a_ugv_on_a_degenerate_uav_hull_is_not_inside() {
+        // Collinear UAVs: the UGV on their segment is not inside.
         let agents = vec![
             agent("uav1", 1, true),
             agent("uav2", 2, true),
@@ -2209,37 +1480,5 @@ mod tests {
         let text = r.summary();
         assert!(text.contains("PASS") && !text.contains("FAIL"), "{text}");
         assert!(text.contains("[mm]"));
-    }
-
-    #[test]
-    fn metrics_json_of_a_plain_run_is_recognised_and_one_with_fewer_keys_loads() {
-        let dir = tempfile::tempdir().unwrap();
-        assert!(MetricsFile::read(dir.path()).unwrap().is_none());
-        let path = dir.path().join("metrics.json");
-        std::fs::write(
-            &path,
-            r#"{"complete": true, "t_end_reached": 1.0, "sim_duration_s": 1.0, "wall_time_s": 0.5,
-                "real_time_factor": 2.0, "steps": 1000, "rows_written": 11, "instances": ["a"],
-                "warnings": {}}"#,
-        )
-        .unwrap();
-        assert!(matches!(
-            MetricsFile::read(dir.path()).unwrap(),
-            Some(MetricsFile::Plain)
-        ));
-        std::fs::write(
-            &path,
-            r#"{"complete": true, "t_end_reached": 1.0, "sim_duration_s": 1.0, "wall_time_s": 0.5,
-                "claims": [], "claims_pass": false}"#,
-        )
-        .unwrap();
-        let Some(MetricsFile::Study(m)) = MetricsFile::read(dir.path()).unwrap() else {
-            panic!("a study's metrics.json");
-        };
-        assert_eq!(m.observer_max_ratio, None);
-        assert!(m.fault_windows.is_empty() && m.saturation_fraction.is_empty());
-        std::fs::write(&path, r#"{"complete": true}"#).unwrap();
-        let e = MetricsFile::read(dir.path()).unwrap_err();
-        assert!(format!("{e:#}").contains("parsing"), "{e:#}");
     }
 }
