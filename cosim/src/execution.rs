@@ -91,6 +91,9 @@ pub struct RunOutcome {
 /// What a plain run writes to `metrics.json`: the run itself, no study.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunReport {
+    /// Always `"co-simulation"`: what reads metrics.json back tells this report from a
+    /// study's (`"formation-study"`) by it.
+    pub kind: &'static str,
     pub complete: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
@@ -115,6 +118,7 @@ impl RunOutcome {
     /// The plain run's report (`metrics.json` when no study observes the run).
     pub fn report(&self) -> RunReport {
         RunReport {
+            kind: "co-simulation",
             complete: self.complete,
             reason: self.reason.clone(),
             t_end_reached: self.t_end_reached,
