@@ -49,6 +49,7 @@ fn a_scenario_without_formation_agents_runs_as_a_plain_co_simulation() {
 
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["kind"], "co-simulation");
     assert_eq!(m["complete"], true);
     assert_eq!(m["steps"], 100);
     assert_eq!(m["instances"], serde_json::json!(["a", "b"]));
