@@ -14,6 +14,8 @@
 //! * `hint`, `time`: the one "did you mean" rule and the one time tolerance of the
 //!   project, shared by the exporter, the importer and the models.
 //! * `xs`: the XML Schema datatypes ([`parse_xs_double`], [`parse_value`]).
+//! * `xml`: the one XML reading layer of the project (roxmltree's reading, kept as an owned
+//!   tree with lines), for modelDescription.xml and the importer's SSP files.
 //!
 //! Why an own reader next to the `fmi` crate's (which must accept the file too, or the FMU
 //! cannot be instantiated): its model drops `unit`, `min`, `max`, type definitions and the
@@ -22,7 +24,6 @@
 //! Gauss–Seidel order: an output whose `dependencies` attribute is absent or non-empty has
 //! direct feedthrough), and it reports no lines.
 
-mod dom;
 pub mod hint;
 mod parse;
 mod schema;
@@ -30,6 +31,7 @@ pub mod time;
 mod types;
 mod validate;
 mod write;
+pub mod xml;
 mod xs;
 
 #[cfg(test)]

@@ -7,7 +7,7 @@
 //! alongside keeps the problem for [`crate::validate`], so that one run lists every mistake
 //! of a file, each with its line.
 
-use crate::dom::{Document, Element};
+use crate::xml::{self, Element};
 use crate::schema;
 use crate::types::{
     BaseUnit, Causality, CoSimulation, DefaultExperiment, DisplayUnit, EnumerationItem, Initial, LogCategory,
@@ -20,33 +20,32 @@ use crate::xs::{parse_value, parse_xs_boolean, parse_xs_double, parse_xs_int, pa
 /// not `<fmiModelDescription>` (errors read "line N: what is wrong"); everything else that
 /// is wrong is kept for [`crate::validate`].
 pub fn parse(xml: &str) -> Result<ModelDescription, String> {
-    let doc = Document::read(xml)?;
-    let root = &doc.root;
-    if root.name != schema::ROOT {
+    let root = &xml::read(xml)?;
+    if root.qname != schema::ROOT {
         return Err(format!(
             "line {}: the root element is <{}>, expected <{}>",
-            doc.line(root.offset),
-            root.name,
+            root.line,
+            root.qname,
             schema::ROOT
         ));
     }
     let mut md = ModelDescription::default();
     root_attributes(root, &mut md);
     interfaces(root, &mut md);
-    md.units = unit_definitions(&doc, root);
-    md.type_definitions = type_definitions(&doc, root);
-    md.log_categories = log_categories(&doc, root);
+    md.units = unit_definitions(root);
+    md.type_definitions = type_definitions(root);
+    md.log_categories = log_categories(root);
     md.default_experiment = root.child("DefaultExperiment").map(default_experiment);
-    let (variables, sources) = model_variables(&doc, root, &md.type_definitions);
+    let (variables, sources) = model_variables(root, &md.type_definitions);
     md.variables = variables;
     md.source.variables = sources;
     for (i, v) in md.variables.iter().enumerate() {
         // the first of two variables with one name keeps it (the second is a problem)
         md.by_name.entry(v.name.clone()).or_insert(i);
     }
-    model_structure(&doc, root, &mut md);
+    model_structure(root, &mut md);
     md.source.read = true;
-    md.source.problems = schema::check(&doc);
+    md.source.problems = schema::check(root);
     Ok(md)
 }
 
@@ -105,7 +104,7 @@ fn interfaces(root: &Element, md: &mut ModelDescription) {
 
 /// Phase 3: `<UnitDefinitions>` (a unit without a name cannot be referred to, and is left
 /// out).
-fn unit_definitions(doc: &Document, root: &Element) -> Vec<Unit> {
+fn unit_definitions(root: &Element) -> Vec<Unit> {
     let Some(defs) = root.child("UnitDefinitions") else {
         return Vec::new();
     };
@@ -129,7 +128,7 @@ fn unit_definitions(doc: &Document, root: &Element) -> Vec<Unit> {
                         })
                     })
                     .collect(),
-                line: doc.line(u.offset),
+                line: u.line,
             })
         })
         .collect()
@@ -139,7 +138,7 @@ fn unit_definitions(doc: &Document, root: &Element) -> Vec<Unit> {
 fn type_elements(e: &Element) -> impl Iterator<Item = (VarType, &Element)> {
     e.children
         .iter()
-        .filter_map(|c| VarType::from_xml(&c.name).map(|t| (t, c)))
+        .filter_map(|c| VarType::from_xml(&c.qname).map(|t| (t, c)))
 }
 
 /// A `min` or `max` attribute: xs:double on Real, xs:int on Integer and Enumeration, absent
@@ -157,7 +156,7 @@ fn bound(ty: VarType, e: &Element, name: &str) -> Result<Option<f64>, ()> {
 }
 
 /// Phase 4: `<TypeDefinitions>`.
-fn type_definitions(doc: &Document, root: &Element) -> Vec<SimpleType> {
+fn type_definitions(root: &Element) -> Vec<SimpleType> {
     let Some(defs) = root.child("TypeDefinitions") else {
         return Vec::new();
     };
@@ -192,14 +191,14 @@ fn type_definitions(doc: &Document, root: &Element) -> Vec<SimpleType> {
                             .collect()
                     })
                     .unwrap_or_default(),
-                line: doc.line(t.offset),
+                line: t.line,
             })
         })
         .collect()
 }
 
 /// Phase 5: `<LogCategories>`.
-fn log_categories(doc: &Document, root: &Element) -> Vec<LogCategory> {
+fn log_categories(root: &Element) -> Vec<LogCategory> {
     let Some(cats) = root.child("LogCategories") else {
         return Vec::new();
     };
@@ -208,7 +207,7 @@ fn log_categories(doc: &Document, root: &Element) -> Vec<LogCategory> {
             Some(LogCategory {
                 name: owned(c, "name")?,
                 description: owned(c, "description"),
-                line: doc.line(c.offset),
+                line: c.line,
             })
         })
         .collect()
@@ -227,7 +226,6 @@ fn default_experiment(e: &Element) -> DefaultExperiment {
 /// Phase 7: `<ModelVariables>`. Every `ScalarVariable` is kept, even one that cannot be
 /// read, because ModelStructure refers to variables by position.
 fn model_variables(
-    doc: &Document,
     root: &Element,
     types: &[SimpleType],
 ) -> (Vec<Variable>, Vec<VariableSource>) {
@@ -235,7 +233,7 @@ fn model_variables(
         return (Vec::new(), Vec::new());
     };
     vars.children_named("ScalarVariable")
-        .map(|sv| scalar_variable(doc, sv, types))
+        .map(|sv| scalar_variable(sv, types))
         .unzip()
 }
 
@@ -249,7 +247,7 @@ fn attr_as<T>(e: &Element, name: &str, f: impl Fn(&str) -> Option<T>, readable: 
     v
 }
 
-fn scalar_variable(doc: &Document, sv: &Element, types: &[SimpleType]) -> (Variable, VariableSource) {
+fn scalar_variable(sv: &Element, types: &[SimpleType]) -> (Variable, VariableSource) {
     let mut readable = true;
     let name = owned(sv, "name");
     let vr = attr_as(sv, "valueReference", parse_xs_unsigned_int, &mut readable);
@@ -280,7 +278,7 @@ fn scalar_variable(doc: &Document, sv: &Element, types: &[SimpleType]) -> (Varia
         max: None,
         description: owned(sv, "description"),
         declared_type: None,
-        line: doc.line(sv.offset),
+        line: sv.line,
     };
     let mut src = VariableSource {
         readable: true,
@@ -329,14 +327,14 @@ fn scalar_variable(doc: &Document, sv: &Element, types: &[SimpleType]) -> (Varia
 /// far as their indices name variables, as 0-based indices (for importers). A
 /// `dependencies` list that cannot be read entirely is taken as absent: "may depend on
 /// every known" is the safe reading for an importer.
-fn model_structure(doc: &Document, root: &Element, md: &mut ModelDescription) {
+fn model_structure(root: &Element, md: &mut ModelDescription) {
     let Some(ms) = root.child("ModelStructure") else {
         return;
     };
     let n = md.variables.len();
     let lists = ["Outputs", "Derivatives", "InitialUnknowns"].map(|name| ms.child(name));
     md.source.outputs_element = lists[0].is_some();
-    let [outputs, derivatives, initial_unknowns] = lists.map(|l| unknowns(doc, l));
+    let [outputs, derivatives, initial_unknowns] = lists.map(|l| unknowns(l));
     md.outputs = resolved(&outputs, n);
     md.derivatives = resolved(&derivatives, n);
     md.initial_unknowns = resolved(&initial_unknowns, n);
@@ -345,7 +343,7 @@ fn model_structure(doc: &Document, root: &Element, md: &mut ModelDescription) {
     md.source.initial_unknowns = initial_unknowns;
 }
 
-fn unknowns(doc: &Document, list: Option<&Element>) -> Vec<RawUnknown> {
+fn unknowns(list: Option<&Element>) -> Vec<RawUnknown> {
     let Some(list) = list else {
         return Vec::new();
     };
@@ -364,7 +362,7 @@ fn unknowns(doc: &Document, list: Option<&Element>) -> Vec<RawUnknown> {
                 dependencies,
                 kinds,
                 readable,
-                line: doc.line(u.offset),
+                line: u.line,
             }
         })
         .collect()

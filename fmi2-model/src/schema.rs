@@ -9,7 +9,7 @@
 
 use std::collections::HashSet;
 
-use crate::dom::{Document, Element};
+use crate::xml::Element;
 use crate::types::{Causality, Initial, Variability};
 use crate::validate::Problem;
 use crate::xs;
@@ -510,10 +510,10 @@ static FMI_MODEL_DESCRIPTION: Spec = Spec {
 /// The name of the root element.
 pub(crate) const ROOT: &str = "fmiModelDescription";
 
-/// Every way `doc` departs from the FMI 2.0 schema, in document order.
-pub(crate) fn check(doc: &Document) -> Vec<Problem> {
+/// Every way the document of root element `root` departs from the FMI 2.0 schema, in document order.
+pub(crate) fn check(root: &Element) -> Vec<Problem> {
     let mut out = Vec::new();
-    check_element(doc, &doc.root, &FMI_MODEL_DESCRIPTION, None, &mut out);
+    check_element(root, root, &FMI_MODEL_DESCRIPTION, None, &mut out);
     out.sort_by_key(|p| p.line);
     out
 }
@@ -521,8 +521,8 @@ pub(crate) fn check(doc: &Document) -> Vec<Problem> {
 /// How an element is named in messages: with its `name` attribute when it has one.
 fn label(e: &Element) -> String {
     match e.attr("name") {
-        Some(n) => format!("<{} name={n:?}>", e.name),
-        None => format!("<{}>", e.name),
+        Some(n) => format!("<{} name={n:?}>", e.qname),
+        None => format!("<{}>", e.qname),
     }
 }
 
@@ -530,29 +530,29 @@ fn label(e: &Element) -> String {
 /// (`<Real> in <ScalarVariable name="u">`).
 fn label_in(e: &Element, parent: Option<&str>) -> String {
     match (e.attr("name"), parent) {
-        (None, Some(p)) => format!("<{}> in {p}", e.name),
+        (None, Some(p)) => format!("<{}> in {p}", e.qname),
         _ => label(e),
     }
 }
 
-/// Namespace declarations and the XML Schema instance attributes (`xsi:…`) may appear on
-/// any element without the schema declaring them.
+/// The XML Schema instance attributes (`xsi:…`) may appear on any element without the
+/// schema declaring them (namespace declarations are not attributes to the reader).
 fn is_xml_infrastructure(attr: &str) -> bool {
-    attr == "xmlns" || attr.starts_with("xmlns:") || attr.starts_with("xsi:")
+    attr.starts_with("xsi:")
 }
 
-fn check_element(doc: &Document, e: &Element, spec: &Spec, parent: Option<&str>, out: &mut Vec<Problem>) {
-    let problem = |offset: usize, rule: &'static str, message: String| Problem {
-        line: Some(doc.line(offset)),
+fn check_element(root: &Element, e: &Element, spec: &Spec, parent: Option<&str>, out: &mut Vec<Problem>) {
+    let problem = |line: usize, rule: &'static str, message: String| Problem {
+        line: Some(line),
         rule,
         message,
     };
     let here = label_in(e, parent);
     for a in &e.attrs {
-        if is_xml_infrastructure(&a.name) {
+        if is_xml_infrastructure(&a.qname) {
             continue;
         }
-        match spec.attrs.iter().find(|s| s.name == a.name) {
+        match spec.attrs.iter().find(|s| s.name == a.qname) {
             None => {
                 let allowed: Vec<&str> = spec.attrs.iter().map(|s| s.name).collect();
                 let allowed = if allowed.is_empty() {
@@ -561,21 +561,21 @@ fn check_element(doc: &Document, e: &Element, spec: &Spec, parent: Option<&str>,
                     format!("its attributes are {}", allowed.join(", "))
                 };
                 out.push(problem(
-                    a.offset,
+                    a.line,
                     "unknown-attribute",
                     format!(
                         "{here} has an attribute {:?} that FMI 2.0 does not define ({allowed}); remove it \
                          or check its spelling",
-                        a.name
+                        a.qname
                     ),
                 ));
             }
             Some(s) => {
                 if let Some(why) = s.ty.mismatch(&a.value) {
                     out.push(problem(
-                        a.offset,
+                        a.line,
                         "attribute-value",
-                        format!("{here}: {}={:?} {why}", a.name, a.value),
+                        format!("{here}: {}={:?} {why}", a.qname, a.value),
                     ));
                 }
             }
@@ -584,7 +584,7 @@ fn check_element(doc: &Document, e: &Element, spec: &Spec, parent: Option<&str>,
     for s in spec.attrs.iter().filter(|s| s.required) {
         if e.attr(s.name).is_none() {
             out.push(problem(
-                e.offset,
+                e.line,
                 "missing-attribute",
                 format!(
                     "{here} has no {} attribute, which FMI 2.0 requires; add it",
@@ -598,7 +598,7 @@ fn check_element(doc: &Document, e: &Element, spec: &Spec, parent: Option<&str>,
         Content::Empty => &[][..],
         Content::Sequence(slots) => slots,
     };
-    if let Some(t) = e.text {
+    if let Some(t) = e.text_line {
         out.push(problem(
             t,
             "unexpected-text",
@@ -606,22 +606,22 @@ fn check_element(doc: &Document, e: &Element, spec: &Spec, parent: Option<&str>,
         ));
     }
     // the children of the root need no "in <fmiModelDescription>"
-    let context = (!std::ptr::eq(e, &doc.root)).then(|| label(e));
-    check_children(doc, e, &here, context.as_deref(), slots, out);
+    let context = (!std::ptr::eq(e, root)).then(|| label(e));
+    check_children(root, e, &here, context.as_deref(), slots, out);
 }
 
 /// The children of `e` (named `here` in messages, `context` in those of its children)
 /// against its content model `slots`.
 fn check_children(
-    doc: &Document,
+    root: &Element,
     e: &Element,
     here: &str,
     context: Option<&str>,
     slots: &[Slot],
     out: &mut Vec<Problem>,
 ) {
-    let problem = |offset: usize, rule: &'static str, message: String| Problem {
-        line: Some(doc.line(offset)),
+    let problem = |line: usize, rule: &'static str, message: String| Problem {
+        line: Some(line),
         rule,
         message,
     };
@@ -639,7 +639,7 @@ fn check_children(
         .map(|c| {
             slots
                 .iter()
-                .position(|s| s.choice.iter().any(|sp| sp.name == c.name))
+                .position(|s| s.choice.iter().any(|sp| sp.name == c.qname))
         })
         .collect();
     // The children in order are the longest run that never goes back in the sequence; the
@@ -656,39 +656,39 @@ fn check_children(
                 format!("inside {here} FMI 2.0 allows, in this order: {}", order())
             };
             out.push(problem(
-                c.offset,
+                c.line,
                 "unknown-element",
                 format!(
                     "<{}> is not an element FMI 2.0 allows here ({allowed}); remove it",
-                    c.name
+                    c.qname
                 ),
             ));
             continue;
         };
         if !in_order[k] {
             out.push(problem(
-                c.offset,
+                c.line,
                 "element-order",
                 format!(
                     "<{}> is out of order inside {here}: FMI 2.0 wants the order {}; move it",
-                    c.name,
+                    c.qname,
                     order()
                 ),
             ));
         }
         counts[slot] += 1;
         let s = &slots[slot];
-        let repeated = s.once_each && !seen[slot].insert(c.name.as_str());
+        let repeated = s.once_each && !seen[slot].insert(c.qname.as_str());
         if counts[slot] > s.max || repeated {
             // only single slots and the once-each slot have a limit
             let limit = if s.once_each || s.choice.len() == 1 {
-                format!("one <{}>", c.name)
+                format!("one <{}>", c.qname)
             } else {
                 let names: Vec<String> = s.choice.iter().map(|c| format!("<{}>", c.name)).collect();
                 format!("one of {}", names.join(", "))
             };
             out.push(problem(
-                c.offset,
+                c.line,
                 "element-count",
                 format!(
                     "{} is one more than {here} may have (it has at most {limit}); remove it",
@@ -699,9 +699,9 @@ fn check_children(
         let spec = s
             .choice
             .iter()
-            .find(|sp| sp.name == c.name)
+            .find(|sp| sp.name == c.qname)
             .expect("placed in the slot that lists it");
-        check_element(doc, c, spec, context, out);
+        check_element(root, c, spec, context, out);
     }
     for (slot, s) in slots.iter().enumerate() {
         if counts[slot] < s.min {
@@ -714,7 +714,7 @@ fn check_children(
                     names.join(", ")
                 )
             };
-            out.push(problem(e.offset, "missing-element", message));
+            out.push(problem(e.line, "missing-element", message));
         }
     }
 }

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
-use super::dom::{self, Node};
+use fmi2_model::xml::{self, Element};
 use super::{ANNOTATION_TYPE, FMU_MIME, NS_COSIM, NS_SSC, NS_SSD, NS_SSV, SSD_ENTRY, SSV_MIME};
 use crate::error::{did_you_mean, input};
 use crate::scenario::{
@@ -92,11 +92,11 @@ struct Connector {
 
 /// A parsed `ssd:Component`.
 struct Component<'a> {
-    node: &'a Node,
+    node: &'a Element,
     name: String,
     source: String,
     connectors: Vec<Connector>,
-    bindings: Vec<&'a Node>,
+    bindings: Vec<&'a Element>,
 }
 
 /// What our annotation says.
@@ -121,7 +121,7 @@ struct Importer {
     problems: Vec<String>,
 }
 
-fn at(n: &Node) -> String {
+fn at(n: &Element) -> String {
     match n.attr("name") {
         Some(name) => format!("<{} name=\"{name}\">, line {}", n.qname, n.line),
         None => format!("<{}>, line {}", n.qname, n.line),
@@ -179,7 +179,7 @@ fn uri_to_entry(uri: &str) -> Result<String, &'static str> {
 }
 
 impl Importer {
-    fn unsupported(&mut self, feature: impl Into<String>, node: &Node) {
+    fn unsupported(&mut self, feature: impl Into<String>, node: &Element) {
         self.unsupported
             .push(format!("{} ({})", feature.into(), at(node)));
     }
@@ -202,7 +202,7 @@ impl Importer {
     }
 
     fn ssv_from_text(&mut self, text: &str, shown: &str) -> Result<Vec<Param>> {
-        let root = dom::parse(text).map_err(|m| input(format!("{}: {shown}: {m}", self.shown)))?;
+        let root = xml::read(text).map_err(|m| input(format!("{}: {shown}: {m}", self.shown)))?;
         if !root.is(NS_SSV, "ParameterSet") {
             return Err(input(format!(
                 "{}: {shown}: the root element is <{}> (namespace {}), expected ssv:ParameterSet \
@@ -216,7 +216,7 @@ impl Importer {
     }
 
     /// The parameters of an `ssv:ParameterSet`.
-    fn parameter_set(&mut self, set: &Node, file: &str) -> Vec<Param> {
+    fn parameter_set(&mut self, set: &Element, file: &str) -> Vec<Param> {
         if let Some(v) = set.attr("version") {
             if !v.starts_with("1.") {
                 log::warn!(
@@ -226,8 +226,8 @@ impl Importer {
             }
         }
         let mut out = Vec::new();
-        for params in set.children_named(NS_SSV, "Parameters") {
-            for p in params.children_named(NS_SSV, "Parameter") {
+        for params in set.children_in(NS_SSV, "Parameters") {
+            for p in params.children_in(NS_SSV, "Parameter") {
                 let Some(name) = p.attr("name") else {
                     self.problem(format!("{file}: {}: a parameter without a name", at(p)));
                     continue;
@@ -300,17 +300,17 @@ impl Importer {
 
     /// The (prefixed) parameters of one `ssd:ParameterBinding`. `fmu` is the extracted FMU
     /// of the component that owns the binding (for `sourceBase="component"`).
-    fn binding(&mut self, b: &Node, fmu: Option<&Path>) -> Result<Vec<Param>> {
+    fn binding(&mut self, b: &Element, fmu: Option<&Path>) -> Result<Vec<Param>> {
         let ty = b.attr("type").unwrap_or(SSV_MIME);
         if ty != SSV_MIME {
             self.unsupported(format!("parameter bindings of type {ty:?} (only {SSV_MIME})"), b);
             return Ok(Vec::new());
         }
-        for m in b.children_named(NS_SSD, "ParameterMapping") {
+        for m in b.children_in(NS_SSD, "ParameterMapping") {
             self.unsupported("parameter mappings (ssd:ParameterMapping)", m);
         }
         let prefix = b.attr("prefix").unwrap_or("").to_owned();
-        let inline = b.child(NS_SSD, "ParameterValues");
+        let inline = b.child_in(NS_SSD, "ParameterValues");
         let mut params = Vec::new();
         match (b.attr("source"), inline) {
             (Some(_), Some(_)) => {
@@ -380,10 +380,10 @@ impl Importer {
         Ok(params)
     }
 
-    fn connectors(&mut self, element: &Node) -> Vec<Connector> {
+    fn connectors(&mut self, element: &Element) -> Vec<Connector> {
         let mut out = Vec::new();
-        for cs in element.children_named(NS_SSD, "Connectors") {
-            for c in cs.children_named(NS_SSD, "Connector") {
+        for cs in element.children_in(NS_SSD, "Connectors") {
+            for c in cs.children_in(NS_SSD, "Connector") {
                 let name = c.attr("name").unwrap_or_default().to_owned();
                 let kind = c.attr("kind").unwrap_or_default().to_owned();
                 if kind == "inout" {
@@ -413,11 +413,11 @@ impl Importer {
 
     /// Our annotation (the first one; default: empty) and the first `FixedStepMaster
     /// stepSize` found in another tool's annotation, with that annotation's type.
-    fn annotations(&mut self, lists: &[&Node]) -> (Ours, Option<(f64, String)>) {
+    fn annotations(&mut self, lists: &[&Element]) -> (Ours, Option<(f64, String)>) {
         let mut ours = None;
         let mut foreign_step = None;
         for list in lists {
-            for a in list.children_named(NS_SSC, "Annotation") {
+            for a in list.children_in(NS_SSC, "Annotation") {
                 let ty = a.attr("type").unwrap_or_default();
                 if ty != ANNOTATION_TYPE {
                     let step = a
@@ -437,7 +437,7 @@ impl Importer {
                     }
                     continue;
                 }
-                let Some(c) = a.child(NS_COSIM, "CoSimulation") else {
+                let Some(c) = a.child_in(NS_COSIM, "CoSimulation") else {
                     self.problem(format!(
                         "SystemStructure.ssd, line {}: the {ANNOTATION_TYPE} annotation has no \
                          CoSimulation element of namespace {NS_COSIM}",
@@ -460,7 +460,7 @@ impl Importer {
     }
 
     /// What our `fc:CoSimulation` element says.
-    fn our_annotation(&mut self, c: &Node) -> Ours {
+    fn our_annotation(&mut self, c: &Element) -> Ours {
         if c.attr("version").is_some_and(|v| v != "1") {
             log::warn!(
                 "{}: {ANNOTATION_TYPE} annotation version {:?}; reading it as version 1",
@@ -492,23 +492,23 @@ impl Importer {
                 )),
             }
         }
-        if let Some(order) = c.child(NS_COSIM, "Order") {
+        if let Some(order) = c.child_in(NS_COSIM, "Order") {
             o.order = Some(
                 order
-                    .children_named(NS_COSIM, "Instance")
+                    .children_in(NS_COSIM, "Instance")
                     .filter_map(|i| i.attr("name").map(str::to_owned))
                     .collect(),
             );
         }
-        for r in c.children_named(NS_COSIM, "Record") {
+        for r in c.children_in(NS_COSIM, "Record") {
             o.record.extend(
-                r.children_named(NS_COSIM, "Variable")
+                r.children_in(NS_COSIM, "Variable")
                     .filter_map(|v| v.attr("name").map(str::to_owned)),
             );
         }
-        let legacy = c.child(NS_COSIM, "Network").map(|n| ("network", n));
+        let legacy = c.child_in(NS_COSIM, "Network").map(|n| ("network", n));
         let tables = c
-            .children_named(NS_COSIM, "Extension")
+            .children_in(NS_COSIM, "Extension")
             .filter_map(|n| n.attr("table").map(|t| (t, n)));
         for (table, n) in legacy.into_iter().chain(tables) {
             match n.text.parse::<toml::Table>() {
@@ -613,11 +613,11 @@ pub fn import_ssp(path: &Path, opts: &ImportOptions) -> Result<Scenario> {
 struct System<'a> {
     components: Vec<Component<'a>>,
     /// `ssd:Connection` elements, in document order.
-    connections: Vec<&'a Node>,
+    connections: Vec<&'a Element>,
     /// System-level `ssd:ParameterBinding` elements.
-    bindings: Vec<&'a Node>,
+    bindings: Vec<&'a Element>,
     /// The system's `ssd:Annotations` lists.
-    annotations: Vec<&'a Node>,
+    annotations: Vec<&'a Element>,
     /// The system's own connectors (nothing may connect to them).
     connectors: Vec<Connector>,
 }
@@ -661,12 +661,12 @@ impl Fmus {
 
 /// Where annotations may be: in the system, in the default experiment and at the root, in
 /// the order they are read (the first of our annotations counts).
-fn annotation_lists<'a>(root: &'a Node, system: &System<'a>) -> Vec<&'a Node> {
+fn annotation_lists<'a>(root: &'a Element, system: &System<'a>) -> Vec<&'a Element> {
     let mut lists = system.annotations.clone();
-    if let Some(de) = root.child(NS_SSD, "DefaultExperiment") {
-        lists.extend(de.children_named(NS_SSD, "Annotations"));
+    if let Some(de) = root.child_in(NS_SSD, "DefaultExperiment") {
+        lists.extend(de.children_in(NS_SSD, "Annotations"));
     }
-    lists.extend(root.children_named(NS_SSD, "Annotations"));
+    lists.extend(root.children_in(NS_SSD, "Annotations"));
     lists
 }
 
@@ -713,7 +713,7 @@ impl Importer {
     }
 
     /// The root element of `SystemStructure.ssd` (other `.ssd` variants are not read).
-    fn read_ssd(&mut self) -> Result<Node> {
+    fn read_ssd(&mut self) -> Result<Element> {
         let shown = self.shown.clone();
         let others: Vec<String> = self
             .zip
@@ -742,7 +742,7 @@ impl Importer {
                 "{shown}: {SSD_ENTRY} is not valid UTF-8; save it as UTF-8"
             ))
         })?;
-        let root = dom::parse(&text).map_err(|m| input(format!("{shown}: {SSD_ENTRY}: {m}")))?;
+        let root = xml::read(&text).map_err(|m| input(format!("{shown}: {SSD_ENTRY}: {m}")))?;
         if !root.is(NS_SSD, "SystemStructureDescription") {
             return Err(input(format!(
                 "{shown}: {SSD_ENTRY}: the root element is <{}> in namespace {}; an SSP 1.0 SSD has \
@@ -755,14 +755,14 @@ impl Importer {
     }
 
     /// The `ssd:System`: its components, connections, bindings, annotations and connectors.
-    fn system<'a>(&mut self, root: &'a Node) -> Result<System<'a>> {
+    fn system<'a>(&mut self, root: &'a Element) -> Result<System<'a>> {
         let shown = self.shown.clone();
         if let Some(v) = root.attr("version") {
             if !v.starts_with("1.") {
                 self.unsupported(format!("SSD version {v:?} (this importer reads SSP 1.x)"), root);
             }
         }
-        let Some(system) = root.child(NS_SSD, "System") else {
+        let Some(system) = root.child_in(NS_SSD, "System") else {
             return Err(input(format!("{shown}: {SSD_ENTRY} has no ssd:System element")));
         };
         let mut out = System {
@@ -785,13 +785,13 @@ impl Importer {
                 "Connectors" | "ElementGeometry" | "SystemGeometry" | "GraphicalElements" => {}
                 "ParameterBindings" => out
                     .bindings
-                    .extend(child.children_named(NS_SSD, "ParameterBinding")),
+                    .extend(child.children_in(NS_SSD, "ParameterBinding")),
                 "Elements" => {
                     for e in &child.children {
                         self.element(e, &mut out.components);
                     }
                 }
-                "Connections" => out.connections.extend(child.children_named(NS_SSD, "Connection")),
+                "Connections" => out.connections.extend(child.children_in(NS_SSD, "Connection")),
                 "SignalDictionaries" => {
                     self.unsupported("signal dictionaries (ssd:SignalDictionaries)", child)
                 }
@@ -810,7 +810,7 @@ impl Importer {
 
     /// One child of `ssd:Elements`: a component is added to `components`, anything else is
     /// unsupported.
-    fn element<'a>(&mut self, e: &'a Node, components: &mut Vec<Component<'a>>) {
+    fn element<'a>(&mut self, e: &'a Element, components: &mut Vec<Component<'a>>) {
         match (e.ns.as_deref() == Some(NS_SSD), e.name.as_str()) {
             (true, "Component") => {
                 let ty = e.attr("type").unwrap_or(FMU_MIME);
@@ -827,8 +827,8 @@ impl Importer {
                 }
                 let connectors = self.connectors(e);
                 let bindings = e
-                    .children_named(NS_SSD, "ParameterBindings")
-                    .flat_map(|b| b.children_named(NS_SSD, "ParameterBinding"))
+                    .children_in(NS_SSD, "ParameterBindings")
+                    .flat_map(|b| b.children_in(NS_SSD, "ParameterBinding"))
                     .collect();
                 let (Some(name), Some(source)) = (e.attr("name"), e.attr("source")) else {
                     self.problem(format!(
@@ -854,10 +854,10 @@ impl Importer {
     }
 
     /// `DefaultExperiment startTime` (default 0) and `stopTime`.
-    fn default_experiment(&mut self, root: &Node) -> (f64, Option<f64>) {
+    fn default_experiment(&mut self, root: &Element) -> (f64, Option<f64>) {
         let mut start = 0.0;
         let mut stop = None;
-        if let Some(de) = root.child(NS_SSD, "DefaultExperiment") {
+        if let Some(de) = root.child_in(NS_SSD, "DefaultExperiment") {
             if let Some(s) = de.attr("startTime") {
                 match parse_xs_double(s) {
                     Some(v) => start = v,
@@ -1033,7 +1033,7 @@ impl Importer {
     }
 
     /// One `ssd:Connection`, or `None` when it cannot be honoured (said why).
-    fn connection(&mut self, system: &System<'_>, fmus: &Fmus, c: &Node) -> Option<String> {
+    fn connection(&mut self, system: &System<'_>, fmus: &Fmus, c: &Element) -> Option<String> {
         let shown = self.shown.clone();
         let (Some(sc_), Some(ec)) = (c.attr("startConnector"), c.attr("endConnector")) else {
             self.problem(format!(

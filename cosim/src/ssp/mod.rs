@@ -75,7 +75,6 @@
 //! sources by URL. Geometry and graphical elements are ignored (they do not change the
 //! simulation); annotations of other tools are ignored with a log message.
 
-mod dom;
 mod export;
 mod import;
 

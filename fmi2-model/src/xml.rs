@@ -1,0 +1,197 @@
+//! XML files as trees of elements that know their lines: the one XML reading layer of the
+//! project, for modelDescription.xml (this crate) and the SSP files (`cosim::ssp`).
+//!
+//! roxmltree does the reading: well-formedness, namespaces, entities, attribute-value
+//! normalisation (XML 1.0 §3.3.3) and the exact position of every element and attribute.
+//! This module keeps an owned copy with 1-based lines, so that a reader can hold the tree
+//! after the text is gone and name lines in its messages without the document.
+//!
+//! Only XML that is not well-formed fails here: everything else is for the reader to judge,
+//! so that one run reports every problem of a file.
+
+use roxmltree::{Document, Node, ParsingOptions};
+
+/// One element.
+#[derive(Clone, Debug, Default)]
+pub struct Element {
+    /// Name as written, with its prefix (what messages show).
+    pub qname: String,
+    /// Local name.
+    pub name: String,
+    /// Namespace URI (`None`: no namespace).
+    pub ns: Option<String>,
+    /// 1-based line of its `<`.
+    pub line: usize,
+    /// Its attributes in document order; namespace declarations are not among them.
+    pub attrs: Vec<Attr>,
+    pub children: Vec<Element>,
+    /// The text and CDATA directly inside it, concatenated.
+    pub text: String,
+    /// Line of the first text directly inside it that is not white space.
+    pub text_line: Option<usize>,
+}
+
+/// One attribute, its value unescaped and normalised.
+#[derive(Clone, Debug, Default)]
+pub struct Attr {
+    /// Name as written, with its prefix.
+    pub qname: String,
+    /// Local name.
+    pub name: String,
+    /// Namespace URI (`None`: an unqualified attribute).
+    pub ns: Option<String>,
+    pub value: String,
+    /// 1-based line of its name.
+    pub line: usize,
+}
+
+impl Element {
+    /// Value of the unqualified attribute `name`.
+    pub fn attr(&self, name: &str) -> Option<&str> {
+        self.attrs
+            .iter()
+            .find(|a| a.ns.is_none() && a.name == name)
+            .map(|a| a.value.as_str())
+    }
+
+    /// Whether this element is `{ns}local`.
+    pub fn is(&self, ns: &str, local: &str) -> bool {
+        self.ns.as_deref() == Some(ns) && self.name == local
+    }
+
+    /// The children whose name as written is `qname` (for files without namespaces, such
+    /// as modelDescription.xml).
+    pub fn children_named<'a>(&'a self, qname: &'a str) -> impl Iterator<Item = &'a Element> + 'a {
+        self.children.iter().filter(move |c| c.qname == qname)
+    }
+
+    /// The first child whose name as written is `qname`.
+    pub fn child(&self, qname: &str) -> Option<&Element> {
+        self.children.iter().find(|c| c.qname == qname)
+    }
+
+    /// The children `{ns}local`, whatever prefix they are written with.
+    pub fn children_in<'a>(&'a self, ns: &'a str, local: &'a str) -> impl Iterator<Item = &'a Element> + 'a {
+        self.children.iter().filter(move |c| c.is(ns, local))
+    }
+
+    /// The first child `{ns}local`.
+    pub fn child_in(&self, ns: &str, local: &str) -> Option<&Element> {
+        self.children.iter().find(|c| c.is(ns, local))
+    }
+
+    /// Every descendant, depth first in document order, this element excluded.
+    pub fn descendants(&self) -> Vec<&Element> {
+        let mut out = Vec::new();
+        let mut stack: Vec<&Element> = self.children.iter().rev().collect();
+        while let Some(e) = stack.pop() {
+            out.push(e);
+            stack.extend(e.children.iter().rev());
+        }
+        out
+    }
+}
+
+/// Reads `xml` and returns its root element. Errors read "line N: malformed XML: …" (or
+/// "line 1: no root element: …").
+pub fn read(xml: &str) -> Result<Element, String> {
+    let lines = Lines::of(xml);
+    // a DOCTYPE is allowed (and its internal entities used), as every XML reader does
+    let options = ParsingOptions {
+        allow_dtd: true,
+        ..ParsingOptions::default()
+    };
+    let doc = Document::parse_with_options(xml, options).map_err(|e| malformed(xml, &lines, &e))?;
+    Ok(element(xml, &lines, doc.root_element()))
+}
+
+/// 1-based lines of byte offsets.
+struct Lines(Vec<usize>);
+
+impl Lines {
+    fn of(xml: &str) -> Lines {
+        Lines(xml.match_indices('\n').map(|(i, _)| i).collect())
+    }
+
+    fn at(&self, offset: usize) -> usize {
+        self.0.partition_point(|&nl| nl < offset) + 1
+    }
+}
+
+fn element(xml: &str, lines: &Lines, node: Node<'_, '_>) -> Element {
+    let start = node.range().start;
+    let qname: String = xml[start + 1..]
+        .chars()
+        .take_while(|c| !c.is_whitespace() && *c != '/' && *c != '>')
+        .collect();
+    let attrs = node
+        .attributes()
+        .map(|a| Attr {
+            qname: xml[a.range_qname()].to_string(),
+            name: a.name().to_string(),
+            ns: a.namespace().map(str::to_string),
+            value: a.value().to_string(),
+            line: lines.at(a.range_qname().start),
+        })
+        .collect();
+    let mut e = Element {
+        qname,
+        name: node.tag_name().name().to_string(),
+        ns: node.tag_name().namespace().map(str::to_string),
+        line: lines.at(start),
+        attrs,
+        children: Vec::new(),
+        text: String::new(),
+        text_line: None,
+    };
+    for child in node.children() {
+        if child.is_element() {
+            e.children.push(element(xml, lines, child));
+        } else if let Some(text) = child.text() {
+            e.text.push_str(text);
+            if e.text_line.is_none() && !text.trim().is_empty() {
+                let range = child.range();
+                let blank = xml[range.clone()].len() - xml[range.clone()].trim_start().len();
+                e.text_line = Some(lines.at(range.start + blank));
+            }
+        }
+    }
+    e
+}
+
+/// The message of a reading error, with the line where it was found.
+fn malformed(xml: &str, lines: &Lines, e: &roxmltree::Error) -> String {
+    use roxmltree::Error;
+    match e {
+        Error::NoRootNode => "line 1: no root element: the file holds no XML element".to_string(),
+        // the reader tells no position for these: they are found where the file ends
+        Error::UnclosedRootNode | Error::UnexpectedEndOfStream => format!(
+            "line {}: malformed XML: {e}; the file ends before its elements are closed",
+            lines.0.len() + 1
+        ),
+        Error::UnknownToken(pos) => match second_root(xml, lines, pos.row, pos.col) {
+            Some(name) => format!(
+                "line {}: malformed XML: a second root element <{name}> after the first one ended; an \
+                 XML file has one root element: remove it or move it inside the root",
+                pos.row
+            ),
+            None => format!("line {}: malformed XML: {e}", pos.row),
+        },
+        _ => format!("line {}: malformed XML: {e}", e.pos().row),
+    }
+}
+
+/// The name of the element that starts at `row`:`col` (1-based, columns in characters), if
+/// one does: after the root element has ended, that is a second root.
+fn second_root(xml: &str, lines: &Lines, row: u32, col: u32) -> Option<String> {
+    let line_start = match row {
+        0 | 1 => 0,
+        r => lines.0.get(r as usize - 2)? + 1,
+    };
+    let rest = xml[line_start..].chars().skip(col.saturating_sub(1) as usize);
+    let mut rest = rest.peekable();
+    if rest.next() != Some('<') || !rest.peek().is_some_and(|c| c.is_alphabetic() || *c == '_') {
+        return None;
+    }
+    Some(rest.take_while(|c| !c.is_whitespace() && *c != '/' && *c != '>').collect())
+}
