@@ -399,11 +399,6 @@ impl ModelDescription {
                 .any(|o| o.dependencies.as_ref().is_none_or(|d| !d.is_empty()))
     }
 
-    /// Output variables in ModelVariables order.
-    pub fn output_variables(&self) -> impl Iterator<Item = &Variable> {
-        self.variables.iter().filter(|v| v.causality == Causality::Output)
-    }
-
     /// 0-based index of the state whose derivative variable `i` is (its `derivative`
     /// attribute), when it names a variable. Only a description read by [`crate::parse`]
     /// knows `derivative` attributes.
