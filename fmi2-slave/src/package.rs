@@ -4,6 +4,8 @@
 use std::io::Write;
 use std::path::Path;
 
+use fmi2_model::escape;
+use tempfile::NamedTempFile;
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, ZipWriter};
 
@@ -21,30 +23,23 @@ pub struct FmuPackage<'a> {
     pub resources: Vec<(String, Vec<u8>)>,
 }
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
 /// documentation/index.html: the given prose followed by the variable table.
 pub(crate) fn documentation_html(desc: &ModelDescription, body_html: &str) -> String {
     let mut h = String::new();
     h.push_str("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">");
-    h.push_str(&format!("<title>{}</title>", esc(&desc.info.model_name)));
+    h.push_str(&format!("<title>{}</title>", escape(&desc.info.model_name)));
     h.push_str("<style>body{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.45}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px;font-size:90%}code{background:#f4f4f4}</style>");
     h.push_str("</head><body>\n");
     h.push_str(&format!(
         "<h1>{}</h1>\n<p>{}</p>\n",
-        esc(&desc.info.model_name),
-        esc(&desc.info.description)
+        escape(&desc.info.model_name),
+        escape(&desc.info.description)
     ));
     h.push_str(body_html);
     h.push_str(&format!(
         "\n<h2>Interface</h2>\n<p>FMI 2.0 Co-Simulation, model identifier <code>{}</code>, GUID <code>{}</code>. Inputs are held over a communication step; states are integrated with fixed-step RK4.</p>\n",
-        esc(desc.info.model_identifier),
-        esc(&desc.guid)
+        escape(desc.info.model_identifier),
+        escape(&desc.guid)
     ));
     h.push_str("<table><tr><th>vr</th><th>name</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>\n");
     for (vr, v) in desc.vars.vars().iter().enumerate() {
@@ -57,13 +52,13 @@ pub(crate) fn documentation_html(desc: &ModelDescription, body_html: &str) -> St
         };
         h.push_str(&format!(
             "<tr><td>{vr}</td><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-            esc(&v.name),
+            escape(&v.name),
             v.causality.xml_name(),
             v.variability.xml_name(),
             v.ty.xml_name(),
             v.unit.unwrap_or(""),
-            esc(&start),
-            esc(&v.description)
+            escape(&start),
+            escape(&v.description)
         ));
     }
     h.push_str("</table>\n</body></html>\n");
@@ -78,12 +73,12 @@ pub fn write_fmu(pkg: &FmuPackage, out: &Path) -> Result<(), String> {
             pkg.binary.display()
         )
     })?;
-    if let Some(dir) = out.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    }
-    let tmp = out.with_extension("fmu.partial");
-    let file = std::fs::File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
-    let mut zip = ZipWriter::new(file);
+    let dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let mut tmp = temporary_in(dir)
+        .map_err(|e| format!("cannot create a temporary file in {}: {e}", dir.display()))?;
+    let tmp_path = tmp.path().to_owned();
+    let mut zip = ZipWriter::new(tmp.as_file_mut());
     let opts = SimpleFileOptions::default()
         .compression_method(CompressionMethod::Deflated)
         .last_modified_time(DateTime::default())
@@ -106,13 +101,25 @@ pub fn write_fmu(pkg: &FmuPackage, out: &Path) -> Result<(), String> {
     for (name, data) in &pkg.resources {
         entries.push((format!("resources/{name}"), data.clone(), opts));
     }
-    let werr = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", tmp.display());
+    let werr = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", tmp_path.display());
     for (name, data, o) in entries {
         zip.start_file(name, o).map_err(|e| werr(&e))?;
         zip.write_all(&data).map_err(|e| werr(&e))?;
     }
     zip.finish().map_err(|e| werr(&e))?;
-    std::fs::rename(&tmp, out)
-        .map_err(|e| format!("cannot move {} to {}: {e}", tmp.display(), out.display()))?;
+    // only a complete archive reaches `out`: on any error above, dropping `tmp` deletes it
+    tmp.persist(out).map_err(|e| {
+        format!("cannot move {} to {}: {}", tmp_path.display(), out.display(), e.error)
+    })?;
     Ok(())
+}
+
+/// A temporary file in `dir` (the destination's folder, so that persisting it is a rename)
+/// with the permissions `File::create` would give it: tempfile's own are owner-only, and an
+/// FMU is meant to be read by others.
+fn temporary_in(dir: &Path) -> std::io::Result<NamedTempFile> {
+    let mut builder = tempfile::Builder::new();
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    builder.suffix(".fmu.partial").tempfile_in(dir)
 }

@@ -70,10 +70,11 @@ fn archive_holds_model_description_binary_documentation_and_resources() {
     let mode = |zip: &mut zip::ZipArchive<_>, n: &str| zip.by_name(n).unwrap().unix_mode().unwrap() & 0o777;
     assert_eq!(mode(&mut zip, "binaries/linux64/tiny.so"), 0o755);
     assert_eq!(mode(&mut zip, "modelDescription.xml"), 0o644);
-    assert!(
-        !out.with_extension("fmu.partial").exists(),
-        "the partial file was renamed"
-    );
+    let left: Vec<_> = std::fs::read_dir(out.parent().unwrap())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left, ["tiny.fmu"], "the temporary file became the archive");
 }
 
 #[test]
