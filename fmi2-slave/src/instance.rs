@@ -112,9 +112,10 @@ pub(crate) struct Instance<M: Model> {
     feedthrough: bool,
 }
 
-/// Tolerance for matching a communication point against the instance's time.
+/// Tolerance for matching a communication point against the instance's time: the
+/// project's one time tolerance, relative to that time.
 fn time_tolerance(t: f64) -> f64 {
-    1e-9 * t.abs().max(1.0)
+    fmi2_model::time::TOLERANCE * t.abs().max(1.0)
 }
 
 impl<M: Model> Instance<M> {
