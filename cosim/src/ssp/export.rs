@@ -126,25 +126,24 @@ pub fn export_ssp(sc: &Scenario, out: &Path) -> Result<ExportSummary> {
         .map_err(|e| anyhow::anyhow!("writing SystemStructure.ssd: {e}"))?;
 
     // the archive, written next to `out` and renamed into place
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| input(format!("cannot create the folder {}: {e}", dir.display())))?;
-    }
-    let partial = out.with_extension("ssp.partial");
-    let file = std::fs::File::create(&partial).map_err(|e| {
+    let dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)
+        .map_err(|e| input(format!("cannot create the folder {}: {e}", dir.display())))?;
+    let mut archive = temporary_in(dir).map_err(|e| {
         input(format!(
-            "cannot create {}: {e}; choose another --out",
-            partial.display()
+            "cannot create a temporary file in {}: {e}; choose another --out",
+            dir.display()
         ))
     })?;
-    let mut zip = ZipWriter::new(file);
+    let partial = archive.path().to_owned();
+    let mut zip = ZipWriter::new(archive.as_file_mut());
     let deflate = SimpleFileOptions::default()
         .compression_method(CompressionMethod::Deflated)
         .last_modified_time(DateTime::default())
         .unix_permissions(0o644);
     // FMUs are zip archives already
     let stored = deflate.compression_method(CompressionMethod::Stored);
-    let write = |zip: &mut ZipWriter<std::fs::File>, name: &str, bytes: &[u8], o| -> Result<()> {
+    let write = |zip: &mut ZipWriter<&mut std::fs::File>, name: &str, bytes: &[u8], o| -> Result<()> {
         zip.start_file(name, o)
             .and_then(|()| zip.write_all(bytes).map_err(Into::into))
             .with_context(|| format!("writing {name} into {}", partial.display()))
@@ -158,7 +157,10 @@ pub fn export_ssp(sc: &Scenario, out: &Path) -> Result<ExportSummary> {
     }
     zip.finish()
         .with_context(|| format!("finishing {}", partial.display()))?;
-    std::fs::rename(&partial, out)
+    // only a complete archive reaches `out`: on any error above, dropping `archive` deletes it
+    archive
+        .persist(out)
+        .map_err(|e| e.error)
         .with_context(|| format!("renaming {} to {}", partial.display(), out.display()))?;
 
     Ok(ExportSummary {
@@ -473,6 +475,16 @@ fn write_annotation(w: &mut W, sc: &Scenario) -> IoResult {
         Ok(())
     })?;
     Ok(())
+}
+
+/// A temporary file in `dir` (the destination's folder, so that persisting it is a rename)
+/// with the permissions `File::create` would give it: tempfile's own are owner-only, and an
+/// SSP is meant to be read by others.
+fn temporary_in(dir: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+    let mut builder = tempfile::Builder::new();
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    builder.suffix(".ssp.partial").tempfile_in(dir)
 }
 
 #[cfg(test)]
