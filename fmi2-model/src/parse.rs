@@ -7,13 +7,13 @@
 //! alongside keeps the problem for [`crate::validate`], so that one run lists every mistake
 //! of a file, each with its line.
 
-use crate::xml::{self, Element};
 use crate::schema;
 use crate::types::{
     BaseUnit, Causality, CoSimulation, DefaultExperiment, DisplayUnit, EnumerationItem, Initial, LogCategory,
     ModelDescription, OutputDependency, RawUnknown, SimpleType, Unit, VarType, Variability, Variable,
     VariableSource,
 };
+use crate::xml::{self, Element};
 use crate::xs::{parse_value, parse_xs_boolean, parse_xs_double, parse_xs_int, parse_xs_unsigned_int};
 
 /// Parses modelDescription.xml. Fails only on XML that is not well-formed or whose root is
@@ -225,10 +225,7 @@ fn default_experiment(e: &Element) -> DefaultExperiment {
 
 /// Phase 7: `<ModelVariables>`. Every `ScalarVariable` is kept, even one that cannot be
 /// read, because ModelStructure refers to variables by position.
-fn model_variables(
-    root: &Element,
-    types: &[SimpleType],
-) -> (Vec<Variable>, Vec<VariableSource>) {
+fn model_variables(root: &Element, types: &[SimpleType]) -> (Vec<Variable>, Vec<VariableSource>) {
     let Some(vars) = root.child("ModelVariables") else {
         return (Vec::new(), Vec::new());
     };

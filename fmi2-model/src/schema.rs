@@ -9,9 +9,9 @@
 
 use std::collections::HashSet;
 
-use crate::xml::Element;
 use crate::types::{Causality, Initial, Variability};
 use crate::validate::Problem;
+use crate::xml::Element;
 use crate::xs;
 
 /// What an attribute value must be.

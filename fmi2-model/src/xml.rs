@@ -193,5 +193,61 @@ fn second_root(xml: &str, lines: &Lines, row: u32, col: u32) -> Option<String> {
     if rest.next() != Some('<') || !rest.peek().is_some_and(|c| c.is_alphabetic() || *c == '_') {
         return None;
     }
-    Some(rest.take_while(|c| !c.is_whitespace() && *c != '/' && *c != '>').collect())
+    Some(
+        rest.take_while(|c| !c.is_whitespace() && *c != '/' && *c != '>')
+            .collect(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::read;
+
+    #[test]
+    fn elements_attributes_and_text_know_their_lines_and_namespaces() {
+        let xml = "<?xml version=\"1.0\"?>\n<s:Root xmlns:s=\"urn:s\"\n  a=\"1\"\n  s:b=\"x&amp;y\">\n  \
+                   <s:Child/>\n  <Plain>\n\n    text</Plain>\n</s:Root>\n";
+        let root = read(xml).unwrap();
+        assert_eq!(
+            (root.qname.as_str(), root.name.as_str(), root.line),
+            ("s:Root", "Root", 2)
+        );
+        assert!(root.is("urn:s", "Root"));
+        assert_eq!(root.attr("a"), Some("1"));
+        assert_eq!(
+            root.attr("b"),
+            None,
+            "a qualified attribute is not an unqualified one"
+        );
+        let b = &root.attrs[1];
+        assert_eq!(
+            (b.qname.as_str(), b.ns.as_deref(), b.value.as_str(), b.line),
+            ("s:b", Some("urn:s"), "x&y", 4)
+        );
+        assert_eq!(root.child_in("urn:s", "Child").map(|c| c.line), Some(5));
+        let plain = root.child("Plain").unwrap();
+        assert_eq!(
+            (plain.line, plain.text_line, plain.text.trim()),
+            (6, Some(8), "text")
+        );
+        assert_eq!(root.text_line, None, "white space is not text");
+    }
+
+    #[test]
+    fn malformed_xml_is_reported_at_the_line_where_it_is_found() {
+        let e = read("<a>\n<b>\n</a>\n").unwrap_err();
+        assert!(e.starts_with("line 3: malformed XML:"), "{e}");
+        let e = read("<a>\n<b/>\n").unwrap_err();
+        assert!(
+            e.starts_with("line 3: malformed XML:") && e.contains("the file ends"),
+            "{e}"
+        );
+        let e = read("<a xmlns:p=\"urn:p\"/>\n<p:a/>").unwrap_err();
+        assert!(
+            e.starts_with("line 2:") && e.contains("second root element <p:a>"),
+            "{e}"
+        );
+        let e = read("<a>\n<q:b/></a>").unwrap_err();
+        assert!(e.starts_with("line 2:") && e.contains("'q'"), "{e}");
+    }
 }

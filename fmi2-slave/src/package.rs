@@ -73,10 +73,13 @@ pub fn write_fmu(pkg: &FmuPackage, out: &Path) -> Result<(), String> {
             pkg.binary.display()
         )
     })?;
-    let dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let mut tmp = temporary_in(dir)
-        .map_err(|e| format!("cannot create a temporary file in {}: {e}", dir.display()))?;
+    let mut tmp =
+        temporary_in(dir).map_err(|e| format!("cannot create a temporary file in {}: {e}", dir.display()))?;
     let tmp_path = tmp.path().to_owned();
     let mut zip = ZipWriter::new(tmp.as_file_mut());
     let opts = SimpleFileOptions::default()
@@ -109,7 +112,12 @@ pub fn write_fmu(pkg: &FmuPackage, out: &Path) -> Result<(), String> {
     zip.finish().map_err(|e| werr(&e))?;
     // only a complete archive reaches `out`: on any error above, dropping `tmp` deletes it
     tmp.persist(out).map_err(|e| {
-        format!("cannot move {} to {}: {}", tmp_path.display(), out.display(), e.error)
+        format!(
+            "cannot move {} to {}: {}",
+            tmp_path.display(),
+            out.display(),
+            e.error
+        )
     })?;
     Ok(())
 }

@@ -126,7 +126,10 @@ pub fn export_ssp(sc: &Scenario, out: &Path) -> Result<ExportSummary> {
         .map_err(|e| anyhow::anyhow!("writing SystemStructure.ssd: {e}"))?;
 
     // the archive, written next to `out` and renamed into place
-    let dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)
         .map_err(|e| input(format!("cannot create the folder {}: {e}", dir.display())))?;
     let mut archive = temporary_in(dir).map_err(|e| {

@@ -7,13 +7,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
-use fmi2_model::xml::{self, Element};
 use super::{ANNOTATION_TYPE, FMU_MIME, NS_COSIM, NS_SSC, NS_SSD, NS_SSV, SSD_ENTRY, SSV_MIME};
 use crate::error::{did_you_mean, input};
 use crate::scenario::{
     make_grid, Algorithm, Experiment, InstanceSpec, LastStep, Origin, Output, Record, ResolverHandle,
     Scenario, StartValue,
 };
+use fmi2_model::xml::{self, Element};
 use fmi2_model::{parse_xs_double, Causality, ModelDescription, VarType};
 
 /// How to import an SSP.
@@ -783,9 +783,7 @@ impl Importer {
             }
             match child.name.as_str() {
                 "Connectors" | "ElementGeometry" | "SystemGeometry" | "GraphicalElements" => {}
-                "ParameterBindings" => out
-                    .bindings
-                    .extend(child.children_in(NS_SSD, "ParameterBinding")),
+                "ParameterBindings" => out.bindings.extend(child.children_in(NS_SSD, "ParameterBinding")),
                 "Elements" => {
                     for e in &child.children {
                         self.element(e, &mut out.components);
