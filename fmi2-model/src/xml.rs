@@ -147,7 +147,7 @@ fn element(xml: &str, lines: &Lines, node: Node<'_, '_>) -> Element {
     for child in node.children() {
         if child.is_element() {
             e.children.push(element(xml, lines, child));
-        } else if let Some(text) = child.text() {
+        } else if let Some(text) = child.text().filter(|_| child.is_text()) {
             e.text.push_str(text);
             if e.text_line.is_none() && !text.trim().is_empty() {
                 let range = child.range();
@@ -206,7 +206,7 @@ mod tests {
     #[test]
     fn elements_attributes_and_text_know_their_lines_and_namespaces() {
         let xml = "<?xml version=\"1.0\"?>\n<s:Root xmlns:s=\"urn:s\"\n  a=\"1\"\n  s:b=\"x&amp;y\">\n  \
-                   <s:Child/>\n  <Plain>\n\n    text</Plain>\n</s:Root>\n";
+                   <s:Child/>\n  <Plain>\n\n    text</Plain>\n<!-- a comment -->\n</s:Root>\n";
         let root = read(xml).unwrap();
         assert_eq!(
             (root.qname.as_str(), root.name.as_str(), root.line),
@@ -230,7 +230,7 @@ mod tests {
             (plain.line, plain.text_line, plain.text.trim()),
             (6, Some(8), "text")
         );
-        assert_eq!(root.text_line, None, "white space is not text");
+        assert_eq!(root.text_line, None, "white space and comments are not text");
     }
 
     #[test]
