@@ -7,7 +7,7 @@ use std::collections::{BTreeMap, HashMap, HashSet};
 
 use fmi2_model::time::TOLERANCE;
 
-use super::faults::{FaultTracker, FaultWindowSpec, PointSample};
+use super::faults::{AgentSample, FaultTracker, FaultWindowSpec, PointSample};
 use super::hull::{convex_hull_into, signed_margin};
 use super::{claims, dim_names, MetricsReport, HULL_KEYS};
 
@@ -615,6 +615,10 @@ impl MetricsAccumulator {
         for (ai, a) in self.agents.iter_mut().enumerate() {
             let rho = get(row, a.rho);
             let mut e2 = 0.0;
+            let mut agent = AgentSample {
+                observer_ratio: None,
+                objective_ratio: None,
+            };
             for (k, (d, acc)) in a.dims.iter().zip(a.acc.iter_mut()).enumerate() {
                 // only the (rare) first-loss warnings name the dimension
                 let dim = || dim_names(a.is_uav).get(k).copied().unwrap_or("?");
@@ -624,6 +628,7 @@ impl MetricsAccumulator {
                         let ratio = (xi / rho).abs();
                         upd_max(&mut acc.ratio_max, &mut acc.ratio_n, ratio);
                         if track {
+                            sticky_max(agent.observer_ratio.get_or_insert(f64::NEG_INFINITY), ratio);
                             sticky_max(&mut sample.ratio_max, ratio);
                             if (ratio >= 1.0 || ratio.is_nan()) && sample.ratio_loss.is_none() {
                                 sample.ratio_loss = Some((ai, k));
@@ -643,7 +648,11 @@ impl MetricsAccumulator {
                         }
                     }
                     if let (Some(z), Some(l)) = (get(row, d.zeta), leader) {
-                        upd_max(&mut acc.est_max, &mut acc.est_n, (z - l).abs() / rho);
+                        let objective = (z - l).abs() / rho;
+                        upd_max(&mut acc.est_max, &mut acc.est_n, objective);
+                        if track {
+                            sticky_max(agent.objective_ratio.get_or_insert(f64::NEG_INFINITY), objective);
+                        }
                     }
                 }
                 if let (Some(e), Some(lo), Some(hi)) = (get(row, d.form_err), get(row, d.lo), get(row, d.hi))
@@ -705,6 +714,7 @@ impl MetricsAccumulator {
                 }
             }
             if track {
+                self.faults.observe_agent(t, ai, &agent);
                 // The counters only grow; a rise since the previous point is an event.
                 if let Some(c) = get(row, a.clamps) {
                     if c > a.last_clamps {

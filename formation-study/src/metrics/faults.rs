@@ -84,6 +84,17 @@ pub struct FaultMetrics {
     pub observer_ratio_peak_in: Option<f64>,
     /// The same over `[end, end + 5 s)`.
     pub observer_ratio_peak_after: Option<f64>,
+    /// max over the points in the window, agents and dimensions of |ζ_p − ζ0|/ρ: the
+    /// paper's objective (eq. obj) measured against the true leader, which |ξ_p/ρ| does not
+    /// see for an agent whose links are gone (its ξ_p is then 0). `null` without the columns.
+    #[serde(default)]
+    pub objective_ratio_peak_in: Option<f64>,
+    /// The same over `[end, end + 5 s)`.
+    #[serde(default)]
+    pub objective_ratio_peak_after: Option<f64>,
+    /// Both ratios per agent, in the order of the agents.
+    #[serde(default)]
+    pub per_agent: Vec<AgentWindowRatios>,
     /// The prescribed performance was lost in `[start, end + 5 s)`: an observer clamped
     /// (|ξ_p/ρ| ≥ 1, `observer_clamps` rose) or a formation error left its VPPB.
     pub performance_lost: bool,
@@ -117,6 +128,28 @@ pub struct FaultMetrics {
     pub recovery_time_s: Option<f64>,
     /// Why not, when not recovered (`null` when recovered).
     pub not_recovered_reason: Option<String>,
+}
+
+/// One agent's ratios in one window (`fault_metrics[].per_agent`): max over its dimensions
+/// and the points of |ξ_p/ρ| and of the objective |ζ_p − ζ0|/ρ, in the window and in the
+/// 5 s after it (`null` where the agent has no such column or no point).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AgentWindowRatios {
+    /// The agent's instance.
+    pub agent: String,
+    pub observer_ratio_peak_in: Option<f64>,
+    pub observer_ratio_peak_after: Option<f64>,
+    pub objective_ratio_peak_in: Option<f64>,
+    pub objective_ratio_peak_after: Option<f64>,
+}
+
+/// What one agent says at one communication point, over its dimensions.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AgentSample {
+    /// max over dimensions of |ξ_p/ρ| (NaN sticks; `None`: no such column).
+    pub(crate) observer_ratio: Option<f64>,
+    /// max over dimensions of |ζ_p − ζ0|/ρ (NaN sticks; `None`: no such column).
+    pub(crate) objective_ratio: Option<f64>,
 }
 
 /// What one communication point says about the faults, over all agents.
@@ -263,6 +296,11 @@ struct WindowAcc {
     reinits: Option<u64>,
     /// Set at the first point at or after the window's end, from the RMS before it.
     recovery: Option<Recovery>,
+    /// max |ζ_p − ζ0|/ρ over agents, in the window and after it.
+    objective_in: Peak,
+    objective_after: Peak,
+    /// Per agent: |ξ_p/ρ| in, after; |ζ_p − ζ0|/ρ in, after.
+    per_agent: Vec<[Peak; 4]>,
 }
 
 /// Every window's running state.
@@ -292,6 +330,9 @@ impl FaultTracker {
             vppb: 0,
             reinits: None,
             recovery: None,
+            objective_in: Peak::NONE,
+            objective_after: Peak::NONE,
+            per_agent: vec![[Peak::NONE; 4]; agents.len()],
         };
         FaultTracker {
             acc: vec![acc; specs.len()],
@@ -356,6 +397,31 @@ impl FaultTracker {
         }
     }
 
+    /// Agent `ai`'s ratios at the point `t` (called for every agent at every point, before
+    /// or after [`FaultTracker::observe`] of the same point).
+    pub(crate) fn observe_agent(&mut self, t: f64, ai: usize, s: &AgentSample) {
+        for (w, a) in self.specs.iter().zip(self.acc.iter_mut()) {
+            let inside = t >= w.start - TOLERANCE && t < w.end - TOLERANCE;
+            let after = t >= w.end - TOLERANCE && t < w.end + AFTER_S - TOLERANCE;
+            if !(inside || after) {
+                continue;
+            }
+            let Some(peaks) = a.per_agent.get_mut(ai) else { continue };
+            let (xi, obj) = if inside { (0, 2) } else { (1, 3) };
+            if let Some(r) = s.observer_ratio {
+                peaks[xi].add(r, Some(ai));
+            }
+            if let Some(r) = s.objective_ratio {
+                peaks[obj].add(r, Some(ai));
+                if inside {
+                    a.objective_in.add(r, Some(ai));
+                } else {
+                    a.objective_after.add(r, Some(ai));
+                }
+            }
+        }
+    }
+
     fn loss_text(&self, l: Loss) -> String {
         let name = |i: usize| self.agents.get(i).map_or("?", |a| a.0.as_str());
         let dim = |i: usize, k: usize| dim_name(self.agents.get(i).is_some_and(|a| a.1), k);
@@ -392,6 +458,20 @@ impl FaultTracker {
                     formation_peak_after_m: finite(a.peak_after.get()),
                     observer_ratio_peak_in: finite(a.ratio_in.get()),
                     observer_ratio_peak_after: finite(a.ratio_after.get()),
+                    objective_ratio_peak_in: finite(a.objective_in.get()),
+                    objective_ratio_peak_after: finite(a.objective_after.get()),
+                    per_agent: self
+                        .agents
+                        .iter()
+                        .zip(&a.per_agent)
+                        .map(|((name, _), p)| AgentWindowRatios {
+                            agent: name.clone(),
+                            observer_ratio_peak_in: finite(p[0].get()),
+                            observer_ratio_peak_after: finite(p[1].get()),
+                            objective_ratio_peak_in: finite(p[2].get()),
+                            objective_ratio_peak_after: finite(p[3].get()),
+                        })
+                        .collect(),
                     performance_lost: a.lost.is_some(),
                     performance_lost_at_s: a.lost.map(|l| l.0),
                     performance_lost_by: a.lost.map(|l| self.loss_text(l.1)),

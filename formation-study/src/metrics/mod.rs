@@ -59,7 +59,7 @@ mod summary;
 pub use accumulator::{AgentRef, MetricsInfo};
 pub(crate) use accumulator::{MetricsAccumulator, RunInfo};
 pub(crate) use faults::FaultWindowSpec;
-pub use faults::{CutOff, FaultMetrics, FaultSource};
+pub use faults::{AgentWindowRatios, CutOff, FaultMetrics, FaultSource};
 pub(crate) use file::MetricsFile;
 pub use report::{Claim, MetricsReport};
 
