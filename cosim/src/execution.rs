@@ -26,6 +26,7 @@ use crate::master::{all_outputs, ColumnNames, Master, MasterSpec};
 use crate::observer::Observer;
 use crate::recorder::CsvRecorder;
 use crate::scenario::{FmuSource, Scenario, Seg};
+use crate::slave::Slave;
 
 /// Options of a run besides the scenario itself.
 #[derive(Clone, Debug, Default)]
@@ -475,22 +476,26 @@ fn write_effective(sc: &Scenario, out_dir: &Path) -> Result<PathBuf> {
 }
 
 /// How the stepping loop ended.
-struct Stepped {
+pub(crate) struct Stepped {
     /// Why the run stopped early (None: it reached the stop time).
-    reason: Option<String>,
+    pub(crate) reason: Option<String>,
     /// An observer's error (e.g. writing results.csv failed): the run is an error.
-    observer_error: Option<anyhow::Error>,
-    t_end: f64,
-    steps: u64,
-    observed_any: bool,
-    wall_time_s: f64,
+    pub(crate) observer_error: Option<anyhow::Error>,
+    pub(crate) t_end: f64,
+    pub(crate) steps: u64,
+    pub(crate) observed_any: bool,
+    pub(crate) wall_time_s: f64,
     /// When initialization began.
-    started: Instant,
+    pub(crate) started: Instant,
 }
 
 /// Initializes the master and steps it to the stop time, an interrupt or a failure, on a
 /// thread of the master's worker pool.
-fn step_loop<O: Observer>(master: &mut Master, observers: &mut O, opts: &RunOptions) -> Stepped {
+pub(crate) fn step_loop<S: Slave, O: Observer>(
+    master: &mut Master<S>,
+    observers: &mut O,
+    opts: &RunOptions,
+) -> Stepped {
     let grid = *master.grid();
     let n = grid.n_steps;
     let progress = make_progress(opts.progress, n);

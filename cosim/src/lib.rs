@@ -37,7 +37,10 @@ pub mod progress;
 pub mod recorder;
 pub mod scenario;
 pub mod simulate;
+pub mod slave;
 pub mod ssp;
+#[cfg(test)]
+mod tests;
 
 pub use error::{exit_code, InputError, SimulationError};
 pub use execution::{run_scenario, run_scenario_with, RunOptions, RunOutcome, RunSetup};

@@ -54,12 +54,12 @@
 
 use std::ffi::CString;
 
-use crate::fmu::{CoSimulation, Common, FmuInstance as InstanceCS};
-use fmi::fmi2::{Fmi2Error, Fmi2Res};
+use std::sync::Arc;
 
 use crate::fmu::FmuFile;
 use crate::plan::{self, Group, Plan, UnitPlan};
 use crate::scenario::{Algorithm, Grid, Wiring};
+use crate::slave::{Fmi2Error, Fmi2Res, FmuSlave, Slave, Status};
 use fmi2_model::{Causality, ModelDescription, Value, VarType};
 
 /// An FMU call that did not succeed.
@@ -154,10 +154,10 @@ impl From<Group> for IntGroup {
     }
 }
 
-/// One FMU instance with its wiring.
-pub(crate) struct Unit {
+/// One instance (a [`Slave`]) with its wiring.
+pub(crate) struct Unit<S> {
     name: String,
-    inst: InstanceCS,
+    inst: S,
     feedthrough: bool,
     health: Health,
     /// Exited initialization mode (fmi2Terminate is only legal from then on).
@@ -190,21 +190,10 @@ pub(crate) struct Unit {
     out_real: Vec<f64>,
 }
 
-// SAFETY: `InstanceCS` is not `Send` because it holds the raw `fmi2Component` pointer and
-// the library's function pointers. Moving a unit to another thread is sound because
-// (1) a `Unit` is only ever reached through `&mut` (rayon's `par_iter_mut` hands each
-// unit to exactly one worker, and the master's own calls are sequential), so no two
-// threads call one instance at the same time, which is what FMI 2.0 requires of an
-// environment; (2) the instance's callbacks (the fmi crate's logger, forwarding to the
-// thread-safe `log` crate; calloc/free) may run on any thread; (3) stepping *different*
-// instances of one FMU at the same time assumes the FMU keeps no mutable state shared
-// between instances, as FMI 2.0 implies for `canBeInstantiatedOnlyOncePerProcess="false"`
-// (true of this project's FMUs, which have no global state); for a foreign FMU that breaks
-// this, run with `--threads 1`, which never leaves the calling thread.
-unsafe impl Send for Unit {}
+// A unit moves to the worker thread that steps it: `S: Slave` is `Send`.
 
-impl Unit {
-    fn new(p: UnitPlan, inst: InstanceCS) -> Unit {
+impl<S: Slave> Unit<S> {
+    fn new(p: UnitPlan, inst: S) -> Unit<S> {
         Unit {
             name: p.name,
             inst,
@@ -230,7 +219,7 @@ impl Unit {
         }
     }
 
-    fn check(&mut self, r: Result<Fmi2Res, Fmi2Error>, call: &'static str, time: f64) -> Result<(), Failure> {
+    fn check(&mut self, r: Status, call: &'static str, time: f64) -> Result<(), Failure> {
         match r {
             Ok(Fmi2Res::OK) => Ok(()),
             Ok(Fmi2Res::Warning) => {
@@ -268,8 +257,7 @@ impl Unit {
                     call,
                     time,
                     status: status_name(&e),
-                    // what the FMU logged about it (e.g. which variable became non-finite)
-                    detail: crate::fmu::fmu_error_detail(&self.name),
+                    detail: self.inst.failure_detail(&self.name),
                 })
             }
         }
@@ -374,7 +362,7 @@ impl Unit {
 
     #[inline]
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), Failure> {
-        let r = self.inst.do_step(t, h, true);
+        let r = self.inst.do_step(t, h);
         self.check(r, "fmi2DoStep", t)
     }
 
@@ -441,7 +429,7 @@ impl Unit {
                 .map_err(|f| with(f, detail(&bv.0)))?;
         }
         if !sv.0.is_empty() {
-            let r = self.inst.set_string(&sv.0, &sv.1).map(|()| Fmi2Res::OK);
+            let r = self.inst.set_string(&sv.0, &sv.1);
             self.check(r, "fmi2SetString", t0)
                 .map_err(|f| with(f, detail(&sv.0)))?;
         }
@@ -449,12 +437,13 @@ impl Unit {
     }
 }
 
-/// The set of instances and their wiring, ready to step.
+/// The set of instances and their wiring, ready to step: FMU instances by default
+/// ([`Master::new`]), or any [`Slave`]s ([`Master::with_slaves`], e.g. mock slaves).
 ///
 /// Field order matters: the units (instances) are dropped, i.e. freed, before the FMU files
 /// whose unpacked folders they use.
-pub struct Master {
-    units: Vec<Unit>,
+pub struct Master<S: Slave = FmuSlave> {
+    units: Vec<Unit<S>>,
     /// Worker threads for `fmi2DoStep` of independent instances; `None`: all on this thread.
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     /// The Gauss–Seidel order cut into stages (see [`Stage`]).
@@ -471,10 +460,28 @@ pub struct Master {
     order: Vec<usize>,
     algorithm: Algorithm,
     grid: Grid,
-    /// Per instance: index into `fmus`.
+    /// Per instance: index into `models`.
     instance_fmu: Vec<usize>,
     starts: Vec<Vec<(usize, Value)>>,
-    fmus: Vec<std::sync::Arc<FmuFile>>,
+    /// The FMU files (kept loaded while their instances live), or the mocks' descriptions.
+    models: Vec<Arc<dyn Described>>,
+}
+
+/// Whatever holds a model description: an FMU file, or the description itself.
+trait Described: Send + Sync {
+    fn desc(&self) -> &ModelDescription;
+}
+
+impl Described for FmuFile {
+    fn desc(&self) -> &ModelDescription {
+        FmuFile::desc(self)
+    }
+}
+
+impl Described for ModelDescription {
+    fn desc(&self) -> &ModelDescription {
+        self
+    }
 }
 
 /// A [`plan::Stage`] with what stepping it on the pool learns.
@@ -574,10 +581,10 @@ impl Partition {
 /// (the slots it reads are the ones published); this is only right when no selected unit
 /// reads what another writes (a Gauss–Seidel stage). Returns whether it published.
 #[allow(clippy::too_many_arguments)]
-fn advance_masked(
+fn advance_masked<S: Slave>(
     pool: &Option<std::sync::Arc<rayon::ThreadPool>>,
     part: &mut Partition,
-    units: &mut [Unit],
+    units: &mut [Unit<S>],
     store: &Store,
     mask: Option<&[bool]>,
     count: usize,
@@ -588,7 +595,7 @@ fn advance_masked(
     publish: bool,
     beside: impl FnOnce() + Send,
 ) -> bool {
-    let step = |i: usize, u: &mut Unit| {
+    let step = |i: usize, u: &mut Unit<S>| {
         if mask.is_none_or(|m| m[i]) {
             u.step_result = u.advance(store, t, h, t_next, full).err();
         }
@@ -691,7 +698,7 @@ impl Drop for KeepAwake {
 }
 
 /// The first failure of a parallel step, in `order`.
-fn first_failure(units: &mut [Unit], order: impl Iterator<Item = usize>) -> Result<(), Failure> {
+fn first_failure<S: Slave>(units: &mut [Unit<S>], order: impl Iterator<Item = usize>) -> Result<(), Failure> {
     for i in order {
         if let Some(f) = units[i].step_result.take() {
             return Err(f);
@@ -762,7 +769,24 @@ pub fn all_outputs(models: &[&ModelDescription]) -> Vec<(usize, usize)> {
     cols
 }
 
-impl Master {
+/// What a master of slaves created by the caller is built from ([`Master::with_slaves`]):
+/// [`MasterSpec`] with the model descriptions instead of the FMU files, and the slaves.
+pub struct SlaveSpec<'a, S> {
+    pub models: Vec<Arc<ModelDescription>>,
+    /// Per instance: its name and the index of its model in `models`.
+    pub instances: Vec<(String, usize)>,
+    /// Per instance, in the order of `instances`: its slave, not yet set up.
+    pub slaves: Vec<S>,
+    pub wiring: &'a Wiring,
+    /// As in [`MasterSpec`].
+    pub columns: Vec<(usize, usize)>,
+    pub every_step: Vec<bool>,
+    pub names: ColumnNames,
+    pub external: Vec<(usize, usize)>,
+    pub threads: usize,
+}
+
+impl Master<FmuSlave> {
     /// Instantiates every instance and lays out the store. Errors here are input errors
     /// (the binary refused to instantiate).
     pub fn new(spec: MasterSpec<'_>) -> anyhow::Result<Master> {
@@ -778,14 +802,7 @@ impl Master {
             threads,
         } = spec;
         let models: Vec<&ModelDescription> = fmus.iter().map(|f| f.desc()).collect();
-        let Plan {
-            store_len,
-            units: unit_plans,
-            columns,
-            stages,
-            all_snap,
-            all_snap_rest,
-        } = Plan::new(
+        let plan = Plan::new(
             &models,
             &instances,
             wiring,
@@ -794,21 +811,85 @@ impl Master {
             names,
             &external,
         )
-        .map_err(|e| {
-            crate::error::input(format!(
-                "{} declares canBeInstantiatedOnlyOncePerProcess=\"true\", but the scenario \
-                 instantiates it {} times ({}); use one instance of it",
-                fmus[e.fmu].path().display(),
-                e.instances.len(),
-                e.instances.join(", ")
-            ))
-        })?;
-        let n = instances.len();
-        let mut units = Vec::with_capacity(n);
-        for (p, (name, fi)) in unit_plans.into_iter().zip(&instances) {
-            let inst = fmus[*fi].instantiate(name, logging_on)?;
-            units.push(Unit::new(p, inst));
+        .map_err(|e| once_per_process(&fmus[e.fmu].path().display(), &e))?;
+        let mut slaves = Vec::with_capacity(instances.len());
+        for (name, fi) in &instances {
+            slaves.push(FmuSlave::new(fmus[*fi].instantiate(name, logging_on)?));
         }
+        let models = fmus.into_iter().map(|f| f as Arc<dyn Described>).collect();
+        Master::assemble(plan, slaves, models, &instances, wiring, threads)
+    }
+}
+
+/// The input error of an FMU instantiated twice that may only be instantiated once.
+fn once_per_process(fmu: &dyn std::fmt::Display, e: &plan::OnlyOncePerProcess) -> anyhow::Error {
+    crate::error::input(format!(
+        "{fmu} declares canBeInstantiatedOnlyOncePerProcess=\"true\", but the scenario \
+         instantiates it {} times ({}); use one instance of it",
+        e.instances.len(),
+        e.instances.join(", ")
+    ))
+}
+
+impl<S: Slave> Master<S> {
+    /// A master of the caller's slaves (e.g. [`crate::slave::mock::MockSlave`]s): the plan is
+    /// made as in [`Master::new`], and `slaves[i]` plays instance `i`.
+    pub fn with_slaves(spec: SlaveSpec<'_, S>) -> anyhow::Result<Master<S>> {
+        let SlaveSpec {
+            models,
+            instances,
+            slaves,
+            wiring,
+            columns,
+            every_step,
+            names,
+            external,
+            threads,
+        } = spec;
+        anyhow::ensure!(
+            slaves.len() == instances.len(),
+            "{} slaves for {} instances",
+            slaves.len(),
+            instances.len()
+        );
+        let descs: Vec<&ModelDescription> = models.iter().map(|m| &**m).collect();
+        let plan = Plan::new(
+            &descs,
+            &instances,
+            wiring,
+            &columns,
+            &every_step,
+            names,
+            &external,
+        )
+        .map_err(|e| once_per_process(&format!("model '{}'", models[e.fmu].model_name), &e))?;
+        let models = models.into_iter().map(|m| m as Arc<dyn Described>).collect();
+        Master::assemble(plan, slaves, models, &instances, wiring, threads)
+    }
+
+    /// The master of `slaves` wired by `plan`, with its worker pool.
+    fn assemble(
+        plan: Plan,
+        slaves: Vec<S>,
+        models: Vec<Arc<dyn Described>>,
+        instances: &[(String, usize)],
+        wiring: &Wiring,
+        threads: usize,
+    ) -> anyhow::Result<Master<S>> {
+        let Plan {
+            store_len,
+            units: unit_plans,
+            columns,
+            stages,
+            all_snap,
+            all_snap_rest,
+        } = plan;
+        let n = instances.len();
+        let units: Vec<Unit<S>> = unit_plans
+            .into_iter()
+            .zip(slaves)
+            .map(|(p, inst)| Unit::new(p, inst))
+            .collect();
         let pool = if threads > 1 && n > 1 {
             let p = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -849,8 +930,20 @@ impl Master {
             grid: wiring.grid,
             instance_fmu: instances.iter().map(|(_, f)| *f).collect(),
             starts: wiring.starts.clone(),
-            fmus,
+            models,
         })
+    }
+
+    /// The stages of the Gauss–Seidel order: (stepped as `Stage::Many`, its instances).
+    #[cfg(test)]
+    pub(crate) fn stage_members(&self) -> Vec<(bool, Vec<usize>)> {
+        self.stages
+            .iter()
+            .map(|s| match s {
+                Stage::One(i) => (false, vec![*i]),
+                Stage::Many { members, .. } => (true, members.clone()),
+            })
+            .collect()
     }
 
     /// Where to run the stepping loop: see [`PoolHandle::run`].
@@ -875,7 +968,7 @@ impl Master {
 
     /// The model description of instance `i`.
     pub fn desc(&self, i: usize) -> &ModelDescription {
-        self.fmus[self.instance_fmu[i]].desc()
+        self.models[self.instance_fmu[i]].desc()
     }
 
     /// Store slots of the external signals, in the order given to [`Master::new`].
@@ -898,9 +991,9 @@ impl Master {
         let t0 = self.grid.t0;
         let stop = self.grid.stop;
         for i in 0..self.units.len() {
-            let desc = self.fmus[self.instance_fmu[i]].desc();
+            let desc = self.models[self.instance_fmu[i]].desc();
             let u = &mut self.units[i];
-            let r = u.inst.setup_experiment(None, t0, Some(stop));
+            let r = u.inst.setup_experiment(t0, stop);
             u.check(r, "fmi2SetupExperiment", t0)?;
             let r = u.inst.enter_initialization_mode();
             u.check(r, "fmi2EnterInitializationMode", t0)?;
