@@ -6,7 +6,8 @@
 //! - system description: [`scenario`] (instances, connections, time grid, start values,
 //!   records; study tables pass through as extensions handled by a [`scenario::Resolver`]);
 //! - algorithm: [`master`] (Gauss–Seidel and Jacobi over a pure plan of the store, the
-//!   gathers, the columns and the stages, made before any FMU is instantiated);
+//!   gathers, the columns and the stages, made before any FMU is instantiated), stepping
+//!   any [`slave::Slave`]: an FMU instance, or a [`slave::mock::MockSlave`] in tests;
 //! - observers: [`observer`] (the CSV [`recorder`] is one);
 //! - execution: [`execution`] (the run loop, interrupts, failure handling), [`simulate`]
 //!   (one FMU like `fmpy simulate`);
