@@ -15,6 +15,11 @@
 //! gather lists and the stages are decided before any instance exists (`crate::plan`),
 //! so that they can be tested without FMUs.
 //!
+//! # Simulators
+//! The master steps any [`Slave`] (static dispatch: `Master<S>`): FMU instances
+//! ([`Master::new`]) or the caller's, e.g. the mock slaves of the tests
+//! ([`Master::with_slaves`], [`crate::slave::mock::MockSlave`]).
+//!
 //! # Parallel stages
 //! Consecutive instances without feedthrough that read nothing another of them writes form
 //! a stage (`Stage::Many`): each pool thread steps a fixed block of them (`Partition`,
@@ -154,7 +159,8 @@ impl From<Group> for IntGroup {
     }
 }
 
-/// One instance (a [`Slave`]) with its wiring.
+/// One instance (a [`Slave`]) with its wiring. Units move to the worker threads that step
+/// them, which `Slave: Send` allows.
 pub(crate) struct Unit<S> {
     name: String,
     inst: S,
@@ -189,8 +195,6 @@ pub(crate) struct Unit<S> {
     /// Real outputs read on a worker thread, before they are published to the store.
     out_real: Vec<f64>,
 }
-
-// A unit moves to the worker thread that steps it: `S: Slave` is `Send`.
 
 impl<S: Slave> Unit<S> {
     fn new(p: UnitPlan, inst: S) -> Unit<S> {

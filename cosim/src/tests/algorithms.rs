@@ -3,7 +3,7 @@
 use super::*;
 
 /// The completed rows of the chain, each `[clock.y, gain.y, hold.y]` with its time.
-fn chain_rows(algorithm: Algorithm) -> (Vec<(f64, Vec<f64>)>, Journal) {
+fn chain_rows(algorithm: Algorithm) -> (TimedRows, Journal) {
     let s = chain(|_, m| m);
     let journal = s.journal.clone();
     let mut master = s.master(algorithm, CHAIN_ORDER.to_vec(), 1);
@@ -16,7 +16,7 @@ fn chain_rows(algorithm: Algorithm) -> (Vec<(f64, Vec<f64>)>, Journal) {
 #[test]
 fn gauss_seidel_takes_the_feedthrough_instances_outputs_of_t_k_in_the_same_step() {
     let (rows, _) = chain_rows(Algorithm::GaussSeidel);
-    let expected: Vec<(f64, Vec<f64>)> = (0..=4)
+    let expected: TimedRows = (0..=4)
         .map(|k| {
             // hold stepped from t_k-1 with gain's output of t_k-1
             let held = if k == 0 { 0.0 } else { 2.0 * t(k - 1) };
@@ -29,7 +29,7 @@ fn gauss_seidel_takes_the_feedthrough_instances_outputs_of_t_k_in_the_same_step(
 #[test]
 fn jacobi_takes_every_connection_one_step_late() {
     let (rows, _) = chain_rows(Algorithm::Jacobi);
-    let expected: Vec<(f64, Vec<f64>)> = (0..=4)
+    let expected: TimedRows = (0..=4)
         .map(|k| {
             // gain's input of the step from t_k-1 was clock's output of t_k-1, and hold's was
             // gain's output of t_k-1, computed from clock's of t_k-2 (t0 for the first: the
@@ -98,7 +98,7 @@ fn every_step_starts_at_its_communication_point_t0_plus_k_h() {
 }
 
 /// clock → hold directly, in that order: both without feedthrough.
-fn clock_into_hold(algorithm: Algorithm) -> (Vec<(bool, Vec<usize>)>, Vec<(f64, Vec<f64>)>) {
+fn clock_into_hold(algorithm: Algorithm) -> (Stages, TimedRows) {
     let mut s = System::new();
     s.add(
         "clock",

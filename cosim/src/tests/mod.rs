@@ -203,12 +203,18 @@ fn chain(adapt: impl Fn(&str, MockSlave) -> MockSlave) -> System {
 /// The Gauss–Seidel order the scenario gives by default: feedthrough first.
 const CHAIN_ORDER: [usize; 3] = [GAIN, CLOCK, HOLD];
 
+/// Rows with their times.
+type TimedRows = Vec<(f64, Vec<f64>)>;
+
+/// The master's stages: (stepped as `Stage::Many`, its instances).
+type Stages = Vec<(bool, Vec<usize>)>;
+
 /// The rows a run showed its observer: every row observed, and the rows of completed
 /// points (what results.csv holds when every row is recorded).
 #[derive(Default)]
 struct Rows {
-    observed: Vec<(f64, Vec<f64>)>,
-    completed: Vec<(f64, Vec<f64>)>,
+    observed: TimedRows,
+    completed: TimedRows,
 }
 
 impl Observer for Rows {

@@ -51,7 +51,7 @@ fn swarm() -> System {
     s
 }
 
-fn swarm_rows(algorithm: Algorithm, threads: usize) -> (Vec<(bool, Vec<usize>)>, Rows) {
+fn swarm_rows(algorithm: Algorithm, threads: usize) -> (Stages, Rows) {
     let order = (0..AGENTS + 2).collect();
     let mut master = swarm().master(algorithm, order, threads);
     let stages = master.stage_members();
