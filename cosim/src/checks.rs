@@ -26,10 +26,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
-use crate::observer::Observer;
+use fmi2_model::time::TOLERANCE;
 
-/// Tolerance of time comparisons (a grid point is "at" a time within it).
-const T_EPS: f64 = 1e-9;
+use crate::observer::Observer;
+use crate::table::{Column, Table};
 
 /// What a check computes from a variable's time series.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -281,29 +281,26 @@ pub fn all_pass(results: &[CheckResult]) -> bool {
     results.iter().all(|r| r.pass != Some(false))
 }
 
-/// A pass/fail table of check results.
+/// A pass/fail table of check results: name, value, condition, verdict and, when there
+/// is one, the note.
 pub fn table(results: &[CheckResult]) -> String {
-    let mut s = String::from("checks:\n");
-    let w = results.iter().map(|r| r.name.chars().count()).max().unwrap_or(0);
+    let mut t = Table::new(&[]);
     for r in results {
         let verdict = match r.pass {
             Some(true) => "PASS",
             Some(false) => "FAIL",
             None => "n/a",
         };
-        let value = r.value.map_or("-".into(), |v| format!("{v:.6e}"));
-        s.push_str(&format!(
-            "  {:w$}  {value:>13}  {:<14}  {verdict}",
-            r.name,
-            r.condition,
-            w = w
-        ));
-        if let Some(n) = &r.note {
-            s.push_str(&format!("  ({n})"));
-        }
-        s.push('\n');
+        t.row(vec![
+            r.name.as_str().into(),
+            r.value.map_or("-".into(), |v| format!("{v:.6e}")).into(),
+            r.condition.as_str().into(),
+            verdict.into(),
+            r.note.as_ref().map_or(String::new(), |n| format!("({n})")).into(),
+        ]);
     }
-    s
+    let columns = [Column::left(0), Column::right(13), Column::left(14)];
+    format!("checks:\n{}", t.text(&columns, "  ", "  "))
 }
 
 /// A reference time series: `time` and one column of a CSV file.
@@ -370,7 +367,7 @@ impl Reference {
     /// Linear interpolation; None outside the reference's time span.
     fn at(&self, t: f64) -> Option<f64> {
         let (first, last) = (self.t[0], *self.t.last()?);
-        if t < first - T_EPS || t > last + T_EPS {
+        if t < first - TOLERANCE || t > last + TOLERANCE {
             return None;
         }
         let i = self.t.partition_point(|&x| x < t);
@@ -469,7 +466,7 @@ impl VariableChecks {
                     CheckKind::Final => (c.value, None),
                     _ => match spec.to {
                         // the range is checked only when the run covered it
-                        Some(to) if c.t_last < to - T_EPS => (None, Some(beyond(to))),
+                        Some(to) if c.t_last < to - TOLERANCE => (None, Some(beyond(to))),
                         _ if !c.covered => (None, Some("the run did not reach the range".into())),
                         _ => (c.value, c.note.clone()),
                     },
@@ -493,7 +490,7 @@ impl Observer for VariableChecks {
             let kind = spec.kind();
             match kind {
                 CheckKind::At => {
-                    if c.value.is_none() && t >= spec.at.unwrap_or(f64::INFINITY) - T_EPS {
+                    if c.value.is_none() && t >= spec.at.unwrap_or(f64::INFINITY) - TOLERANCE {
                         c.value = Some(x);
                     }
                     continue;
@@ -504,7 +501,7 @@ impl Observer for VariableChecks {
                 }
                 _ => {}
             }
-            if spec.from.is_some_and(|a| t < a - T_EPS) || spec.to.is_some_and(|b| t > b + T_EPS) {
+            if spec.from.is_some_and(|a| t < a - TOLERANCE) || spec.to.is_some_and(|b| t > b + TOLERANCE) {
                 continue;
             }
             let y = match (kind, &c.reference) {
@@ -733,6 +730,22 @@ mod tests {
         assert!(spec("variable = \"a.x\"\nkind = \"max\"\nbelow = 1")
             .validate()
             .is_ok());
+    }
+
+    #[test]
+    fn the_check_table_lines_up_names_values_conditions_and_verdicts() {
+        let pass = spec("variable = \"a.x\"\nbelow = 1").result(Some(0.25), None);
+        let na = CheckResult {
+            name: "max a.x".into(),
+            value: None,
+            condition: "< 0".into(),
+            pass: None,
+            note: Some("why".into()),
+        };
+        assert_eq!(
+            table(&[pass, na]),
+            "checks:\n  a.x final    2.500000e-1  < 1             PASS\n  max a.x                -  < 0             n/a   (why)\n"
+        );
     }
 
     #[test]

@@ -38,6 +38,7 @@ pub mod recorder;
 pub mod scenario;
 pub mod simulate;
 pub mod ssp;
+pub mod table;
 
 pub use error::{exit_code, InputError, SimulationError};
 pub use execution::{run_scenario, run_scenario_with, RunOptions, RunOutcome, RunSetup};

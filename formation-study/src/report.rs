@@ -23,7 +23,9 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
+use cosim::table::{Cell, Table};
 use cosim::Scenario;
+use fmi2_model::escape;
 use fmu_network::topology::{FaultKind, LinkRef, NetworkConfig};
 
 use crate::metrics::{FaultMetrics, FaultSource, MetricsFile, MetricsReport};
@@ -40,136 +42,12 @@ pub struct ReportRunInfo {
     pub plot_time_s: f64,
 }
 
-/// A table rendered as Markdown and as HTML.
-struct Table {
-    head: Vec<String>,
-    rows: Vec<Vec<Cell>>,
-}
-
-/// A cell: text, and a CSS class for the HTML (pass/fail colouring).
-struct Cell {
-    text: String,
-    code: bool,
-    class: Option<&'static str>,
-}
-
-impl From<String> for Cell {
-    fn from(text: String) -> Self {
-        Cell {
-            text,
-            code: false,
-            class: None,
-        }
-    }
-}
-impl From<&str> for Cell {
-    fn from(text: &str) -> Self {
-        Cell {
-            text: text.to_string(),
-            code: false,
-            class: None,
-        }
-    }
-}
-
-fn code(text: &str) -> Cell {
-    Cell {
-        text: text.to_string(),
-        code: true,
-        class: None,
-    }
-}
-
-impl Table {
-    fn new(head: &[&str]) -> Self {
-        Table {
-            head: head.iter().map(|s| s.to_string()).collect(),
-            rows: Vec::new(),
-        }
-    }
-    fn row(&mut self, cells: Vec<Cell>) {
-        self.rows.push(cells);
-    }
-    /// A row of two plain cells.
-    fn pair(&mut self, a: &str, b: String) {
-        self.row(vec![a.into(), b.into()]);
-    }
-    fn md(&self, out: &mut String) {
-        let esc = |s: &str| s.replace('|', "\\|");
-        let _ = writeln!(
-            out,
-            "| {} |",
-            self.head.iter().map(|h| esc(h)).collect::<Vec<_>>().join(" | ")
-        );
-        let _ = writeln!(
-            out,
-            "|{}|",
-            self.head.iter().map(|_| "---").collect::<Vec<_>>().join("|")
-        );
-        for r in &self.rows {
-            let cells: Vec<String> = r
-                .iter()
-                .map(|c| {
-                    if c.code {
-                        format!("`{}`", c.text)
-                    } else {
-                        esc(&c.text)
-                    }
-                })
-                .collect();
-            let _ = writeln!(out, "| {} |", cells.join(" | "));
-        }
-        out.push('\n');
-    }
-    fn html(&self, out: &mut String) {
-        out.push_str("<table>\n<thead><tr>");
-        for h in &self.head {
-            let _ = write!(out, "<th>{}</th>", html_escape(h));
-        }
-        out.push_str("</tr></thead>\n<tbody>\n");
-        for r in &self.rows {
-            out.push_str("<tr>");
-            for c in r {
-                let body = if c.code {
-                    format!("<code>{}</code>", html_escape(&c.text))
-                } else {
-                    html_escape(&c.text)
-                };
-                match c.class {
-                    Some(cl) => {
-                        let _ = write!(out, "<td class=\"{cl}\">{body}</td>");
-                    }
-                    None => {
-                        let _ = write!(out, "<td>{body}</td>");
-                    }
-                }
-            }
-            out.push_str("</tr>\n");
-        }
-        out.push_str("</tbody>\n</table>\n");
-    }
-}
-
 /// The document, built once and written twice.
 enum Block {
     Heading(u8, String),
     Para(String),
     Table(Table),
     Figure(Figure),
-}
-
-fn html_escape(s: &str) -> String {
-    let mut o = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => o.push_str("&amp;"),
-            '<' => o.push_str("&lt;"),
-            '>' => o.push_str("&gt;"),
-            '"' => o.push_str("&quot;"),
-            _ => o.push(c),
-        }
-    }
-    o
 }
 
 // ---------------------------------------------------------------------------------------
@@ -273,7 +151,7 @@ fn claims_section(m: &MetricsReport, doc: &mut Vec<Block>) {
             num(c.value)
         };
         t.row(vec![
-            code(&c.name),
+            Cell::code(&c.name),
             claim_meaning(&c.name).into(),
             value_s.into(),
             format!("{} {}", c.op, num(Some(c.threshold))).into(),
@@ -339,7 +217,7 @@ fn scenario_section(run_dir: &Path, m: Option<&MetricsReport>, doc: &mut Vec<Blo
             },
         );
     }
-    if !t.rows.is_empty() {
+    if !t.is_empty() {
         doc.push(Block::Table(t));
     }
 }
@@ -691,9 +569,9 @@ fn inline(md_bold: &str) -> String {
     let mut out = String::new();
     for (k, part) in md_bold.split("**").enumerate() {
         if k % 2 == 1 {
-            let _ = write!(out, "<strong>{}</strong>", html_escape(part));
+            let _ = write!(out, "<strong>{}</strong>", escape(part));
         } else {
-            out.push_str(&html_escape(part));
+            out.push_str(&escape(part));
         }
     }
     out
@@ -779,7 +657,10 @@ fn markdown(doc: &[Block], run_dir: &Path) -> String {
             Block::Para(s) => {
                 let _ = writeln!(md, "{s}\n");
             }
-            Block::Table(t) => t.md(&mut md),
+            Block::Table(t) => {
+                md.push_str(&t.markdown());
+                md.push('\n');
+            }
             Block::Figure(fig) => {
                 let _ = writeln!(md, "### {}\n", fig.title);
                 match (file_with_ext(fig, "png"), file_with_ext(fig, "svg")) {
@@ -806,13 +687,13 @@ fn html(doc: &[Block], run: &ReportRunInfo) -> Result<String> {
     let _ = write!(
         html,
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>Run report: {}</title>\n<style>{CSS}</style>\n</head>\n<body>\n",
-        html_escape(&run.scenario_name)
+        escape(&run.scenario_name)
     );
     let mut first_para = true;
     for b in doc {
         match b {
             Block::Heading(l, s) => {
-                let _ = writeln!(html, "<h{l}>{}</h{l}>", html_escape(s));
+                let _ = writeln!(html, "<h{l}>{}</h{l}>", escape(s));
             }
             Block::Para(s) => {
                 let class = if std::mem::take(&mut first_para) {
@@ -822,7 +703,7 @@ fn html(doc: &[Block], run: &ReportRunInfo) -> Result<String> {
                 };
                 let _ = writeln!(html, "<p{class}>{}</p>", inline(s));
             }
-            Block::Table(t) => t.html(&mut html),
+            Block::Table(t) => html.push_str(&t.html()),
             Block::Figure(fig) => html_figure(fig, &mut html)?,
         }
     }
@@ -831,7 +712,7 @@ fn html(doc: &[Block], run: &ReportRunInfo) -> Result<String> {
 }
 
 fn html_figure(fig: &Figure, html: &mut String) -> Result<()> {
-    let _ = writeln!(html, "<figure id=\"{}\">", html_escape(&fig.name));
+    let _ = writeln!(html, "<figure id=\"{}\">", escape(&fig.name));
     if let Some(p) = file_with_ext(fig, "svg") {
         let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
         html.push_str(svg_inline(&text));
@@ -841,16 +722,16 @@ fn html_figure(fig: &Figure, html: &mut String) -> Result<()> {
         let _ = writeln!(
             html,
             "<img alt=\"{}\" style=\"max-width:100%\" src=\"data:image/png;base64,{}\">",
-            html_escape(&fig.title),
+            escape(&fig.title),
             base64(&bytes)
         );
     } else {
-        let _ = writeln!(html, "<p>(no file for {})</p>", html_escape(&fig.name));
+        let _ = writeln!(html, "<p>(no file for {})</p>", escape(&fig.name));
     }
     let _ = writeln!(
         html,
         "<figcaption>{}</figcaption>\n</figure>",
-        html_escape(&fig.title)
+        escape(&fig.title)
     );
     Ok(())
 }
@@ -1066,7 +947,7 @@ fn compare_document(
         }
     }
     for name in names {
-        let mut row = vec![code(name)];
+        let mut row = vec![Cell::code(name)];
         for m in runs {
             match m.claims.iter().find(|c| c.name == name) {
                 Some(c) => {
@@ -1255,7 +1136,10 @@ mod tests {
 
     #[test]
     fn html_is_escaped_bold_is_kept_and_svg_loses_its_declaration() {
-        assert_eq!(html_escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
+        assert_eq!(
+            inline("a<b & **\"c\"** 'd'"),
+            "a&lt;b &amp; <strong>&quot;c&quot;</strong> &apos;d&apos;"
+        );
         assert_eq!(inline("x **PASS** y"), "x <strong>PASS</strong> y");
         assert_eq!(svg_inline("<?xml version=\"1.0\"?>\n<svg a>"), "<svg a>");
     }

@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{anyhow, bail, Context, Result};
 use cosim::execution::RunOptions;
 use cosim::scenario::Scenario;
+use cosim::table::{Column, Table};
 use formation_study::generate::{swarm, SwarmSpec};
 use perf::WorkMeta;
 
@@ -146,17 +147,18 @@ fn work(args: &[String]) -> Result<()> {
     Ok(())
 }
 
+/// The figures, one a line: name, then the count (a ratio with four decimals).
 fn table(f: &perf::Figures) -> String {
-    f.figures
-        .iter()
-        .map(|(k, v)| {
-            if k.starts_with("ratio") {
-                format!("{k:44} {v:12.4}\n")
-            } else {
-                format!("{k:44} {v:12.0}\n")
-            }
-        })
-        .collect()
+    let mut t = Table::new(&[]);
+    for (k, v) in &f.figures {
+        let value = if k.starts_with("ratio") {
+            format!("{v:.4}")
+        } else {
+            format!("{v:.0}")
+        };
+        t.pair(k, value);
+    }
+    t.text(&[Column::left(44), Column::right(12)], "", " ")
 }
 
 fn main() -> Result<()> {

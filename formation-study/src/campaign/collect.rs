@@ -6,12 +6,11 @@
 //! metric and case, for the quantiles), never the rows.
 
 use std::collections::BTreeSet;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 
-use super::runner::{read_row, write_atomic, Row};
+use super::runner::{persist, read_row, temp_beside, write_atomic, Row};
 use super::spec::Domain;
 use super::{case_dir, Campaign};
 
@@ -328,11 +327,10 @@ pub(crate) fn collect(c: &Campaign, out: &Path) -> Result<Collected> {
     }
 
     // Pass 2: the CSV and the statistics.
-    let tmp = out.join(format!(".campaign.csv.tmp-{}", super::runner::process_token()));
-    let file = std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    let tmp = temp_beside(&col.csv)?;
     let mut w = csv::WriterBuilder::new()
         .terminator(csv::Terminator::Any(b'\n'))
-        .from_writer(std::io::BufWriter::new(file));
+        .from_writer(std::io::BufWriter::new(tmp));
     let mut header: Vec<String> = vec!["index".into(), "id".into()];
     header.extend(factor_names.iter().cloned());
     header.extend(["complete".into(), "reason".into()]);
@@ -420,12 +418,12 @@ pub(crate) fn collect(c: &Campaign, out: &Path) -> Result<Collected> {
         }
         note_worst(&mut col.worst, &row, &factor_cells, &factor_names, &results);
     }
-    let mut inner = w
+    let tmp = w
         .into_inner()
-        .map_err(|e| anyhow::anyhow!("writing campaign.csv: {e}"))?;
-    inner.flush()?;
-    drop(inner);
-    std::fs::rename(&tmp, &col.csv).with_context(|| format!("writing {}", col.csv.display()))?;
+        .map_err(|e| anyhow::anyhow!("writing {}: {e}", col.csv.display()))?
+        .into_inner()
+        .map_err(|e| anyhow::anyhow!("writing {}: {}", col.csv.display(), e.error()))?;
+    persist(tmp, &col.csv)?;
     col.factor_names = factor_names;
     col.metric_names = metric_names;
     col.claim_names = claim_names;

@@ -72,18 +72,43 @@ pub(crate) fn process_token() -> &'static str {
     })
 }
 
-/// Writes `path` through a temporary file in the same folder and a rename, so that a kill
-/// at any moment leaves either the old file, or none, or the whole new one.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
+/// An empty temporary file beside `path` (in its folder, so that persisting it is a rename
+/// within one file system, which replaces `path` at once), named `.<file name>.<random>`.
+/// It is created like a file of `std::fs::write` (0o666 less the umask), not with
+/// tempfile's owner-only 0o600: the campaign's files are read by other users and hosts.
+pub(crate) fn temp_beside(path: &Path) -> Result<tempfile::NamedTempFile> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
     let name = path
         .file_name()
         .map_or("file".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = dir.join(format!(".{name}.tmp-{}", process_token()));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    let prefix = format!(".{name}.");
+    let mut b = tempfile::Builder::new();
+    b.prefix(&prefix);
+    #[cfg(unix)]
+    b.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    b.tempfile_in(dir)
+        .with_context(|| format!("creating a temporary file in {} for {name}", dir.display()))
+}
+
+/// Moves the written temporary file onto `path` (a rename: a reader sees the old file or
+/// the whole new one).
+pub(crate) fn persist(tmp: tempfile::NamedTempFile, path: &Path) -> Result<()> {
+    tmp.persist(path)
+        .map_err(|e| anyhow::Error::new(e.error))
+        .with_context(|| format!("replacing {}", path.display()))?;
     Ok(())
+}
+
+/// Writes `path` through a temporary file in the same folder and a rename, so that a kill
+/// at any moment leaves either the old file, or none, or the whole new one.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut tmp = temp_beside(path)?;
+    tmp.write_all(bytes)
+        .with_context(|| format!("writing {}", tmp.path().display()))?;
+    persist(tmp, path)
 }
 
 /// The key metrics of a metrics.json: its top-level numbers (less [`NOT_METRICS`]), the

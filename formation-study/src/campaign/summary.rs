@@ -9,6 +9,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use cosim::table::{Cell, Table};
+use fmi2_model::escape;
 
 use super::collect::{Collected, Counts, Level};
 use super::{rerun_command, Campaign};
@@ -63,13 +65,6 @@ fn pct(x: f64) -> String {
     format!("{:.1} %", 100.0 * x)
 }
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
 /// A file name part from a factor or metric name.
 fn slug(s: &str) -> String {
     s.chars()
@@ -83,43 +78,14 @@ fn slug(s: &str) -> String {
         .collect()
 }
 
-/// A table as (header, rows), rendered both ways.
-struct Table {
-    id: &'static str,
-    header: Vec<String>,
-    rows: Vec<Vec<String>>,
-}
-
-impl Table {
-    fn md(&self) -> String {
-        let mut s = format!(
-            "| {} |\n|{}\n",
-            self.header.join(" | "),
-            "---|".repeat(self.header.len())
-        );
-        for r in &self.rows {
-            let cells: Vec<String> = r.iter().map(|c| c.replace('|', "\\|")).collect();
-            s.push_str(&format!("| {} |\n", cells.join(" | ")));
-        }
-        s
+/// A table of plain cells, with its HTML id.
+fn table(id: &str, header: Vec<String>, rows: Vec<Vec<String>>) -> Table {
+    let head: Vec<&str> = header.iter().map(String::as_str).collect();
+    let mut t = Table::new(&head).with_id(id);
+    for r in rows {
+        t.row(r.into_iter().map(Cell::from).collect());
     }
-
-    fn html(&self) -> String {
-        let mut s = format!("<table id=\"{}\">\n<thead><tr>", self.id);
-        for h in &self.header {
-            let _ = write!(s, "<th>{}</th>", esc(h));
-        }
-        s.push_str("</tr></thead>\n<tbody>\n");
-        for r in &self.rows {
-            s.push_str("<tr>");
-            for c in r {
-                let _ = write!(s, "<td>{}</td>", esc(c));
-            }
-            s.push_str("</tr>\n");
-        }
-        s.push_str("</tbody></table>\n");
-        s
-    }
+    t
 }
 
 fn rate_cells(c: &Counts) -> Vec<String> {
@@ -156,7 +122,7 @@ fn box_plot(title: &str, levels: &[Level], m: usize) -> String {
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n<text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">{}</text>\n",
         w / 2.0,
-        esc(title)
+        escape(title)
     );
     let _ = writeln!(
         s,
@@ -174,7 +140,7 @@ fn box_plot(title: &str, levels: &[Level], m: usize) -> String {
             w - 10.0,
             left - 4.0,
             yy + 4.0,
-            esc(&num(val))
+            escape(&num(val))
         );
     }
     let n = levels.len().max(1) as f64;
@@ -185,7 +151,7 @@ fn box_plot(title: &str, levels: &[Level], m: usize) -> String {
             s,
             "<text x=\"{cx:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text><text x=\"{cx:.1}\" y=\"{:.1}\" text-anchor=\"middle\" fill=\"#666\">n = {}</text>",
             h - bottom + 16.0,
-            esc(&l.label),
+            escape(&l.label),
             h - bottom + 30.0,
             l.main[m].len()
         );
@@ -230,7 +196,7 @@ fn heat_map(title: &str, rows: &[Level], cols: &[Level], cells: &[Vec<(usize, us
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n<text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">{}</text>\n",
         w / 2.0,
-        esc(title)
+        escape(title)
     );
     for (j, c) in cols.iter().enumerate() {
         let _ = writeln!(
@@ -238,7 +204,7 @@ fn heat_map(title: &str, rows: &[Level], cols: &[Level], cells: &[Vec<(usize, us
             "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text>",
             left + cw * (j as f64 + 0.5),
             top - 6.0,
-            esc(&c.label)
+            escape(&c.label)
         );
     }
     for (i, r) in rows.iter().enumerate() {
@@ -248,7 +214,7 @@ fn heat_map(title: &str, rows: &[Level], cols: &[Level], cells: &[Vec<(usize, us
             "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{}</text>",
             left - 6.0,
             yy + ch / 2.0 + 4.0,
-            esc(&r.label)
+            escape(&r.label)
         );
         for (j, &(n, ok)) in cells[i].iter().enumerate() {
             let xx = left + cw * j as f64;
@@ -307,18 +273,18 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
     let mut md = format!("# {title}\n\n{design}\n\n{intro}\n\n");
     let mut html = format!(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>body{{font-family:sans-serif;margin:2em;max-width:1100px}}table{{border-collapse:collapse;margin:0.5em 0 1.5em}}td,th{{border:1px solid #ccc;padding:3px 8px;text-align:right}}th{{background:#f4f4f4}}td:first-child,th:first-child{{text-align:left}}code{{font-size:90%}}img{{max-width:100%;border:1px solid #eee;margin:4px}}</style>\n</head><body>\n<h1>{}</h1>\n<p>{}</p>\n<p>{}</p>\n",
-        esc(&title),
-        esc(&title),
-        esc(&design),
-        esc(&intro)
+        escape(&title),
+        escape(&title),
+        escape(&design),
+        escape(&intro)
     );
 
-    let claims = Table {
-        id: "claims",
-        header: ["claim", "pass", "fail", "n/a", "pass rate", "Wilson 95 %"]
+    let claims = table(
+        "claims",
+        ["claim", "pass", "fail", "n/a", "pass rate", "Wilson 95 %"]
             .map(String::from)
             .to_vec(),
-        rows: col
+        col
             .claim_names
             .iter()
             .zip(&col.claims)
@@ -328,16 +294,16 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
                 r
             })
             .collect(),
-    };
+    );
     md.push_str("## Claims\n\n");
-    md.push_str(&claims.md());
+    md.push_str(&claims.markdown());
     html.push_str("<h2>Claims</h2>\n");
     html.push_str(&claims.html());
 
-    let metrics = Table {
-        id: "metrics",
-        header: ["metric", "n", "median", "p90", "max"].map(String::from).to_vec(),
-        rows: col
+    let metrics = table(
+        "metrics",
+        ["metric", "n", "median", "p90", "max"].map(String::from).to_vec(),
+        col
             .metric_names
             .iter()
             .zip(&col.metrics)
@@ -353,9 +319,9 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
                 ]
             })
             .collect(),
-    };
+    );
     md.push_str("\n## Key metrics\n\n");
-    md.push_str(&metrics.md());
+    md.push_str(&metrics.markdown());
     html.push_str("<h2>Key metrics</h2>\n");
     html.push_str(&metrics.html());
 
@@ -392,18 +358,13 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
                 r
             })
             .collect();
-        let t = Table {
-            id: "levels",
-            header,
-            rows,
-        };
-        let _ = write!(md, "### {name}\n\n{}\n", t.md());
+        let t = table(&format!("levels-{}", slug(name)), header, rows);
+        let _ = write!(md, "### {name}\n\n{}\n", t.markdown());
         let _ = write!(
             html,
             "<h3>{}</h3>\n{}",
-            esc(name),
+            escape(name),
             t.html()
-                .replacen("id=\"levels\"", &format!("id=\"levels-{}\"", slug(name)), 1)
         );
         for (m, metric) in col.main.iter().enumerate() {
             // The replicate's spread is the seeds' spread: no breakdown worth a figure; nor
@@ -420,8 +381,8 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
             let _ = writeln!(
                 html,
                 "<img src=\"figures/{file}\" alt=\"{} by {}\">",
-                esc(metric),
-                esc(name)
+                escape(metric),
+                escape(name)
             );
         }
     }
@@ -446,15 +407,15 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
             let _ = writeln!(
                 html,
                 "<img src=\"figures/{file}\" alt=\"pass rate over {} and {}\">",
-                esc(a),
-                esc(b)
+                escape(a),
+                escape(b)
             );
         }
     }
 
-    let worst = Table {
-        id: "worst",
-        header: [
+    let worst = table(
+        "worst",
+        [
             "index",
             "id",
             "factors",
@@ -465,7 +426,7 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
         ]
         .map(String::from)
         .to_vec(),
-        rows: col
+        col
             .worst
             .iter()
             .map(|w| {
@@ -480,9 +441,9 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
                 ]
             })
             .collect(),
-    };
+    );
     md.push_str("\n## Worst cases\n\n");
-    md.push_str(&worst.md());
+    md.push_str(&worst.markdown());
     html.push_str("<h2>Worst cases</h2>\n");
     html.push_str(&worst.html());
     html.push_str("<p>Every case's row is <code>cases/&lt;id&gt;/row.json</code>, its metrics <code>metrics.json</code> and its effective scenario <code>scenario.toml</code>; all rows are in <code>campaign.csv</code>.</p>\n</body></html>\n");

@@ -8,14 +8,12 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
+use fmi2_model::time::TOLERANCE;
 
 use crate::metrics::AgentRef;
 
 /// Names of the dimensions, in column order.
 pub(crate) const DIMS: [&str; 3] = ["x", "y", "z"];
-
-/// Tolerance of time comparisons (the metrics use the same).
-pub(crate) const T_EPS: f64 = 1e-9;
 
 /// One agent (UAV or UGV) of the run.
 #[derive(Debug, Clone)]
@@ -77,13 +75,13 @@ impl RunData {
     }
     /// Index of the first row with t ≥ `t` (None when the run ends before).
     pub(crate) fn index_at(&self, t: f64) -> Option<usize> {
-        let i = self.t.partition_point(|&x| x < t - T_EPS);
+        let i = self.t.partition_point(|&x| x < t - TOLERANCE);
         (i < self.t.len()).then_some(i)
     }
     /// Index range of the rows with `lo ≤ t ≤ hi`.
     pub(crate) fn range(&self, lo: f64, hi: f64) -> std::ops::Range<usize> {
-        let a = self.t.partition_point(|&x| x < lo - T_EPS);
-        let b = self.t.partition_point(|&x| x <= hi + T_EPS);
+        let a = self.t.partition_point(|&x| x < lo - TOLERANCE);
+        let b = self.t.partition_point(|&x| x <= hi + TOLERANCE);
         a..b.max(a)
     }
     pub(crate) fn t_first(&self) -> f64 {
