@@ -303,6 +303,25 @@ pub fn table(results: &[CheckResult]) -> String {
     format!("checks:\n{}", t.text(&columns, "  ", "  "))
 }
 
+/// The line of `text` a CSV record starts on. csv's [`csv::Position`] is where the reader
+/// stood when it began the record, before the blank lines (and, with `comments`, the lines
+/// starting with `#`) that it skips; those are counted here.
+pub(crate) fn record_line(text: &str, pos: Option<&csv::Position>, comments: bool) -> u64 {
+    let Some(p) = pos else { return 0 };
+    let text = text.as_bytes();
+    let from = (p.byte() as usize).min(text.len());
+    let mut i = from;
+    while i < text.len() {
+        let end = text[i..].iter().position(|&b| b == b'\n').map_or(text.len(), |k| i + k + 1);
+        let l = text[i..end].trim_ascii();
+        if !(l.is_empty() || comments && l.starts_with(b"#")) {
+            break;
+        }
+        i = end;
+    }
+    p.line() + text[from..i].iter().filter(|&&b| b == b'\n').count() as u64
+}
+
 /// A reference time series: `time` and one column of a CSV file.
 #[derive(Clone, Debug)]
 struct Reference {
@@ -312,53 +331,48 @@ struct Reference {
 
 impl Reference {
     fn load(path: &Path, column: &[String]) -> Result<Reference, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let shown = path.display();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read the reference {shown}: {e}; check the path"))?;
+        let line = |p: Option<&csv::Position>| record_line(&text, p, false);
+        let unreadable = |e: csv::Error| {
             format!(
-                "cannot read the reference {}: {e}; check the path",
-                path.display()
+                "the reference {shown}, line {}: {e}; it must be a CSV file with a header line",
+                line(e.position())
             )
-        })?;
-        let mut lines = text.lines();
-        let header: Vec<&str> = lines
-            .next()
-            .unwrap_or("")
-            .split(',')
-            .map(|s| s.trim().trim_matches('"'))
-            .collect();
+        };
+        let mut rd = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        let header: Vec<String> = rd.headers().map_err(unreadable)?.iter().map(str::to_owned).collect();
         let Some(c) = column.iter().find_map(|n| header.iter().position(|h| h == n)) else {
             return Err(format!(
-                "the reference {} has no column {}; its columns: {}",
-                path.display(),
+                "the reference {shown} has no column {}; its columns: {}",
                 column.join(" or "),
                 header.join(", ")
             ));
         };
         let (mut t, mut v) = (Vec::new(), Vec::new());
-        for (n, line) in lines.enumerate() {
-            if line.trim().is_empty() {
+        let mut rec = csv::StringRecord::new();
+        while rd.read_record(&mut rec).map_err(unreadable)? {
+            if rec.iter().all(str::is_empty) {
                 continue;
             }
-            let f: Vec<&str> = line.split(',').collect();
-            let num = |i: usize| f.get(i).and_then(|s| s.trim().parse::<f64>().ok());
-            match (num(0), num(c)) {
-                (Some(a), Some(b)) => {
-                    t.push(a);
-                    v.push(b);
-                }
-                _ => {
-                    return Err(format!(
-                        "the reference {}, line {}: not a number in the time or the {} column",
-                        path.display(),
-                        n + 2,
-                        header[c]
-                    ))
-                }
-            }
+            let num = |i: usize| rec.get(i).and_then(|s| s.parse::<f64>().ok());
+            let (Some(a), Some(b)) = (num(0), num(c)) else {
+                return Err(format!(
+                    "the reference {shown}, line {}: not a number in the time or the {} column",
+                    line(rec.position()),
+                    header[c]
+                ));
+            };
+            t.push(a);
+            v.push(b);
         }
         if t.windows(2).any(|w| w[1] < w[0]) || t.is_empty() {
             return Err(format!(
-                "the reference {}: its time column must be non-empty and non-decreasing",
-                path.display()
+                "the reference {shown}: its time column must be non-empty and non-decreasing"
             ));
         }
         Ok(Reference { t, v })
@@ -676,6 +690,36 @@ mod tests {
         // at t = 1.5 the reference is 1.125: |0.5 - 1.125| = 0.625
         assert!((r.value.unwrap() - 0.625).abs() < 1e-12, "{r:?}");
         assert_eq!(r.pass, Some(true));
+    }
+
+    #[test]
+    fn a_quoted_header_is_read_as_its_name() {
+        // The recorder quotes a name with a comma or a quote (instance `a,b`, an array
+        // element `x[1,2]`): a results.csv is a reference file of its own columns.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ref.csv");
+        let mut rec =
+            crate::recorder::CsvRecorder::create(&path, &["a,b.x", "m.q\"", "m.x[1,2]"], None).unwrap();
+        rec.write_row(0.0, &[1.0, 5.0, 7.0]).unwrap();
+        rec.write_row(1.0, &[3.0, 6.0, 8.0]).unwrap();
+        rec.finish().unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.starts_with("time,\"a,b.x\",\"m.q\"\"\",\"m.x[1,2]\"\n"), "{text}");
+        for (name, want) in [("a,b.x", [1.0, 3.0]), ("m.q\"", [5.0, 6.0]), ("m.x[1,2]", [7.0, 8.0])] {
+            let r = Reference::load(&path, &[name.into()]).unwrap();
+            assert_eq!((r.t.as_slice(), r.v.as_slice()), (&[0.0, 1.0][..], &want[..]), "{name}");
+        }
+    }
+
+    #[test]
+    fn a_bad_reference_line_is_named_by_its_number() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ref.csv");
+        std::fs::write(&path, "time,x\n0,1\n\n \n1,oops\n").unwrap();
+        let e = Reference::load(&path, &["x".into()]).unwrap_err();
+        assert!(e.contains("line 5: not a number") && e.contains("x column"), "{e}");
+        let e = Reference::load(&path, &["y".into()]).unwrap_err();
+        assert!(e.contains("no column y; its columns: time, x"), "{e}");
     }
 
     #[test]

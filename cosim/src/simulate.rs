@@ -33,6 +33,7 @@ use std::sync::Arc;
 
 use anyhow::Result;
 
+use crate::checks::record_line;
 use crate::error::{did_you_mean, input};
 use crate::fmu::{FmuFile, Validation};
 use crate::master::{ColumnNames, Master, MasterSpec};
@@ -103,57 +104,53 @@ struct InputTable {
     values: Vec<Vec<f64>>,
 }
 
-fn split_csv_line(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => out.push(std::mem::take(&mut cur)),
-            _ => cur.push(c),
-        }
-    }
-    out.push(cur);
-    out.into_iter().map(|s| s.trim().to_owned()).collect()
-}
-
 impl InputTable {
-    /// Reads `time,<name>,...` CSV.
+    /// Reads `time,<name>,...` CSV (fields may be quoted; blank lines and lines starting
+    /// with `#` are skipped).
     fn read(path: &Path) -> Result<InputTable> {
         let shown = path.display();
         let text = std::fs::read_to_string(path)
             .map_err(|e| input(format!("cannot read the input table {shown}: {e}")))?;
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-        let Some((_, header)) = lines.next() else {
+        let mut rd = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .comment(Some(b'#'))
+            .from_reader(text.as_bytes());
+        let mut records = rd.records().filter(|r| {
+            // an indented comment, or a line of spaces, is no row either
+            r.as_ref()
+                .map_or(true, |r| !r.iter().all(str::is_empty) && !r[0].starts_with('#'))
+        });
+        let unreadable = |e: csv::Error| {
+            input(format!(
+                "input table {shown}, line {}: {e}; save it as CSV (comma-separated, fields \
+                 with a comma in double quotes)",
+                record_line(&text, e.position(), true)
+            ))
+        };
+        let line = |r: &csv::StringRecord| record_line(&text, r.position(), true);
+        let Some(head) = records.next().transpose().map_err(unreadable)? else {
             return Err(input(format!(
                 "input table {shown} is empty; it needs a header `time,<input>,...` and rows"
             )));
         };
-        let head = split_csv_line(header);
         if head.len() < 2 {
             return Err(input(format!(
-                "input table {shown}, line 1: the header has no input column; write \
-                 `time,<input name>,...`"
+                "input table {shown}, line {}: the header has no input column; write \
+                 `time,<input name>,...`",
+                line(&head)
             )));
         }
-        let names: Vec<String> = head[1..].to_vec();
+        let names: Vec<String> = head.iter().skip(1).map(str::to_owned).collect();
         let mut time = Vec::new();
         let mut values = vec![Vec::new(); names.len()];
-        for (ln, line) in lines {
-            let cells = split_csv_line(line);
+        for cells in records {
+            let cells = cells.map_err(unreadable)?;
+            let ln = line(&cells);
             if cells.len() != head.len() {
                 return Err(input(format!(
-                    "input table {shown}, line {}: {} values, but the header has {} columns",
-                    ln + 1,
+                    "input table {shown}, line {ln}: {} values, but the header has {} columns",
                     cells.len(),
                     head.len()
                 )));
@@ -164,8 +161,7 @@ impl InputTable {
                     "false" | "False" => Ok(0.0),
                     _ => s.parse::<f64>().map_err(|_| {
                         input(format!(
-                            "input table {shown}, line {}, column {col:?}: {s:?} is not a number",
-                            ln + 1
+                            "input table {shown}, line {ln}, column {col:?}: {s:?} is not a number"
                         ))
                     }),
                 }
@@ -173,21 +169,19 @@ impl InputTable {
             let t = num(&cells[0], &head[0])?;
             if !t.is_finite() {
                 return Err(input(format!(
-                    "input table {shown}, line {}: time {t} is not finite",
-                    ln + 1
+                    "input table {shown}, line {ln}: time {t} is not finite"
                 )));
             }
             if let Some(&prev) = time.last() {
                 if t < prev {
                     return Err(input(format!(
-                        "input table {shown}, line {}: time {t} is before the previous row's \
-                         {prev}; times must not decrease",
-                        ln + 1
+                        "input table {shown}, line {ln}: time {t} is before the previous row's \
+                         {prev}; times must not decrease"
                     )));
                 }
             }
             time.push(t);
-            for (j, cell) in cells[1..].iter().enumerate() {
+            for (j, cell) in cells.iter().skip(1).enumerate() {
                 values[j].push(num(cell, &names[j])?);
             }
         }
@@ -550,8 +544,28 @@ mod tests {
         assert_eq!(auto_interval(3.0), 0.005);
     }
 
+    fn read(text: &str) -> Result<InputTable> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("in.csv");
+        std::fs::write(&path, text).unwrap();
+        InputTable::read(&path)
+    }
+
     #[test]
-    fn csv_split() {
-        assert_eq!(split_csv_line("time, \"a,b\" ,c"), vec!["time", "a,b", "c"]);
+    fn an_input_table_reads_quoted_names_and_skips_comments_and_blank_lines() {
+        let t = read("# inputs\ntime,\"a,b\", c \n\n0,1,true\n  # later\n1.5,\"2\",0\n").unwrap();
+        assert_eq!(t.names, ["a,b", "c"]);
+        assert_eq!(t.time, [0.0, 1.5]);
+        assert_eq!(t.values, [vec![1.0, 2.0], vec![1.0, 0.0]]);
+    }
+
+    #[test]
+    fn a_bad_input_row_is_named_by_its_line_and_column() {
+        let e = read("time,u\n0,1\n\n# a comment\n1,x\n").unwrap_err().to_string();
+        assert!(e.contains("line 5, column \"u\": \"x\" is not a number"), "{e}");
+        let e = read("time,u\n0,1,2\n").unwrap_err().to_string();
+        assert!(e.contains("line 2: 3 values, but the header has 2 columns"), "{e}");
+        let e = read("time,u\n1,0\n0,0\n").unwrap_err().to_string();
+        assert!(e.contains("line 3: time 0 is before"), "{e}");
     }
 }

@@ -9,13 +9,13 @@
 //! run has 0.3 mm and 0.2), so the axes are logarithmic (log10 of the value is drawn).
 
 use std::fs::File;
-use std::io::{BufRead, BufReader};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Context, Result};
 use plotters::prelude::*;
 
-use super::data::{split_header, DIMS};
+use super::data::{read_error, results_header, DIMS};
 use super::draw::{self, font, DrawExt, LegendEntry, FAULT_SHADE};
 use super::{Figure, Format};
 
@@ -34,6 +34,22 @@ pub(crate) struct CompareSeries {
     pub(crate) ratio: Vec<f64>,
 }
 
+/// A reader that keeps the last byte it gave out: whether the file ends in a line break.
+struct LastByte<R> {
+    inner: R,
+    last: Option<u8>,
+}
+
+impl<R: Read> Read for LastByte<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        if n > 0 {
+            self.last = Some(buf[n - 1]);
+        }
+        Ok(n)
+    }
+}
+
 /// Column indices of one agent.
 struct AgentCols {
     dims: Vec<(usize, usize, usize, Option<usize>)>,
@@ -45,14 +61,11 @@ struct AgentCols {
 pub(crate) fn read_series(run_dir: &Path, label: &str) -> Result<CompareSeries> {
     let path = run_dir.join("results.csv");
     let file = File::open(&path).with_context(|| format!("opening {}", path.display()))?;
-    let mut rd = BufReader::with_capacity(1 << 20, file);
-    let mut header = String::new();
-    rd.read_line(&mut header)
-        .with_context(|| format!("reading {}", path.display()))?;
-    let names = split_header(header.trim_end_matches(['\n', '\r']));
-    if names.first().map(String::as_str) != Some("time") {
-        bail!("{}: the first column is not `time`", path.display());
-    }
+    let mut rd = csv::ReaderBuilder::new()
+        .flexible(true)
+        .buffer_capacity(1 << 20)
+        .from_reader(LastByte { inner: file, last: None });
+    let names = results_header(&mut rd, &path)?;
     let connections = super::run_scenario_file(run_dir).map_or_else(Vec::new, |sc| sc.connections);
     let (network, agents) = crate::study::agents_from_columns(&names, &connections);
     let col = |n: String| names.iter().position(|c| *c == n);
@@ -92,26 +105,20 @@ pub(crate) fn read_series(run_dir: &Path, label: &str) -> Result<CompareSeries> 
         ratio: Vec::new(),
     };
     let mut row: Vec<f64> = Vec::with_capacity(names.len());
-    let mut line = String::new();
-    loop {
-        line.clear();
-        if rd.read_line(&mut line)? == 0 {
-            break;
-        }
-        // The project's readers ignore an unterminated last line (README: results are
-        // never lost).
-        if !line.ends_with('\n') {
-            break;
-        }
-        row.clear();
-        row.extend(
-            line.trim_end()
-                .split(',')
-                .map(|f| f.trim().parse::<f64>().unwrap_or(f64::NAN)),
-        );
-        if row.len() != names.len() {
+    let mut rec = csv::ByteRecord::new();
+    let mut last_kept = false;
+    while rd.read_byte_record(&mut rec).map_err(|e| read_error(&path, e))? {
+        last_kept = rec.len() == names.len();
+        if !last_kept {
             continue;
         }
+        row.clear();
+        row.extend(rec.iter().map(|f| {
+            std::str::from_utf8(f)
+                .ok()
+                .and_then(|f| f.trim().parse::<f64>().ok())
+                .unwrap_or(f64::NAN)
+        }));
         let (mut err, mut ratio) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
         for a in &cols {
             if a.dims.is_empty() {
@@ -130,6 +137,13 @@ pub(crate) fn read_series(run_dir: &Path, label: &str) -> Result<CompareSeries> 
         s.t.push(row[0]);
         s.err.push(err);
         s.ratio.push(ratio);
+    }
+    // The project's readers ignore an unterminated last line (README: results are never
+    // lost): a run still writing may be read half-way through a row.
+    if last_kept && rd.get_ref().last != Some(b'\n') {
+        s.t.pop();
+        s.err.pop();
+        s.ratio.pop();
     }
     if s.t.is_empty() {
         bail!("{} has no data rows", path.display());

@@ -4,7 +4,6 @@
 
 use std::collections::HashMap;
 use std::fs::File;
-use std::io::{BufRead, BufReader};
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
@@ -92,26 +91,40 @@ impl RunData {
     }
 }
 
-/// Splits a CSV header line (fields may be double-quoted, `""` escapes a quote).
-pub(crate) fn split_header(line: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut cur = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (quoted, c) {
-            (true, '"') if chars.peek() == Some(&'"') => {
-                cur.push('"');
-                chars.next();
-            }
-            (true, '"') => quoted = false,
-            (false, '"') if cur.is_empty() => quoted = true,
-            (false, ',') => out.push(std::mem::take(&mut cur)),
-            _ => cur.push(c),
-        }
+/// A CSV reader of a results file: its header and rows as the recorder writes them
+/// (a name with a comma or a quote is quoted), rows of any length (a short one is
+/// skipped by the caller, not an error), a 1 MiB buffer.
+pub(crate) fn results_reader(path: &Path) -> Result<csv::Reader<File>> {
+    let file = File::open(path).with_context(|| format!("opening {}", path.display()))?;
+    Ok(csv::ReaderBuilder::new()
+        .flexible(true)
+        .buffer_capacity(1 << 20)
+        .from_reader(file))
+}
+
+/// The column names of a results file; the first must be `time`.
+pub(crate) fn results_header<R: std::io::Read>(rd: &mut csv::Reader<R>, path: &Path) -> Result<Vec<String>> {
+    let names: Vec<String> = rd
+        .headers()
+        .map_err(|e| read_error(path, e))?
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    if names.first().map(String::as_str) != Some("time") {
+        bail!(
+            "{}: the first column is not `time`; plot reads the results.csv of `orchestrator run`",
+            path.display()
+        );
     }
-    out.push(cur);
-    out
+    Ok(names)
+}
+
+/// A read error with the file and line it happened at.
+pub(crate) fn read_error(path: &Path, e: csv::Error) -> anyhow::Error {
+    match e.position() {
+        Some(p) => anyhow::anyhow!("reading {}, line {}: {e}", path.display(), p.line()),
+        None => anyhow::anyhow!("reading {}: {e}", path.display()),
+    }
 }
 
 /// Column slots of one agent dimension.
@@ -321,40 +334,27 @@ struct Rows {
 }
 
 /// Streams the rows after the header, keeping only the planned columns.
-fn stream_rows(rd: &mut impl BufRead, path: &Path, plan: &Plan, ncols: usize) -> Result<Rows> {
+fn stream_rows<R: std::io::Read>(rd: &mut csv::Reader<R>, path: &Path, plan: &Plan, ncols: usize) -> Result<Rows> {
     let mut t = Vec::new();
     let mut slots: Vec<Vec<f64>> = vec![Vec::new(); plan.nslots];
     let mut row = vec![f64::NAN; plan.nslots];
-    let mut line = Vec::with_capacity(16 * ncols);
+    let mut rec = csv::ByteRecord::new();
     let mut bad_rows = 0;
-    loop {
-        line.clear();
-        let n = rd
-            .read_until(b'\n', &mut line)
-            .with_context(|| format!("reading {}", path.display()))?;
-        if n == 0 {
-            break;
+    while rd.read_byte_record(&mut rec).map_err(|e| read_error(path, e))? {
+        if rec.len() != ncols {
+            bad_rows += 1;
+            continue;
         }
-        while matches!(line.last(), Some(b'\n' | b'\r')) {
-            line.pop();
-        }
-        if line.is_empty() {
+        let time = parse(&rec[0]);
+        if !time.is_finite() {
+            bad_rows += 1;
             continue;
         }
         row.iter_mut().for_each(|v| *v = f64::NAN);
-        let mut time = f64::NAN;
-        let mut k = 0;
-        for field in line.split(|&b| b == b',') {
-            if k == 0 {
-                time = parse(field);
-            } else if let Some(Some(s)) = plan.slot_of.get(k) {
+        for (field, slot) in rec.iter().zip(&plan.slot_of).skip(1) {
+            if let Some(s) = slot {
                 row[*s] = parse(field);
             }
-            k += 1;
-        }
-        if k != ncols || !time.is_finite() {
-            bad_rows += 1;
-            continue;
         }
         t.push(time);
         for (buf, &v) in slots.iter_mut().zip(&row) {
@@ -414,15 +414,8 @@ fn agent_series(a: &AgentRef, sl: &AgentSlots, rows: &Rows, leader: &[Option<Vec
 /// network indices); `focus` names the agent whose boundary columns are kept.
 pub(crate) fn read_run(run_dir: &Path, connections: &[String], focus: Option<&str>) -> Result<RunData> {
     let path = run_dir.join("results.csv");
-    let file = File::open(&path).with_context(|| format!("opening {}", path.display()))?;
-    let mut rd = BufReader::with_capacity(1 << 20, file);
-    let mut header = String::new();
-    rd.read_line(&mut header)
-        .with_context(|| format!("reading {}", path.display()))?;
-    let names = split_header(header.trim_end_matches(['\n', '\r']));
-    if names.first().map(String::as_str) != Some("time") {
-        bail!("{}: the first column is not `time`", path.display());
-    }
+    let mut rd = results_reader(&path)?;
+    let names = results_header(&mut rd, &path)?;
     let layout = Layout::new(run_dir, &names, connections, focus);
     let rows = stream_rows(&mut rd, &path, &layout.plan, names.len())?;
     let leader: [Option<Vec<f64>>; 3] =
@@ -469,10 +462,25 @@ mod tests {
 
     #[test]
     fn header_fields_may_be_quoted() {
-        assert_eq!(
-            split_header("time,a.b,\"x[1,2]\",\"q\"\"\""),
-            vec!["time", "a.b", "x[1,2]", "q\""]
-        );
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("results.csv");
+        std::fs::write(&path, "time,a.b,\"x[1,2]\",\"q\"\"\"\n0,1,2,3\n").unwrap();
+        let names = results_header(&mut results_reader(&path).unwrap(), &path).unwrap();
+        assert_eq!(names, ["time", "a.b", "x[1,2]", "q\""]);
+    }
+
+    #[test]
+    fn rows_of_the_wrong_length_or_without_a_time_are_counted_and_skipped() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("results.csv"),
+            "time,n.leader_p_x\n0,1\n0.5\n\nNaN,7\n1, 2 \n2,3",
+        )
+        .unwrap();
+        let d = read_run(dir.path(), &[], None).unwrap();
+        assert_eq!(d.t, [0.0, 1.0, 2.0]);
+        assert_eq!(d.leader[0].as_deref(), Some(&[1.0, 2.0, 3.0][..]));
+        assert_eq!(d.bad_rows, 2);
     }
 
     #[test]
