@@ -312,7 +312,10 @@ pub(crate) fn record_line(text: &str, pos: Option<&csv::Position>, comments: boo
     let from = (p.byte() as usize).min(text.len());
     let mut i = from;
     while i < text.len() {
-        let end = text[i..].iter().position(|&b| b == b'\n').map_or(text.len(), |k| i + k + 1);
+        let end = text[i..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(text.len(), |k| i + k + 1);
         let l = text[i..end].trim_ascii();
         if !(l.is_empty() || comments && l.starts_with(b"#")) {
             break;
@@ -345,7 +348,12 @@ impl Reference {
             .trim(csv::Trim::All)
             .flexible(true)
             .from_reader(text.as_bytes());
-        let header: Vec<String> = rd.headers().map_err(unreadable)?.iter().map(str::to_owned).collect();
+        let header: Vec<String> = rd
+            .headers()
+            .map_err(unreadable)?
+            .iter()
+            .map(str::to_owned)
+            .collect();
         let Some(c) = column.iter().find_map(|n| header.iter().position(|h| h == n)) else {
             return Err(format!(
                 "the reference {shown} has no column {}; its columns: {}",
@@ -704,10 +712,21 @@ mod tests {
         rec.write_row(1.0, &[3.0, 6.0, 8.0]).unwrap();
         rec.finish().unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
-        assert!(text.starts_with("time,\"a,b.x\",\"m.q\"\"\",\"m.x[1,2]\"\n"), "{text}");
-        for (name, want) in [("a,b.x", [1.0, 3.0]), ("m.q\"", [5.0, 6.0]), ("m.x[1,2]", [7.0, 8.0])] {
+        assert!(
+            text.starts_with("time,\"a,b.x\",\"m.q\"\"\",\"m.x[1,2]\"\n"),
+            "{text}"
+        );
+        for (name, want) in [
+            ("a,b.x", [1.0, 3.0]),
+            ("m.q\"", [5.0, 6.0]),
+            ("m.x[1,2]", [7.0, 8.0]),
+        ] {
             let r = Reference::load(&path, &[name.into()]).unwrap();
-            assert_eq!((r.t.as_slice(), r.v.as_slice()), (&[0.0, 1.0][..], &want[..]), "{name}");
+            assert_eq!(
+                (r.t.as_slice(), r.v.as_slice()),
+                (&[0.0, 1.0][..], &want[..]),
+                "{name}"
+            );
         }
     }
 
@@ -717,7 +736,10 @@ mod tests {
         let path = dir.path().join("ref.csv");
         std::fs::write(&path, "time,x\n0,1\n\n \n1,oops\n").unwrap();
         let e = Reference::load(&path, &["x".into()]).unwrap_err();
-        assert!(e.contains("line 5: not a number") && e.contains("x column"), "{e}");
+        assert!(
+            e.contains("line 5: not a number") && e.contains("x column"),
+            "{e}"
+        );
         let e = Reference::load(&path, &["y".into()]).unwrap_err();
         assert!(e.contains("no column y; its columns: time, x"), "{e}");
     }

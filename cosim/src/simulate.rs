@@ -564,7 +564,10 @@ mod tests {
         let e = read("time,u\n0,1\n\n# a comment\n1,x\n").unwrap_err().to_string();
         assert!(e.contains("line 5, column \"u\": \"x\" is not a number"), "{e}");
         let e = read("time,u\n0,1,2\n").unwrap_err().to_string();
-        assert!(e.contains("line 2: 3 values, but the header has 2 columns"), "{e}");
+        assert!(
+            e.contains("line 2: 3 values, but the header has 2 columns"),
+            "{e}"
+        );
         let e = read("time,u\n1,0\n0,0\n").unwrap_err().to_string();
         assert!(e.contains("line 3: time 0 is before"), "{e}");
     }

@@ -190,7 +190,10 @@ impl Table {
             .collect();
         let mut out = String::new();
         for cells in lines {
-            let n = cells.iter().rposition(|c| !c.text.is_empty()).map_or(0, |k| k + 1);
+            let n = cells
+                .iter()
+                .rposition(|c| !c.text.is_empty())
+                .map_or(0, |k| k + 1);
             out.push_str(indent);
             for (j, c) in cells[..n].iter().enumerate() {
                 if j > 0 {
@@ -217,11 +220,14 @@ mod tests {
     fn sample() -> Table {
         let mut t = Table::new(&["name", "value"]);
         t.pair("a|b", "<1 & 'x'>".into());
-        t.row(vec![Cell::code("c|d"), Cell {
-            text: "PASS".into(),
-            code: false,
-            class: Some("pass"),
-        }]);
+        t.row(vec![
+            Cell::code("c|d"),
+            Cell {
+                text: "PASS".into(),
+                code: false,
+                class: Some("pass"),
+            },
+        ]);
         t
     }
 

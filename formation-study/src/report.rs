@@ -728,11 +728,7 @@ fn html_figure(fig: &Figure, html: &mut String) -> Result<()> {
     } else {
         let _ = writeln!(html, "<p>(no file for {})</p>", escape(&fig.name));
     }
-    let _ = writeln!(
-        html,
-        "<figcaption>{}</figcaption>\n</figure>",
-        escape(&fig.title)
-    );
+    let _ = writeln!(html, "<figcaption>{}</figcaption>\n</figure>", escape(&fig.title));
     Ok(())
 }
 

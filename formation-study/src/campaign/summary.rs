@@ -140,7 +140,7 @@ fn box_plot(title: &str, levels: &[Level], m: usize) -> String {
             w - 10.0,
             left - 4.0,
             yy + 4.0,
-            escape(&num(val))
+            escape(num(val))
         );
     }
     let n = levels.len().max(1) as f64;
@@ -284,8 +284,7 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
         ["claim", "pass", "fail", "n/a", "pass rate", "Wilson 95 %"]
             .map(String::from)
             .to_vec(),
-        col
-            .claim_names
+        col.claim_names
             .iter()
             .zip(&col.claims)
             .map(|(n, k)| {
@@ -303,8 +302,7 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
     let metrics = table(
         "metrics",
         ["metric", "n", "median", "p90", "max"].map(String::from).to_vec(),
-        col
-            .metric_names
+        col.metric_names
             .iter()
             .zip(&col.metrics)
             .map(|(n, v)| {
@@ -360,12 +358,7 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
             .collect();
         let t = table(&format!("levels-{}", slug(name)), header, rows);
         let _ = write!(md, "### {name}\n\n{}\n", t.markdown());
-        let _ = write!(
-            html,
-            "<h3>{}</h3>\n{}",
-            escape(name),
-            t.html()
-        );
+        let _ = write!(html, "<h3>{}</h3>\n{}", escape(name), t.html());
         for (m, metric) in col.main.iter().enumerate() {
             // The replicate's spread is the seeds' spread: no breakdown worth a figure; nor
             // is a metric no case of this factor has.
@@ -426,8 +419,7 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
         ]
         .map(String::from)
         .to_vec(),
-        col
-            .worst
+        col.worst
             .iter()
             .map(|w| {
                 vec![

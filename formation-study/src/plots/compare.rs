@@ -64,7 +64,10 @@ pub(crate) fn read_series(run_dir: &Path, label: &str) -> Result<CompareSeries> 
     let mut rd = csv::ReaderBuilder::new()
         .flexible(true)
         .buffer_capacity(1 << 20)
-        .from_reader(LastByte { inner: file, last: None });
+        .from_reader(LastByte {
+            inner: file,
+            last: None,
+        });
     let names = results_header(&mut rd, &path)?;
     let connections = super::run_scenario_file(run_dir).map_or_else(Vec::new, |sc| sc.connections);
     let (network, agents) = crate::study::agents_from_columns(&names, &connections);

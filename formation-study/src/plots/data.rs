@@ -334,7 +334,12 @@ struct Rows {
 }
 
 /// Streams the rows after the header, keeping only the planned columns.
-fn stream_rows<R: std::io::Read>(rd: &mut csv::Reader<R>, path: &Path, plan: &Plan, ncols: usize) -> Result<Rows> {
+fn stream_rows<R: std::io::Read>(
+    rd: &mut csv::Reader<R>,
+    path: &Path,
+    plan: &Plan,
+    ncols: usize,
+) -> Result<Rows> {
     let mut t = Vec::new();
     let mut slots: Vec<Vec<f64>> = vec![Vec::new(); plan.nslots];
     let mut row = vec![f64::NAN; plan.nslots];
