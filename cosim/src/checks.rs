@@ -26,10 +26,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
-use crate::observer::Observer;
+use fmi2_model::time::TOLERANCE;
 
-/// Tolerance of time comparisons (a grid point is "at" a time within it).
-const T_EPS: f64 = 1e-9;
+use crate::observer::Observer;
+use crate::table::{Column, Table};
 
 /// What a check computes from a variable's time series.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -281,29 +281,48 @@ pub fn all_pass(results: &[CheckResult]) -> bool {
     results.iter().all(|r| r.pass != Some(false))
 }
 
-/// A pass/fail table of check results.
+/// A pass/fail table of check results: name, value, condition, verdict and, when there
+/// is one, the note.
 pub fn table(results: &[CheckResult]) -> String {
-    let mut s = String::from("checks:\n");
-    let w = results.iter().map(|r| r.name.chars().count()).max().unwrap_or(0);
+    let mut t = Table::new(&[]);
     for r in results {
         let verdict = match r.pass {
             Some(true) => "PASS",
             Some(false) => "FAIL",
             None => "n/a",
         };
-        let value = r.value.map_or("-".into(), |v| format!("{v:.6e}"));
-        s.push_str(&format!(
-            "  {:w$}  {value:>13}  {:<14}  {verdict}",
-            r.name,
-            r.condition,
-            w = w
-        ));
-        if let Some(n) = &r.note {
-            s.push_str(&format!("  ({n})"));
-        }
-        s.push('\n');
+        t.row(vec![
+            r.name.as_str().into(),
+            r.value.map_or("-".into(), |v| format!("{v:.6e}")).into(),
+            r.condition.as_str().into(),
+            verdict.into(),
+            r.note.as_ref().map_or(String::new(), |n| format!("({n})")).into(),
+        ]);
     }
-    s
+    let columns = [Column::left(0), Column::right(13), Column::left(14)];
+    format!("checks:\n{}", t.text(&columns, "  ", "  "))
+}
+
+/// The line of `text` a CSV record starts on. csv's [`csv::Position`] is where the reader
+/// stood when it began the record, before the blank lines (and, with `comments`, the lines
+/// starting with `#`) that it skips; those are counted here.
+pub(crate) fn record_line(text: &str, pos: Option<&csv::Position>, comments: bool) -> u64 {
+    let Some(p) = pos else { return 0 };
+    let text = text.as_bytes();
+    let from = (p.byte() as usize).min(text.len());
+    let mut i = from;
+    while i < text.len() {
+        let end = text[i..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(text.len(), |k| i + k + 1);
+        let l = text[i..end].trim_ascii();
+        if !(l.is_empty() || comments && l.starts_with(b"#")) {
+            break;
+        }
+        i = end;
+    }
+    p.line() + text[from..i].iter().filter(|&&b| b == b'\n').count() as u64
 }
 
 /// A reference time series: `time` and one column of a CSV file.
@@ -315,53 +334,53 @@ struct Reference {
 
 impl Reference {
     fn load(path: &Path, column: &[String]) -> Result<Reference, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let shown = path.display();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read the reference {shown}: {e}; check the path"))?;
+        let line = |p: Option<&csv::Position>| record_line(&text, p, false);
+        let unreadable = |e: csv::Error| {
             format!(
-                "cannot read the reference {}: {e}; check the path",
-                path.display()
+                "the reference {shown}, line {}: {e}; it must be a CSV file with a header line",
+                line(e.position())
             )
-        })?;
-        let mut lines = text.lines();
-        let header: Vec<&str> = lines
-            .next()
-            .unwrap_or("")
-            .split(',')
-            .map(|s| s.trim().trim_matches('"'))
+        };
+        let mut rd = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        let header: Vec<String> = rd
+            .headers()
+            .map_err(unreadable)?
+            .iter()
+            .map(str::to_owned)
             .collect();
         let Some(c) = column.iter().find_map(|n| header.iter().position(|h| h == n)) else {
             return Err(format!(
-                "the reference {} has no column {}; its columns: {}",
-                path.display(),
+                "the reference {shown} has no column {}; its columns: {}",
                 column.join(" or "),
                 header.join(", ")
             ));
         };
         let (mut t, mut v) = (Vec::new(), Vec::new());
-        for (n, line) in lines.enumerate() {
-            if line.trim().is_empty() {
+        let mut rec = csv::StringRecord::new();
+        while rd.read_record(&mut rec).map_err(unreadable)? {
+            if rec.iter().all(str::is_empty) {
                 continue;
             }
-            let f: Vec<&str> = line.split(',').collect();
-            let num = |i: usize| f.get(i).and_then(|s| s.trim().parse::<f64>().ok());
-            match (num(0), num(c)) {
-                (Some(a), Some(b)) => {
-                    t.push(a);
-                    v.push(b);
-                }
-                _ => {
-                    return Err(format!(
-                        "the reference {}, line {}: not a number in the time or the {} column",
-                        path.display(),
-                        n + 2,
-                        header[c]
-                    ))
-                }
-            }
+            let num = |i: usize| rec.get(i).and_then(|s| s.parse::<f64>().ok());
+            let (Some(a), Some(b)) = (num(0), num(c)) else {
+                return Err(format!(
+                    "the reference {shown}, line {}: not a number in the time or the {} column",
+                    line(rec.position()),
+                    header[c]
+                ));
+            };
+            t.push(a);
+            v.push(b);
         }
         if t.windows(2).any(|w| w[1] < w[0]) || t.is_empty() {
             return Err(format!(
-                "the reference {}: its time column must be non-empty and non-decreasing",
-                path.display()
+                "the reference {shown}: its time column must be non-empty and non-decreasing"
             ));
         }
         Ok(Reference { t, v })
@@ -370,7 +389,7 @@ impl Reference {
     /// Linear interpolation; None outside the reference's time span.
     fn at(&self, t: f64) -> Option<f64> {
         let (first, last) = (self.t[0], *self.t.last()?);
-        if t < first - T_EPS || t > last + T_EPS {
+        if t < first - TOLERANCE || t > last + TOLERANCE {
             return None;
         }
         let i = self.t.partition_point(|&x| x < t);
@@ -469,7 +488,7 @@ impl VariableChecks {
                     CheckKind::Final => (c.value, None),
                     _ => match spec.to {
                         // the range is checked only when the run covered it
-                        Some(to) if c.t_last < to - T_EPS => (None, Some(beyond(to))),
+                        Some(to) if c.t_last < to - TOLERANCE => (None, Some(beyond(to))),
                         _ if !c.covered => (None, Some("the run did not reach the range".into())),
                         _ => (c.value, c.note.clone()),
                     },
@@ -493,7 +512,7 @@ impl Observer for VariableChecks {
             let kind = spec.kind();
             match kind {
                 CheckKind::At => {
-                    if c.value.is_none() && t >= spec.at.unwrap_or(f64::INFINITY) - T_EPS {
+                    if c.value.is_none() && t >= spec.at.unwrap_or(f64::INFINITY) - TOLERANCE {
                         c.value = Some(x);
                     }
                     continue;
@@ -504,7 +523,7 @@ impl Observer for VariableChecks {
                 }
                 _ => {}
             }
-            if spec.from.is_some_and(|a| t < a - T_EPS) || spec.to.is_some_and(|b| t > b + T_EPS) {
+            if spec.from.is_some_and(|a| t < a - TOLERANCE) || spec.to.is_some_and(|b| t > b + TOLERANCE) {
                 continue;
             }
             let y = match (kind, &c.reference) {
@@ -682,6 +701,50 @@ mod tests {
     }
 
     #[test]
+    fn a_quoted_header_is_read_as_its_name() {
+        // The recorder quotes a name with a comma or a quote (instance `a,b`, an array
+        // element `x[1,2]`): a results.csv is a reference file of its own columns.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ref.csv");
+        let mut rec =
+            crate::recorder::CsvRecorder::create(&path, &["a,b.x", "m.q\"", "m.x[1,2]"], None).unwrap();
+        rec.write_row(0.0, &[1.0, 5.0, 7.0]).unwrap();
+        rec.write_row(1.0, &[3.0, 6.0, 8.0]).unwrap();
+        rec.finish().unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.starts_with("time,\"a,b.x\",\"m.q\"\"\",\"m.x[1,2]\"\n"),
+            "{text}"
+        );
+        for (name, want) in [
+            ("a,b.x", [1.0, 3.0]),
+            ("m.q\"", [5.0, 6.0]),
+            ("m.x[1,2]", [7.0, 8.0]),
+        ] {
+            let r = Reference::load(&path, &[name.into()]).unwrap();
+            assert_eq!(
+                (r.t.as_slice(), r.v.as_slice()),
+                (&[0.0, 1.0][..], &want[..]),
+                "{name}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_bad_reference_line_is_named_by_its_number() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ref.csv");
+        std::fs::write(&path, "time,x\n0,1\n\n \n1,oops\n").unwrap();
+        let e = Reference::load(&path, &["x".into()]).unwrap_err();
+        assert!(
+            e.contains("line 5: not a number") && e.contains("x column"),
+            "{e}"
+        );
+        let e = Reference::load(&path, &["y".into()]).unwrap_err();
+        assert!(e.contains("no column y; its columns: time, x"), "{e}");
+    }
+
+    #[test]
     fn metric_checks_read_numbers_lists_and_missing_keys() {
         let m = serde_json::json!({"ratio": 0.23, "per_window": [0.1, null, 0.4], "never": null,
             "hull": {"10": [true, true], "20": [true, false], "30": null}});
@@ -733,6 +796,22 @@ mod tests {
         assert!(spec("variable = \"a.x\"\nkind = \"max\"\nbelow = 1")
             .validate()
             .is_ok());
+    }
+
+    #[test]
+    fn the_check_table_lines_up_names_values_conditions_and_verdicts() {
+        let pass = spec("variable = \"a.x\"\nbelow = 1").result(Some(0.25), None);
+        let na = CheckResult {
+            name: "max a.x".into(),
+            value: None,
+            condition: "< 0".into(),
+            pass: None,
+            note: Some("why".into()),
+        };
+        assert_eq!(
+            table(&[pass, na]),
+            "checks:\n  a.x final    2.500000e-1  < 1             PASS\n  max a.x                -  < 0             n/a   (why)\n"
+        );
     }
 
     #[test]

@@ -46,6 +46,7 @@ pub mod scenario;
 pub mod simulate;
 pub mod slave;
 pub mod ssp;
+pub mod table;
 #[cfg(test)]
 mod tests;
 
