@@ -23,16 +23,14 @@
 
 use std::collections::VecDeque;
 
+// The slack on window edges and period boundaries: sample times t0 + k·h are computed in
+// floating point and may land an ulp or so below the exact value (docs/decisions.md).
+use fmi2_model::time::TOLERANCE;
 use formation_control::trajectory::LeaderTrajectory;
 use serde::{Deserialize, Serialize};
 
 use crate::topology::NetworkConfig;
 use crate::topology::{Dim, DropoutMode, FaultKind, FaultSpec, LinkIndex};
-
-/// Slack on window edges and period boundaries: sample times t0 + k·h are
-/// computed in floating point and may land an ulp or so below the exact value
-/// (docs/decisions.md).
-pub(crate) const TIME_TOL: f64 = 1e-9;
 
 /// SplitMix64's increment γ (the golden ratio in 64-bit fixed point): draw m of a period
 /// is the generator's output after m further increments.
@@ -50,7 +48,7 @@ pub fn splitmix64(z: u64) -> u64 {
 
 /// The hold period k = floor(t/τ + 1e−9) of time t, clamped to 0 for t < 0.
 pub fn fault_period(t: f64, tau: f64) -> u64 {
-    let k = (t / tau + TIME_TOL).floor();
+    let k = (t / tau + TOLERANCE).floor();
     // Negative t (and a NaN from a bad τ) land in period 0; `as` saturates a huge k.
     if k > 0.0 {
         k as u64
@@ -117,7 +115,7 @@ pub fn noise_normal(seed: u64, n: u64, k: u64, channel: u64) -> f64 {
 
 /// Whether t lies in the fault window [start, end), with the 1e−9 tolerance.
 pub fn fault_active(f: &FaultSpec, t: f64) -> bool {
-    let ts = t + TIME_TOL;
+    let ts = t + TOLERANCE;
     f.start <= ts && ts < f.end
 }
 
@@ -455,7 +453,7 @@ impl ValuePlan {
             // Samples at or after t cannot come from FMI's forward stepping (a restored state
             // brings its own history); should a caller step from a time again, its new
             // inputs replace them, so that the times keep increasing.
-            while state.times.back().is_some_and(|&last| last >= t - TIME_TOL) {
+            while state.times.back().is_some_and(|&last| last >= t - TOLERANCE) {
                 state.times.pop_back();
                 let keep = state.values.len() - self.columns.len();
                 state.values.truncate(keep);
@@ -599,7 +597,7 @@ impl Eval<'_> {
     fn sent(&self, vl: &ValueLink, ch: usize, s: f64) -> f64 {
         let c = vl.channels[ch];
         let Some(col) = c.column else {
-            let st = self.src.leader.eval(s, s + TIME_TOL);
+            let st = self.src.leader.eval(s, s + TOLERANCE);
             return match c.q {
                 Quantity::P => st.p[c.dim.index()],
                 Quantity::V => st.v[c.dim.index()],
@@ -607,20 +605,20 @@ impl Eval<'_> {
         };
         let cur = self.src.current[col];
         let t = self.src.t;
-        if s >= t - TIME_TOL {
+        if s >= t - TOLERANCE {
             return cur;
         }
         let (times, values) = (&self.state.times, &self.state.values);
         let stride = self.plan.columns.len();
         // The first sample after s (a sample within the tolerance counts as at s).
-        let i = times.partition_point(|&x| x <= s + TIME_TOL);
+        let i = times.partition_point(|&x| x <= s + TOLERANCE);
         if i == 0 {
             // Before the first communication point a sender is taken to have sent its
             // first value all along.
             return if times.is_empty() { cur } else { values[col] };
         }
         let (ta, va) = (times[i - 1], values[(i - 1) * stride + col]);
-        if s - ta <= TIME_TOL {
+        if s - ta <= TOLERANCE {
             return va;
         }
         let (tb, vb) = match times.get(i) {

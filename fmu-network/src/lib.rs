@@ -484,10 +484,10 @@ impl Network {
             st.plan
                 .received_at(&rt.schedule, &self.faults, &src, &mut s.received)
         };
-        // The leader's branch (at rest or moving) is taken with the same 1e-9 tolerance as
-        // the fault windows, so that a sample a rounding error below t0 counts as at t0
+        // The leader's branch (at rest or moving) is taken with the same tolerance as the
+        // fault windows, so that a sample a rounding error below t0 counts as at t0
         // (docs/decisions.md).
-        let leader = rt.leader.eval(t, t + 1e-9);
+        let leader = rt.leader.eval(t, t + fmi2_model::time::TOLERANCE);
         let r = &mut v.real;
         for l in 0..3 {
             r[vars.leader_p[l]] = leader.p[l];

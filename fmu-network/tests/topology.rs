@@ -85,12 +85,14 @@ fn toml_output_uses_the_documented_link_form() {
     );
 }
 
+/// The serde form is the file's shape in any format: JSON gives the same tables.
 #[test]
 fn json_round_trip_gives_an_equal_config() {
     let cfg = NetworkConfig::paper();
-    let back = NetworkConfig::from_json_str(&cfg.to_json_string()).unwrap();
+    let json = serde_json::to_string_pretty(&cfg).unwrap();
+    let back: NetworkConfig = serde_json::from_str(&json).unwrap();
     assert_eq!(back, cfg);
-    let j: serde_json::Value = serde_json::from_str(&cfg.to_json_string()).unwrap();
+    let j: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(j["faults"][0]["link"], serde_json::json!({"from": 1, "to": 2}));
     assert_eq!(j["faults"][1]["link"], serde_json::json!({"pin": 5}));
     assert_eq!(j["faults"][0]["kind"], "sin_rand");
@@ -436,8 +438,9 @@ fn every_kind_round_trips_through_toml_and_json() {
         !text.contains("amplitude"),
         "only sin_rand takes an amplitude: {text}"
     );
-    let json = cfg.to_json_string();
-    assert_eq!(NetworkConfig::from_json_str(&json).unwrap(), cfg, "{json}");
+    let json = serde_json::to_string(&cfg).unwrap();
+    let back: NetworkConfig = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, cfg, "{json}");
     // What scenario files and SSP exports carry: the serde form, as a TOML value.
     let value = toml::Value::try_from(&cfg).unwrap();
     let back: NetworkConfig = value.try_into().unwrap();
