@@ -465,47 +465,51 @@ pub fn stress_scenario_text(
     net: &NetworkConfig,
     starts: &[(&str, &str, f64)],
 ) -> String {
-    let body = PAPER_TOML.split_once("\n\n").map_or(PAPER_TOML, |(_, rest)| rest);
-    let body = body
-        .split_once("# The paper's claims")
-        .map_or(body, |(before, _)| before)
-        .trim_end();
-    let mut out = String::new();
-    for l in comment.lines() {
-        out.push_str(if l.is_empty() { "#" } else { "# " });
-        out.push_str(l);
-        out.push('\n');
-    }
-    out.push('\n');
-    let mut instance = String::new();
-    for line in body.lines() {
-        if let Some(name) = line.strip_prefix("name = ") {
-            instance = name.trim_matches('"').to_owned();
-        }
-        let line = if line == "dir = \"out/paper\"" {
-            format!("dir = {}", toml::Value::from(out_dir))
-        } else if line.starts_with("start = {") && line.ends_with(" }") {
-            let mut l = line[..line.len() - 2].to_owned();
-            for (_, var, v) in starts.iter().filter(|(i, _, _)| *i == instance) {
-                l.push_str(&format!(", {var} = {v:?}"));
+    use toml_edit::{value, DocumentMut, Item};
+    let mut doc: DocumentMut = PAPER_TOML.parse().expect("scenarios/paper.toml is TOML");
+    // The claims go with their heading comment, which is the first check's.
+    doc.remove("checks");
+    // The paper's heading comment is the first key's; the stress test's replaces it.
+    let heading: String = comment
+        .lines()
+        .map(|l| {
+            if l.is_empty() {
+                "#\n".to_owned()
+            } else {
+                format!("# {l}\n")
             }
-            l + " }"
-        } else {
-            line.to_owned()
-        };
-        out.push_str(&line);
-        out.push('\n');
+        })
+        .chain(["\n".to_owned()])
+        .collect();
+    if let Some(mut first) = doc.key_mut("connections") {
+        first.leaf_decor_mut().set_prefix(heading);
     }
-    out.push_str("\n[network]\n");
-    for line in net.to_toml_string().lines() {
-        match line {
-            "[[faults]]" => out.push_str("[[network.faults]]"),
-            "[leader]" => out.push_str("[network.leader]"),
-            l => out.push_str(l),
+    doc["output"]["dir"] = value(out_dir);
+    if let Some(instances) = doc.get_mut("instances").and_then(Item::as_array_of_tables_mut) {
+        for inst in instances.iter_mut() {
+            let name = inst
+                .get("name")
+                .and_then(Item::as_str)
+                .unwrap_or_default()
+                .to_owned();
+            let Some(start) = inst.get_mut("start").and_then(Item::as_inline_table_mut) else {
+                continue;
+            };
+            let mut added = false;
+            for &(_, var, v) in starts.iter().filter(|(i, _, _)| *i == name) {
+                start.insert(var, v.into());
+                added = true;
+            }
+            if added {
+                // The old last entry keeps the space it had before `}`: lay the table out anew.
+                start.fmt();
+            }
         }
-        out.push('\n');
     }
-    out
+    let mut network = net.to_toml_table();
+    network.decor_mut().set_prefix("\n");
+    doc.insert("network", Item::Table(network));
+    doc.to_string()
 }
 
 /// The paper's network with `faults` instead of its own.

@@ -6,13 +6,14 @@ use toml_edit::{value, Array, ArrayOfTables, DocumentMut, InlineTable, Item, Tab
 use super::{FaultKind, FaultSpec, LinkRef, NetworkConfig};
 
 impl NetworkConfig {
-    /// The TOML document [`to_toml_string`](Self::to_toml_string) writes, for a caller that
-    /// places it inside a larger document (a scenario's `[network]` table).
+    /// The root table of the document [`to_toml_string`](Self::to_toml_string) writes, for
+    /// a caller that places it inside a larger document (a scenario's `[network]` table):
+    /// it has no position of its own, so it is written where it is inserted.
     ///
     /// One inline table per agent, edge and pin, one per line, so that a 1000-agent graph
     /// stays a readable list; then one `[[faults]]` table per fault and `[leader]`.
-    pub fn to_toml_document(&self) -> DocumentMut {
-        let mut doc = DocumentMut::new();
+    pub fn to_toml_table(&self) -> Table {
+        let mut doc = Table::new();
         doc.insert("seed", value(seed(self.seed)));
         let agents = self.agents.iter().map(|a| {
             let mut t = InlineTable::new();
@@ -70,13 +71,13 @@ impl NetworkConfig {
     }
 
     /// TOML that [`from_toml_str`](Self::from_toml_str) reads back to an equal config, in
-    /// the form of the module docs ([`to_toml_document`](Self::to_toml_document)).
+    /// the form of the module docs ([`to_toml_table`](Self::to_toml_table)).
     ///
     /// Floats are written with the shortest digits that round-trip. A seed ≥ 2⁶³ has no
     /// TOML integer: it is written as a string, which does not read back
     /// ([`validate`](Self::validate) rejects such a seed).
     pub fn to_toml_string(&self) -> String {
-        self.to_toml_document().to_string()
+        DocumentMut::from(self.to_toml_table()).to_string()
     }
 }
 
