@@ -179,17 +179,17 @@ impl Default for SwarmSpec {
     }
 }
 
-/// A small deterministic generator (splitmix64), so that a swarm is the same on every
-/// machine for the same seed (also the campaigns' sampling designs).
+/// A small deterministic generator, so that a swarm is the same on every machine for the
+/// same seed (also the campaigns' sampling designs): the SplitMix64 sequence of the
+/// network's fault generator ([`fmu_network::faults::splitmix64`]), output m being the
+/// output function of seed + (m+1)·γ.
 pub(crate) struct Rng(pub(crate) u64);
 
 impl Rng {
     pub(crate) fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        let out = fmu_network::faults::splitmix64(self.0);
+        self.0 = self.0.wrapping_add(fmu_network::faults::SPLITMIX_GAMMA);
+        out
     }
 
     /// Uniform in [0, 1).
@@ -628,5 +628,21 @@ mod tests {
         .unwrap();
         assert_eq!(a, b);
         assert_ne!(a.extensions, c.extensions);
+    }
+
+    /// Swarms and sampling designs of earlier runs stay what they were: the sequence is
+    /// SplitMix64's published one (seed 0: e220a8397b1dcdaf, 6e789e6aa1b965f4, ...).
+    #[test]
+    fn the_generator_is_the_published_splitmix64_sequence() {
+        let mut rng = Rng(0);
+        let got: Vec<u64> = (0..3).map(|_| rng.next()).collect();
+        assert_eq!(
+            got,
+            [
+                0xE220_A839_7B1D_CDAF,
+                0x6E78_9E6A_A1B9_65F4,
+                0x06C4_5D18_8009_454F
+            ]
+        );
     }
 }
