@@ -661,3 +661,14 @@ fn a_redundant_lost_link_breaks_assumption_3_without_cutting_anyone_off() {
     // 9 listens to 4 and to 5, which still has its pin.
     assert_eq!(c[1].agents, [(4, vec![Dim::X, Dim::Y, Dim::Z])]);
 }
+
+/// TOML integers are signed 64-bit: a seed above them is written, but reading it back
+/// fails at the seed rather than giving another seed.
+#[test]
+fn a_seed_above_toml_integers_does_not_read_back_as_another_seed() {
+    let mut cfg = NetworkConfig::paper();
+    cfg.seed = u64::MAX;
+    let text = cfg.to_toml_string();
+    let err = NetworkConfig::from_toml_str(&text).expect_err("the seed has no TOML integer");
+    assert!(err.contains("seed"), "{err}");
+}

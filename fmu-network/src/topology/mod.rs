@@ -18,14 +18,6 @@
 //! `edges = [{ from = 1, to = 2 }, ...]`, which is the form
 //! [`NetworkConfig::to_toml_string`] writes.
 //!
-//! # Modules
-//!
-//! The types and their accessors are in `schema`, the file forms of a fault and its link
-//! (what a file may say, and the errors for what it may not) in `file_form`, the checks in
-//! `validate`, the reachability analysis (Assumption 1 in `validate`, Assumption 3 in
-//! [`NetworkConfig::leader_cutoffs`]) in `cutoffs`, the paper's network in `paper`, and
-//! the TOML writer in `writer`. Every public item is re-exported here.
-//!
 //! ```
 //! use fmu_network::topology::{DropoutMode, FaultKind, LinkRef, NetworkConfig};
 //!
@@ -82,6 +74,14 @@
 //! assert_eq!(cfg.faults[1].link, LinkRef::Pin { agent: 1 });
 //! assert_eq!(cfg.faults[2].kind, FaultKind::Dropout { p: 0.3, mode: DropoutMode::Hold });
 //! ```
+//!
+//! # Modules
+//!
+//! The types and their accessors are in `schema`, the file forms of a fault and its link
+//! (what a file may say, and the errors for what it may not) in `file_form`, the checks in
+//! `validate`, the reachability analysis (Assumption 1 in `validate`, Assumption 3 in
+//! [`NetworkConfig::leader_cutoffs`]) in `cutoffs`, the paper's network in `paper`, and
+//! the TOML writer in `writer`. Every public item is re-exported here.
 
 mod cutoffs;
 mod file_form;
