@@ -85,12 +85,14 @@ fn toml_output_uses_the_documented_link_form() {
     );
 }
 
+/// The serde form is the file's shape in any format: JSON gives the same tables.
 #[test]
 fn json_round_trip_gives_an_equal_config() {
     let cfg = NetworkConfig::paper();
-    let back = NetworkConfig::from_json_str(&cfg.to_json_string()).unwrap();
+    let json = serde_json::to_string_pretty(&cfg).unwrap();
+    let back: NetworkConfig = serde_json::from_str(&json).unwrap();
     assert_eq!(back, cfg);
-    let j: serde_json::Value = serde_json::from_str(&cfg.to_json_string()).unwrap();
+    let j: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(j["faults"][0]["link"], serde_json::json!({"from": 1, "to": 2}));
     assert_eq!(j["faults"][1]["link"], serde_json::json!({"pin": 5}));
     assert_eq!(j["faults"][0]["kind"], "sin_rand");
@@ -436,8 +438,9 @@ fn every_kind_round_trips_through_toml_and_json() {
         !text.contains("amplitude"),
         "only sin_rand takes an amplitude: {text}"
     );
-    let json = cfg.to_json_string();
-    assert_eq!(NetworkConfig::from_json_str(&json).unwrap(), cfg, "{json}");
+    let json = serde_json::to_string(&cfg).unwrap();
+    let back: NetworkConfig = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, cfg, "{json}");
     // What scenario files and SSP exports carry: the serde form, as a TOML value.
     let value = toml::Value::try_from(&cfg).unwrap();
     let back: NetworkConfig = value.try_into().unwrap();
@@ -657,4 +660,15 @@ fn a_redundant_lost_link_breaks_assumption_3_without_cutting_anyone_off() {
     assert_eq!(spans, [(1.0, 2.0, 0), (2.0, 3.0, 1), (3.0, 4.0, 0)], "{c:?}");
     // 9 listens to 4 and to 5, which still has its pin.
     assert_eq!(c[1].agents, [(4, vec![Dim::X, Dim::Y, Dim::Z])]);
+}
+
+/// TOML integers are signed 64-bit: a seed above them is written, but reading it back
+/// fails at the seed rather than giving another seed.
+#[test]
+fn a_seed_above_toml_integers_does_not_read_back_as_another_seed() {
+    let mut cfg = NetworkConfig::paper();
+    cfg.seed = u64::MAX;
+    let text = cfg.to_toml_string();
+    let err = NetworkConfig::from_toml_str(&text).expect_err("the seed has no TOML integer");
+    assert!(err.contains("seed"), "{err}");
 }
