@@ -430,6 +430,37 @@ fn link_loss_fault_metrics_name_the_cut_off_agents_and_the_lost_recovery() {
         "{s}"
     );
     assert!(s.contains("cut off from the leader: uav2 (x, y, z) 5 s"), "{s}");
+
+    // The ξ ratio of the first window is vacuous for the cut-off agents (their ξ_p is 0 while
+    // the link is gone); the paper's own objective |ζ_p − ζ0|/ρ shows their drift: 0.85 m
+    // against ρ∞ = 0.1 m for the three cut off, half that for uav4 and ugv7, which average
+    // a drifting neighbour (measured 8.52 and 4.26).
+    let per_agent = w[0]["per_agent"].as_array().expect("per_agent is a list");
+    let ratios = |name: &str, key: &str| -> f64 {
+        let a = per_agent
+            .iter()
+            .find(|a| a["agent"] == name)
+            .unwrap_or_else(|| panic!("{name} in {per_agent:?}"));
+        a[key].as_f64().unwrap()
+    };
+    for name in ["uav2", "uav3", "ugv8"] {
+        assert!(ratios(name, "observer_ratio_peak_in") < 0.002, "{name}");
+        let obj = ratios(name, "objective_ratio_peak_in");
+        assert!((8.0..9.0).contains(&obj), "{name}: objective ratio {obj}");
+    }
+    for name in ["uav4", "ugv7"] {
+        let obj = ratios(name, "objective_ratio_peak_in");
+        assert!((4.0..4.5).contains(&obj), "{name}: objective ratio {obj}");
+    }
+    assert!(
+        ratios("uav1", "objective_ratio_peak_in") < 0.01,
+        "uav1 keeps its link to the leader"
+    );
+    let obj_in = w[0]["objective_ratio_peak_in"].as_f64().unwrap();
+    assert!(
+        obj_in > 8.0 && ratio_in < 0.002,
+        "window objective {obj_in}, xi ratio {ratio_in}"
+    );
 }
 
 /// The paper's own faults (sin_rand on a21 and b5) keep every weight positive: no agent is

@@ -406,7 +406,9 @@ impl FaultTracker {
             if !(inside || after) {
                 continue;
             }
-            let Some(peaks) = a.per_agent.get_mut(ai) else { continue };
+            let Some(peaks) = a.per_agent.get_mut(ai) else {
+                continue;
+            };
             let (xi, obj) = if inside { (0, 2) } else { (1, 3) };
             if let Some(r) = s.observer_ratio {
                 peaks[xi].add(r, Some(ai));

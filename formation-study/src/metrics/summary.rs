@@ -86,11 +86,13 @@ impl MetricsReport {
             let _ = writeln!(s, "  [{}, {}) s {what}", m.start_s, m.end_s);
             let _ = writeln!(
                 s,
-                "    formation peak {} / {} mm, observer |xi_p/rho| peak {} / {}",
+                "    formation peak {} / {} mm, observer |xi_p/rho| peak {} / {}, objective |zeta_p - zeta_0|/rho peak {} / {}",
                 fmt_opt(m.formation_peak_in_m, 1e3, 3),
                 fmt_opt(m.formation_peak_after_m, 1e3, 3),
                 fmt_opt(m.observer_ratio_peak_in, 1.0, 4),
-                fmt_opt(m.observer_ratio_peak_after, 1.0, 4)
+                fmt_opt(m.observer_ratio_peak_after, 1.0, 4),
+                fmt_opt(m.objective_ratio_peak_in, 1.0, 4),
+                fmt_opt(m.objective_ratio_peak_after, 1.0, 4)
             );
             let lost = match (m.performance_lost_at_s, &m.performance_lost_by) {
                 (Some(t), Some(by)) => format!(
