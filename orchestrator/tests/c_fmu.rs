@@ -10,7 +10,7 @@ use common::*;
 use cosim::fmu::FmuFile;
 use cosim::scenario::Origin;
 use cosim::{run_scenario, simulate_fmu, Algorithm, RunOptions, Scenario, SimulateOptions, StartValue};
-use fmi::fmi2::instance::{CoSimulation, Common};
+use fmi::fmi2::instance::Common;
 
 /// The cache of a campaign worker: the same loaded file while the file is unchanged, a
 /// fresh load once it has been rewritten or forgotten, and a failed load not kept.

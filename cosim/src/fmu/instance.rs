@@ -1,15 +1,15 @@
 //! [`FmuInstance`]: a co-simulation instance of an FMU, created with the orchestrator's own
 //! callbacks (`super::callbacks`; the `fmi` crate's instances cannot be given other
 //! callbacks), and [`FmuFile::instantiate`], which creates it. It implements the `fmi`
-//! crate's instance traits ([`Common`], [`CoSimulation`]), so it is used like the crate's
-//! `InstanceCS`; it also never panics on what the FMU returns: a status outside
+//! crate's [`Common`] trait and has the co-simulation calls as its own methods, so it is used
+//! like the crate's `InstanceCS`; it also never panics on what the FMU returns: a status outside
 //! `fmi2Status` is an `fmi2Fatal` that says so, a function the binary lacks an
 //! `fmi2Error`, a NULL string an `fmi2Error`.
 
 use std::ffi::{c_char, CString};
 
 use fmi::fmi2::binding::{self, fmi2CallbackFunctions, fmi2Component, Fmi2Binding};
-use fmi::fmi2::instance::{CoSimulation, Common};
+use fmi::fmi2::instance::Common;
 use fmi::fmi2::{Fmi2Error, Fmi2Res, Fmi2Status};
 use fmi::traits::FmiInstance;
 
@@ -361,33 +361,36 @@ impl Common for FmuInstance {
     }
 }
 
-impl CoSimulation for FmuInstance {
-    fn do_step(&self, t: f64, h: f64, new_step: bool) -> Result<Fmi2Res, Fmi2Error> {
+/// The co-simulation calls, as inherent methods rather than the `fmi` crate's
+/// `CoSimulation` trait: that trait also demands `pending_status`, a string the FMU owns that
+/// would have to outlive the call, which the master never asks for.
+impl FmuInstance {
+    /// `fmi2DoStep` over [t, t + h].
+    pub fn do_step(&self, t: f64, h: f64, new_step: bool) -> Result<Fmi2Res, Fmi2Error> {
         call!(self.fmi2DoStep(t, h, i32::from(new_step)))
     }
 
-    fn cancel_step(&self) -> Result<Fmi2Res, Fmi2Error> {
+    /// `fmi2CancelStep`.
+    pub fn cancel_step(&self) -> Result<Fmi2Res, Fmi2Error> {
         call!(self.fmi2CancelStep())
     }
 
-    fn do_step_status(&mut self) -> Result<Fmi2Status, Fmi2Error> {
+    /// `fmi2GetStatus(fmi2DoStepStatus)`.
+    pub fn do_step_status(&mut self) -> Result<Fmi2Status, Fmi2Error> {
         let mut s = binding::fmi2Status_fmi2OK;
         call!(self.fmi2GetStatus(binding::fmi2StatusKind_fmi2DoStepStatus, &mut s))?;
         Ok(Fmi2Status::from(s))
     }
 
-    fn pending_status(&mut self) -> Result<&str, Fmi2Error> {
-        // the FMU's string would have to outlive this call: not offered
-        Err(Fmi2Error::Error)
-    }
-
-    fn last_successful_time(&mut self) -> Result<f64, Fmi2Error> {
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`.
+    pub fn last_successful_time(&mut self) -> Result<f64, Fmi2Error> {
         let mut t = 0.0;
         call!(self.fmi2GetRealStatus(binding::fmi2StatusKind_fmi2LastSuccessfulTime, &mut t))?;
         Ok(t)
     }
 
-    fn terminated(&mut self) -> Result<bool, Fmi2Error> {
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`.
+    pub fn terminated(&mut self) -> Result<bool, Fmi2Error> {
         let mut b = 0;
         call!(self.fmi2GetBooleanStatus(binding::fmi2StatusKind_fmi2Terminated, &mut b))?;
         Ok(b != 0)

@@ -36,7 +36,7 @@ mod load;
 pub use cache::FmuCache;
 pub use capture::install_logger;
 pub(crate) use capture::{fmu_error_detail, guarded};
-pub use fmi::fmi2::instance::{CoSimulation, Common};
+pub use fmi::fmi2::instance::Common;
 pub use instance::FmuInstance;
 pub(crate) use load::no_co_simulation;
 pub use load::{inspect, problem_list, FmuFile, Validation};

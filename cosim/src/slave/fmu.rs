@@ -3,7 +3,7 @@
 use std::ffi::CString;
 
 use super::{Slave, Status};
-use crate::fmu::{CoSimulation, Common, FmuInstance};
+use crate::fmu::{Common, FmuInstance};
 use fmi::fmi2::Fmi2Res;
 
 /// A co-simulation instance of an FMU (freed when dropped).
