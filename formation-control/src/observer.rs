@@ -119,9 +119,10 @@ pub struct ObserverTransform {
 pub fn observer_transform(xi_p: f64, rho: f64, clamp: f64) -> ObserverTransform {
     let ratio = xi_p / rho;
     let clamped = ratio.abs() >= 1.0;
-    // a ratio inside the funnel but beyond a clamp below 1 is held at the clamp too (its
-    // gain is bounded as outside), without counting as lost performance
-    let x = if clamped || ratio.abs() > clamp {
+    // Held at ±clamp beyond it, inside the funnel or outside (clamp < 1, so |ratio| ≥ 1 is
+    // beyond it too): the gain is bounded there, and only leaving the funnel counts as lost
+    // performance. A NaN ratio passes through, as any non-finite input does.
+    let x = if ratio.abs() > clamp {
         clamp.copysign(ratio)
     } else {
         ratio
