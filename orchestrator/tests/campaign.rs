@@ -117,6 +117,21 @@ fn campaign_csv_is_byte_identical_for_one_and_two_jobs_and_for_collect() {
     let summary = std::fs::read_to_string(dir.path().join("two/summary.html")).unwrap();
     assert!(summary.contains("<table id=\"claims\">"));
     assert!(!summary.contains("http"), "no external URL in summary.html");
+    // The replicates are a distribution (an ECDF per key metric), not a table row each.
+    assert!(summary.contains("<h2>Distributions</h2>"), "{summary}");
+    assert!(
+        !summary.contains("id=\"levels-replicate\""),
+        "no per-replicate table"
+    );
+    assert!(
+        summary.contains("2 replicates of every factor combination"),
+        "{summary}"
+    );
+    let ecdf = std::fs::read_to_string(dir.path().join("two/figures/ecdf-observer-max-ratio.svg")).unwrap();
+    assert!(
+        ecdf.contains("distribution over 12 cases") && ecdf.contains("<path d=\"M"),
+        "{ecdf}"
+    );
     // --collect from the same rows writes the same bytes.
     let two_md = std::fs::read_to_string(dir.path().join("two/summary.md")).unwrap();
     std::fs::remove_file(dir.path().join("two/campaign.csv")).unwrap();

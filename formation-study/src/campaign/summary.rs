@@ -1,6 +1,8 @@
 //! summary.md and summary.html: each claim's pass rate with its Wilson 95 % interval, the
-//! key metrics' median / p90 / max, the breakdown per factor level (box plots), pass-rate
-//! heat maps over pairs of factors and the worst cases with the command that reruns each.
+//! key metrics' median / p90 / max and their distributions over all cases (ECDFs: the
+//! replicates and random draws are samples, not levels), the breakdown per factor level
+//! (box plots), pass-rate heat maps over pairs of factors and the worst cases with the
+//! command that reruns each.
 //!
 //! The figures are small SVG files under `figures/` written here (boxes, cells and text:
 //! no fonts to embed), referenced by both pages; the HTML has no external URL.
@@ -245,6 +247,116 @@ fn heat_map(title: &str, rows: &[Level], cols: &[Level], cells: &[Vec<(usize, us
     s
 }
 
+/// Most points an ECDF is drawn with: evenly spaced order statistics beyond that, so that a
+/// 10 000-case campaign's figure stays small.
+const ECDF_POINTS: usize = 1000;
+
+/// The empirical distribution function of `values` (all cases' values of one metric) as an
+/// SVG step curve, on a log axis when the values are positive and span over two decades,
+/// with the median and the 90th percentile marked.
+fn ecdf_plot(title: &str, values: &[f64]) -> String {
+    let (w, h, left, right, bottom, top) = (640.0, 300.0, 60.0, 20.0, 45.0, 30.0);
+    let s_sorted = sorted(values);
+    let finite: Vec<f64> = s_sorted.iter().copied().filter(|x| x.is_finite()).collect();
+    let (mut lo, mut hi) = match (finite.first(), finite.last()) {
+        (Some(&a), Some(&b)) => (a, b),
+        _ => (0.0, 1.0),
+    };
+    let log = lo > 0.0 && hi / lo > 100.0;
+    let tf = |x: f64| if log { x.log10() } else { x };
+    if (tf(hi) - tf(lo)).abs() < 1e-300 {
+        (lo, hi) = if log {
+            (lo / 2.0, hi * 2.0)
+        } else {
+            (lo - 0.5, hi + 0.5)
+        };
+    }
+    let (a, b) = (tf(lo), tf(hi));
+    let x = |v: f64| left + (w - left - right) * (tf(v) - a) / (b - a);
+    let y = |p: f64| top + (h - top - bottom) * (1.0 - p);
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>\n<text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">{}</text>\n",
+        w / 2.0,
+        escape(title)
+    );
+    for k in 0..=4 {
+        let p = k as f64 / 4.0;
+        let _ = writeln!(
+            s,
+            "<line x1=\"{left}\" y1=\"{yy:.1}\" x2=\"{}\" y2=\"{yy:.1}\" stroke=\"#ddd\"/><text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{p:.2}</text>",
+            w - right,
+            left - 4.0,
+            y(p) + 4.0,
+            yy = y(p)
+        );
+        let v = a + (b - a) * p;
+        let val = if log { 10f64.powf(v) } else { v };
+        let _ = writeln!(
+            s,
+            "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
+            x(val),
+            h - bottom + 16.0,
+            escape(&num(val))
+        );
+    }
+    let _ = writeln!(
+        s,
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}{}</text>",
+        left + (w - left - right) / 2.0,
+        h - 8.0,
+        escape(title.split(':').next().unwrap_or(title)),
+        if log { " (log scale)" } else { "" }
+    );
+    let n = finite.len();
+    if n > 0 {
+        let step = n.div_ceil(ECDF_POINTS).max(1);
+        let mut path = format!("M{:.1},{:.1}", x(finite[0]), y(0.0));
+        let mut i = 0;
+        while i < n {
+            let (xx, p_before, p_after) = (x(finite[i]), i as f64 / n as f64, (i + 1) as f64 / n as f64);
+            let _ = write!(path, " L{xx:.1},{:.1} L{xx:.1},{:.1}", y(p_before), y(p_after));
+            i += step;
+        }
+        let _ = write!(
+            path,
+            " L{:.1},{:.1} L{:.1},{:.1}",
+            x(finite[n - 1]),
+            y(1.0),
+            w - right,
+            y(1.0)
+        );
+        let _ = writeln!(
+            s,
+            "<path d=\"{path}\" fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\"/>"
+        );
+        for (q, label) in [(0.5, "median"), (0.9, "p90")] {
+            if let Some(v) = quantile(&finite, q) {
+                let _ = writeln!(
+                    s,
+                    "<line x1=\"{xx:.1}\" y1=\"{}\" x2=\"{xx:.1}\" y2=\"{}\" stroke=\"#d62728\" stroke-dasharray=\"4 3\"/><text x=\"{:.1}\" y=\"{}\" fill=\"#d62728\">{label} {}</text>",
+                    top,
+                    h - bottom,
+                    x(v) + 3.0,
+                    top + 12.0 + if q > 0.5 { 12.0 } else { 0.0 },
+                    escape(&num(v)),
+                    xx = x(v)
+                );
+            }
+        }
+    }
+    if n < s_sorted.len() {
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{} non-finite value(s) not drawn</text>",
+            w - right,
+            top + 12.0,
+            s_sorted.len() - n
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
 /// Renders both pages and writes the figures into `out/figures`.
 pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(String, String)> {
     let figures = out.join("figures");
@@ -323,10 +435,49 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
     html.push_str("<h2>Key metrics</h2>\n");
     html.push_str(&metrics.html());
 
+    // Replicates and random draws are samples of a distribution: shown as one, not as a row
+    // per value.
+    let intro = "Over all cases (replicates and random draws included): the share of cases at or below each value, with the median and the 90th percentile marked.";
+    let _ = write!(md, "\n## Distributions\n\n{intro}\n\n");
+    let _ = writeln!(html, "<h2>Distributions</h2>\n<p>{}</p>", escape(intro));
+    for name in &col.main {
+        let Some(k) = col.metric_names.iter().position(|n| n == name) else {
+            continue;
+        };
+        let values = &col.metrics[k];
+        if values.is_empty() {
+            continue;
+        }
+        let file = format!("ecdf-{}.svg", slug(name));
+        std::fs::write(
+            figures.join(&file),
+            ecdf_plot(
+                &format!("{name}: distribution over {} cases", values.len()),
+                values,
+            ),
+        )?;
+        let _ = writeln!(md, "![distribution of {name}](figures/{file})\n");
+        let _ = writeln!(
+            html,
+            "<img src=\"figures/{file}\" alt=\"distribution of {}\">",
+            escape(name)
+        );
+    }
+
     md.push_str("\n## Per factor level\n\n");
     html.push_str("<h2>Per factor level</h2>\n");
     for (f, name) in col.factor_names.iter().enumerate() {
         let levels = &col.levels[f];
+        if f >= c.spec.factors.len() {
+            // the replicates: their spread is the distribution above, the worst cases below
+            let text = format!(
+                "{} replicates of every factor combination: their spread is in the distributions above, the worst cases are listed below.",
+                levels.len()
+            );
+            let _ = write!(md, "### {name}\n\n{text}\n\n");
+            let _ = writeln!(html, "<h3>{}</h3>\n<p>{}</p>", escape(name), escape(&text));
+            continue;
+        }
         // claims no case evaluated (n/a everywhere) get no column here
         let shown: Vec<usize> = (0..col.claim_names.len())
             .filter(|&k| col.claims[k].pass + col.claims[k].fail > 0)
@@ -360,9 +511,8 @@ pub(crate) fn render(c: &Campaign, out: &Path, col: &Collected) -> Result<(Strin
         let _ = write!(md, "### {name}\n\n{}\n", t.markdown());
         let _ = write!(html, "<h3>{}</h3>\n{}", escape(name), t.html());
         for (m, metric) in col.main.iter().enumerate() {
-            // The replicate's spread is the seeds' spread: no breakdown worth a figure; nor
-            // is a metric no case of this factor has.
-            if f >= c.spec.factors.len() || levels.iter().all(|l| l.main[m].is_empty()) {
+            // no breakdown of a metric no case of this factor has
+            if levels.iter().all(|l| l.main[m].is_empty()) {
                 continue;
             }
             let file = format!("box-{}-{}.svg", slug(name), slug(metric));
@@ -458,6 +608,34 @@ mod tests {
         assert_eq!(lo, 0.0);
         assert!((hi - 0.1611).abs() < 1e-3, "{hi}");
         assert_eq!(wilson(0, 0), None);
+    }
+
+    #[test]
+    fn an_ecdf_steps_once_per_value_and_takes_a_log_axis_over_decades() {
+        let linear = ecdf_plot("m: 4", &[3.0, 1.0, 2.0, 4.0]);
+        let path = linear
+            .split("<path d=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
+        // a rise at each of the four values, then the flat top to the right edge
+        assert_eq!(path.matches(" L").count(), 2 * 4 + 2, "{path}");
+        assert!(
+            !linear.contains("log scale") && linear.contains("median 2.500"),
+            "{linear}"
+        );
+        let log = ecdf_plot("m: 3", &[1e-3, 1.0, 1e3]);
+        assert!(log.contains("(log scale)"), "{log}");
+        // NaN and infinities are counted, not drawn; no value at all is an empty plot
+        let odd = ecdf_plot("m: 3", &[f64::NAN, 1.0, f64::INFINITY]);
+        assert!(odd.contains("2 non-finite value(s) not drawn"), "{odd}");
+        assert!(!ecdf_plot("m: 0", &[]).contains("<path"));
+        // a 10 000-case campaign draws at most ECDF_POINTS steps
+        let many: Vec<f64> = (0..10_000).map(f64::from).collect();
+        let big = ecdf_plot("m: 10000", &many);
+        assert!(big.matches(" L").count() <= 2 * ECDF_POINTS + 2, "{}", big.len());
     }
 
     #[test]
