@@ -296,7 +296,7 @@ fn ecdf_plot(title: &str, values: &[f64]) -> String {
             "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
             x(val),
             h - bottom + 16.0,
-            escape(&num(val))
+            escape(num(val))
         );
     }
     let _ = writeln!(
@@ -338,7 +338,7 @@ fn ecdf_plot(title: &str, values: &[f64]) -> String {
                     h - bottom,
                     x(v) + 3.0,
                     top + 12.0 + if q > 0.5 { 12.0 } else { 0.0 },
-                    escape(&num(v)),
+                    escape(num(v)),
                     xx = x(v)
                 );
             }
