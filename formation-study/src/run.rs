@@ -124,6 +124,9 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> Result<RunOutcome> {
 pub fn run_scenario_with(sc: &Scenario, opts: &RunOptions, study: &StudyOptions) -> Result<RunOutcome> {
     let (mut run, metrics) = cosim::run_scenario_with(sc, opts, |setup| {
         warn_of_cutoffs(setup.scenario);
+        for w in crate::study::thrust_shortfalls(setup.scenario, setup.models) {
+            log::warn!("{w}");
+        }
         let info = crate::study::metrics_info(setup.scenario, setup.models);
         Ok((!info.agents.is_empty()).then(|| {
             let mut metrics = MetricsAccumulator::new(setup.columns, &info);

@@ -274,6 +274,62 @@ fn add_cutoffs(cfg: &NetworkConfig, agents: &[AgentRef], specs: &mut [FaultWindo
     }
 }
 
+/// Instance `k`'s value of `var`: its start value in the scenario, else its FMU's declared
+/// start (Real or Integer).
+fn start_value(sc: &Scenario, models: &[&ModelDescription], k: usize, var: &str) -> Option<f64> {
+    use cosim::StartValue;
+    use fmi2_model::Value;
+    match sc.instances.get(k)?.start.get(var) {
+        Some(StartValue::Float(x)) => Some(*x),
+        Some(StartValue::Int(i)) => Some(*i as f64),
+        _ => match models.get(k)?.variable(var)?.start.as_ref()? {
+            Value::Real(x) => Some(*x),
+            Value::Integer(i) => Some(f64::from(*i)),
+            _ => None,
+        },
+    }
+}
+
+/// The UAVs whose actuator fault leaves them less thrust than following the formation needs,
+/// one warning each, before the run: κ·U1_max + b against m √(g² + a²), where a = A Ω² +
+/// r ω² bounds the lateral acceleration of the leader (`[network] leader`) and of the
+/// agent's rotating formation offset. Such a run tests the airframe, not the law.
+pub fn thrust_shortfalls(sc: &Scenario, models: &[&ModelDescription]) -> Vec<String> {
+    let leader_acc = (sc.extensions.contains_key(NETWORK) || sc.uses_builtin(NETWORK))
+        .then(|| network_config(sc).leader)
+        .map_or(0.0, |l| l.amp_y.abs() * l.omega_y * l.omega_y);
+    let mut out = Vec::new();
+    for (k, inst) in sc.instances.iter().enumerate() {
+        let v = |var: &str| start_value(sc, models, k, var);
+        let (Some(u1_max), Some(m), Some(g), Some(kappa), Some(start), Some(end)) = (
+            v("U1_max"),
+            v("m"),
+            v("g"),
+            v("act_kappa"),
+            v("act_fault_start"),
+            v("act_fault_end"),
+        ) else {
+            continue;
+        };
+        if end <= start {
+            continue;
+        }
+        let bias = v("act_bias_U1").unwrap_or(0.0);
+        let offset_acc = v("h_radius").unwrap_or(0.0).abs() * v("h_omega").unwrap_or(0.0).powi(2);
+        let a = leader_acc + offset_acc;
+        let (available, hover, needed) = (kappa * u1_max + bias, m * g, m * (g * g + a * a).sqrt());
+        if available < needed {
+            out.push(format!(
+                "scenario {}: {}'s actuator fault on [{start}, {end}) s leaves act_kappa U1_max + act_bias_U1 = {kappa} x {u1_max} + {bias} = {available:.3} N of thrust, below the m sqrt(g^2 + a^2) = {needed:.3} N it needs to follow a lateral acceleration of a = {a:.3} m/s^2 (the leader's A Omega^2 plus its formation offset's r omega^2; hover alone takes m g = {hover:.3} N): in that window it cannot both hold its altitude and follow the formation, which tests the airframe rather than the law; give act_kappa above {:.3} (the run goes on)",
+                sc.origin.name,
+                inst.name,
+                (needed - bias) / u1_max,
+            ));
+        }
+    }
+    out
+}
+
 /// The agents' actuator fault windows: `[act_fault_start, act_fault_end)` from each agent's
 /// start values, else its FMU's declared start; none when end <= start or the FMU has no
 /// such parameters.
@@ -282,24 +338,12 @@ fn actuator_fault_windows(
     models: &[&ModelDescription],
     agents: &[AgentRef],
 ) -> Vec<FaultWindowSpec> {
-    use cosim::StartValue;
-    use fmi2_model::Value;
     let mut out = Vec::new();
     for a in agents {
         let Some(k) = sc.instances.iter().position(|i| i.name == a.instance) else {
             continue;
         };
-        let value = |var: &str| -> Option<f64> {
-            match sc.instances[k].start.get(var) {
-                Some(StartValue::Float(x)) => Some(*x),
-                Some(StartValue::Int(i)) => Some(*i as f64),
-                _ => match models.get(k)?.variable(var)?.start.as_ref()? {
-                    Value::Real(x) => Some(*x),
-                    Value::Integer(i) => Some(f64::from(*i)),
-                    _ => None,
-                },
-            }
-        };
+        let value = |var: &str| start_value(sc, models, k, var);
         let (Some(start), Some(end)) = (value("act_fault_start"), value("act_fault_end")) else {
             continue;
         };
@@ -569,10 +613,32 @@ Under the constant-gain baseline: `orchestrator run scenarios/link-loss.toml` wi
 /// dropouts with p = 0.3 in periods of 20 ms in the `hold` mode.
 pub const HARSH_WINDOW: (f64, f64) = (10.0, 30.0);
 
+/// uav3's actuator effectiveness in scenarios/harsh.toml: within its authority, 0.6 × 29.43 N
+/// = 17.7 N of thrust against the 14.7 N of its hover.
+pub const HARSH_KAPPA: f64 = 0.6;
+
+/// uav3's actuator effectiveness in scenarios/harsh-infeasible.toml: 0.5 × 29.43 N, no more
+/// than its hover thrust m g (the study warns before the run).
+pub const HARSH_INFEASIBLE_KAPPA: f64 = 0.5;
+
 /// scenarios/harsh.toml: every link of the paper's graph delayed by 50 ms, noisy (1 cm) and
 /// dropping 30 % of its 20 ms periods (the receiver holding the last value) on [10, 30) s,
-/// and uav3's actuators at 50 % effectiveness on [15, 25) s.
+/// and uav3's actuators at [`HARSH_KAPPA`] effectiveness on [15, 25) s.
 pub fn harsh_scenario() -> String {
+    harsh_with(HARSH_KAPPA, HARSH_COMMENT, "out/harsh")
+}
+
+/// scenarios/harsh-infeasible.toml: harsh.toml with uav3 at [`HARSH_INFEASIBLE_KAPPA`], which
+/// leaves it no thrust beyond its hover: a test of the airframe, not of the law.
+pub fn harsh_infeasible_scenario() -> String {
+    harsh_with(
+        HARSH_INFEASIBLE_KAPPA,
+        HARSH_INFEASIBLE_COMMENT,
+        "out/harsh-infeasible",
+    )
+}
+
+fn harsh_with(kappa: f64, comment: &str, out_dir: &str) -> String {
     use fmu_network::topology::{DropoutMode, FaultKind, LinkRef};
     let paper = NetworkConfig::paper();
     let links: Vec<LinkRef> = paper
@@ -603,18 +669,30 @@ pub fn harsh_scenario() -> String {
     let starts = [
         ("uav3", "act_fault_start", 15.0),
         ("uav3", "act_fault_end", 25.0),
-        ("uav3", "act_kappa", 0.5),
+        ("uav3", "act_kappa", kappa),
     ];
-    stress_scenario_text(HARSH_COMMENT, "out/harsh", &paper_network_with(faults), &starts)
+    stress_scenario_text(comment, out_dir, &paper_network_with(faults), &starts)
 }
+
+const HARSH_INFEASIBLE_COMMENT: &str = "\
+scenarios/harsh.toml (docs/faults.md) with uav3's thrust and torques at 50 % effectiveness
+(act_kappa = 0.5) on [15, 25) s: 0.5 x 29.43 N = 14.7 N of thrust, no more than the m g =
+14.7 N it needs to hover, so that it can neither climb nor tilt to follow the formation in
+that window. The study warns of the shortfall before the run. This tests the airframe, not
+the law: it is kept because earlier measurements (docs/faults.md) were made with it.
+Otherwise as harsh.toml: on [10, 30) s every link delayed by 50 ms, with 1 cm of noise held
+over 10 ms, dropping 30 % of its 20 ms periods (mode hold).
+Written by formation_study::study::harsh_infeasible_scenario (do not edit by hand). Under
+the constant-gain baseline: `--set <agent>.law=1` for each of the nine agents.";
 
 const HARSH_COMMENT: &str = "\
 The paper's study (scenarios/paper.toml) under a harsh network and an actuator fault
 (docs/faults.md): on [10, 30) s every link of the graph (the ten edges and the two leader
 pins) delivers its values 50 ms late, with 1 cm of noise (held over 10 ms), and drops 30 %
-of its 20 ms periods; uav3's thrust and torques are at 50 % effectiveness (act_kappa =
-0.5) on [15, 25) s. The paper's own sin_rand faults are left out so that the faults are
-exactly these.
+of its 20 ms periods; uav3's thrust and torques are at 60 % effectiveness (act_kappa =
+0.6, 17.7 N of thrust against the 14.7 N of its hover: within its authority) on [15, 25) s.
+The paper's own sin_rand faults are left out so that the faults are exactly these;
+scenarios/harsh-infeasible.toml is the same at act_kappa = 0.5.
 Dropouts: mode \"hold\", the receiver keeps the last value it got, as a packet link's
 receiver does (\"zero\" would also take the weight, and with it the graph's spanning tree,
 away at random); tau = 20 ms, a 50 Hz message rate, twenty communication steps, short

@@ -52,6 +52,7 @@ fn fault(link: &str, start: f64, end: f64, kind: &str) -> String {
 }
 
 const HARSH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/harsh.toml");
+const HARSH_INFEASIBLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/harsh-infeasible.toml");
 
 /// The stress-test scenarios are generated, not hand-edited: each file is what its
 /// generator writes (`WRITE_SCENARIOS=1 cargo test --release -p orchestrator --test faults
@@ -61,6 +62,10 @@ fn scenario_files_are_what_their_generators_write() {
     for (path, text) in [
         (LINK_LOSS, formation_study::study::link_loss_scenario()),
         (HARSH, formation_study::study::harsh_scenario()),
+        (
+            HARSH_INFEASIBLE,
+            formation_study::study::harsh_infeasible_scenario(),
+        ),
     ] {
         if std::env::var_os("WRITE_SCENARIOS").is_some() {
             std::fs::write(path, &text).unwrap();
@@ -526,7 +531,7 @@ fn harsh_fault_windows_come_from_the_network_table_and_the_agents_start_values()
         (FaultSource::Actuator, 15.0, 25.0)
     );
     assert_eq!(act.agent.as_deref(), Some("uav3"));
-    assert_eq!(act.faults, ["uav3: kappa 0.5"]);
+    assert_eq!(act.faults, ["uav3: kappa 0.6"]);
     for (w, span) in [(net, 20.0), (act, 10.0)] {
         assert!(w.cut_off_worst_case);
         let agents: Vec<&str> = w.cut_off.iter().map(|c| c.agent.as_str()).collect();
@@ -543,4 +548,47 @@ fn harsh_fault_windows_come_from_the_network_table_and_the_agents_start_values()
     // The figures shade the actuator window too.
     let windows = formation_study::plots::PlotOptions::for_run(&out.out_dir).fault_windows;
     assert_eq!(windows, [(10.0, 30.0), (15.0, 25.0)]);
+}
+
+/// harsh-infeasible.toml's actuator fault leaves uav3 no thrust beyond its hover (0.5 ×
+/// 29.43 N against the 14.73 N it needs to follow the leader's 0.5 m/s² and its offset's
+/// lateral acceleration): the run warns before it starts, naming the agent, the window, both
+/// forces and the κ that would do. harsh.toml's κ = 0.6 (17.7 N) gets no such warning.
+#[test]
+fn an_actuator_fault_below_the_thrust_the_formation_needs_is_warned_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let stderr_of = |file: &str, out: &str| {
+        let out = dir.path().join(out);
+        let (code, _, stderr) = common::run_cli(
+            &[
+                "run",
+                file,
+                "--stop",
+                "10.1",
+                "--no-plots",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            Path::new("."),
+        );
+        assert!(code == 0 || code == 3, "{stderr}");
+        stderr
+    };
+    let infeasible = stderr_of(HARSH_INFEASIBLE, "infeasible");
+    let warning = infeasible
+        .lines()
+        .find(|l| l.contains("actuator fault on [15, 25) s leaves"))
+        .unwrap_or_else(|| panic!("no thrust warning in:\n{infeasible}"));
+    assert!(
+        warning.starts_with("warn") && warning.contains("uav3's"),
+        "{warning}"
+    );
+    assert!(
+        warning.contains("0.5 x 29.43 + 0 = 14.715 N of thrust"),
+        "{warning}"
+    );
+    assert!(warning.contains("hover alone takes m g = 14.715 N"), "{warning}");
+    assert!(warning.contains("give act_kappa above 0.50"), "{warning}");
+    let feasible = stderr_of(HARSH, "feasible");
+    assert!(!feasible.contains("actuator fault on"), "{feasible}");
 }
