@@ -142,21 +142,29 @@ fn markdown_files() -> Vec<PathBuf> {
         .collect()
 }
 
-/// The code spans of a Markdown text outside fenced blocks, with their line numbers.
-fn code_spans(text: &str) -> Vec<(usize, String)> {
-    let mut out = Vec::new();
+/// The lines of a Markdown text outside fenced code blocks, numbered from 1: what is cited
+/// in prose (a block's shell commands and layout trees are not citations).
+fn prose_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
     let mut fenced = false;
-    for (n, line) in text.lines().enumerate() {
+    text.lines().enumerate().filter_map(move |(n, line)| {
         if line.trim_start().starts_with("```") {
             fenced = !fenced;
-            continue;
+            return None;
         }
-        if fenced {
-            continue;
-        }
-        out.extend(line.split('`').skip(1).step_by(2).map(|s| (n + 1, s.to_string())));
-    }
-    out
+        (!fenced).then_some((n + 1, line))
+    })
+}
+
+/// The code spans of a Markdown text outside fenced blocks, with their line numbers.
+fn code_spans(text: &str) -> Vec<(usize, String)> {
+    prose_lines(text)
+        .flat_map(|(n, line)| {
+            line.split('`')
+                .skip(1)
+                .step_by(2)
+                .map(move |s| (n, s.to_string()))
+        })
+        .collect()
 }
 
 /// `a::b::C` (optionally with `()`), split at `::`, when the span is nothing else.
@@ -226,15 +234,7 @@ fn cited_files(text: &str) -> Vec<(usize, String)> {
         ".rs", ".md", ".toml", ".py", ".sh", ".c", ".h", ".json", ".xml", ".html", ".txt",
     ];
     let mut out = Vec::new();
-    let mut fenced = false;
-    for (n, line) in text.lines().enumerate() {
-        if line.trim_start().starts_with("```") {
-            fenced = !fenced;
-            continue;
-        }
-        if fenced {
-            continue;
-        }
+    for (n, line) in prose_lines(text) {
         let spans = line
             .split('`')
             .skip(1)
@@ -255,7 +255,7 @@ fn cited_files(text: &str) -> Vec<(usize, String)> {
                 && !cand.contains(['*', '<', '>', '{', '$', '?'])
                 && !cand.starts_with("http");
             if file_like {
-                out.push((n + 1, cand.to_string()));
+                out.push((n, cand.to_string()));
             }
         }
     }
