@@ -27,7 +27,7 @@ fn seg_dist(a: [f64; 2], b: [f64; 2], q: [f64; 2]) -> f64 {
 /// duplicate or collinear vertices (Andrew's monotone chain). One distinct point gives one
 /// vertex, collinear points give the two extreme ones. Allocation-free when `hull` has a
 /// capacity of at least `2·pts.len() + 2`.
-pub(super) fn convex_hull_into(pts: &mut [[f64; 2]], hull: &mut Vec<[f64; 2]>) {
+pub(crate) fn convex_hull_into(pts: &mut [[f64; 2]], hull: &mut Vec<[f64; 2]>) {
     hull.clear();
     pts.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     let mut m = 0;

@@ -52,7 +52,7 @@ mod accumulator;
 mod claims;
 mod faults;
 mod file;
-mod hull;
+pub(crate) mod hull;
 mod report;
 mod summary;
 

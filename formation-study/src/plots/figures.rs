@@ -1200,35 +1200,16 @@ fn activity_runs(t: &[f64], len: usize, active: impl Fn(usize) -> bool, px: f64)
     runs
 }
 
-/// Convex hull (Andrew's monotone chain), counter-clockwise, without collinear points.
+/// Convex hull of the finite points, counter-clockwise, without collinear points: the
+/// metrics' hull (`crate::metrics::hull`), so that the figures draw the hull the claims use.
 pub(crate) fn convex_hull(pts: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let mut p: Vec<[f64; 2]> = pts
         .iter()
         .copied()
         .filter(|q| q[0].is_finite() && q[1].is_finite())
         .collect();
-    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    p.dedup();
-    if p.len() <= 2 {
-        return p;
-    }
-    let cross =
-        |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
-    let mut h: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
-    for &q in &p {
-        while h.len() >= 2 && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
-            h.pop();
-        }
-        h.push(q);
-    }
-    let lower = h.len() + 1;
-    for &q in p.iter().rev().skip(1) {
-        while h.len() >= lower && cross(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
-            h.pop();
-        }
-        h.push(q);
-    }
-    h.pop();
+    let mut h = Vec::with_capacity(2 * p.len() + 2);
+    crate::metrics::hull::convex_hull_into(&mut p, &mut h);
     h
 }
 
