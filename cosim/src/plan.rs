@@ -385,29 +385,8 @@ fn stages(order: &[usize], units: &[UnitPlan]) -> Vec<Stage> {
 mod tests {
     use super::*;
     use crate::scenario::{Algorithm, Connection, Grid};
-    use fmi2_model::{Causality, CoSimulation, Variability, Variable};
-
-    fn var(name: &str, vr: u32, ty: VarType, causality: Causality) -> Variable {
-        Variable {
-            name: name.into(),
-            vr,
-            ty,
-            causality,
-            variability: if ty == VarType::Real {
-                Variability::Continuous
-            } else {
-                Variability::Discrete
-            },
-            initial: None,
-            start: None,
-            unit: None,
-            min: None,
-            max: None,
-            description: None,
-            declared_type: None,
-            line: 0,
-        }
-    }
+    use crate::tests::var;
+    use fmi2_model::{Causality, CoSimulation, Variable};
 
     fn model(vars: Vec<Variable>) -> ModelDescription {
         // Not a struct literal: the name index is private (the plan does not look names up).

@@ -17,14 +17,19 @@ use crate::observer::Observer;
 use crate::scenario::{Algorithm, Connection, Grid, Wiring};
 use crate::slave::mock::{Journal, MockSlave};
 
-/// A Real variable.
-fn real(name: &str, vr: u32, causality: Causality) -> Variable {
+/// A variable of type `ty` (continuous when Real, else discrete), with nothing else
+/// declared: what the plan and the master read of a model description.
+pub(crate) fn var(name: &str, vr: u32, ty: VarType, causality: Causality) -> Variable {
     Variable {
         name: name.into(),
         vr,
-        ty: VarType::Real,
+        ty,
         causality,
-        variability: Variability::Continuous,
+        variability: if ty == VarType::Real {
+            Variability::Continuous
+        } else {
+            Variability::Discrete
+        },
         initial: None,
         start: None,
         unit: None,
@@ -34,6 +39,11 @@ fn real(name: &str, vr: u32, causality: Causality) -> Variable {
         declared_type: None,
         line: 0,
     }
+}
+
+/// A Real variable.
+fn real(name: &str, vr: u32, causality: Causality) -> Variable {
+    var(name, vr, VarType::Real, causality)
 }
 
 fn model(name: &str, vars: Vec<Variable>) -> Arc<ModelDescription> {
