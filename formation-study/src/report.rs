@@ -777,17 +777,46 @@ fn cut_off_text(f: &FaultMetrics) -> String {
     format!("{may}{}", list.join("; "))
 }
 
+/// The recovery against the absolute tolerance (docs/model.md#fault-metrics).
+fn tolerance_recovery_cell(f: &FaultMetrics) -> Cell {
+    let Some(tol) = f.recovery_tolerance_m else {
+        return "n/a (metrics.json from before the tolerance)".into();
+    };
+    match (
+        f.recovery_time_to_tolerance_s,
+        &f.not_recovered_within_tolerance_reason,
+    ) {
+        (Some(r), _) => Cell {
+            text: format!("{} (below {})", secs(Some(r)), mm(Some(tol))),
+            code: false,
+            class: Some("pass"),
+        },
+        (None, why) => Cell {
+            text: format!(
+                "not recovered below {}: {}",
+                mm(Some(tol)),
+                why.as_deref().unwrap_or("no reason given")
+            ),
+            code: false,
+            class: Some("fail"),
+        },
+    }
+}
+
+/// The recovery against 2 × the RMS before the window, kept beside the tolerance's for
+/// comparison with earlier runs; no pass or fail colour: its threshold is the formation
+/// of before, not a claim.
 fn recovery_cell(f: &FaultMetrics) -> Cell {
     match (f.recovery_time_s, &f.not_recovered_reason) {
         (Some(r), _) => Cell {
             text: format!("{} (below {})", secs(Some(r)), mm(Some(f.recovery_threshold_m))),
             code: false,
-            class: Some("pass"),
+            class: None,
         },
         (None, why) => Cell {
             text: format!("not recovered: {}", why.as_deref().unwrap_or("no reason given")),
             code: false,
-            class: Some("fail"),
+            class: None,
         },
     }
 }
@@ -815,8 +844,9 @@ fn window_rows(f: &FaultMetrics) -> Vec<(&'static str, Cell)> {
             f.rho_reinits.map_or("n/a".into(), |n| n.to_string()).into(),
         ),
         ("cut off from the leader", cut_off_text(f).into()),
+        ("recovery time after the window", tolerance_recovery_cell(f)),
         ("formation RMS in the 5 s before", mm(f.pre_window_rms_m).into()),
-        ("recovery time after the window", recovery_cell(f)),
+        ("recovery time below max(2 × that RMS, 1 mm)", recovery_cell(f)),
     ]
 }
 
@@ -833,7 +863,11 @@ fn faults_section(m: &MetricsReport, doc: &mut Vec<Block>) {
         "Peaks inside each window and in the 5 s after it; the prescribed performance is lost \
          when an observer clamps (|ξp/ρ| ≥ 1) or a formation error leaves its VPPB in [start, \
          end + 5 s); recovery: the first time after the window from which the worst agent's \
-         formation error stays below max(2 × its RMS in the 5 s before the window, 1 mm) for 1 s."
+         formation error stays below the scenario's tolerance (`[metrics] \
+         recovery_tolerance_m`, default 10 mm, the paper's claim) for 1 s; the last two rows \
+         give the same against max(2 × its RMS in the 5 s before the window, 1 mm), the rule \
+         of earlier runs, which for a window at 10 s is the end of the convergence (about \
+         0.29 m)."
             .into(),
     ));
     for f in &m.fault_metrics {

@@ -1,4 +1,4 @@
-//! The study as a layer on cosim: the `[network]` extension table and the builtin FMUs
+//! The study as a layer on cosim: the `[network]` and `[metrics]` extension tables and the builtin FMUs
 //! (a [`Resolver`]), the embedded paper scenario, and the discovery of the formation's
 //! agents in a scenario.
 //!
@@ -16,15 +16,40 @@ use cosim::scenario::{toml_error, Origin, Resolver, ResolverHandle, Scenario, Se
 use fmi2_model::{Causality, ModelDescription};
 use fmu_network::topology::NetworkConfig;
 
-use crate::metrics::{AgentRef, CutOff, FaultSource, FaultWindowSpec, MetricsInfo};
+use crate::metrics::{AgentRef, CutOff, FaultSource, FaultWindowSpec, MetricsInfo, DEFAULT_TOLERANCE_M};
 
 /// The paper's study, embedded in the binary (docs/model.md#scenario).
 pub const PAPER_TOML: &str = include_str!("../../scenarios/paper.toml");
 
 /// The study's extension table.
 const NETWORK: &str = "network";
+/// The study's table of metric settings.
+const METRICS: &str = "metrics";
 
-/// The study's resolver: `[network]` and `builtin:uav|ugv|network`.
+/// `[metrics]`: settings of the study's metrics (docs/model.md#fault-metrics). A scenario
+/// without the table gets the defaults, and its effective scenario.toml has no `[metrics]`
+/// either: the table is written back as read, only when the scenario sets it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct MetricsConfig {
+    /// The absolute tolerance a fault window's recovery is measured against, m.
+    #[serde(default = "default_tolerance")]
+    pub(crate) recovery_tolerance_m: f64,
+}
+
+fn default_tolerance() -> f64 {
+    DEFAULT_TOLERANCE_M
+}
+
+impl Default for MetricsConfig {
+    fn default() -> Self {
+        MetricsConfig {
+            recovery_tolerance_m: DEFAULT_TOLERANCE_M,
+        }
+    }
+}
+
+/// The study's resolver: `[network]`, `[metrics]` and `builtin:uav|ugv|network`.
 #[derive(Debug, Default)]
 pub struct Study;
 
@@ -36,7 +61,7 @@ pub fn resolver() -> ResolverHandle {
 
 impl Resolver for Study {
     fn tables(&self) -> &[&'static str] {
-        &[NETWORK]
+        &[NETWORK, METRICS]
     }
 
     fn builtins(&self) -> &[&'static str] {
@@ -52,6 +77,22 @@ impl Resolver for Study {
                     format!("the network configuration is invalid:\n{e}"),
                 )
             })?;
+        }
+        if sc.extensions.contains_key(METRICS) {
+            let m = typed_metrics(sc)?;
+            let tol = m.recovery_tolerance_m;
+            // Not `tol > 0.0` alone: NaN and infinity would make every window "recovered"
+            // or none, silently.
+            if !(tol.is_finite() && tol > 0.0) {
+                return Err(sc.field_error(
+                    &[Seg::Key(METRICS), Seg::Key("recovery_tolerance_m")],
+                    format!(
+                        "{tol} is not a recovery tolerance: give a finite length above 0 in \
+                         metres, e.g. recovery_tolerance_m = {DEFAULT_TOLERANCE_M} (the \
+                         default, the paper's 10 mm), or delete the key for the default"
+                    ),
+                ));
+            }
         }
         Ok(())
     }
@@ -96,6 +137,36 @@ fn typed_network(sc: &Scenario) -> Result<NetworkConfig> {
             Err(sc.field_error(&[Seg::Key(NETWORK)], e.message().trim()))
         }
     }
+}
+
+/// `[metrics]` as its type (the defaults without the table). A table that does not
+/// deserialize is reported at its line when the scenario's text is known.
+fn typed_metrics(sc: &Scenario) -> Result<MetricsConfig> {
+    let Some(v) = sc.extensions.get(METRICS) else {
+        return Ok(MetricsConfig::default());
+    };
+    match v.clone().try_into::<MetricsConfig>() {
+        Ok(cfg) => Ok(cfg),
+        Err(e) => {
+            #[derive(serde::Deserialize)]
+            struct Tables {
+                #[allow(dead_code)]
+                metrics: Option<MetricsConfig>,
+            }
+            if let Some(text) = sc.origin.text.as_deref() {
+                if let Err(located) = toml::from_str::<Tables>(text) {
+                    return Err(toml_error(&sc.origin, text, &located));
+                }
+            }
+            Err(sc.field_error(&[Seg::Key(METRICS)], e.message().trim()))
+        }
+    }
+}
+
+/// The scenario's metric settings: `[metrics]`, default [`MetricsConfig::default`] (a
+/// table [`Resolver::check`] refused never gets here: a run checks its scenario first).
+pub(crate) fn metrics_config(sc: &Scenario) -> MetricsConfig {
+    typed_metrics(sc).unwrap_or_default()
 }
 
 /// The network configuration for `builtin:network`: `[network]`, default the paper's.
@@ -161,8 +232,11 @@ pub fn metrics_info(sc: &Scenario, models: &[&ModelDescription]) -> MetricsInfo 
         Vec::new()
     };
     let net = (sc.extensions.contains_key(NETWORK) || sc.uses_builtin(NETWORK)).then(|| network_config(sc));
-    let mut fault_specs = net.as_ref().map_or_else(Vec::new, network_fault_windows);
-    fault_specs.extend(actuator_fault_windows(sc, models, &agents));
+    let tolerance = metrics_config(sc).recovery_tolerance_m;
+    let mut fault_specs = net
+        .as_ref()
+        .map_or_else(Vec::new, |cfg| network_fault_windows(cfg, tolerance));
+    fault_specs.extend(actuator_fault_windows(sc, models, &agents, tolerance));
     if let Some(cfg) = &net {
         add_cutoffs(cfg, &agents, &mut fault_specs);
     }
@@ -193,7 +267,8 @@ fn fault_line(f: &fmu_network::topology::FaultSpec) -> String {
 
 /// The network's fault windows (docs/model.md#fault-metrics): one per distinct [start,
 /// end) of `[network] faults`, in schedule order, listing its faults.
-fn network_fault_windows(cfg: &NetworkConfig) -> Vec<FaultWindowSpec> {
+/// `tolerance` is every window's recovery tolerance, m.
+fn network_fault_windows(cfg: &NetworkConfig, tolerance: f64) -> Vec<FaultWindowSpec> {
     let mut out: Vec<FaultWindowSpec> = Vec::new();
     for f in &cfg.faults {
         if f.end <= f.start {
@@ -211,6 +286,7 @@ fn network_fault_windows(cfg: &NetworkConfig) -> Vec<FaultWindowSpec> {
             agent: None,
             cut_off: Vec::new(),
             cut_off_worst_case: false,
+            recovery_tolerance_m: tolerance,
         });
     }
     out
@@ -337,6 +413,7 @@ fn actuator_fault_windows(
     sc: &Scenario,
     models: &[&ModelDescription],
     agents: &[AgentRef],
+    tolerance: f64,
 ) -> Vec<FaultWindowSpec> {
     let mut out = Vec::new();
     for a in agents {
@@ -379,6 +456,7 @@ fn actuator_fault_windows(
             agent: Some(a.instance.clone()),
             cut_off: Vec::new(),
             cut_off_worst_case: false,
+            recovery_tolerance_m: tolerance,
         });
     }
     out
@@ -701,3 +779,79 @@ an outage. A dropout may cut every link at once: the study warns that Assumption
 broken on [10, 30) s (at worst) and runs anyway.
 Written by formation_study::study::harsh_scenario (do not edit by hand). Under the
 constant-gain baseline: `--set <agent>.law=1` for each of the nine agents.";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper's scenario with `extra` appended, as if read from `scenarios/x.toml`.
+    fn read(extra: &str) -> Result<Scenario> {
+        Scenario::from_toml_str_with(
+            &format!("{PAPER_TOML}\n{extra}"),
+            Origin {
+                name: "scenarios/x.toml".into(),
+                dir: PathBuf::from("."),
+                stem: "x".into(),
+                text: None,
+            },
+            resolver(),
+        )
+    }
+
+    fn line_of(extra: &str, key: &str) -> usize {
+        let text = format!("{PAPER_TOML}\n{extra}");
+        text.lines()
+            .position(|l| l.trim_start().starts_with(key))
+            .unwrap()
+            + 1
+    }
+
+    #[test]
+    fn the_recovery_tolerance_is_10_mm_unless_the_scenario_sets_it() {
+        assert_eq!(metrics_config(&paper().unwrap()).recovery_tolerance_m, 0.01);
+        let sc = read("[metrics]\nrecovery_tolerance_m = 0.05\n").unwrap();
+        assert_eq!(metrics_config(&sc).recovery_tolerance_m, 0.05);
+    }
+
+    #[test]
+    fn the_metrics_table_is_in_the_effective_scenario_only_when_set() {
+        let mut sc = paper().unwrap();
+        sc.resolver.clone().effective(&mut sc);
+        assert!(!sc.to_toml_string().unwrap().contains("[metrics]"));
+        let mut sc = read("[metrics]\nrecovery_tolerance_m = 0.05\n").unwrap();
+        sc.resolver.clone().effective(&mut sc);
+        let text = sc.to_toml_string().unwrap();
+        assert!(text.contains("[metrics]\nrecovery_tolerance_m = 0.05"), "{text}");
+    }
+
+    #[test]
+    fn a_recovery_tolerance_that_is_not_a_positive_length_names_the_file_the_line_and_the_fix() {
+        for bad in ["0.0", "-0.01", "nan", "inf"] {
+            let extra = format!("[metrics]\nrecovery_tolerance_m = {bad}\n");
+            let e = format!("{:#}", read(&extra).unwrap_err());
+            let line = line_of(&extra, "recovery_tolerance_m");
+            assert!(
+                e.contains(&format!("scenarios/x.toml, line {line}"))
+                    && e.contains("metrics.recovery_tolerance_m")
+                    && e.contains("finite length above 0")
+                    && e.contains("recovery_tolerance_m = 0.01"),
+                "{bad}: {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_misspelt_or_mistyped_metrics_key_is_refused_at_its_line() {
+        let extra = "[metrics]\nrecovery_tolerance = 0.01\n";
+        let e = format!("{:#}", read(extra).unwrap_err());
+        let line = line_of(extra, "recovery_tolerance");
+        assert!(
+            e.contains(&format!("line {line}")) && e.contains("recovery_tolerance_m"),
+            "{e}"
+        );
+        let extra = "[metrics]\nrecovery_tolerance_m = \"10 mm\"\n";
+        let e = format!("{:#}", read(extra).unwrap_err());
+        let line = line_of(extra, "recovery_tolerance_m");
+        assert!(e.contains(&format!("line {line}")), "{e}");
+    }
+}

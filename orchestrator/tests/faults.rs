@@ -357,7 +357,8 @@ fn a_bad_fault_in_a_scenario_is_an_input_error_at_its_line() {
 /// their durations are what the two losses imply (agents 2, 3 and 8 for the 5 s of the
 /// first, agent 5 for the 5 s of the second); the prescribed performance holds through the
 /// first window and is lost at its end, when uav2's observer clamps; the formation never
-/// comes back below its threshold after it (measured: error 187 m at 40 s).
+/// comes back below 10 mm, nor below the old threshold, after it (measured: error 187 m at
+/// 40 s).
 #[test]
 fn link_loss_fault_metrics_name_the_cut_off_agents_and_the_lost_recovery() {
     let dir = tempfile::tempdir().unwrap();
@@ -417,6 +418,15 @@ fn link_loss_fault_metrics_name_the_cut_off_agents_and_the_lost_recovery() {
     assert!(w[0]["observer_clamp_points"].as_u64().unwrap() > 1000);
 
     // Not recovered: a JSON null and a reason a script can read.
+    assert_eq!(
+        w[0]["recovery_tolerance_m"], 0.01,
+        "the default, the paper's 10 mm"
+    );
+    assert_eq!(w[0]["recovered_within_tolerance"], false);
+    assert!(w[0]["recovery_time_to_tolerance_s"].is_null());
+    assert!(w[0]["recovered_within_tolerance_at_s"].is_null());
+    let why = w[0]["not_recovered_within_tolerance_reason"].as_str().unwrap();
+    assert!(why.contains("above 10.000 mm at the end of the run"), "{why}");
     assert_eq!(w[0]["recovered"], false);
     assert!(w[0]["recovery_time_s"].is_null());
     assert!(w[0]["recovered_at_s"].is_null());
@@ -431,7 +441,7 @@ fn link_loss_fault_metrics_name_the_cut_off_agents_and_the_lost_recovery() {
     // The summary printed by `run` has the windows.
     let s = out.summary();
     assert!(
-        s.contains("[10, 15) s network") && s.contains("NOT RECOVERED"),
+        s.contains("[10, 15) s network") && s.contains("recovery below 10.000 mm: NOT RECOVERED"),
         "{s}"
     );
     assert!(s.contains("cut off from the leader: uav2 (x, y, z) 5 s"), "{s}");
@@ -470,9 +480,9 @@ fn link_loss_fault_metrics_name_the_cut_off_agents_and_the_lost_recovery() {
 
 /// The paper's own faults (sin_rand on a21 and b5) keep every weight positive: no agent is
 /// cut off, the prescribed performance holds in both windows and the formation error is
-/// below its threshold right at the end of each (the threshold of the first window is
-/// loose: the 5 s before 10 s hold the end of the convergence, RMS 0.14 m; the second's is
-/// 1 mm).
+/// below 10 mm, and below the old threshold, right at the end of each (the old threshold of
+/// the first window is loose: the 5 s before 10 s hold the end of the convergence, RMS
+/// 0.14 m; the second's is 1 mm).
 #[test]
 fn the_paper_keeps_its_performance_and_recovers_at_once_from_its_faults() {
     let dir = tempfile::tempdir().unwrap();
@@ -499,7 +509,78 @@ fn the_paper_keeps_its_performance_and_recovers_at_once_from_its_faults() {
         assert_eq!(f.recovery_threshold_m, (2.0 * pre).max(1e-3));
         let rec = f.recovery_time_s.unwrap();
         assert!(rec < 0.002, "recovery {rec} s after [{a}, {b})");
+        assert_eq!(f.recovery_tolerance_m, Some(0.01));
+        let rec = f.recovery_time_to_tolerance_s.unwrap();
+        assert!(rec < 0.002, "recovery below 10 mm {rec} s after [{a}, {b})");
     }
+}
+
+/// The constant-gain baseline on link-loss.toml is back below the paper's 10 mm 3.279 s
+/// after a21 returns and 9.346 s after b5 does (measured at the 1 ms communication points;
+/// issue 21's 3.3 s and 9.4 s are read off the 10 ms recorded grid, on which the second is
+/// 9.351 s), well after the 1.922 s and 5.320 s of the old rule, whose threshold (2 × the
+/// RMS of the 5 s before the window) is 303 mm and 1.48 m. A scenario's `[metrics]
+/// recovery_tolerance_m` replaces the 10 mm and is written into the effective
+/// scenario.toml, which has no `[metrics]` when the scenario sets none.
+#[test]
+fn the_baselines_recovery_from_link_loss_is_measured_against_10_mm_or_the_scenarios_tolerance() {
+    let baseline = |sc: &mut Scenario| {
+        for a in [
+            "uav1", "uav2", "uav3", "uav4", "uav5", "ugv6", "ugv7", "ugv8", "ugv9",
+        ] {
+            sc.set_start(&format!("{a}.law"), cosim::StartValue::Int(1))
+                .unwrap();
+        }
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut sc = scenario_from_file(Path::new(LINK_LOSS)).unwrap();
+    baseline(&mut sc);
+    let out = run(&sc, &dir.path().join("default"));
+    let f = &out.report.as_ref().unwrap().fault_metrics;
+    for (w, tol, old) in [(&f[0], 3.279, 1.922), (&f[1], 9.346, 5.320)] {
+        assert_eq!(w.recovery_tolerance_m, Some(0.01));
+        let t = w.recovery_time_to_tolerance_s.unwrap();
+        assert!(
+            (t - tol).abs() < 5e-4,
+            "[{}, {}): {t} s below 10 mm",
+            w.start_s,
+            w.end_s
+        );
+        let t = w.recovery_time_s.unwrap();
+        assert!(
+            (t - old).abs() < 5e-4,
+            "[{}, {}): {t} s below the old threshold",
+            w.start_s,
+            w.end_s
+        );
+        assert!(w.recovery_threshold_m > 0.3, "{}", w.recovery_threshold_m);
+    }
+    let effective = std::fs::read_to_string(out.out_dir.join("scenario.toml")).unwrap();
+    assert!(!effective.contains("[metrics]"), "{effective}");
+
+    // Half a metre, looser than the old threshold of the first window (303 mm): back below
+    // it sooner than below that threshold, but not at once (1.46 m in the 5 s after).
+    let file = dir.path().join("tolerance.toml");
+    let text = std::fs::read_to_string(LINK_LOSS).unwrap();
+    std::fs::write(&file, format!("{text}\n[metrics]\nrecovery_tolerance_m = 0.5\n")).unwrap();
+    let mut sc = scenario_from_file(&file).unwrap();
+    baseline(&mut sc);
+    sc.set_stop(19.0);
+    let out = run(&sc, &dir.path().join("loose"));
+    let w = &out.report.as_ref().unwrap().fault_metrics[0];
+    assert_eq!(w.recovery_tolerance_m, Some(0.5));
+    let t = w.recovery_time_to_tolerance_s.unwrap();
+    assert!(t > 0.1 && t < w.recovery_time_s.unwrap(), "{t} s below 0.5 m");
+    let effective = std::fs::read_to_string(out.out_dir.join("scenario.toml")).unwrap();
+    assert!(
+        effective.contains("[metrics]\nrecovery_tolerance_m = 0.5"),
+        "{effective}"
+    );
+    assert!(
+        out.summary().contains("recovery below 500.000 mm: "),
+        "{}",
+        out.summary()
+    );
 }
 
 /// harsh.toml's windows as the metrics find them: its 36 network faults (a delay, noise and
@@ -542,6 +623,9 @@ fn harsh_fault_windows_come_from_the_network_table_and_the_agents_start_values()
         assert!(w.cut_off.iter().all(|c| c.duration_s == span), "{:?}", w.cut_off);
         assert!(!w.recovered && w.recovery_time_s.is_none());
         let why = w.not_recovered_reason.as_deref().unwrap();
+        assert!(why.contains("the run ended before the window did"), "{why}");
+        assert!(!w.recovered_within_tolerance && w.recovery_time_to_tolerance_s.is_none());
+        let why = w.not_recovered_within_tolerance_reason.as_deref().unwrap();
         assert!(why.contains("the run ended before the window did"), "{why}");
         assert!(w.formation_peak_in_m.is_some() && w.formation_peak_after_m.is_none());
     }

@@ -140,12 +140,18 @@ fn key_metrics(m: &serde_json::Value) -> BTreeMap<String, Option<f64>> {
         );
     }
     // Per fault window k (1-based, in metrics.json's order): the formation error's peak and
-    // the observer ratio's peak inside it, the recovery time after it; and the observer's
+    // the observer ratio's peak inside it, the recovery time after it to the tolerance and,
+    // for comparison with earlier campaigns, to 2 × the RMS before it; and the observer's
     // clamp points over all windows.
     if let Some(windows) = obj.get("fault_metrics").and_then(|v| v.as_array()) {
         let mut clamps = None;
         for (k, w) in windows.iter().enumerate() {
-            for key in ["formation_peak_in_m", "observer_ratio_peak_in", "recovery_time_s"] {
+            for key in [
+                "formation_peak_in_m",
+                "observer_ratio_peak_in",
+                "recovery_time_to_tolerance_s",
+                "recovery_time_s",
+            ] {
                 out.insert(
                     format!("fault{}_{key}", k + 1),
                     w.get(key).and_then(|v| v.as_f64()),
@@ -495,5 +501,27 @@ pub fn serve(
         };
         writeln!(output, "{answer}")?;
         output.flush()?;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_fault_windows_recovery_is_collected_to_the_tolerance_and_to_the_old_threshold() {
+        let m = serde_json::json!({
+            "fault_metrics": [
+                {"recovery_time_to_tolerance_s": 3.3, "recovery_time_s": 1.9, "observer_clamp_points": 4},
+                {"recovery_time_to_tolerance_s": null, "recovery_time_s": 5.3, "observer_clamp_points": 1}
+            ]
+        });
+        let k = key_metrics(&m);
+        assert_eq!(k["fault1_recovery_time_to_tolerance_s"], Some(3.3));
+        assert_eq!(k["fault1_recovery_time_s"], Some(1.9));
+        // Not recovered within the tolerance: the run's value is missing, not 0.
+        assert_eq!(k["fault2_recovery_time_to_tolerance_s"], None);
+        assert_eq!(k["fault2_recovery_time_s"], Some(5.3));
+        assert_eq!(k["fault_observer_clamp_points"], Some(5.0));
     }
 }

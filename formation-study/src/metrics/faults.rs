@@ -1,6 +1,8 @@
 //! Metrics of every fault window (docs/model.md#fault-metrics): peaks inside the window and
 //! in the 5 s after it, the loss of the prescribed performance, the agents cut off from the
-//! leader, and the recovery time of the formation error.
+//! leader, and the recovery time of the formation error: against an absolute tolerance
+//! (`[metrics] recovery_tolerance_m`, default [`DEFAULT_TOLERANCE_M`]) and, kept for
+//! comparison with earlier runs, against 2 × the RMS of the 5 s before the window.
 //!
 //! Streaming like the rest of the metrics: [`FaultTracker::observe`] takes one summary of a
 //! communication point ([`PointSample`], built by the accumulator from the row it reads
@@ -18,6 +20,10 @@ pub(crate) const BEFORE_S: f64 = 5.0;
 pub(crate) const HOLD_S: f64 = 1.0;
 /// The smallest recovery threshold, m (1 mm).
 pub(crate) const MIN_THRESHOLD_M: f64 = 1e-3;
+/// The default absolute recovery tolerance, m: the paper's formation claim (the error after
+/// 10 s below 10 mm), so that "recovered" means "back to what the paper promises", not
+/// "back to the error of before", which is 0.29 m for a window at 10 s.
+pub(crate) const DEFAULT_TOLERANCE_M: f64 = 0.01;
 
 /// Where a fault window comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -59,6 +65,8 @@ pub(crate) struct FaultWindowSpec {
     pub(crate) cut_off: Vec<CutOff>,
     /// The cut-offs are a worst case (a random dropout may, not must, cut the links).
     pub(crate) cut_off_worst_case: bool,
+    /// The absolute recovery tolerance, m (`[metrics] recovery_tolerance_m`).
+    pub(crate) recovery_tolerance_m: f64,
 }
 
 /// The metrics of one fault window, in `metrics.json` (`fault_metrics`; field names are a
@@ -128,6 +136,23 @@ pub struct FaultMetrics {
     pub recovery_time_s: Option<f64>,
     /// Why not, when not recovered (`null` when recovered).
     pub not_recovered_reason: Option<String>,
+    /// The absolute recovery tolerance, m (the scenario's `[metrics] recovery_tolerance_m`,
+    /// default 10 mm); `null` only in a metrics.json written before it existed.
+    #[serde(default)]
+    pub recovery_tolerance_m: Option<f64>,
+    /// The formation error came back below the tolerance for 1 s after the window.
+    #[serde(default)]
+    pub recovered_within_tolerance: bool,
+    /// The first time t ≥ end from which it stayed below the tolerance for 1 s, s.
+    #[serde(default)]
+    pub recovered_within_tolerance_at_s: Option<f64>,
+    /// `recovered_within_tolerance_at_s − end_s`, s; `null` when not recovered.
+    #[serde(default)]
+    pub recovery_time_to_tolerance_s: Option<f64>,
+    /// Why not, when not recovered within the tolerance (`null` when recovered, and in a
+    /// metrics.json written before the tolerance existed).
+    #[serde(default)]
+    pub not_recovered_within_tolerance_reason: Option<String>,
 }
 
 /// One agent's ratios in one window (`fault_metrics[].per_agent`): max over its dimensions
@@ -296,6 +321,8 @@ struct WindowAcc {
     reinits: Option<u64>,
     /// Set at the first point at or after the window's end, from the RMS before it.
     recovery: Option<Recovery>,
+    /// Against the absolute tolerance, known from the start.
+    tolerance: Recovery,
     /// max |ζ_p − ζ0|/ρ over agents, in the window and after it.
     objective_in: Peak,
     objective_after: Peak,
@@ -318,7 +345,7 @@ fn dim_name(is_uav: bool, k: usize) -> &'static str {
 
 impl FaultTracker {
     pub(crate) fn new(specs: &[FaultWindowSpec], agents: Vec<(String, bool)>) -> Self {
-        let acc = WindowAcc {
+        let acc = |w: &FaultWindowSpec| WindowAcc {
             pre_sum_sq: 0.0,
             pre_n: 0,
             peak_in: Peak::NONE,
@@ -330,12 +357,13 @@ impl FaultTracker {
             vppb: 0,
             reinits: None,
             recovery: None,
+            tolerance: Recovery::new(w.end, w.recovery_tolerance_m),
             objective_in: Peak::NONE,
             objective_after: Peak::NONE,
             per_agent: vec![[Peak::NONE; 4]; agents.len()],
         };
         FaultTracker {
-            acc: vec![acc; specs.len()],
+            acc: specs.iter().map(acc).collect(),
             specs: specs.to_vec(),
             agents,
         }
@@ -394,6 +422,7 @@ impl FaultTracker {
                 });
                 rec.observe(t, err.unwrap_or(f64::NAN));
             }
+            a.tolerance.observe(t, err.unwrap_or(f64::NAN));
         }
     }
 
@@ -444,6 +473,7 @@ impl FaultTracker {
                 let rms = (a.pre_n > 0).then(|| (a.pre_sum_sq / a.pre_n as f64).sqrt());
                 let thr = threshold(rms);
                 let rec = a.recovery.unwrap_or_else(|| Recovery::new(w.end, thr)).result();
+                let tol = a.tolerance.result();
                 let finite = |v: Option<f64>| v.filter(|x| x.is_finite());
                 FaultMetrics {
                     source: w.source,
@@ -488,6 +518,11 @@ impl FaultTracker {
                     recovered_at_s: rec.as_ref().ok().copied(),
                     recovery_time_s: rec.as_ref().ok().map(|t| t - w.end),
                     not_recovered_reason: rec.err(),
+                    recovery_tolerance_m: Some(w.recovery_tolerance_m),
+                    recovered_within_tolerance: tol.is_ok(),
+                    recovered_within_tolerance_at_s: tol.as_ref().ok().copied(),
+                    recovery_time_to_tolerance_s: tol.as_ref().ok().map(|t| t - w.end),
+                    not_recovered_within_tolerance_reason: tol.err(),
                 }
             })
             .collect()
@@ -591,7 +626,69 @@ mod tests {
             agent: None,
             cut_off: Vec::new(),
             cut_off_worst_case: false,
+            recovery_tolerance_m: DEFAULT_TOLERANCE_M,
         }
+    }
+
+    /// A point with only a formation error (agent 0), nothing lost.
+    fn err_point(e: f64) -> PointSample {
+        PointSample {
+            err_max: e,
+            err_agent: 0,
+            has_err: true,
+            ratio_max: 0.5,
+            ..PointSample::EMPTY
+        }
+    }
+
+    #[test]
+    fn recovery_within_tolerance_waits_for_the_absolute_error_not_the_error_before_the_window() {
+        // A formation still converging before the window (100 mm, so 2 × RMS = 200 mm), 50 mm
+        // after it until 20 s, then 1 mm: the relative rule calls it recovered at the end of
+        // the window, the 10 mm tolerance only at 20 s.
+        let mut tr = FaultTracker::new(&[spec(10.0, 15.0)], vec![("uav1".into(), true)]);
+        for k in 0..4000 {
+            let t = 0.001 + k as f64 * 0.01;
+            let e = if t < 15.0 {
+                0.1
+            } else if t < 20.0 {
+                0.05
+            } else {
+                1e-3
+            };
+            tr.observe(t, &err_point(e));
+        }
+        let m = &tr.finish()[0];
+        assert!((m.recovery_threshold_m - 0.2).abs() < 1e-12);
+        assert!((m.recovery_time_s.unwrap() - 0.001).abs() < 1e-9);
+        assert_eq!(m.recovery_tolerance_m, Some(0.01));
+        assert!(m.recovered_within_tolerance);
+        assert!((m.recovered_within_tolerance_at_s.unwrap() - 20.001).abs() < 1e-9);
+        assert!((m.recovery_time_to_tolerance_s.unwrap() - 5.001).abs() < 1e-9);
+        assert_eq!(m.not_recovered_within_tolerance_reason, None);
+    }
+
+    #[test]
+    fn the_recovery_tolerance_is_the_windows_own() {
+        // The same series against a 60 mm tolerance recovers at the end of the window, and
+        // against 0.5 mm never, with the tolerance in the reason.
+        let mut loose = spec(10.0, 15.0);
+        loose.recovery_tolerance_m = 0.06;
+        let mut tight = spec(10.0, 15.0);
+        tight.recovery_tolerance_m = 0.5e-3;
+        let mut tr = FaultTracker::new(&[loose, tight], vec![("uav1".into(), true)]);
+        for k in 0..4000 {
+            let t = 0.001 + k as f64 * 0.01;
+            tr.observe(t, &err_point(if t < 20.0 { 0.05 } else { 1e-3 }));
+        }
+        let m = tr.finish();
+        assert_eq!(m[0].recovery_tolerance_m, Some(0.06));
+        assert!((m[0].recovery_time_to_tolerance_s.unwrap() - 0.001).abs() < 1e-9);
+        assert_eq!(m[1].recovery_tolerance_m, Some(0.5e-3));
+        assert!(!m[1].recovered_within_tolerance);
+        assert_eq!(m[1].recovery_time_to_tolerance_s, None);
+        let why = m[1].not_recovered_within_tolerance_reason.as_deref().unwrap();
+        assert!(why.contains("above 0.500 mm at the end of the run"), "{why}");
     }
 
     #[test]
@@ -647,6 +744,8 @@ mod tests {
         assert!((m.recovered_at_s.unwrap() - 16.501).abs() < 1e-9);
         assert!((m.recovery_time_s.unwrap() - 1.501).abs() < 1e-9);
         assert_eq!(m.not_recovered_reason, None);
+        // The 10 mm right after the window is not below the 10 mm tolerance either.
+        assert!((m.recovered_within_tolerance_at_s.unwrap() - 16.501).abs() < 1e-9);
         assert_eq!(m.rho_reinits, None);
     }
 }

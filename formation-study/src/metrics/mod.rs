@@ -58,8 +58,8 @@ mod summary;
 
 pub use accumulator::{AgentRef, MetricsInfo};
 pub(crate) use accumulator::{MetricsAccumulator, RunInfo};
-pub(crate) use faults::FaultWindowSpec;
 pub use faults::{AgentWindowRatios, CutOff, FaultMetrics, FaultSource};
+pub(crate) use faults::{FaultWindowSpec, DEFAULT_TOLERANCE_M};
 pub(crate) use file::MetricsFile;
 pub use report::{Claim, MetricsReport};
 

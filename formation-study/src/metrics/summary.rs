@@ -75,8 +75,8 @@ impl MetricsReport {
         }
         let _ = writeln!(
             s,
-            "fault windows: peaks in the window / in the 5 s after, recovery (error below \
-             max(2 x RMS of the 5 s before, 1 mm) for 1 s)"
+            "fault windows: peaks in the window / in the 5 s after, recovery (error below the \
+             scenario's tolerance for 1 s; as before, below max(2 x RMS of the 5 s before, 1 mm))"
         );
         for m in &self.fault_metrics {
             let what = match m.source {
@@ -121,15 +121,24 @@ impl MetricsReport {
                 let may = if m.cut_off_worst_case { " (at worst)" } else { "" };
                 let _ = writeln!(s, "    cut off from the leader{may}: {}", list.join(", "));
             }
-            let rec = match (m.recovery_time_s, &m.not_recovered_reason) {
-                (Some(r), _) => format!(
-                    "{r:.3} s after the window (threshold {:.3} mm)",
-                    m.recovery_threshold_m * 1e3
-                ),
-                (None, Some(why)) => format!("NOT RECOVERED: {why}"),
-                (None, None) => "n/a".to_string(),
+            let to_tolerance = match (
+                m.recovery_tolerance_m,
+                m.recovery_time_to_tolerance_s,
+                &m.not_recovered_within_tolerance_reason,
+            ) {
+                (Some(tol), Some(r), _) => format!("below {:.3} mm: {r:.3} s after the window", tol * 1e3),
+                (Some(tol), None, Some(why)) => format!("below {:.3} mm: NOT RECOVERED: {why}", tol * 1e3),
+                _ => "below a tolerance: n/a (metrics.json from before it)".to_string(),
             };
-            let _ = writeln!(s, "    recovery {rec}");
+            let relative = match m.recovery_time_s {
+                Some(r) => format!("{r:.3} s"),
+                None => "not recovered".to_string(),
+            };
+            let _ = writeln!(
+                s,
+                "    recovery {to_tolerance}; below max(2 x RMS before, 1 mm) = {:.3} mm: {relative}",
+                m.recovery_threshold_m * 1e3
+            );
         }
     }
 
