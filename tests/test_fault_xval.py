@@ -9,6 +9,8 @@ dropping on [10, 30) s, uav3 at half effectiveness on [15, 25) s).
   dropouts, noise draws and the actuator window, under the other master algorithm). The runs stop
   1 s after the last window ends (26.001 s and 31.001 s instead of 40 s), so that every
   fault window, every onset and every recovery is inside them, at about half the time.
+  The certified law's scenarios (scenarios/link-loss-law2.toml, harsh-law2.toml: law = 2,
+  the network's certified bound) are reproduced the same way, under both algorithms.
 * fmpy's SSP master (`fmpy.ssp.simulation.simulate_ssp`) runs the SSP export of each
   scenario (`orchestrator export-ssp`: the network FMU carries the fault schedule) and
   matches the orchestrator's Jacobi run to 1e-9, with the initial exchange of
@@ -38,8 +40,10 @@ from xcheck import first_difference, read_table
 import fmpy_master
 
 ATOL = 1e-9
-SCENARIO = {"link-loss": ROOT / "scenarios" / "link-loss.toml", "harsh": ROOT / "scenarios" / "harsh.toml"}
-STOP = {"link-loss": 26.001, "harsh": 31.001}
+SCENARIO = {"link-loss": ROOT / "scenarios" / "link-loss.toml", "harsh": ROOT / "scenarios" / "harsh.toml",
+            "link-loss-law2": ROOT / "scenarios" / "link-loss-law2.toml",
+            "harsh-law2": ROOT / "scenarios" / "harsh-law2.toml"}
+STOP = {"link-loss": 26.001, "harsh": 31.001, "link-loss-law2": 26.001, "harsh-law2": 31.001}
 SSP_STOP = {"link-loss": 15.501, "harsh": 15.501}
 AGENTS = ["uav1", "uav2", "uav3", "uav4", "uav5", "ugv6", "ugv7", "ugv8", "ugv9"]
 
@@ -81,9 +85,12 @@ def fault_fmus(orchestrator, tmp_path_factory):
 
 @pytest.mark.parametrize("name, law, algorithm",
                          [("link-loss", 0, "gauss-seidel"), ("link-loss", 1, "gauss-seidel"),
-                          ("link-loss", 0, "jacobi"), ("harsh", 0, "gauss-seidel"), ("harsh", 0, "jacobi")],
+                          ("link-loss", 0, "jacobi"), ("harsh", 0, "gauss-seidel"), ("harsh", 0, "jacobi"),
+                          ("link-loss-law2", 0, "gauss-seidel"), ("link-loss-law2", 0, "jacobi"),
+                          ("harsh-law2", 0, "gauss-seidel"), ("harsh-law2", 0, "jacobi")],
                          ids=["link-loss-paper-law", "link-loss-baseline", "link-loss-paper-law-jacobi",
-                              "harsh-paper-law", "harsh-paper-law-jacobi"])
+                              "harsh-paper-law", "harsh-paper-law-jacobi", "link-loss-certified-law",
+                              "link-loss-certified-law-jacobi", "harsh-certified-law", "harsh-certified-law-jacobi"])
 def test_python_master_matches_orchestrator_on_the_fault_scenarios(orchestrator, fault_fmus, tmp_path, name, law,
                                                                    algorithm):
     stop = STOP[name]
@@ -97,16 +104,20 @@ def test_python_master_matches_orchestrator_on_the_fault_scenarios(orchestrator,
     assert d is None, str(d)
     # The faults acted inside the compared span: a21 is 0 exactly on [10, 15) (link-loss);
     # every window has its metrics (harsh: its dropouts hold values rather than zero weights).
-    if name == "link-loss":
+    if name.startswith("link-loss"):
         w = theirs.column("network.w_1_2")
         inside = (theirs.time >= 10.0 - 1e-9) & (theirs.time < 15.0 - 1e-9)
         assert (w[inside] == 0.0).all() and (w[~inside] == 1.0).all()
     metrics = json.loads((out / "metrics.json").read_text())
     windows = [(f["source"], f["start_s"], f["end_s"]) for f in metrics["fault_metrics"]]
     want = {"link-loss": [("network", 10.0, 15.0), ("network", 20.0, 25.0)],
-            "harsh": [("network", 10.0, 30.0), ("actuator", 15.0, 25.0)]}[name]
+            "harsh": [("network", 10.0, 30.0), ("actuator", 15.0, 25.0)]}[name.removesuffix("-law2")]
     assert windows == want
     assert all(f["formation_peak_in_m"] is not None for f in metrics["fault_metrics"])
+    if name.endswith("-law2"):
+        # The certified law ran: the network's bounds are columns, and they were computed.
+        assert "network.a2_zeta_bound_x" in theirs.names
+        assert metrics["certified_bound_violations"] is not None
 
 
 @pytest.mark.parametrize("name", ["link-loss", "harsh"])

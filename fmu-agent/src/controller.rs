@@ -5,6 +5,7 @@ use std::array;
 
 use fmi2_slave::Values;
 use formation_control::actuator::ActuatorFault;
+use formation_control::certified::Widening;
 use formation_control::channel::{
     ChannelEval, ChannelInputs, ChannelParams, ChannelState, ConstantGains, Law,
 };
@@ -91,8 +92,8 @@ variables! {
     /// docs/model.md#actuator-faults, docs/model.md#rho-re-initialisation); the plant adds
     /// its per-channel biases.
     pub(crate) struct LawParams(c: &ConstantGains, f: &ActuatorFault) {
-        law: parameter_int_in("law", 0, 0, 1,
-            "Control law: 0 = the paper's prescribed-performance law, 1 = the constant-gain baseline (see the model docs: constant-gain-baseline)"),
+        law: parameter_int_in("law", 0, 0, 2,
+            "Control law: 0 = the paper's prescribed-performance law, 1 = the constant-gain baseline (see the model docs: constant-gain-baseline), 2 = the certified law, which needs the network's certified bound (see the model docs: certified-bound)"),
         rho_c: parameter("rho_c", c.rho_c, M, 1e-9..=INF,
             "Constant observer bound of the baseline law (law = 1): gains k1/rho_c^2 and p/rho_c^2 on xi_p (see the model docs: constant-gain-baseline)"),
         rho_eps_c: parameter("rho_eps_c", c.rho_eps_c, M, 1e-9..=INF,
@@ -259,8 +260,13 @@ impl<const D: usize> ControllerVars<D> {
         let law = v.int[l.law];
         if Law::from_parameter(law).is_none() {
             return Err(format!(
-                "parameter law = {law} is outside [0, 1]: set 0 for the paper's prescribed-performance law or 1 for the constant-gain baseline"
+                "parameter law = {law} is outside [0, 2]: set 0 for the paper's prescribed-performance law, 1 for the constant-gain baseline or 2 for the certified law"
             ));
+        }
+        if law == 2 && v.boolean[l.rho_reinit] {
+            return Err(
+                "parameters law = 2 and rho_reinit = true: the certified law restarts its bounds at reconnections itself; rho_reinit is the reactive remedy of law 0, set it to false".to_string()
+            );
         }
         let kappa = r[l.act_kappa];
         if !(0.0..=1.0).contains(&kappa) {
@@ -351,6 +357,7 @@ impl<const D: usize> ControllerVars<D> {
             mode,
             law,
             constant,
+            widening: Widening::NONE,
         });
         let mut offset = [0.0; 3];
         for (o, d) in offset.iter_mut().zip(&self.dims) {
@@ -408,7 +415,7 @@ impl<const D: usize> ControllerVars<D> {
         let h = params.offset.eval(t);
         for (l, d) in self.dims.iter().enumerate() {
             let (ch, state, eval) = (&params.channels[l], &states[l], &s.channels[l]);
-            let perf = ch.perf.eval(t, t);
+            let (perf, perf_eps) = ch.bounds(t, t);
             let o = &d.outputs;
             // w uses the xi_p held over the step that just ended (docs/decisions.md): no
             // output may feed through from an input.
@@ -425,7 +432,7 @@ impl<const D: usize> ControllerVars<D> {
             r[o.u] = s.u[l];
             r[o.q1] = state.aux.q1;
             r[self.outputs.rho] = perf.rho;
-            r[self.outputs.rho_eps] = ch.perf_eps.eval(t, t).rho;
+            r[self.outputs.rho_eps] = perf_eps.rho;
         }
     }
 }

@@ -5,6 +5,7 @@
 //! declares the variable tables of every FMU, the network's too.
 #![forbid(unsafe_code)]
 
+mod certified;
 mod controller;
 mod model;
 pub mod table;

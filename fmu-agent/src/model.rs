@@ -10,7 +10,8 @@ use std::sync::Arc;
 
 use fmi2_slave::{Ctx, Model, ModelDescription, ModelInfo, Values, VarTable};
 use formation_control::channel::{
-    channel_derivative, channel_eval_of, ChannelInputs, ChannelState, ConstantGainLaw, Law, LawKind, PaperLaw,
+    channel_derivative, channel_eval_of, CertifiedLaw, ChannelInputs, ChannelState, ConstantGainLaw, Law,
+    LawKind, PaperLaw,
 };
 use formation_control::integrate::{rk4_step, substeps};
 use formation_control::observer::ReferenceMode;
@@ -18,6 +19,7 @@ use formation_control::perf::REINIT_FACTOR;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
+use crate::certified::{CertifiedIn, CertifiedVars};
 use crate::controller::{AgentDefaults, ControllerParams, ControllerVars, Steering};
 use crate::table::Decl;
 
@@ -104,6 +106,7 @@ pub const fn state_len<P: Plant<D>, const D: usize>() -> usize {
 pub struct AgentVars<P: Plant<D>, const D: usize> {
     controller: ControllerVars<D>,
     plant: P::Vars,
+    certified: CertifiedVars<D>,
 }
 
 /// One agent's dynamic state, what an FMU state snapshot holds. `N` is
@@ -118,8 +121,12 @@ pub struct AgentModel<P, const D: usize, const N: usize> {
     /// The run's start time t0, which sets the performance functions' clock
     /// (docs/decisions.md#start-before-t_s).
     t0: f64,
-    /// The re-initialised bounds (docs/model.md#rho-re-initialisation).
+    /// The re-initialised bounds (docs/model.md#rho-re-initialisation), and the restarts
+    /// of the certified law (docs/model.md#certified-bound).
     reinit: Reinit,
+    /// What the certified law has seen of the reconnections (docs/model.md#certified-bound).
+    #[serde(default)]
+    events: Events,
     #[serde(skip)]
     plant: PhantomData<P>,
 }
@@ -139,6 +146,26 @@ struct Reinit {
     rho_eps_count: u64,
 }
 
+/// The certified law's memory (docs/model.md#certified-bound): the reconnection counts
+/// last seen per dimension and the restarts they caused.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+struct Events {
+    /// `reconnects_<d>` at the last step, per dimension (empty before the first).
+    seen: Vec<f64>,
+    /// Event restarts of ρ and ρε (one per reconnection instant).
+    restarts: u64,
+}
+
+/// The certified law's parameters of one step (docs/model.md#certified-bound).
+#[derive(Clone, Copy, Debug)]
+struct CertifiedShape {
+    width: f64,
+    eps_margin: f64,
+    restart_factor: f64,
+    eps_restart_factor: f64,
+    predict: bool,
+}
+
 /// The variable table and its value references; the same function feeds the binary and the
 /// packager, so modelDescription.xml cannot drift from the code.
 pub fn describe<P: Plant<D>, const D: usize>() -> (ModelDescription, AgentVars<P, D>) {
@@ -147,6 +174,7 @@ pub fn describe<P: Plant<D>, const D: usize>() -> (ModelDescription, AgentVars<P
     let vars = AgentVars {
         controller: ControllerVars::declare(&mut decl, P::DIMS, &P::defaults()),
         plant: P::declare(&mut decl),
+        certified: CertifiedVars::declare(&mut decl, P::DIMS),
     };
     let info = ModelInfo {
         model_name: P::MODEL_IDENTIFIER.into(),
@@ -294,6 +322,7 @@ fn rhs_any<P: Plant<D>, const D: usize>(
     match p.controller.channels[0].law {
         Law::PrescribedPerformance => rhs_of::<P, PaperLaw, D>(p, inputs, t, branch_t, x, dx),
         Law::ConstantGain => rhs_of::<P, ConstantGainLaw, D>(p, inputs, t, branch_t, x, dx),
+        Law::Certified => rhs_of::<P, CertifiedLaw, D>(p, inputs, t, branch_t, x, dx),
     }
 }
 
@@ -348,6 +377,9 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
                     Law::ConstantGain => format!(
                         "t = {t}: |xi_p/rho| >= 1, the observer error left the paper's envelope rho, which the constant-gain law (law = 1) does not use; counted in observer_clamps (reported once)"
                     ),
+                    Law::Certified => format!(
+                        "t = {t}: |xi_p/rho| >= 1 under the certified law (law = 2): the declared leader or link bounds do not hold; clamped to keep going, counted in observer_clamps (reported once)"
+                    ),
                 });
             }
             self.clamps += 1;
@@ -366,6 +398,74 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
         let locals = &vars.controller.locals;
         r[locals.rho_reinits] = self.reinit.rho_count as f64;
         r[locals.rho_eps_reinits] = self.reinit.rho_eps_count as f64;
+        r[vars.certified.event_restarts] = self.events.restarts as f64;
+    }
+
+    /// The certified law before the step [t, t + h] (docs/model.md#certified-bound): the
+    /// floors of ρ (the network's, the largest over the dimensions, which share ρ) and of
+    /// ρε (from the formation error now), one restart of both on the paper's curve from
+    /// their widened values when a reconnection has happened since the last step, and a
+    /// pure predictor in each dimension the agent hears nobody in.
+    fn certify(
+        &mut self,
+        p: &mut Params<P, D>,
+        cert: &[CertifiedIn; D],
+        inputs: &mut [ChannelInputs; D],
+        t: f64,
+        shape: CertifiedShape,
+    ) {
+        let CertifiedShape {
+            width,
+            eps_margin,
+            restart_factor,
+            eps_restart_factor,
+            predict,
+        } = shape;
+        let rho_floor = cert.iter().fold(0.0f64, |m, c| m.max(c.rho_floor));
+        for ch in &mut p.controller.channels {
+            ch.widening.rho_floor = rho_floor;
+            ch.widening.width = width;
+        }
+        let mut dx = [0.0; N];
+        let (s, ..) = rhs_any(p, inputs, t, t, &self.x, &mut dx);
+        let states = channel_states::<P, D>(&self.x);
+        let (d1, d2) = (
+            p.controller.channels[0].vppb.delta1,
+            p.controller.channels[0].vppb.delta2,
+        );
+        let eps_need = s.channels.iter().zip(&states).fold(0.0f64, |m, (c, x)| {
+            let e = c.eps_p - x.aux.q1;
+            m.max(if e > 0.0 { e / d2 } else { -e / d1 })
+        });
+        for ch in &mut p.controller.channels {
+            ch.widening.rho_eps_floor = (1.0 + eps_margin) * eps_need;
+        }
+        let reconnected = self.events.seen.len() == D
+            && cert
+                .iter()
+                .zip(&self.events.seen)
+                .any(|(c, seen)| c.reconnects > *seen);
+        self.events.seen = cert.iter().map(|c| c.reconnects).collect();
+        if reconnected {
+            let ch = &p.controller.channels[0];
+            let (rho, rho_eps) = ch.bounds(t, t);
+            let (f, f_eps) = (
+                ch.perf.restarted_at(t, restart_factor * rho.rho),
+                ch.perf_eps.restarted_at(t, eps_restart_factor * rho_eps.rho),
+            );
+            self.reinit.rho_shift = Some(f.clock_shift);
+            self.reinit.rho_eps_shift = Some(f_eps.clock_shift);
+            self.events.restarts += 1;
+            p.restart_clocks(&self.reinit);
+        }
+        for (i, c) in inputs.iter_mut().zip(cert) {
+            if predict && c.in_degree == 0.0 {
+                // Cut off: ξ is 0 already (no weight), and the non-local terms carry other
+                // agents' errors, which would steer the estimate with no news of the leader.
+                i.net.linv_xi = 0.0;
+                i.net.lt_w = 0.0;
+            }
+        }
     }
 
     /// The remedy, before the step [t, t + h] (docs/model.md#rho-re-initialisation): a bound
@@ -439,6 +539,7 @@ where
             clamps: 0,
             t0: 0.0,
             reinit: Reinit::default(),
+            events: Events::default(),
             plant: PhantomData,
         };
         Ok((model, Arc::new(vars), Arc::new(desc)))
@@ -458,6 +559,7 @@ where
         vars.controller.validate(v)?;
         self.clamps = 0;
         self.reinit = Reinit::default();
+        self.events = Events::default();
         self.t0 = t0;
         let plant = P::initial_state(&vars.plant, &v.real);
         let zeta_p0 = vars.controller.zeta_p0(&v.real, P::position(&plant));
@@ -484,9 +586,21 @@ where
         h: f64,
     ) -> Result<(), String> {
         let mut p = Params::read(vars, v, self.mode, self.t0, &self.reinit);
-        let inputs = vars.controller.inputs(&v.real);
+        let mut inputs = vars.controller.inputs(&v.real);
         if p.controller.rho_reinit {
             self.reinit_bounds(&mut p, &inputs, ctx, t, h);
+        }
+        if p.controller.channels[0].law == Law::Certified {
+            let cert = vars.certified.inputs(v, P::DIMS)?;
+            let cp = &vars.certified.params;
+            let shape = CertifiedShape {
+                width: v.real[cp.width],
+                eps_margin: v.real[cp.eps_margin],
+                restart_factor: v.real[cp.restart_factor],
+                eps_restart_factor: v.real[cp.eps_restart_factor],
+                predict: v.boolean[cp.predict],
+            };
+            self.certify(&mut p, &cert, &mut inputs, t, shape);
         }
         // One loop per law, each without a branch on the law in its stages.
         let max_step = p.controller.max_internal_step;
@@ -496,6 +610,9 @@ where
             }),
             Law::ConstantGain => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
                 rhs_of::<P, ConstantGainLaw, D>(&p, &inputs, tt, branch_t, xx, dx);
+            }),
+            Law::Certified => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
+                rhs_of::<P, CertifiedLaw, D>(&p, &inputs, tt, branch_t, xx, dx);
             }),
         }?;
         self.write_outputs(vars, &p, v, ctx, t + h);
@@ -716,8 +833,8 @@ mod tests {
         let cases: [Case; 4] = [
             (
                 "law",
-                |i| *i.int("law") = 2,
-                &["law = 2", "[0, 1]", "0 for the paper", "1 for the constant-gain"],
+                |i| *i.int("law") = 3,
+                &["law = 3", "[0, 2]", "0 for the paper", "1 for the constant-gain", "2 for the certified"],
             ),
             (
                 "kappa",
@@ -830,8 +947,9 @@ mod tests {
         let (desc, _) = describe::<Point, 1>();
         let names: Vec<&str> = desc.vars.vars().iter().map(|v| v.name.as_str()).collect();
         assert_eq!(names.first(), Some(&"k1"));
+        // The certified law's variables come last, so that the others keep their references.
         assert_eq!(
-            &names[names.len() - 8..],
+            &names[names.len() - 17..],
             [
                 "rho",
                 "rho_eps",
@@ -840,7 +958,16 @@ mod tests {
                 "rho_eps_reinits",
                 "x0",
                 "u_copy",
-                "u_applied"
+                "u_applied",
+                "cert_width",
+                "cert_eps_margin",
+                "cert_restart_factor",
+                "cert_eps_restart_factor",
+                "cert_predict",
+                "rho_floor_x",
+                "in_degree_x",
+                "reconnects_x",
+                "event_restarts",
             ]
         );
     }

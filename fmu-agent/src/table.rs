@@ -203,6 +203,25 @@ impl<'a> Decl<'a> {
         self.table.input(&name, unit, &description)
     }
 
+    /// A continuous Real input starting at `start`: a value no connection would deliver
+    /// tells an input that is not connected.
+    pub fn input_start(&mut self, name: &str, start: f64, unit: Unit, description: &str) -> Vr {
+        let (name, description) = (self.fill(name), self.fill(description));
+        self.table.push(Variable {
+            name,
+            ty: VarType::Real,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: None,
+            start: Some(Start::Real(start)),
+            unit,
+            description,
+            min: None,
+            max: None,
+            dependencies: Dependencies::None,
+        })
+    }
+
     /// A continuous Real output without direct feedthrough.
     pub fn output(&mut self, name: &str, unit: Unit, description: &str) -> Vr {
         let (name, description) = (self.fill(name), self.fill(description));

@@ -16,6 +16,7 @@
 //! the variable table is generated from it, so the binary and modelDescription.xml agree.
 #![forbid(unsafe_code)]
 
+pub mod certified;
 pub mod faults;
 pub mod laplacian;
 pub mod topology;
@@ -29,6 +30,7 @@ use fmu_agent::variables;
 use formation_control::trajectory::LeaderTrajectory;
 use serde::{Deserialize, Serialize};
 
+use certified::{BoundMemory, DimBounds, LinkErrors};
 use faults::{FaultSchedule, FaultState, Quantity, Received, Sources, ValuePlan};
 use laplacian::DimGraph;
 use topology::{Dim, FaultKind, FaultSpec, LeaderSpec, NetworkConfig};
@@ -169,6 +171,23 @@ variables! {
 }
 
 variables! {
+    /// The certified bound of agent `{id}` in `{dim}` (docs/model.md#certified-bound),
+    /// declared when the network has `[certified]`.
+    pub(crate) struct BoundOutputs() {
+        b: output_depending("a{id}_zeta_bound_{dim}", M,
+            "Certified bound B >= |zeta_p - zeta_0| of agent {id} in {dim} (see the model docs: certified-bound)", Dependencies::All),
+        b_v: output_depending("a{id}_zeta_v_bound_{dim}", MS,
+            "Certified bound B_v >= |zeta_v - zeta_0v| of agent {id} in {dim}", Dependencies::All),
+        floor: output_depending("a{id}_rho_floor_{dim}", M,
+            "Floor of rho for agent {id} in {dim}: (1 + m)(d_i B_i + sum_j a_ij B_j + E_i)", Dependencies::All),
+        in_degree: output_depending("a{id}_in_degree_{dim}", None,
+            "Faulty in-degree sum_j |a_ij^f| + |b_i^f| of agent {id} in {dim} (0: cut off)", Dependencies::All),
+        reconnects: output_depending("a{id}_reconnects_{dim}", None,
+            "Reconnections of agent {id}'s in-links in {dim} so far", Dependencies::All),
+    }
+}
+
+variables! {
     /// The faulty weight of the edge `{from}` → `{to}` (docs/model.md#fault-model).
     pub(crate) struct EdgeVars() {
         a_f: output("w_{from}_{to}", None,
@@ -215,6 +234,10 @@ pub struct NetVars {
     leader_a: [Vr; 3],
     edges: Vec<EdgeVars>,
     pins: Vec<PinVars>,
+    /// Per dimension and local agent, with `[certified]` (empty without).
+    bounds: Vec<Vec<BoundOutputs>>,
+    /// The count of link values that broke the declared error bounds, with `[certified]`.
+    declaration_violations: Option<Vr>,
 }
 
 fn graphs(cfg: &NetworkConfig) -> Result<Vec<DimGraph>, String> {
@@ -290,6 +313,28 @@ fn describe_with_graphs(cfg: &NetworkConfig) -> Result<(ModelDescription, NetVar
         .iter()
         .map(|p| PinVars::declare(&mut decl.with("agent", p.agent)))
         .collect();
+    // Last, so that a network without [certified] has the table it always had.
+    let bounds = if cfg.certified.is_some() {
+        gs.iter()
+            .map(|g| {
+                let mut decl = decl.with("dim", g.dim().name());
+                g.agents()
+                    .iter()
+                    .map(|id| BoundOutputs::declare(&mut decl.with("id", id)))
+                    .collect()
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let declaration_violations = cfg.certified.is_some().then(|| {
+        decl.output_depending(
+            "cert_declaration_violations",
+            None,
+            "Link values so far that erred by more than [certified] declares (each one voids the certified bound's promise; see the model docs: certified-bound)",
+            Dependencies::All,
+        )
+    });
     let info = ModelInfo {
         model_name: "network".into(),
         model_identifier: MODEL_IDENTIFIER,
@@ -312,6 +357,8 @@ fn describe_with_graphs(cfg: &NetworkConfig) -> Result<(ModelDescription, NetVar
         leader_a,
         edges,
         pins,
+        bounds,
+        declaration_violations,
     };
     // The paper's run: 40 s from t_s = 1 ms (docs/decisions.md), steps of 1 ms.
     Ok((
@@ -336,6 +383,9 @@ struct Scratch {
     /// The senders' current values, per column of the value plan.
     current: Vec<f64>,
     received: Received,
+    /// The certified bounds of each dimension at the last evaluation.
+    bounds: Vec<DimBounds>,
+    link_errors: LinkErrors,
 }
 
 /// The fault schedule and the leader with the parameter overrides applied: derived from the
@@ -371,18 +421,13 @@ pub struct Network {
     #[serde(skip)]
     scratch: Scratch,
     faults: FaultState,
+    /// The certified bound's memory of the last communication point (empty without
+    /// `[certified]`).
+    #[serde(default)]
+    bounds: BoundMemory,
 }
 
-fn leader_of(cfg: &NetworkConfig) -> LeaderTrajectory {
-    let l = &cfg.leader;
-    LeaderTrajectory {
-        t0: l.t0,
-        vx: l.vx,
-        amp_y: l.amp_y,
-        omega_y: l.omega_y,
-        z: l.z,
-    }
-}
+use certified::leader_of;
 
 /// The resources' graph with the parameter overrides (seed, fault windows and amplitudes,
 /// leader) applied.
@@ -553,7 +598,79 @@ impl Network {
                 r[a.outputs.linv_xi] = s.c[i];
                 r[a.outputs.lt_w] = s.g[i];
             }
+            if let Some(spec) = &st.cfg.certified {
+                certified::LinkErrors::at(&st.cfg, spec, l, t, &mut s.link_errors);
+                s.bounds.resize_with(st.graphs.len(), DimBounds::default);
+                let out = &mut s.bounds[l];
+                let inp = certified::DimInputs {
+                    dim: l,
+                    t,
+                    zeta_p: &s.zeta_p,
+                    zeta_v: &s.zeta_v,
+                    xi_p: &s.xi_p,
+                    xi_v: &s.xi_v,
+                    edge_w: &s.edge_w,
+                    pin_w: &s.pin_w,
+                    errors: &s.link_errors,
+                    u0: certified::leader_accel(&rt.leader, spec)[l],
+                    jump: match self.bounds.t {
+                        // The leader starts at t0 (the tolerance of its branch switch).
+                        Some(tp)
+                            if tp + fmi2_model::time::TOLERANCE < rt.leader.t0
+                                && rt.leader.t0 <= t + fmi2_model::time::TOLERANCE =>
+                        {
+                            certified::leader_bounds(&rt.leader).0[l]
+                        }
+                        _ => 0.0,
+                    },
+                    received: corrupted.then(|| (&s.received.edge[l], &s.received.pin[l])),
+                    zeta0: [leader.p[l], leader.v[l]],
+                };
+                certified::evaluate(g, &st.cfg, spec, &self.bounds, &inp, out);
+                out.zeta_p.clone_from(&s.zeta_p);
+                out.zeta_v.clone_from(&s.zeta_v);
+                if let Some(vr) = vars.declaration_violations {
+                    let now: u64 = s.bounds.iter().map(|b| b.declaration_violations).sum();
+                    r[vr] = (self.bounds.declaration_violations + now) as f64;
+                }
+                let out = &s.bounds[l];
+                for (i, o) in vars.bounds[l].iter().enumerate() {
+                    r[o.b] = out.b[i];
+                    r[o.b_v] = out.b_v[i];
+                    r[o.floor] = out.floor[i];
+                    r[o.in_degree] = out.in_degree[i];
+                    r[o.reconnects] = out.reconnects[i];
+                }
+            }
         }
+        Ok(())
+    }
+
+    /// The certified bound's memory becomes that of t (the evaluation at t, from the inputs
+    /// the step holds).
+    fn commit_bounds(&mut self, st: &NetStatic, v: &mut Values, t: f64) -> Result<(), String> {
+        self.evaluate(st, v, t)?;
+        let s = &self.scratch;
+        let m = &mut self.bounds;
+        m.t = Some(t);
+        m.dims = s
+            .bounds
+            .iter()
+            .map(|b| {
+                (0..b.b.len())
+                    .map(|i| formation_control::certified::BoundState {
+                        b: b.b[i],
+                        b_v: b.b_v[i],
+                        zeta_p: b.zeta_p[i],
+                        zeta_v: b.zeta_v[i],
+                    })
+                    .collect()
+            })
+            .collect();
+        m.reconnects = s.bounds.iter().map(|b| b.reconnects.clone()).collect();
+        m.edge_down = s.edge_w.iter().map(|&w| w == 0.0).collect();
+        m.pin_down = s.pin_w.iter().map(|&w| w == 0.0).collect();
+        m.declaration_violations += s.bounds.iter().map(|b| b.declaration_violations).sum::<u64>();
         Ok(())
     }
 }
@@ -612,6 +729,7 @@ impl Model for Network {
         // history.
         self.rt = None;
         self.faults = st.plan.fresh_state();
+        self.bounds = BoundMemory::default();
         self.evaluate(st, v, t0)
     }
 
@@ -625,6 +743,10 @@ impl Model for Network {
         t: f64,
         _h: f64,
     ) -> Result<(), String> {
+        // Before the value faults move on: the bound's evaluation at t reads their memory of t.
+        if st.cfg.certified.is_some() {
+            self.commit_bounds(st, v, t)?;
+        }
         if st.plan.is_empty() {
             return Ok(());
         }

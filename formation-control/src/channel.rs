@@ -3,6 +3,7 @@
 //! couples an agent's dimensions and is applied by the caller, who then feeds Δu = u − v of
 //! each channel back into [`channel_derivative`].
 
+use crate::certified::{widen, Widening};
 use crate::observer::{
     observer, observer_constant_gain, observer_w, observer_w_constant_gain, reference, NetworkInputs,
     ObserverEval, ObserverGains, ObserverState, Reference, ReferenceMode,
@@ -21,6 +22,10 @@ pub enum Law {
     /// The constant-gain baseline (`law = 1`): the same observer and controller with
     /// constant bounds and without the transformations (docs/model.md#constant-gain-baseline).
     ConstantGain,
+    /// The certified law (`law = 2`, docs/model.md#certified-bound): the paper's observer
+    /// and controller with ρ and ρε widened to the floors of a certified bound, restarted
+    /// on the paper's curve at each reconnection, and a pure predictor while cut off.
+    Certified,
 }
 
 impl Law {
@@ -29,6 +34,7 @@ impl Law {
         match value {
             0 => Some(Law::PrescribedPerformance),
             1 => Some(Law::ConstantGain),
+            2 => Some(Law::Certified),
             _ => None,
         }
     }
@@ -71,6 +77,8 @@ pub struct ChannelParams {
     pub law: Law,
     /// The baseline's constant bounds; unused by the paper's law.
     pub constant: ConstantGains,
+    /// The certified law's floors, held over the step; unused by the other laws.
+    pub widening: Widening,
 }
 
 impl ChannelParams {
@@ -85,6 +93,16 @@ impl ChannelParams {
             mode: ReferenceMode::Observer,
             law: Law::PrescribedPerformance,
             constant: ConstantGains::tuned(),
+            widening: Widening::NONE,
+        }
+    }
+
+    /// ρ and ρε at t (branch of `branch_t`) under the channel's law: the paper's functions,
+    /// widened to their floors under the certified law (docs/model.md#certified-bound).
+    pub fn bounds(&self, t: f64, branch_t: f64) -> (Perf, Perf) {
+        match self.law {
+            Law::Certified => CertifiedLaw::bounds(self, t, branch_t),
+            _ => (self.perf.eval(t, branch_t), self.perf_eps.eval(t, branch_t)),
         }
     }
 
@@ -92,7 +110,7 @@ impl ChannelParams {
     /// under the channel's law; `perf` is ρ at the instant.
     pub fn w(&self, xi_p: f64, perf: &Perf) -> f64 {
         match self.law {
-            Law::PrescribedPerformance => observer_w(&self.obs, xi_p, perf),
+            Law::PrescribedPerformance | Law::Certified => observer_w(&self.obs, xi_p, perf),
             Law::ConstantGain => observer_w_constant_gain(&self.obs, self.constant.rho_c, xi_p),
         }
     }
@@ -165,6 +183,11 @@ pub struct ChannelEval {
 /// loop is compiled once per law and has no branch on the law in its stages
 /// (docs/model.md#constant-gain-baseline).
 pub trait LawKind {
+    /// ρ and ρε at t, the branch of `branch_t` (docs/model.md#performance-functions).
+    #[inline(always)]
+    fn bounds(p: &ChannelParams, t: f64, branch_t: f64) -> (Perf, Perf) {
+        (p.perf.eval(t, branch_t), p.perf_eps.eval(t, branch_t))
+    }
     /// Eqs. (observer), (alpha) of the law.
     fn observer(p: &ChannelParams, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval;
     /// The law's virtual control v for the formation error (εp, εv).
@@ -183,6 +206,41 @@ pub struct PaperLaw;
 
 /// The constant-gain baseline (`law = 1`, docs/model.md#constant-gain-baseline).
 pub struct ConstantGainLaw;
+
+/// The certified law (`law = 2`, docs/model.md#certified-bound).
+pub struct CertifiedLaw;
+
+impl LawKind for CertifiedLaw {
+    #[inline(always)]
+    fn bounds(p: &ChannelParams, t: f64, branch_t: f64) -> (Perf, Perf) {
+        let w = &p.widening;
+        (
+            widen(p.perf.eval(t, branch_t), w.rho_floor, w.width * p.perf.rho_inf),
+            widen(
+                p.perf_eps.eval(t, branch_t),
+                w.rho_eps_floor,
+                w.width * p.perf_eps.rho_inf,
+            ),
+        )
+    }
+
+    #[inline(always)]
+    fn observer(p: &ChannelParams, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval {
+        observer(&p.obs, x, net, perf)
+    }
+
+    #[inline(always)]
+    fn control(
+        p: &ChannelParams,
+        eps_p: f64,
+        eps_v: f64,
+        aux: &AuxState,
+        perf_eps: &Perf,
+        feedforward: f64,
+    ) -> VppbEval {
+        vppb_control(&p.vppb, eps_p, eps_v, aux, perf_eps, feedforward)
+    }
+}
 
 impl LawKind for PaperLaw {
     #[inline(always)]
@@ -251,6 +309,7 @@ pub fn channel_eval(
         Law::ConstantGain => {
             channel_eval_of::<ConstantGainLaw>(p, x, inp, pos, vel, h_p, h_v, h_a, t, branch_t)
         }
+        Law::Certified => channel_eval_of::<CertifiedLaw>(p, x, inp, pos, vel, h_p, h_v, h_a, t, branch_t),
     }
 }
 
@@ -273,8 +332,7 @@ pub fn channel_eval_of<L: LawKind>(
     t: f64,
     branch_t: f64,
 ) -> ChannelEval {
-    let perf = p.perf.eval(t, branch_t);
-    let perf_eps = p.perf_eps.eval(t, branch_t);
+    let (perf, perf_eps) = L::bounds(p, t, branch_t);
     let obs = L::observer(p, &x.obs, &inp.net, &perf);
     let reference = reference(p.mode, &p.obs, &x.obs, &obs, &inp.leader);
     let eps_p = pos - h_p - reference.p;

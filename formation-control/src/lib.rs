@@ -6,6 +6,7 @@
 #![forbid(unsafe_code)]
 
 pub mod actuator;
+pub mod certified;
 pub mod channel;
 pub mod integrate;
 pub mod observer;

@@ -414,6 +414,7 @@ pub fn swarm(spec: &SwarmSpec) -> Result<Scenario, String> {
         faults,
         seed: spec.seed,
         leader: Default::default(),
+        certified: None,
     };
     cfg.validate()?;
     let uav_h = ring_offsets(spec.uavs, 5, 3.0, 1.5);

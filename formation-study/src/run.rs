@@ -127,6 +127,10 @@ pub fn run_scenario_with(sc: &Scenario, opts: &RunOptions, study: &StudyOptions)
         for w in crate::study::thrust_shortfalls(setup.scenario, setup.models) {
             log::warn!("{w}");
         }
+        let refused = crate::study::certified_refusals(setup.scenario, setup.models);
+        if !refused.is_empty() {
+            return Err(cosim::error::input(refused.join("\n")));
+        }
         let info = crate::study::metrics_info(setup.scenario, setup.models);
         Ok((!info.agents.is_empty()).then(|| {
             let mut metrics = MetricsAccumulator::new(setup.columns, &info);

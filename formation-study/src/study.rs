@@ -634,6 +634,240 @@ pub fn stress_scenario_text(
     doc.to_string()
 }
 
+/// What the certified law refuses before the run (docs/model.md#certified-bound): an
+/// agent under `law = 2` whose ρ∞ is below (1 + m) E_i, the floor its declared link errors
+/// give ξ_p once converged, so that its funnel could not hold. One message per agent, with
+/// the number and the fix.
+pub fn certified_refusals(sc: &Scenario, models: &[&ModelDescription]) -> Vec<String> {
+    let Some(cfg) = network_table(sc) else {
+        return Vec::new();
+    };
+    let info = metrics_info(sc, models);
+    let mut out = Vec::new();
+    let uses_law2 = |k: usize| start_value(sc, models, k, "law") == Some(2.0);
+    let Some(spec) = &cfg.certified else {
+        for (k, inst) in sc.instances.iter().enumerate() {
+            if uses_law2(k) {
+                out.push(format!(
+                    "scenario {}: {} runs law = 2, which needs the network's certified bound, but [network] has no [network.certified] table; add one (`[network.certified]` with its defaults is enough; see the model docs: certified-bound)",
+                    sc.origin.name, inst.name
+                ));
+            }
+        }
+        return out;
+    };
+    let peaks = fmu_network::certified::declared_error_peaks(&cfg, spec);
+    for (k, inst) in sc.instances.iter().enumerate() {
+        if !uses_law2(k) {
+            continue;
+        }
+        let Some(agent) = info.agents.iter().find(|a| a.instance == inst.name) else {
+            continue;
+        };
+        let rho_inf = start_value(sc, models, k, "rho_inf").unwrap_or(f64::NAN);
+        let worst = peaks
+            .iter()
+            .filter(|(id, _, _)| *id == agent.network_index)
+            .max_by(|a, b| a.2.total_cmp(&b.2));
+        if let Some((_, dim, e)) = worst {
+            let need = (1.0 + spec.margin) * e;
+            // NaN (no rho_inf) is refused too.
+            if rho_inf
+                .partial_cmp(&need)
+                .is_none_or(|o| o == std::cmp::Ordering::Less)
+            {
+                out.push(format!(
+                    "scenario {}: {}'s rho_inf = {rho_inf} m is below (1 + margin) E = (1 + {}) x {e:.4} = {need:.4} m, what its declared link errors (noise_sigmas x sigma, delay and hold times speed_bound, [network.certified]) can leave in xi_p in {} once converged: its funnel could not hold; set {}.rho_inf >= {:.4}, or declare smaller errors",
+                    sc.origin.name,
+                    inst.name,
+                    spec.margin,
+                    dim.name(),
+                    inst.name,
+                    (need * 1e4).ceil() / 1e4,
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// The certified law's connections of every agent (docs/model.md#certified-bound): the
+/// floor of ρ, the faulty in-degree and the reconnections, per dimension.
+pub fn certified_connections(cfg: &NetworkConfig, network: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for a in &cfg.agents {
+        let name = a
+            .name
+            .clone()
+            .unwrap_or_else(|| crate::generate::instance_name(a.kind, a.id));
+        for d in a.kind.dims() {
+            let l = d.name();
+            for v in ["rho_floor", "in_degree", "reconnects"] {
+                out.push(format!("{network}.a{}_{v}_{l} -> {name}.{v}_{l}", a.id));
+            }
+        }
+    }
+    out
+}
+
+/// A stress scenario's text under the certified law (`law = 2` for every agent,
+/// docs/model.md#certified-bound): its network gets `[certified]` with `spec`, every agent
+/// the law and the connections of [`certified_connections`], and the file the law's claims
+/// as `[[checks]]`; `comment` replaces the heading, `out_dir` the output directory.
+pub fn certified_variant(
+    text: &str,
+    comment: &str,
+    out_dir: &str,
+    spec: &fmu_network::topology::CertifiedSpec,
+) -> String {
+    use toml_edit::{value, ArrayOfTables, DocumentMut, Item, Table};
+    let mut doc: DocumentMut = text.parse().expect("a generated scenario is TOML");
+    let mut sc: toml::Table = toml::from_str(text).expect("a generated scenario is TOML");
+    let mut net: NetworkConfig = sc
+        .remove("network")
+        .expect("a stress scenario has [network]")
+        .try_into()
+        .expect("a generated [network] reads back");
+    net.certified = Some(spec.clone());
+    let heading: String = comment
+        .lines()
+        .map(|l| {
+            if l.is_empty() {
+                "#\n".to_owned()
+            } else {
+                format!("# {l}\n")
+            }
+        })
+        .chain(["\n".to_owned()])
+        .collect();
+    if let Some(conns) = doc.get_mut("connections").and_then(Item::as_array_mut) {
+        for c in certified_connections(&net, "network") {
+            conns.push(c);
+        }
+        for v in conns.iter_mut() {
+            v.decor_mut().set_prefix("\n  ");
+        }
+        conns.set_trailing("\n");
+        conns.set_trailing_comma(true);
+    }
+    if let Some(mut first) = doc.key_mut("connections") {
+        first.leaf_decor_mut().set_prefix(heading);
+    }
+    doc["output"]["dir"] = value(out_dir);
+    if let Some(instances) = doc.get_mut("instances").and_then(Item::as_array_of_tables_mut) {
+        for inst in instances.iter_mut() {
+            if inst.get("fmu").and_then(Item::as_str) == Some("network") {
+                continue;
+            }
+            let name = inst
+                .get("name")
+                .and_then(Item::as_str)
+                .unwrap_or_default()
+                .to_owned();
+            if let Some(start) = inst.get_mut("start").and_then(Item::as_inline_table_mut) {
+                start.insert("law", 2.into());
+                // ρ∞ covers what the declared link errors leave in ξ_p (certified_refusals).
+                let id = net.agents.iter().find(|a| {
+                    a.name
+                        .clone()
+                        .unwrap_or_else(|| crate::generate::instance_name(a.kind, a.id))
+                        == name
+                });
+                let need = id.and_then(|a| {
+                    fmu_network::certified::declared_error_peaks(&net, spec)
+                        .into_iter()
+                        .filter(|(i, _, _)| *i == a.id)
+                        .map(|(_, _, e)| (1.0 + spec.margin) * e)
+                        .reduce(f64::max)
+                });
+                if let Some(need) = need {
+                    start.insert("rho_inf", ((need * 1e4).ceil() / 1e4).into());
+                }
+                start.fmt();
+            }
+        }
+    }
+    let mut network = net.to_toml_table();
+    network.decor_mut().set_prefix("\n");
+    doc.insert("network", Item::Table(network));
+    let mut checks = ArrayOfTables::new();
+    for (name, metric, bound) in [
+        (
+            "observer inside its widened funnel",
+            "observer_max_ratio",
+            ("below", 1.0),
+        ),
+        (
+            "leader estimate inside its certified bound",
+            "certified_bound_violations",
+            ("equals", 0.0),
+        ),
+        (
+            "no value outside the finite numbers",
+            "nonfinite_values",
+            ("equals", 0.0),
+        ),
+        (
+            "every fault window recovers below the tolerance",
+            "fault_windows_not_recovered",
+            ("equals", 0.0),
+        ),
+        (
+            "formation error back below 10 mm within 6 s of each window's end",
+            "fault_recovery_worst_s",
+            ("below", 6.0),
+        ),
+    ] {
+        let mut t = Table::new();
+        t.insert("name", value(name));
+        t.insert("metric", value(metric));
+        t.insert(bound.0, value(bound.1));
+        if bound.0 == "equals" {
+            t.insert("tolerance", value(0.0));
+        }
+        checks.push(t);
+    }
+    doc.insert("checks", Item::ArrayOfTables(checks));
+    doc.to_string()
+}
+
+/// scenarios/link-loss-law2.toml: scenarios/link-loss.toml under the certified law.
+pub fn link_loss_certified_scenario() -> String {
+    certified_variant(
+        &link_loss_scenario(),
+        LINK_LOSS_CERTIFIED_COMMENT,
+        "out/link-loss-law2",
+        &fmu_network::topology::CertifiedSpec::default(),
+    )
+}
+
+/// scenarios/harsh-law2.toml: scenarios/harsh.toml under the certified law.
+pub fn harsh_certified_scenario() -> String {
+    certified_variant(
+        &harsh_scenario(),
+        HARSH_CERTIFIED_COMMENT,
+        "out/harsh-law2",
+        &fmu_network::topology::CertifiedSpec::default(),
+    )
+}
+
+const LINK_LOSS_CERTIFIED_COMMENT: &str = "\
+scenarios/link-loss.toml (a21 lost on [10, 15) s, b5 on [20, 25) s) under the certified law
+(law = 2, docs/model.md#certified-bound): the network computes every agent's certified bound
+B >= |zeta_p - zeta_0| from what the agent hears ([network.certified]), each agent widens rho
+to the floor (1 + m)(d_i B_i + sum_j a_ij B_j), restarts rho and rho_eps once on the paper's
+curve when a link comes back, and predicts while it hears nobody. The checks are the law's
+claims (docs/faults.md#certified-law).
+Written by formation_study::study::link_loss_certified_scenario (do not edit by hand).";
+
+const HARSH_CERTIFIED_COMMENT: &str = "\
+scenarios/harsh.toml (every link delayed 50 ms, noisy at 1 cm and dropping 30 % of its 20 ms
+periods on [10, 30) s; uav3's actuators at 60 % on [15, 25) s) under the certified law
+(law = 2, docs/model.md#certified-bound). The declared link errors of [network.certified]
+(6 sigma of noise, the delay and the hold times the speed bounds) enter the floor of rho.
+The checks are the law's claims (docs/faults.md#certified-law).
+Written by formation_study::study::harsh_certified_scenario (do not edit by hand).";
+
 /// The paper's network with `faults` instead of its own.
 fn paper_network_with(faults: Vec<fmu_network::topology::FaultSpec>) -> NetworkConfig {
     let mut net = NetworkConfig::paper();

@@ -53,6 +53,8 @@ fn fault(link: &str, start: f64, end: f64, kind: &str) -> String {
 
 const HARSH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/harsh.toml");
 const HARSH_INFEASIBLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/harsh-infeasible.toml");
+const LINK_LOSS_LAW2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/link-loss-law2.toml");
+const HARSH_LAW2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/harsh-law2.toml");
 
 /// The stress-test scenarios are generated, not hand-edited: each file is what its
 /// generator writes (`WRITE_SCENARIOS=1 cargo test --release -p orchestrator --test faults
@@ -66,6 +68,11 @@ fn scenario_files_are_what_their_generators_write() {
             HARSH_INFEASIBLE,
             formation_study::study::harsh_infeasible_scenario(),
         ),
+        (
+            LINK_LOSS_LAW2,
+            formation_study::study::link_loss_certified_scenario(),
+        ),
+        (HARSH_LAW2, formation_study::study::harsh_certified_scenario()),
     ] {
         if std::env::var_os("WRITE_SCENARIOS").is_some() {
             std::fs::write(path, &text).unwrap();

@@ -143,8 +143,9 @@ fn exported_ssd_has_the_ssp_layout() {
         5
     );
     assert_eq!(ssd.matches("<ssd:Connection ").count(), 230);
-    // 5 UAVs × 21 inputs + 4 UGVs × 14 + the network's 69: every input is connected
-    assert_eq!(ssd.matches(r#"kind="input""#).count(), 230);
+    // 5 UAVs × 21 inputs + 4 UGVs × 14 + the network's 69, every one connected, and the
+    // certified law's 3 per dimension (5 × 9 + 4 × 6), which the paper's law leaves open
+    assert_eq!(ssd.matches(r#"kind="input""#).count(), 230 + 69);
     assert!(ssd.contains(r#"kind="output""#) && ssd.contains(r#"kind="parameter""#));
     assert!(ssd.contains("<ssc:Real/>") && !ssd.contains("<ssc:String/>"));
     // start values: one parameter set per agent, none for the network

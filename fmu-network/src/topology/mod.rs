@@ -93,6 +93,6 @@ mod writer;
 pub use cutoffs::LeaderCutoff;
 pub(crate) use schema::LinkIndex;
 pub use schema::{
-    AgentKind, AgentSpec, Dim, DropoutMode, EdgeSpec, FaultKind, FaultSpec, LeaderSpec, LinkRef,
-    NetworkConfig, PinSpec,
+    AgentKind, AgentSpec, CertifiedSpec, Dim, DropoutMode, EdgeSpec, FaultKind, FaultSpec, LeaderSpec,
+    LinkRef, NetworkConfig, PinSpec,
 };

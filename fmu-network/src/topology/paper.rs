@@ -60,6 +60,7 @@ impl NetworkConfig {
             ],
             seed: default_seed(),
             leader: LeaderSpec::default(),
+            certified: None,
         }
     }
 }

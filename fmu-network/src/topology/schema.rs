@@ -38,6 +38,67 @@ pub struct NetworkConfig {
     pub seed: u64,
     #[serde(default)]
     pub leader: LeaderSpec,
+    /// The certified bound of the agents under `law = 2` (docs/model.md#certified-bound):
+    /// present, the network outputs it; absent, its variable table is what it always was.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certified: Option<CertifiedSpec>,
+}
+
+/// `[certified]`: what the certified bound assumes (docs/model.md#certified-bound). Each
+/// declared bound is a promise about the run: the bound holds if they do.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CertifiedSpec {
+    /// m of the floor (1 + m)(d_i B_i + Σ_j a_ij B_j + E_i) of ρ.
+    #[serde(default = "half")]
+    pub margin: f64,
+    /// ū0, the bound of |ζ̈0| per dimension [x, y, z]; default: the leader's own
+    /// ([0, amp_y ω_y², 0] for the paper's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub leader_accel: Option<[f64; 3]>,
+    /// A noise fault's σ times this is the bound of its error (Gaussian noise has none: 6σ
+    /// is exceeded with probability 2·10⁻⁹ per draw).
+    #[serde(default = "six")]
+    pub noise_sigmas: f64,
+    /// Bound of |ζ̇p| of what a link carries, per dimension (m/s): a delay d errs by at most
+    /// d times it.
+    #[serde(default = "speed_bound")]
+    pub speed_bound: [f64; 3],
+    /// Bound of |ζ̇v| of what a link carries, per dimension (m/s²).
+    #[serde(default = "accel_bound")]
+    pub accel_bound: [f64; 3],
+    /// Longest a dropout with mode hold keeps a value (s).
+    #[serde(default = "max_hold")]
+    pub max_hold: f64,
+}
+
+pub(super) fn six() -> f64 {
+    6.0
+}
+
+pub(super) fn speed_bound() -> [f64; 3] {
+    [2.0, 2.0, 1.0]
+}
+
+pub(super) fn accel_bound() -> [f64; 3] {
+    [2.0, 2.0, 2.0]
+}
+
+pub(super) fn max_hold() -> f64 {
+    0.1
+}
+
+impl Default for CertifiedSpec {
+    fn default() -> Self {
+        CertifiedSpec {
+            margin: half(),
+            leader_accel: None,
+            noise_sigmas: six(),
+            speed_bound: speed_bound(),
+            accel_bound: accel_bound(),
+            max_hold: max_hold(),
+        }
+    }
 }
 
 /// One follower agent.

@@ -98,6 +98,7 @@ impl NetworkConfig {
         }
         errs.extend(self.fault_errors());
         errs.extend(self.leader_errors());
+        errs.extend(self.certified_errors());
         if self.seed > i64::MAX as u64 {
             errs.push(format!(
                 "seed {} does not fit a TOML integer; use a seed below 2^63 \
@@ -121,6 +122,43 @@ impl NetworkConfig {
         } else {
             Err(errs.join("\n"))
         }
+    }
+
+    /// `[certified]`: finite, non-negative declarations, and a leader bound the leader keeps.
+    fn certified_errors(&self) -> Vec<String> {
+        let Some(c) = &self.certified else {
+            return Vec::new();
+        };
+        let mut errs = Vec::new();
+        let ok = |x: f64| x.is_finite() && x >= 0.0;
+        for (name, x) in [
+            ("margin", c.margin),
+            ("noise_sigmas", c.noise_sigmas),
+            ("max_hold", c.max_hold),
+        ] {
+            if !ok(x) {
+                errs.push(format!("certified.{name} = {x} must be finite and >= 0"));
+            }
+        }
+        for (name, xs) in [("speed_bound", c.speed_bound), ("accel_bound", c.accel_bound)] {
+            if !xs.iter().all(|&x| ok(x)) {
+                errs.push(format!(
+                    "certified.{name} = {xs:?} must be three finite values >= 0 (x, y, z)"
+                ));
+            }
+        }
+        let own = crate::certified::leader_bounds(&crate::certified::leader_of(self)).1;
+        if let Some(u0) = c.leader_accel {
+            for ((d, declared), own) in Dim::ALL.iter().zip(u0).zip(own) {
+                if !ok(declared) || declared < own {
+                    errs.push(format!(
+                        "certified.leader_accel {} = {declared} is below the leader's own {own} m/s2 (or not a finite value >= 0): the certified bound would not hold; declare at least {own}, or leave leader_accel out to use the leader's",
+                        d.name()
+                    ));
+                }
+            }
+        }
+        errs
     }
 
     pub(super) fn graph_errors(&self) -> Vec<String> {

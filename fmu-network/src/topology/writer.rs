@@ -5,6 +5,10 @@ use toml_edit::{value, Array, ArrayOfTables, DocumentMut, InlineTable, Item, Tab
 
 use super::{FaultKind, FaultSpec, LinkRef, NetworkConfig};
 
+fn floats(xs: &[f64]) -> Array {
+    xs.iter().copied().map(Value::from).collect()
+}
+
 impl NetworkConfig {
     /// The root table of the document [`to_toml_string`](Self::to_toml_string) writes, for
     /// a caller that places it inside a larger document (a scenario's `[network]` table):
@@ -67,6 +71,19 @@ impl NetworkConfig {
         }
         leader.decor_mut().set_prefix("\n");
         doc.insert("leader", Item::Table(leader));
+        if let Some(c) = &self.certified {
+            let mut t = Table::new();
+            t.insert("margin", value(c.margin));
+            if let Some(u0) = c.leader_accel {
+                t.insert("leader_accel", value(floats(&u0)));
+            }
+            t.insert("noise_sigmas", value(c.noise_sigmas));
+            t.insert("speed_bound", value(floats(&c.speed_bound)));
+            t.insert("accel_bound", value(floats(&c.accel_bound)));
+            t.insert("max_hold", value(c.max_hold));
+            t.decor_mut().set_prefix("\n");
+            doc.insert("certified", Item::Table(t));
+        }
         doc
     }
 

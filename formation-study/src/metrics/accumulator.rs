@@ -73,6 +73,8 @@ struct DimCols {
     u: Option<usize>,
     xi: Option<usize>,
     leader: Option<usize>,
+    /// The network's certified bound `a<i>_zeta_bound_<d>` (law = 2, docs/model.md#certified-bound).
+    bound: Option<usize>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -84,6 +86,12 @@ struct DimAcc {
     viol: u64,
     sat_active: u64,
     sat_n: u64,
+    /// Points where |ζp − ζ0| exceeded the certified bound, the smallest B − |ζp − ζ0|,
+    /// and the largest |ζp − ζ0|/B.
+    bound_viol: u64,
+    bound_margin: f64,
+    bound_tight: f64,
+    bound_n: u64,
 }
 
 impl Default for DimAcc {
@@ -96,6 +104,10 @@ impl Default for DimAcc {
             viol: 0,
             sat_active: 0,
             sat_n: 0,
+            bound_viol: 0,
+            bound_margin: f64::INFINITY,
+            bound_tight: f64::NEG_INFINITY,
+            bound_n: 0,
         }
     }
 }
@@ -299,12 +311,13 @@ impl AgentCols {
         let inst = &a.instance;
         let mut dims = Vec::new();
         for l in dim_names(a.is_uav) {
-            let (xi, leader) = match network {
+            let (xi, leader, bound) = match network {
                 Some(n) => (
                     look.col(format!("{n}.a{}_xi_p_{l}", a.network_index)),
                     look.col(format!("{n}.leader_p_{l}")),
+                    look.optional(&format!("{n}.a{}_zeta_bound_{l}", a.network_index)),
                 ),
-                None => (None, None),
+                None => (None, None, None),
             };
             dims.push(DimCols {
                 pos: look.col(format!("{inst}.pos_{l}")),
@@ -317,6 +330,7 @@ impl AgentCols {
                 u: look.col(format!("{inst}.u_{l}")),
                 xi,
                 leader,
+                bound,
             });
         }
         let rho = look.col(format!("{inst}.rho"));
@@ -655,6 +669,19 @@ impl MetricsAccumulator {
                         }
                     }
                 }
+                if let (Some(z), Some(l), Some(b)) = (get(row, d.zeta), leader, get(row, d.bound)) {
+                    let err = (z - l).abs();
+                    acc.bound_n += 1;
+                    // Negated so that NaN counts as a violation.
+                    if !matches!(
+                        err.partial_cmp(&b),
+                        Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+                    ) {
+                        acc.bound_viol += 1;
+                    }
+                    acc.bound_margin = acc.bound_margin.min(b - err);
+                    sticky_max(&mut acc.bound_tight, err / b);
+                }
                 if let (Some(e), Some(lo), Some(hi)) = (get(row, d.form_err), get(row, d.lo), get(row, d.hi))
                 {
                     // Negated so that NaN counts as a violation.
@@ -832,7 +859,51 @@ impl MetricsAccumulator {
             checks: Vec::new(),
             checks_pass: None,
             fault_metrics: self.faults.finish(),
+            certified_bound_violations: None,
+            certified_bound_min_margin_m: None,
+            certified_bound_max_tightness: None,
+            fault_windows_not_recovered: None,
+            fault_recovery_worst_s: None,
         };
+        if !report.fault_metrics.is_empty() {
+            let f = &report.fault_metrics;
+            report.fault_windows_not_recovered =
+                Some(f.iter().filter(|w| !w.recovered_within_tolerance).count() as u64);
+            // Counted from the end of the last window overlapping it: a formation cannot be
+            // back while another fault is still on (harsh.toml's actuator window sits inside
+            // its network window).
+            report.fault_recovery_worst_s = f
+                .iter()
+                .filter_map(|w| {
+                    let end = f
+                        .iter()
+                        .filter(|o| o.start_s < w.end_s && w.start_s < o.end_s)
+                        .fold(w.end_s, |e, o| e.max(o.end_s));
+                    w.recovered_within_tolerance_at_s.map(|at| (at - end).max(0.0))
+                })
+                .reduce(f64::max);
+        }
+        let bounded: Vec<&DimAcc> = self
+            .agents
+            .iter()
+            .flat_map(|a| &a.acc)
+            .filter(|d| d.bound_n > 0)
+            .collect();
+        if !bounded.is_empty() {
+            report.certified_bound_violations = Some(bounded.iter().map(|d| d.bound_viol).sum());
+            report.certified_bound_min_margin_m = Some(
+                bounded
+                    .iter()
+                    .map(|d| d.bound_margin)
+                    .fold(f64::INFINITY, f64::min),
+            );
+            report.certified_bound_max_tightness = Some(
+                bounded
+                    .iter()
+                    .map(|d| d.bound_tight)
+                    .fold(f64::NEG_INFINITY, f64::max),
+            );
+        }
         report.claims = claims::build_claims(&report);
         report.claims_pass = claims::claims_pass(&report.claims);
         report

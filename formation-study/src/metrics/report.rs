@@ -56,6 +56,16 @@ pub struct MetricsReport {
     /// agent → [max |ξ_p / ρ| per dimension].
     #[serde(default)]
     pub observer_max_ratio_per_agent: BTreeMap<String, Vec<Option<f64>>>,
+    /// Recorded (point, agent, dim) where |ζ_p − ζ_0| exceeded the network's certified
+    /// bound B (law = 2, docs/model.md#certified-bound); absent without the bound's columns.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certified_bound_violations: Option<u64>,
+    /// The smallest B − |ζ_p − ζ_0| over the run, m (negative: the bound failed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certified_bound_min_margin_m: Option<f64>,
+    /// The largest |ζ_p − ζ_0| / B over the run: how tight the bound is (≤ 1 when it holds).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certified_bound_max_tightness: Option<f64>,
     /// max over t, agents and dims of |ζ_p − ζ_0| / ρ.
     pub observer_max_estimate_ratio: Option<f64>,
     /// agent → [max |ζ_p − ζ_0| / ρ per dimension].
@@ -134,6 +144,15 @@ pub struct MetricsReport {
     /// (docs/model.md#fault-metrics).
     #[serde(default)]
     pub fault_metrics: Vec<FaultMetrics>,
+    /// Fault windows whose formation error never got back below the recovery tolerance
+    /// (docs/model.md#fault-metrics); absent without fault windows.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fault_windows_not_recovered: Option<u64>,
+    /// The longest recovery to the tolerance over the windows that recovered, s, each
+    /// counted from the end of the last window overlapping it: with
+    /// [`Self::fault_windows_not_recovered`], what a `[[checks]]` on recovery reads.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fault_recovery_worst_s: Option<f64>,
 }
 
 impl MetricsReport {

@@ -1,0 +1,151 @@
+//! The certified law (`law = 2`, docs/model.md#certified-bound) on the stress scenarios:
+//! scenarios/link-loss-law2.toml and scenarios/harsh-law2.toml, what it promises there and
+//! what it refuses before a run. The figures pinned here are docs/faults.md#certified-law's.
+//!
+//! These tests run the real FMUs: `cargo build --workspace` (same profile) first.
+
+mod common;
+
+use std::path::Path;
+
+use cosim::StartValue;
+use formation_study::study::scenario_from_file;
+
+use common::run_complete as run;
+
+const LINK_LOSS_LAW2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/link-loss-law2.toml");
+const HARSH_LAW2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/harsh-law2.toml");
+const LINK_LOSS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/link-loss.toml");
+
+#[test]
+fn through_link_loss_the_certified_law_keeps_its_funnel_and_its_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = run(
+        &scenario_from_file(Path::new(LINK_LOSS_LAW2)).unwrap(),
+        dir.path(),
+    );
+    let m = out.report.as_ref().unwrap();
+    // |ξ_p/ρ| stays below 1/(1 + m) at every step: the floor holds it there.
+    let ratio = m.observer_max_ratio.unwrap();
+    assert!(ratio < 1.0 / 1.5 + 0.01, "max |xi_p/rho| = {ratio}");
+    assert_eq!(m.certified_bound_violations, Some(0));
+    let margin = m.certified_bound_min_margin_m.unwrap();
+    assert!(margin > 0.0, "smallest margin {margin}");
+    // The bound is not vacuous: somewhere it is as tight as the rounding slack.
+    assert!(m.certified_bound_max_tightness.unwrap() > 0.99);
+    // Back below 10 mm 2.55 s after a21 returns (the baseline: 3.28 s); 8.73 s after b5
+    // returns (the baseline: 9.35 s), which misses the 6 s of the claim: uav5 heard nobody
+    // for 5 s and drifted 4.7 m, and its listener ugv9 3.6 m (docs/faults.md#certified-law).
+    let f = &m.fault_metrics;
+    let (first, second) = (
+        f[0].recovery_time_to_tolerance_s.unwrap(),
+        f[1].recovery_time_to_tolerance_s.unwrap(),
+    );
+    assert!((first - 2.554).abs() < 5e-3, "{first}");
+    assert!((second - 8.733).abs() < 5e-3, "{second}");
+    assert_eq!(m.fault_windows_not_recovered, Some(0));
+    // No reactive restart: the law restarted once per reconnection (two), and the remedy
+    // of law 0 is off.
+    let checks = &m.checks;
+    let failed: Vec<_> = checks
+        .iter()
+        .filter(|c| c.pass == Some(false))
+        .map(|c| c.name.clone())
+        .collect();
+    assert_eq!(
+        failed,
+        vec!["formation error back below 10 mm within 6 s of each window's end".to_string()],
+        "{checks:?}"
+    );
+}
+
+#[test]
+fn under_the_harsh_network_the_certified_law_passes_every_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = run(&scenario_from_file(Path::new(HARSH_LAW2)).unwrap(), dir.path());
+    let m = out.report.as_ref().unwrap();
+    assert_eq!(m.checks_pass, Some(true), "{:?}", m.checks);
+    assert_eq!(m.certified_bound_violations, Some(0));
+    let (header, rows) = common::read_csv(&out.out_dir.join("results.csv"));
+    let k = common::col(&header, "network.cert_declaration_violations");
+    assert_eq!(rows.last().unwrap()[k], 0.0, "the declared link errors held");
+}
+
+#[test]
+fn law_2_without_the_networks_certified_bound_is_refused_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut sc = scenario_from_file(Path::new(LINK_LOSS)).unwrap();
+    sc.set_start("uav2.law", StartValue::Int(2)).unwrap();
+    let result = formation_study::run_scenario(
+        &sc,
+        &cosim::RunOptions {
+            out_dir: Some(dir.path().to_path_buf()),
+            ..Default::default()
+        },
+    );
+    let Err(err) = result else {
+        panic!("a law-2 agent without [network.certified] ran");
+    };
+    let msg = format!("{err:#}");
+    assert!(
+        msg.contains("uav2 runs law = 2") && msg.contains("[network.certified]"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_rho_inf_below_the_declared_link_errors_is_refused_with_the_number_and_the_fix() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, stderr) = common::run_cli(
+        &[
+            "run",
+            HARSH_LAW2,
+            "--set",
+            "uav4.rho_inf=0.5",
+            "--no-plots",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ],
+        Path::new("."),
+    );
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("uav4's rho_inf = 0.5 m is below (1 + margin) E = (1 + 0.5) x 0.7200 = 1.0800 m")
+            && stderr.contains("set uav4.rho_inf >= 1.08"),
+        "{stderr}"
+    );
+    assert!(
+        !dir.path().join("results.csv").exists(),
+        "refused before the first step"
+    );
+}
+
+#[test]
+fn law_2_with_its_inputs_unconnected_names_the_connections_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(LINK_LOSS_LAW2).unwrap();
+    let cut: String = text
+        .lines()
+        .filter(|l| !(l.contains("_in_degree_") || l.contains("_rho_floor_") || l.contains("_reconnects_")))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let file = dir.path().join("unconnected.toml");
+    std::fs::write(&file, cut).unwrap();
+    let (code, _, stderr) = common::run_cli(
+        &[
+            "run",
+            file.to_str().unwrap(),
+            "--stop",
+            "0.1",
+            "--no-plots",
+            "--out",
+            dir.path().join("out").to_str().unwrap(),
+        ],
+        Path::new("."),
+    );
+    assert_ne!(code, 0, "{stderr}");
+    assert!(
+        stderr.contains("in_degree_x still has its start value -1") && stderr.contains("a<i>_rho_floor_x"),
+        "{stderr}"
+    );
+}
