@@ -18,10 +18,10 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 want="$(sha256sum "$req" | cut -d' ' -f1)"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] &&
-   "$venv/bin/python" -c 'import fmpy, pytest, numpy, dask, distributed' 2>/dev/null; then
+   "$venv/bin/python" -c 'import fmpy, pytest, numpy, dask, distributed, pythonfmu' 2>/dev/null; then
   exit 0
 fi
 echo "installing $req into $venv" >&2
 "$venv/bin/python" -m pip install --disable-pip-version-check -q -r "$req"
-"$venv/bin/python" -c 'import fmpy, pytest, numpy, dask, distributed'
+"$venv/bin/python" -c 'import fmpy, pytest, numpy, dask, distributed, pythonfmu'
 echo "$want" > "$stamp"

@@ -30,20 +30,44 @@ pub fn fmu_info_with(path: &Path, validate: bool) -> Result<String> {
     Ok(s)
 }
 
-/// What the validation found: every problem, with its line and rule.
+/// What the validation found: every problem, with its line and rule, the errors (which
+/// `run` and `simulate` refuse) apart from the warnings (with which they run).
 fn write_validation(s: &mut String, problems: &[fmi2_model::Problem]) {
     if problems.is_empty() {
         let _ = writeln!(s, "\nValidation: modelDescription.xml follows FMI 2.0");
         return;
     }
+    let (errors, warnings): (Vec<_>, Vec<_>) =
+        problems.iter().cloned().partition(fmi2_model::Problem::is_error);
+    let plural = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+    let verdict = if errors.is_empty() {
+        "`run` and `simulate` run the FMU and warn"
+    } else {
+        "`run` and `simulate` refuse the FMU for its errors unless given --no-validate"
+    };
     let _ = writeln!(
         s,
-        "\nValidation: modelDescription.xml does not follow FMI 2.0 ({} problem{}; `run` and \
-         `simulate` refuse the FMU unless given --no-validate):{}",
-        problems.len(),
-        if problems.len() == 1 { "" } else { "s" },
-        crate::fmu::problem_list(problems, usize::MAX)
+        "\nValidation: modelDescription.xml does not follow FMI 2.0 ({}: {}, {}; {verdict}):",
+        plural(problems.len(), "problem"),
+        plural(errors.len(), "error"),
+        plural(warnings.len(), "warning"),
     );
+    if !errors.is_empty() {
+        let _ = writeln!(
+            s,
+            "Errors (fmpy refuses to simulate these, the FMI Library to load them, or the run \
+             would be wrong):{}",
+            crate::fmu::problem_list(&errors, usize::MAX)
+        );
+    }
+    if !warnings.is_empty() {
+        let _ = writeln!(
+            s,
+            "Warnings (the FMU runs; fmpy's validate_fmu flags these too, or they break only the \
+             standard's text):{}",
+            crate::fmu::problem_list(&warnings, usize::MAX)
+        );
+    }
 }
 
 fn yes(b: bool) -> &'static str {

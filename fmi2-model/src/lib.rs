@@ -17,12 +17,13 @@
 //! * `xml`: the one XML reading layer of the project (roxmltree's reading, kept as an owned
 //!   tree with lines), for modelDescription.xml and the importer's SSP files.
 //!
-//! Why an own reader next to the `fmi` crate's (which must accept the file too, or the FMU
-//! cannot be instantiated): its model drops `unit`, `min`, `max`, type definitions and the
-//! difference between an absent and an empty `dependencies` attribute, all of which the
-//! importer needs (units for `info`, min/max for start-value checks, dependencies for the
-//! Gauss–Seidel order: an output whose `dependencies` attribute is absent or non-empty has
-//! direct feedthrough), and it reports no lines.
+//! Why an own reader rather than the `fmi` crate's: its model drops `unit`, `min`, `max`,
+//! type definitions and the difference between an absent and an empty `dependencies`
+//! attribute, all of which the importer needs (units for `info`, min/max for start-value
+//! checks, dependencies for the Gauss–Seidel order: an output whose `dependencies` attribute
+//! is absent or non-empty has direct feedthrough), it reports no lines, and its strict parser
+//! refuses files that fmpy and the FMI Library run. The importer reads modelDescription.xml
+//! with this crate only.
 
 pub mod hint;
 mod parse;
@@ -42,7 +43,7 @@ pub use types::{
     BaseUnit, Causality, CoSimulation, DefaultExperiment, DisplayUnit, EnumerationItem, Initial, LogCategory,
     ModelDescription, OutputDependency, SimpleType, Unit, Value, VarType, Variability, Variable,
 };
-pub use validate::{validate, Problem, RULES};
+pub use validate::{validate, Problem, Severity, RULES};
 pub use write::write;
 pub use xs::{parse_value, parse_xs_double};
 

@@ -546,6 +546,8 @@ fn check_element(root: &Element, e: &Element, spec: &Spec, parent: Option<&str>,
         line: Some(line),
         rule,
         message,
+        // what the schema refuses, fmpy refuses to simulate (it validates against the XSD)
+        severity: crate::validate::Severity::Error,
     };
     let here = label_in(e, parent);
     for a in &e.attrs {
@@ -624,6 +626,8 @@ fn check_children(
         line: Some(line),
         rule,
         message,
+        // what the schema refuses, fmpy refuses to simulate (it validates against the XSD)
+        severity: crate::validate::Severity::Error,
     };
     let order = || {
         slots

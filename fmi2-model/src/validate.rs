@@ -3,7 +3,11 @@
 //! cannot express, with at least every check of fmpy's `validate_fmu`.
 //!
 //! Every rule has a short id ([`RULES`]) and each problem says what is wrong and how to fix
-//! it, with the line where it is. One mistake gives one problem: a rule stays silent about a
+//! it, with the line where it is, and how much it matters ([`Severity`]): an error for what
+//! fmpy's `simulate_fmu` refuses, what the FMI Library does not load, or what would make a run
+//! wrong (a reference that points nowhere, an ambiguous definition); a warning for the rest of
+//! the standard's text, which fmpy flags only in `validate_fmu` (docs/decisions.md, "Errors
+//! and warnings of the validation"). One mistake gives one problem: a rule stays silent about a
 //! variable whose attributes could not be read or whose causality, variability and initial
 //! do not fit together, since whatever it found there would repeat that first problem.
 
@@ -28,6 +32,47 @@ pub struct Problem {
     pub rule: &'static str,
     /// What is wrong and how to fix it.
     pub message: String,
+    /// Whether an importer must refuse the file or may run it with a warning.
+    pub severity: Severity,
+}
+
+/// How much a [`Problem`] matters to an importer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Severity {
+    /// Refuse the FMU: fmpy's `simulate_fmu` refuses it too (the schema and its own checks),
+    /// the FMI Library does not load it, or a run would be wrong (a reference that points
+    /// nowhere, a definition given twice, a variable of the wrong type).
+    Error,
+    /// Run the FMU and say what breaks the standard: fmpy simulates such a file and flags it
+    /// only in `validate_fmu`, and nothing a run uses is wrong.
+    Warning,
+}
+
+impl Severity {
+    /// "error", "warning".
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+        }
+    }
+}
+
+/// The severity of a rule's problems, where one rule has problems of both kinds the one of
+/// most: each exception is made where the problem is found ([`Problem::warning`]).
+pub(crate) fn rule_severity(rule: &str) -> Severity {
+    match rule {
+        // fmpy's simulate_fmu checks neither (validate_fmu checks the names and
+        // ModelStructure only), and a co-simulation run reads ModelStructure only for the
+        // outputs' dependencies, which it takes as "all inputs" where they are unlisted
+        "variable-name" | "outputs" | "derivatives" | "initial-unknowns" | "dependencies-kind"
+        | "dependencies"
+        // neither checks these: the FMU's binary decides what its values are, and a second
+        // independent variable, a bound that excludes the start or an alias the standard
+        // does not allow change nothing the master does
+        | "independent" | "min-max" | "start-range" | "value-reference" => Severity::Warning,
+        _ => Severity::Error,
+    }
 }
 
 impl fmt::Display for Problem {
@@ -36,6 +81,22 @@ impl fmt::Display for Problem {
             write!(f, "line {line}: ")?;
         }
         write!(f, "{} [{}]", self.message, self.rule)
+    }
+}
+
+impl Problem {
+    /// This problem as a warning: for the problems of an error rule that fmpy simulates and
+    /// that leave the run right.
+    pub(crate) fn warning(self) -> Self {
+        Problem {
+            severity: Severity::Warning,
+            ..self
+        }
+    }
+
+    /// Whether an importer must refuse the file.
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
     }
 }
 
@@ -236,6 +297,7 @@ impl<'a> Cx<'a> {
             line: (line > 0).then_some(line),
             rule,
             message,
+            severity: rule_severity(rule),
         }
     }
 

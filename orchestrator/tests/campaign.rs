@@ -392,7 +392,7 @@ fn the_shipped_campaigns_load_and_list_their_cases() {
 }
 
 /// A worker loads each FMU file once for all its cases: the folders the importer unpacks
-/// into (the `fmi` crate's `fmi-rs*` under TMPDIR) are the same ones after its first case
+/// into (`orchestrator-fmu-*` under TMPDIR) are the same ones after its first case
 /// and after its third — a run loading its own FMUs would have removed them at its end.
 #[test]
 fn a_worker_unpacks_each_fmu_once_for_all_its_cases() {
@@ -424,7 +424,7 @@ levels = [1.5, 2.0, 2.5]
             .unwrap()
             .flatten()
             .map(|e| e.file_name().to_string_lossy().into_owned())
-            .filter(|n| n.starts_with("fmi-rs"))
+            .filter(|n| n.starts_with("orchestrator-fmu-"))
             .collect();
         v.sort();
         v

@@ -246,8 +246,10 @@ fn fmu_with_malformed_model_description() {
 }
 
 #[test]
-fn fmu_model_description_the_fmi_crate_rejects() {
-    // well-formed XML, but an attribute the FMI 2.0 schema does not have
+fn fmu_model_description_with_an_attribute_the_schema_does_not_have_is_refused() {
+    // well-formed XML, but an attribute the FMI 2.0 schema does not have: fmpy's
+    // simulate_fmu refuses it too (its XSD validation), so it is an error, found by the
+    // project's own validation (the fmi crate's parser is no longer consulted)
     let xml = LAG_XML.replace(
         "<ScalarVariable name=\"x\"",
         "<ScalarVariable foo=\"1\" name=\"x\"",
@@ -256,7 +258,15 @@ fn fmu_model_description_the_fmi_crate_rejects() {
         xml: Some(xml),
         ..Default::default()
     });
-    has(&m, &["modelDescription.xml", "rejects"]);
+    has(
+        &m,
+        &[
+            "modelDescription.xml does not follow FMI 2.0",
+            "foo",
+            "[unknown-attribute]",
+            "--no-validate",
+        ],
+    );
 }
 
 #[test]

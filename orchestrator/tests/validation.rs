@@ -1,7 +1,9 @@
 //! Every FMU is validated on load (`fmi2_model::validate`): `run` and `simulate` refuse an
-//! FMU whose modelDescription.xml breaks FMI 2.0 with exit code 2, naming each problem's
-//! line and rule; `--no-validate` runs it anyway with a warning; `info` lists the problems
-//! and still shows the rest. One variant of the C test FMU per rule family.
+//! FMU whose modelDescription.xml has an error (what fmpy's simulate_fmu refuses too) with
+//! exit code 2, naming each problem's line and rule, and run one with only warnings (what
+//! fmpy simulates), printing them once; `--no-validate` runs any of them with a warning;
+//! `info` lists the problems and still shows the rest. One variant of the C test FMU per
+//! rule family.
 
 mod common;
 
@@ -21,6 +23,9 @@ struct Broken {
     rule: &'static str,
     /// Text on the line the problem must name (in the changed file).
     on_line: &'static str,
+    /// Whether the problem is an error (fmpy's simulate_fmu refuses the file) rather than a
+    /// warning.
+    refused: bool,
 }
 
 const BROKEN: &[Broken] = &[
@@ -30,6 +35,7 @@ const BROKEN: &[Broken] = &[
         to: r#"causality="parameter" variability="continuous" initial="exact" description="rate""#,
         rule: "causality-variability",
         on_line: r#"name="k""#,
+        refused: true,
     },
     Broken {
         name: "outputs",
@@ -37,6 +43,7 @@ const BROKEN: &[Broken] = &[
         to: "",
         rule: "outputs",
         on_line: r#"name="positive""#,
+        refused: false,
     },
     Broken {
         name: "unknown_element",
@@ -44,6 +51,7 @@ const BROKEN: &[Broken] = &[
         to: "<DefaultExperiment startTime=\"0\" stopTime=\"2\" stepSize=\"0.01\"/>\n  <Extras/>",
         rule: "unknown-element",
         on_line: "<Extras/>",
+        refused: true,
     },
     Broken {
         name: "start_forbidden",
@@ -51,6 +59,7 @@ const BROKEN: &[Broken] = &[
         to: r#"initial="calculated" description="state"><Real start="1"/>"#,
         rule: "start-forbidden",
         on_line: r#"name="x""#,
+        refused: true,
     },
     Broken {
         name: "duplicate_value_reference",
@@ -58,6 +67,7 @@ const BROKEN: &[Broken] = &[
         to: r#"name="d" valueReference="4""#,
         rule: "value-reference",
         on_line: r#"name="d""#,
+        refused: false,
     },
     Broken {
         name: "structure_index",
@@ -65,6 +75,7 @@ const BROKEN: &[Broken] = &[
         to: "      <Unknown index=\"14\"/>\n      <Unknown index=\"42\"/>\n    </InitialUnknowns>",
         rule: "model-structure-index",
         on_line: r#"index="42""#,
+        refused: true,
     },
     Broken {
         name: "unknown_unit",
@@ -72,6 +83,7 @@ const BROKEN: &[Broken] = &[
         to: r#"unit="m/s" min="0""#,
         rule: "unit",
         on_line: r#"name="k""#,
+        refused: true,
     },
     Broken {
         name: "unknown_declared_type",
@@ -79,6 +91,7 @@ const BROKEN: &[Broken] = &[
         to: r#"<Real declaredType="Rate" start="1" unit="1/s""#,
         rule: "declared-type",
         on_line: r#"name="k""#,
+        refused: true,
     },
     Broken {
         name: "start_out_of_range",
@@ -86,6 +99,7 @@ const BROKEN: &[Broken] = &[
         to: r#"<Real start="200" unit="1/s" min="0" max="100"/>"#,
         rule: "start-range",
         on_line: r#"name="k""#,
+        refused: false,
     },
 ];
 
@@ -149,7 +163,7 @@ impl Broken {
 fn run_and_simulate_refuse_each_broken_fmu_naming_its_rule_and_line() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    for b in BROKEN {
+    for b in BROKEN.iter().filter(|b| b.refused) {
         let (fmu, toml) = b.build(d);
         let out = format!("{}_out.csv", b.name);
         let (code, _, err) = run_cli(&["simulate", &fmu, "--out", &out], d);
@@ -170,6 +184,48 @@ fn run_and_simulate_refuse_each_broken_fmu_naming_its_rule_and_line() {
             "{}: nothing ran",
             b.name
         );
+    }
+}
+
+#[test]
+fn run_and_simulate_run_each_fmu_fmpy_simulates_and_print_its_warning_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let warned: Vec<&Broken> = BROKEN.iter().filter(|b| !b.refused).collect();
+    assert_eq!(
+        warned.len(),
+        3,
+        "outputs, duplicate_value_reference, start_out_of_range"
+    );
+    for b in warned {
+        let (fmu, _) = b.build(d);
+        let out = format!("{}_out.csv", b.name);
+        let (code, _, err) = run_cli(&["simulate", &fmu, "--out", &out], d);
+        assert_eq!(code, 0, "{}: simulate runs it: {err}", b.name);
+        b.assert_named("simulate's warning", &err);
+        assert!(
+            err.contains("warn") && err.contains("where fmpy and the FMI Library still run it"),
+            "{err}"
+        );
+        assert!(d.join(&out).is_file());
+
+        // two instances of the file: the warning is printed once
+        let toml = format!(
+            "[experiment]\nstart = 0.0\nstop = 0.5\nstep = 0.1\n[fmus]\nlag = \"{fmu}\"\n\
+             [[instances]]\nname = \"a\"\nfmu = \"lag\"\n[[instances]]\nname = \"b\"\nfmu = \"lag\"\n"
+        );
+        let toml_path = format!("{}_twice.toml", b.name);
+        std::fs::write(d.join(&toml_path), toml).unwrap();
+        let run_out = format!("run_{}", b.name);
+        let (code, _, err) = run_cli(&["run", &toml_path, "--out", &run_out, "--no-plots"], d);
+        assert_eq!(code, 0, "{}: run runs it: {err}", b.name);
+        assert_eq!(
+            err.matches(&format!("[{}]", b.rule)).count(),
+            1,
+            "{}: printed once:\n{err}",
+            b.name
+        );
+        assert!(d.join(&run_out).join("results.csv").is_file(), "{}", b.name);
     }
 }
 

@@ -401,7 +401,6 @@ impl FmuFile {
     /// Creates a co-simulation instance called `name`, with the orchestrator's own
     /// callbacks (see [`FmuInstance`]).
     pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<FmuInstance> {
-        use fmi::traits::FmiImport as _;
         let shown = self.path.display();
         if name.contains('\0') {
             return Err(input(format!("instance name {name:?} contains a NUL character")));

@@ -1,13 +1,18 @@
 //! Loading an FMU file: the checks before anything is loaded ([`inspect`]), then
-//! [`FmuFile::load_with`] (unpacking, the `fmi` crate's parse, the library and its
-//! functions, the validation).
+//! [`FmuFile::load_with`] (the validation, unpacking, the library and its functions).
+//!
+//! The project's own parse ([`fmi2_model::parse`], the types the exporter writes with) is
+//! the only one: the archive is unpacked with the zip crate and the library opened through
+//! the `fmi` crate's binding ([`Unpacked`]), never through `fmi::import`, whose strict
+//! parser would refuse files that fmpy and the FMI Library run.
 
+use std::collections::HashSet;
 use std::io::Read;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use anyhow::Result;
 use fmi::fmi2::binding::Fmi2Binding;
-use fmi::fmi2::import::Fmi2Import;
 
 use super::capture::guarded;
 use crate::error::input;
@@ -85,10 +90,12 @@ const PLATFORM: &str = "linux64";
 /// [`fmi2_model::validate`] finds).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Validation {
-    /// Refuse it with an input error that lists every problem with its line and rule.
+    /// Refuse it with an input error that lists every error-severity problem with its line
+    /// and rule; the warnings ([`fmi2_model::Severity::Warning`]: what fmpy simulates) are
+    /// logged once and the FMU runs.
     #[default]
     Strict,
-    /// Load it anyway and log the problems as a warning (the CLI's `--no-validate`).
+    /// Load it anyway and log every problem as a warning (the CLI's `--no-validate`).
     Warn,
 }
 
@@ -116,13 +123,97 @@ fn count_problems(n: usize) -> String {
     format!("{n} problem{}", if n == 1 { "" } else { "s" })
 }
 
+/// "1 warning", "3 warnings".
+fn count_warnings(n: usize) -> String {
+    format!("{n} warning{}", if n == 1 { "" } else { "s" })
+}
+
+/// An FMU unpacked into a temporary folder (deleted with it): where the binary and the
+/// resources are. It stands in for the `fmi` crate's `Fmi2Import`, whose construction
+/// parses modelDescription.xml with a parser of its own that refuses files fmpy runs.
+pub(super) struct Unpacked {
+    dir: tempfile::TempDir,
+}
+
+impl Unpacked {
+    /// Unpacks the archive at `path` (the zip crate refuses entries that would land outside
+    /// the folder).
+    fn new(path: &Path) -> Result<Unpacked> {
+        let shown = path.display();
+        let dir = tempfile::Builder::new()
+            .prefix("orchestrator-fmu-")
+            .tempdir()
+            .map_err(|e| anyhow::anyhow!("cannot create a temporary folder to unpack {shown} into: {e}"))?;
+        let file =
+            std::fs::File::open(path).map_err(|e| input(format!("cannot open FMU file {shown}: {e}")))?;
+        zip::ZipArchive::new(file)
+            .and_then(|mut a| a.extract(dir.path()))
+            .map_err(|e| {
+                input(format!(
+                    "{shown}: cannot unpack the FMU: {e}; check that the archive is complete"
+                ))
+            })?;
+        Ok(Unpacked { dir })
+    }
+
+    /// Opens `binaries/linux64/<id>.so` through the `fmi` crate's binding.
+    pub(super) fn binding(&self, id: &str) -> Result<Fmi2Binding, fmi::Error> {
+        let lib = self
+            .dir
+            .path()
+            .join("binaries")
+            .join(PLATFORM)
+            .join(format!("{id}.so"));
+        // SAFETY: opening the library runs its initialisers, which is what importing an FMU
+        // means; the binding only resolves symbols and checks nothing of their types, which
+        // are those of the FMI 2.0 headers the binding was generated from.
+        unsafe { Fmi2Binding::new(&lib) }.map_err(fmi::Error::from)
+    }
+
+    /// The resource location fmi2Instantiate gets: the `file:` URI of the unpacked
+    /// `resources` folder (FMI 2.0 §2.1.6: an IETF RFC 3986 URI), percent-encoded.
+    pub(super) fn canonical_resource_path_string(&self) -> String {
+        let resources = self.dir.path().join("resources");
+        let resources = std::path::absolute(&resources).unwrap_or(resources);
+        file_uri(&resources)
+    }
+}
+
+/// `file:///…` for an absolute path, with every byte but RFC 3986's unreserved characters
+/// and `/` percent-encoded.
+fn file_uri(path: &Path) -> String {
+    use std::os::unix::ffi::OsStrExt as _;
+    let mut uri = String::from("file://");
+    for &b in path.as_os_str().as_bytes() {
+        if b.is_ascii_alphanumeric() || b"-._~/".contains(&b) {
+            uri.push(char::from(b));
+        } else {
+            uri.push_str(&format!("%{b:02X}"));
+        }
+    }
+    uri
+}
+
+/// The FMU files whose warnings this process printed: each is printed once, however often
+/// the file is loaded (a campaign loads it for each case).
+static WARNED: Mutex<Option<HashSet<PathBuf>>> = Mutex::new(None);
+
+/// Logs `message` unless it was logged for `path` already.
+fn warn_once(path: &Path, message: &str) {
+    let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned());
+    let mut warned = WARNED.lock().unwrap_or_else(|e| e.into_inner());
+    if warned.get_or_insert_with(HashSet::new).insert(key) {
+        log::warn!("{message}");
+    }
+}
+
 /// One FMU file, unpacked once; instances are created from it.
 pub struct FmuFile {
     pub(super) path: PathBuf,
     pub(super) desc: ModelDescription,
-    pub(super) import: Fmi2Import,
-    /// What the validation of modelDescription.xml found (empty for a valid FMU, or with
-    /// [`Validation::Warn`]).
+    pub(super) import: Unpacked,
+    /// What the validation of modelDescription.xml found and did not refuse: the warnings,
+    /// or with [`Validation::Warn`] every problem.
     problems: Vec<Problem>,
     /// FMI functions of the standard set the binary does not export (warned about).
     pub missing_optional: Vec<&'static str>,
@@ -253,10 +344,9 @@ impl FmuFile {
     /// modelDescription.xml breaks FMI 2.0.
     ///
     /// Order of the checks: the archive and the model description (FMI version,
-    /// co-simulation, the binary's file name), then the `fmi` crate's parser (which must
-    /// accept the file whatever `validation` says: without it nothing can be instantiated)
-    /// as it unpacks the FMU, then the validation, then the library (it loads, and exports
-    /// the FMI functions).
+    /// co-simulation, the binary's file name), then the validation (errors refuse the FMU
+    /// unless `validation` is [`Validation::Warn`]; warnings are logged once), then
+    /// unpacking, then the library (it loads, and exports the FMI functions).
     pub fn load_with(path: &Path, validation: Validation) -> Result<FmuFile> {
         let shown = path.display();
         let (desc, names) = inspect(path)?;
@@ -284,57 +374,59 @@ impl FmuFile {
             )));
         }
         let problems = fmi2_model::validate(&desc);
-        // what the validation found, for the errors of the fmi crate's parser
-        let found = if problems.is_empty() {
-            String::new()
-        } else {
-            format!(
-                "; the validation found {}:{}",
-                count_problems(problems.len()),
-                problem_list(&problems, MAX_LISTED_PROBLEMS)
-            )
-        };
-        let import = guarded(|| fmi::import::from_path::<Fmi2Import>(path))
-            .map_err(|panic| {
-                input(format!(
-                    "{shown}: the fmi crate failed while reading the FMU ({panic}); the \
-                     modelDescription.xml is probably not valid FMI 2.0{found}"
-                ))
-            })?
-            .map_err(|e| match e {
-                fmi::Error::Schema(e) => input(format!(
-                    "{shown}: the fmi crate's parser rejects modelDescription.xml: {e}; the file \
-                     must follow the FMI 2.0 schema (an unknown attribute or element, or a value \
-                     of the wrong type), even with --no-validate{found}"
-                )),
-                other => input(format!("{shown}: cannot unpack the FMU: {other}")),
-            })?;
-        let theirs = fmi::traits::FmiImport::model_description(&import).num_variables();
-        if theirs != desc.variables.len() {
-            return Err(input(format!(
-                "{shown}: modelDescription.xml has {} ScalarVariables but the fmi crate read \
-                 {theirs}; check the file for misplaced elements",
-                desc.variables.len()
-            )));
-        }
-        if !problems.is_empty() {
-            let list = problem_list(&problems, MAX_LISTED_PROBLEMS);
-            let n = count_problems(problems.len());
-            match validation {
-                Validation::Strict => {
+        let problems = match validation {
+            Validation::Strict => {
+                let (errors, warnings): (Vec<Problem>, Vec<Problem>) =
+                    problems.into_iter().partition(Problem::is_error);
+                if !errors.is_empty() {
+                    let list = problem_list(&errors, MAX_LISTED_PROBLEMS);
+                    let n = count_problems(errors.len());
+                    let also = if warnings.is_empty() {
+                        String::new()
+                    } else {
+                        format!(
+                            "\n(and {} that would only be warned about: `orchestrator info FMU` \
+                             lists them)",
+                            count_warnings(warnings.len())
+                        )
+                    };
                     return Err(input(format!(
                         "{shown}: modelDescription.xml does not follow FMI 2.0 ({n}):{list}\nfix \
-                         the file or re-export the FMU; to run it anyway, give --no-validate"
-                    )))
+                         the file or re-export the FMU; to run it anyway, give --no-validate{also}"
+                    )));
                 }
-                Validation::Warn => log::warn!(
-                    "{shown}: modelDescription.xml does not follow FMI 2.0 ({n}); running it \
-                     anyway, as --no-validate asks:{list}"
-                ),
+                if !warnings.is_empty() {
+                    warn_once(
+                        path,
+                        &format!(
+                            "{shown}: modelDescription.xml breaks FMI 2.0 where fmpy and the FMI \
+                             Library still run it ({}); running it, but fix the file or tell its \
+                             exporter:{}",
+                            count_warnings(warnings.len()),
+                            problem_list(&warnings, MAX_LISTED_PROBLEMS)
+                        ),
+                    );
+                }
+                warnings
             }
-        }
+            Validation::Warn => {
+                if !problems.is_empty() {
+                    warn_once(
+                        path,
+                        &format!(
+                            "{shown}: modelDescription.xml does not follow FMI 2.0 ({}); running \
+                             it anyway, as --no-validate asks:{}",
+                            count_problems(problems.len()),
+                            problem_list(&problems, MAX_LISTED_PROBLEMS)
+                        ),
+                    );
+                }
+                problems
+            }
+        };
+        let import = Unpacked::new(path)?;
         // last: opening the library runs the FMU's code, which a refused FMU never does
-        let missing_optional = check_library(path, &lib, &import, &cs.model_identifier)?;
+        let missing_optional = check_library(path, &lib, &import, &desc)?;
         Ok(FmuFile {
             path: path.to_owned(),
             desc,
@@ -344,8 +436,8 @@ impl FmuFile {
         })
     }
 
-    /// What the validation of modelDescription.xml found (only with [`Validation::Warn`]
-    /// can it be non-empty).
+    /// What the validation of modelDescription.xml found and loading let pass: the warnings
+    /// (with [`Validation::Warn`], every problem).
     pub fn problems(&self) -> &[Problem] {
         &self.problems
     }
@@ -366,18 +458,30 @@ impl FmuFile {
 /// function the orchestrator calls, is refused with every missing one named; the other
 /// missing ones are returned (and warned about). The library is closed again: each
 /// instance opens it through a binding of its own.
-fn check_library(path: &Path, lib: &str, import: &Fmi2Import, id: &str) -> Result<Vec<&'static str>> {
+fn check_library(
+    path: &Path,
+    lib: &str,
+    import: &Unpacked,
+    desc: &ModelDescription,
+) -> Result<Vec<&'static str>> {
     let shown = path.display();
-    let binding = guarded(|| fmi::traits::FmiImport::binding(import, id))
+    let id = desc
+        .co_simulation
+        .as_ref()
+        .map_or("", |cs| cs.model_identifier.as_str());
+    let binding = guarded(|| import.binding(id))
         .map_err(|panic| input(format!("{shown}: loading {lib} failed: {panic}")))?
         .map_err(|e| match e {
-            fmi::Error::LibLoading { source } => input(format!(
-                "{shown}: {lib} cannot be loaded: the loader says \"{source}\"; check that it \
-                 is a shared library for Linux {} (`file {lib}` in the unpacked FMU) and that the \
-                 libraries it needs are installed (`ldd {lib}`); re-export the FMU for this \
-                 platform",
-                std::env::consts::ARCH
-            )),
+            fmi::Error::LibLoading { source } => input(match needs_python(&source.to_string()) {
+                Some(symbol) => python_missing(path, lib, desc, symbol),
+                None => format!(
+                    "{shown}: {lib} cannot be loaded: the loader says \"{source}\"; check that \
+                     it is a shared library for Linux {} (`file {lib}` in the unpacked FMU) and \
+                     that the libraries it needs are installed (`ldd {lib}`); re-export the FMU \
+                     for this platform",
+                    std::env::consts::ARCH
+                ),
+            }),
             other => input(format!("{shown}: cannot load {lib}: {other}")),
         })?;
     let functions = resolved(&binding);
@@ -404,4 +508,73 @@ fn check_library(path: &Path, lib: &str, import: &Fmi2Import, id: &str) -> Resul
         );
     }
     Ok(missing_optional)
+}
+
+/// The Python C-API symbol a loader error names as undefined (`_Py_NoneStruct`,
+/// `PyLong_FromLong`, …): the binary embeds Python without linking libpython, as
+/// PythonFMU's do, expecting the importing process to have it.
+fn needs_python(loader: &str) -> Option<&str> {
+    let symbol = loader
+        .split("undefined symbol: ")
+        .nth(1)?
+        .split_whitespace()
+        .next()?;
+    (symbol.starts_with("Py") || symbol.starts_with("_Py")).then_some(symbol)
+}
+
+/// What an FMU whose binary needs libpython in the process needs, and how to provide it.
+fn python_missing(path: &Path, lib: &str, desc: &ModelDescription, symbol: &str) -> String {
+    let shown = path.display();
+    let by = desc
+        .generation_tool
+        .as_deref()
+        .map_or_else(String::new, |t| format!(" (it was generated by {t})"));
+    let tool = if desc
+        .co_simulation
+        .as_ref()
+        .is_some_and(|cs| cs.needs_execution_tool)
+    {
+        "; its modelDescription.xml says needsExecutionTool=\"true\": it runs inside a tool it \
+         does not bring"
+    } else {
+        ""
+    };
+    format!(
+        "{shown}: {lib} needs a Python interpreter in the process: it calls Python's C API \
+         ({symbol} is undefined) but does not link libpython{by}{tool}; provide it by \
+         preloading the libpython of the Python the FMU is meant for (the one with the FMU's \
+         Python packages installed), e.g. LD_PRELOAD=\"$(python3 -c 'import os, sysconfig; \
+         print(os.path.join(sysconfig.get_config_var(\"LIBDIR\"), \
+         sysconfig.get_config_var(\"INSTSONAME\")))')\" orchestrator …"
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{file_uri, needs_python};
+    use std::path::Path;
+
+    #[test]
+    fn the_resource_location_is_a_file_uri_with_reserved_bytes_percent_encoded() {
+        assert_eq!(
+            file_uri(Path::new("/tmp/a-b_c.~d/resources")),
+            "file:///tmp/a-b_c.~d/resources"
+        );
+        assert_eq!(
+            file_uri(Path::new("/tmp/my fmu/#1/é")),
+            "file:///tmp/my%20fmu/%231/%C3%A9"
+        );
+    }
+
+    #[test]
+    fn an_undefined_python_symbol_is_taken_for_a_missing_libpython_and_nothing_else_is() {
+        let loader = "/tmp/x/binaries/linux64/Lag.so: undefined symbol: _Py_NoneStruct";
+        assert_eq!(needs_python(loader), Some("_Py_NoneStruct"));
+        assert_eq!(
+            needs_python("a.so: undefined symbol: PyLong_FromLong"),
+            Some("PyLong_FromLong")
+        );
+        assert_eq!(needs_python("a.so: undefined symbol: cblas_dgemm"), None);
+        assert_eq!(needs_python("libfoo.so: cannot open shared object file"), None);
+    }
 }

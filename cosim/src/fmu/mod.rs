@@ -3,21 +3,26 @@
 //! [`FmuFile::load`] opens a `.fmu` once and checks, before anything is loaded, what the
 //! `fmi` crate does not: the archive is a zip with `modelDescription.xml` at its root, the
 //! FMU is FMI 2.0 and has a `CoSimulation` element, and `binaries/linux64/<modelIdentifier>.so`
-//! is there ([`inspect`]). It then unpacks the archive (once, into a temporary folder owned
-//! by the [`FmuFile`]) with [`fmi::import::from_path`], whose strict parser must accept the
-//! model description too, and opens the library through the crate's binding, which must
-//! load and export the FMI functions the master calls (`load`). [`FmuFile::instantiate`]
-//! creates any number of co-simulation instances of the unpacked FMU ([`FmuInstance`]: the
-//! `fmi` crate's binding of the library, but the orchestrator's own callbacks, which
-//! handle what FMI 2.0 does not expect; see `callbacks`). The extra attributes the `fmi`
-//! crate drops (unit, min, max, dependencies) come from our own parse in [`fmi2_model`].
+//! is there ([`inspect`]). It then validates the description, unpacks the archive (once,
+//! into a temporary folder owned by the [`FmuFile`]) with the zip crate and opens the library
+//! through the `fmi` crate's binding, which must load and export the FMI functions the master
+//! calls (`load`). The project's own parse ([`fmi2_model::parse`], one set of types for the
+//! exporter and the importer) is the only parse: the `fmi` crate's import, whose strict parser
+//! refuses files that fmpy and the FMI Library run, is not used, so `--no-validate` runs any
+//! FMU whose binary loads. [`FmuFile::instantiate`] creates any number of co-simulation
+//! instances of the unpacked FMU ([`FmuInstance`]: the `fmi` crate's binding of the library,
+//! but the orchestrator's own callbacks, which handle what FMI 2.0 does not expect; see
+//! `callbacks`).
 //!
 //! An FMI 3.0 FMU and a Model Exchange FMU without `<CoSimulation>` are refused with an
 //! error that says what they are and what is supported (FMI 2.0 co-simulation).
 //!
 //! Every FMU is validated on load ([`fmi2_model::validate`]: the FMI 2.0 schema and the
-//! rules of the standard's text, each problem with its line and rule): [`Validation`] says
-//! whether an FMU with problems is refused (the default) or loaded with a warning
+//! rules of the standard's text, each problem with its line, rule and
+//! [`fmi2_model::Severity`]). An error (what fmpy's `simulate_fmu` refuses, what the FMI
+//! Library does not load, what would make the run wrong) refuses the FMU; a warning (the rest
+//! of the standard, all that only fmpy's `validate_fmu` flags) is logged once and the FMU
+//! runs. [`Validation`] says whether errors refuse (the default) or are warnings too
 //! (`--no-validate`). The choice travels with the call ([`FmuFile::load_with`]), never
 //! through global state.
 //!

@@ -344,3 +344,82 @@ fn every_message_says_how_to_fix_it() {
         );
     }
 }
+
+/// The broken descriptions fmpy's `simulate_fmu` runs (tests/test_lenient_vs_fmpy.py
+/// checks this against fmpy itself), whose problem is therefore a warning; every other one
+/// is an error. The one deliberate difference: fmpy reads a dependency index of 0 as the
+/// last variable (a negative Python index) and runs the file; for the orchestrator it
+/// points nowhere, and the Gauss–Seidel order would be built on it.
+const WARNINGS: &[&str] = &[
+    "a_tab_in_a_flat_name_breaks_variable_name",
+    "a_name_that_is_not_structured_breaks_variable_name",
+    "a_type_named_like_a_variable_breaks_definition_name",
+    "an_input_with_initial_breaks_initial",
+    "a_second_independent_variable_breaks_independent",
+    "min_above_max_breaks_min_max",
+    "a_type_with_min_above_max_breaks_min_max",
+    "a_start_above_max_breaks_start_range",
+    "a_start_below_an_inherited_min_breaks_start_range",
+    "two_settable_aliases_break_value_reference",
+    "a_constant_aliased_to_a_variable_breaks_value_reference",
+    "a_declared_type_of_another_base_type_breaks_declared_type",
+    "a_derivative_of_a_parameter_breaks_derivative",
+    "an_output_missing_from_outputs_breaks_outputs",
+    "a_local_listed_as_output_breaks_outputs",
+    "a_derivative_without_derivative_attribute_breaks_derivatives",
+    "an_output_missing_from_initial_unknowns_breaks_initial_unknowns",
+    "a_parameter_listed_as_initial_unknown_breaks_initial_unknowns",
+    "fewer_kinds_than_dependencies_break_dependencies_kind",
+    "kinds_without_dependencies_break_dependencies_kind",
+    "an_output_depending_on_a_parameter_breaks_dependencies",
+    "an_initial_unknown_depending_on_a_calculated_variable_breaks_dependencies",
+];
+
+#[test]
+fn a_broken_description_is_an_error_only_where_fmpy_refuses_to_simulate_it() {
+    assert!(WARNINGS
+        .iter()
+        .all(|w| CASES.iter().any(|(name, _, _)| name == w)));
+    let mut wrong = Vec::new();
+    for (name, _, edits) in CASES {
+        let p = problems(&valid_with(edits));
+        let want = if WARNINGS.contains(name) {
+            crate::Severity::Warning
+        } else {
+            crate::Severity::Error
+        };
+        if p[0].severity != want {
+            wrong.push(format!("{name}: {:?}, not {want:?}", p[0].severity));
+        }
+    }
+    assert_eq!(wrong, Vec::<String>::new());
+}
+
+#[test]
+fn a_variable_may_be_called_time_or_der_of_a_state_and_use_declared_types() {
+    // the public Reference FMUs' style: a local "time", der(x) names (structured and flat),
+    // a state and derivative whose declaredType gives unit and bounds, and a derivative
+    // whose dependencies name a parameter
+    let xml = valid_with(&[
+        (r#"name="der_x" "#, r#"name="der(x)" "#),
+        (
+            r#"<Unknown index="4" dependencies="2 3"/>"#,
+            r#"<Unknown index="4" dependencies="2 3 6"/>"#,
+        ),
+    ]);
+    let p = problems(&xml);
+    assert_eq!(
+        p.iter().map(|p| (p.rule, p.severity)).collect::<Vec<_>>(),
+        [("dependencies", crate::Severity::Warning)],
+        "{p:#?}"
+    );
+    let xml = xml.replace(
+        r#"variableNamingConvention="flat""#,
+        r#"variableNamingConvention="structured""#,
+    );
+    assert!(
+        problems(&xml).iter().all(|p| !p.is_error()),
+        "{:#?}",
+        problems(&xml)
+    );
+}

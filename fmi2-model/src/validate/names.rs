@@ -69,15 +69,20 @@ fn variable_names(cx: &Cx<'_>, out: &mut Vec<Problem>) {
 /// have unique names, and "the name of a SimpleType must be different to all names of
 /// ScalarVariable" (FMI 2.0 §2.2.3).
 fn definition_names(cx: &Cx<'_>, out: &mut Vec<Problem>) {
+    // a unit, display unit or type defined twice is an error: which definition a variable
+    // refers to is ambiguous (fmpy keeps the last); log categories are only names
     let mut duplicates = |what: &str, names: &mut dyn Iterator<Item = (&str, usize)>| {
         let mut first: HashMap<&str, usize> = HashMap::new();
         for (name, line) in names {
             match first.get(name) {
-                Some(&l) => out.push(cx.problem(
-                    line,
-                    "definition-name",
-                    format!("{what} {name:?} is defined again (first at line {l}); give it a name of its own or remove it"),
-                )),
+                Some(&l) => {
+                    let p = cx.problem(
+                        line,
+                        "definition-name",
+                        format!("{what} {name:?} is defined again (first at line {l}); give it a name of its own or remove it"),
+                    );
+                    out.push(if what == "log category" { p.warning() } else { p });
+                }
                 None => {
                     first.insert(name, line);
                 }
@@ -102,15 +107,20 @@ fn definition_names(cx: &Cx<'_>, out: &mut Vec<Problem>) {
     );
     for t in &md.type_definitions {
         if let Some(v) = cx.vars.iter().find(|v| v.name == t.name) {
-            out.push(cx.problem(
-                t.line,
-                "definition-name",
-                format!(
-                    "type {:?} has the name of the variable at line {}; FMI 2.0 wants type names \
-                     different from variable names: rename the type",
-                    t.name, v.line
-                ),
-            ));
+            // types and variables live in separate name spaces of the file: nothing refers to
+            // one by the other's name, and fmpy simulates it
+            out.push(
+                cx.problem(
+                    t.line,
+                    "definition-name",
+                    format!(
+                        "type {:?} has the name of the variable at line {}; FMI 2.0 wants type \
+                         names different from variable names: rename the type",
+                        t.name, v.line
+                    ),
+                )
+                .warning(),
+            );
         }
     }
 }

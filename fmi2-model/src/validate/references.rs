@@ -107,7 +107,8 @@ fn declared_type(cx: &Cx<'_>, i: usize, out: &mut Vec<Problem>) {
     let Some(name) = &v.declared_type else {
         return;
     };
-    let message = match cx.md.type_definitions.iter().find(|t| &t.name == name) {
+    let ty = cx.md.type_definitions.iter().find(|t| &t.name == name);
+    let message = match ty {
         None => format!(
             "{} has declaredType={name:?}, but <TypeDefinitions> has no SimpleType of that name; \
              define it or remove the attribute",
@@ -123,7 +124,10 @@ fn declared_type(cx: &Cx<'_>, i: usize, out: &mut Vec<Problem>) {
         ),
         Some(_) => return,
     };
-    out.push(cx.problem(v.line, "declared-type", message));
+    let p = cx.problem(v.line, "declared-type", message);
+    // a type of another base type gives the variable nothing (attributes are inherited from
+    // a type of the same base type only), and fmpy simulates it; an undefined one it refuses
+    out.push(if ty.is_some() { p.warning() } else { p });
 }
 
 /// Where a unit name is used, whether it is defined: `None` when it is, else the problem's
@@ -196,7 +200,7 @@ fn derivative(cx: &Cx<'_>, i: usize, out: &mut Vec<Problem>) {
         }
         Some(_) => return,
     };
-    out.push(cx.problem(
+    let p = cx.problem(
         v.line,
         "derivative",
         format!(
@@ -204,7 +208,10 @@ fn derivative(cx: &Cx<'_>, i: usize, out: &mut Vec<Problem>) {
              derivative of",
             cx.name(i)
         ),
-    ));
+    );
+    // a co-simulation run never reads the attribute: only one that points nowhere (which
+    // fmpy refuses) is an error
+    out.push(if cx.position(k).is_some() { p.warning() } else { p });
 }
 
 /// A SimpleType's own unit, display unit and bounds.

@@ -92,14 +92,18 @@ fn combination(cx: &Cx<'_>, i: usize, out: &mut Vec<Problem>) -> bool {
             rule.default.map_or("none", Initial::xml_name)
         )
     };
-    out.push(cx.problem(
+    let p = cx.problem(
         v.line,
         "initial",
         format!(
             "{} has initial=\"{initial}\", which FMI 2.0 §2.2.7 does not allow: {fix}",
             cx.name(i)
         ),
-    ));
+    );
+    // an input's value is exact anyway: fmpy's table of combinations has input with
+    // initial="exact", and it simulates such an FMU
+    let harmless = v.causality == Causality::Input && initial == Initial::Exact;
+    out.push(if harmless { p.warning() } else { p });
     false
 }
 
