@@ -9,6 +9,9 @@ where the run would be wrong; everything else that breaks FMI 2.0, and everythin
   fmi2-model/src/tests/validate.rs, read from that file: each is valid.xml with one rule
   broken), packed with tests/fixtures/store.c, a binary that accepts any GUID and value
   reference, so that only the description decides;
+* the broken variants of the C test FMU's description (the `Broken` cases of
+  orchestrator/tests/validation.rs, with their own binary, lag.c): the ones that test
+  expects refused are exactly those fmpy refuses;
 * descriptions in the styles of the exporters in use (Dymola, OpenModelica, Simulink, the
   Reference FMUs, fmpy's own writer), with the same binary;
 * FMUs built at test time by a real third-party exporter, PythonFMU 0.7 (calculated
@@ -164,6 +167,51 @@ def test_broken_descriptions_agree_with_fmpy_but_for_the_deliberate_difference(o
         (agree if (fmpy_simulates(fmu) is None) == (code == 0) else differ).append(name)
     assert differ == list(DELIBERATE), differ
     assert len(agree) == len(BROKEN) - len(DELIBERATE)
+
+
+# --- the C test FMU's broken variants (orchestrator/tests/validation.rs) -------------------
+
+LAG_DIR = ROOT / "orchestrator" / "tests" / "fixtures" / "c-fmu"
+
+
+def lag_variants():
+    """(name, refused, xml) of each `Broken` variant of the C test FMU's description."""
+    src = (ROOT / "orchestrator" / "tests" / "validation.rs").read_text()
+    xml0 = (LAG_DIR / "modelDescription.xml").read_text()
+    string = r'(?:r#"(.*?)"#|"((?:[^"\\]|\\.)*)")'
+
+    def text(m, i):
+        return m.group(i) if m.group(i) is not None else m.group(i + 1).encode().decode("unicode_escape")
+
+    out = []
+    for m in re.finditer(r'name: "(\w+)",\s*from: ' + string + r",\s*to: " + string + r",.*?refused: (\w+)", src, re.S):
+        old, new = text(m, 2), text(m, 4)
+        assert xml0.count(old) == 1, m.group(1)
+        out.append((m.group(1), m.group(6) == "true", xml0.replace(old, new)))
+    return out
+
+
+LAG_VARIANTS = lag_variants()
+
+
+@pytest.fixture(scope="session")
+def lag_so(tmp_path_factory):
+    out = tmp_path_factory.mktemp("lag") / "lag.so"
+    sh([os.environ.get("CC", "cc"), "-shared", "-fPIC", "-O2", "-o", out, LAG_DIR / "lag.c", "-lm"])
+    return out
+
+
+@pytest.mark.parametrize("name,refused,xml", LAG_VARIANTS, ids=[v[0] for v in LAG_VARIANTS])
+def test_lag_variant_is_refused_exactly_where_fmpy_refuses_it(orchestrator, lag_so, tmp_path, name, refused, xml):
+    """The variants orchestrator/tests/validation.rs expects refused are those fmpy refuses."""
+    fmu = pack(tmp_path / f"{name}.fmu", xml, lag_so)
+    assert (fmpy_simulates(fmu) is not None) == refused, (name, fmpy_simulates(fmu))
+    code, err = ours(orchestrator, fmu, tmp_path)
+    assert code == (2 if refused else 0), err
+
+
+def test_every_lag_variant_is_read():
+    assert len(LAG_VARIANTS) == 9
 
 
 # --- exporter patterns: what the FMUs of the tools in use look like ---------------------

@@ -291,6 +291,8 @@ fn info_lists_the_problems_and_still_shows_the_rest() {
         assert_eq!(code, 0, "{}: {err}", b.name);
         b.assert_named("info", &out);
         assert!(out.contains("does not follow FMI 2.0"), "{out}");
+        let kind = if b.refused { "Errors (" } else { "Warnings (" };
+        assert!(out.contains(kind), "{}: listed under {kind}: {out}", b.name);
         assert!(
             out.contains("Variables (14)") && out.contains("fail_at"),
             "the table: {out}"
@@ -335,4 +337,41 @@ fn the_projects_own_fmus_validate_cleanly() {
         }
     }
     assert_eq!(checked, 3, "uav, ugv and network");
+}
+
+#[test]
+fn no_validate_runs_a_description_the_fmi_crates_parser_refuses() {
+    // an attribute the FMI 2.0 schema does not have: the fmi crate's parser refuses the
+    // file, which used to stop the FMU before --no-validate could apply
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let xml = LAG_XML.replace(
+        "<ScalarVariable name=\"x\"",
+        "<ScalarVariable foo=\"1\" name=\"x\"",
+    );
+    build_fmu(
+        d,
+        "foo",
+        &Variant {
+            xml: Some(xml),
+            ..Default::default()
+        },
+    );
+    assert!(
+        fmi::import::from_path::<fmi::fmi2::import::Fmi2Import>(d.join("foo.fmu")).is_err(),
+        "the premise: the fmi crate's parser refuses it"
+    );
+    let (code, _, err) = run_cli(&["simulate", "foo.fmu", "--out", "foo.csv"], d);
+    assert_eq!(
+        code, 2,
+        "an error without --no-validate (fmpy refuses it too): {err}"
+    );
+    assert!(err.contains("[unknown-attribute]"), "{err}");
+    let (code, _, err) = run_cli(&["simulate", "foo.fmu", "--out", "foo.csv", "--no-validate"], d);
+    assert_eq!(code, 0, "--no-validate runs it: {err}");
+    assert!(
+        err.contains("warn") && err.contains("[unknown-attribute]"),
+        "{err}"
+    );
+    assert!(d.join("foo.csv").is_file());
 }
