@@ -639,28 +639,35 @@ def assert_matches(table, r, prefix):
                                    err_msg=prefix + out)
 
 
-@pytest.mark.parametrize("name", ["Lag", "Gain"])
-def test_pythonfmu_run_matches_fmpy(orchestrator, pythonfmus, tmp_path, name):
-    """Two instances of one PythonFMU FMU in one run, one with the defaults and one with
-    start values: each matches fmpy's simulate_fmu with the same start values.
+def test_pythonfmu_run_matches_fmpy(orchestrator, pythonfmus, tmp_path):
+    """Three PythonFMU instances of two FMUs in one run: lag_a with the defaults, lag_b with
+    start values, and the gain fed by lag_a. Each lag matches fmpy's simulate_fmu with the
+    same start values; the gain's step from t_k gets lag_a's output at t_k, and PythonFMU's
+    gain computes y in do_step, so gain.y(t_k+1) = g lag_a.y(t_k) and gain.y(0) = 0.
 
-    (Two *different* PythonFMU FMUs in one process are another matter: the copy of
-    PythonFMU's binary that started the interpreter finalizes it when its instance is
-    freed, and the other copy's fmi2FreeInstance then crashes; freeing instances in the
-    reverse order of their creation would avoid it.)"""
-    fmu = pythonfmus[name]
-    sv = {"k": 3.0, "u": -0.5} if name == "Lag" else {"g": -1.5, "u": 2.0}
-    start = ", ".join(f"{k} = {v!r}" for k, v in sv.items())
+    Two different PythonFMU FMUs in one process also prove that each file's library stays
+    loaded as long as the file: the copy of PythonFMU's binary that started the interpreter
+    finalizes it when it is unloaded, and the other copy's fmi2FreeInstance would then
+    crash (it did, with SIGSEGV, when the instances' bindings were the only ones)."""
+    lag, gain = pythonfmus["Lag"], pythonfmus["Gain"]
+    sv = {"k": 3.0, "u": -0.5}
     (tmp_path / "s.toml").write_text(
+        'connections = ["lag_a.y -> gain.u"]\n'
         f"[experiment]\nstart = 0.0\nstop = {STOP!r}\nstep = {H!r}\n"
-        f'[fmus]\nm = "{fmu}"\n'
-        '[[instances]]\nname = "a"\nfmu = "m"\n'
-        f'[[instances]]\nname = "b"\nfmu = "m"\nstart = {{ {start} }}\n')
+        f'[fmus]\nlag = "{lag}"\ngain = "{gain}"\n'
+        '[[instances]]\nname = "lag_a"\nfmu = "lag"\n'
+        '[[instances]]\nname = "lag_b"\nfmu = "lag"\nstart = { k = 3.0, u = -0.5 }\n'
+        '[[instances]]\nname = "gain"\nfmu = "gain"\n')
     p = subprocess.run([str(orchestrator), "run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "run"),
                         "--no-plots"], capture_output=True, text=True, env=with_libpython(), timeout=300)
     assert p.returncode == 0, p.stderr
-    assert p.stderr.count("modelDescription.xml breaks FMI 2.0") == 1, "the file's warning once:\n" + p.stderr
+    for f in ("Lag.fmu", "Gain.fmu"):
+        assert p.stderr.count(f"{f}: modelDescription.xml breaks FMI 2.0") == 1, "each file's warning once:\n" + p.stderr
     run = read_table(tmp_path / "run" / "results.csv")
-    for instance, values in [("a", {}), ("b", sv)]:
-        r = simulate_fmu(str(fmu), fmi_type="CoSimulation", stop_time=STOP, output_interval=H, start_values=values)
-        assert_matches(run, r, f"{instance}.")
+    a = simulate_fmu(str(lag), fmi_type="CoSimulation", stop_time=STOP, output_interval=H)
+    assert_matches(run, a, "lag_a.")
+    b = simulate_fmu(str(lag), fmi_type="CoSimulation", stop_time=STOP, output_interval=H, start_values=sv)
+    assert_matches(run, b, "lag_b.")
+    y = run.column("gain.y")
+    assert y[0] == 0.0
+    np.testing.assert_array_equal(y[1:], 3.0 * a["y"][:-1])

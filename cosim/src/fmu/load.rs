@@ -211,6 +211,13 @@ fn warn_once(path: &Path, message: &str) {
 pub struct FmuFile {
     pub(super) path: PathBuf,
     pub(super) desc: ModelDescription,
+    /// The library, held open from the check on load until the file is dropped (before the
+    /// unpacked folder: fields drop in order). Instances open it again through bindings of
+    /// their own; this one keeps it loaded between and after them, so that a library's
+    /// process-wide state lives as long as the file: PythonFMU's binary finalizes the
+    /// Python interpreter it started when it is unloaded, and an instance of another
+    /// PythonFMU FMU freed after that would call into a finalized interpreter.
+    _library: Fmi2Binding,
     pub(super) import: Unpacked,
     /// What the validation of modelDescription.xml found and did not refuse: the warnings,
     /// or with [`Validation::Warn`] every problem.
@@ -426,10 +433,11 @@ impl FmuFile {
         };
         let import = Unpacked::new(path)?;
         // last: opening the library runs the FMU's code, which a refused FMU never does
-        let missing_optional = check_library(path, &lib, &import, &desc)?;
+        let (library, missing_optional) = check_library(path, &lib, &import, &desc)?;
         Ok(FmuFile {
             path: path.to_owned(),
             desc,
+            _library: library,
             import,
             problems,
             missing_optional,
@@ -456,14 +464,14 @@ impl FmuFile {
 /// Opens the library `lib` of the FMU at `path` through the `fmi` crate's binding and
 /// checks that it exports the FMI functions: a library that does not load, or lacks a
 /// function the orchestrator calls, is refused with every missing one named; the other
-/// missing ones are returned (and warned about). The library is closed again: each
-/// instance opens it through a binding of its own.
+/// missing ones are returned (and warned about), with the binding, which the [`FmuFile`]
+/// keeps.
 fn check_library(
     path: &Path,
     lib: &str,
     import: &Unpacked,
     desc: &ModelDescription,
-) -> Result<Vec<&'static str>> {
+) -> Result<(Fmi2Binding, Vec<&'static str>)> {
     let shown = path.display();
     let id = desc
         .co_simulation
@@ -507,7 +515,7 @@ fn check_library(
             missing_optional.join(", ")
         );
     }
-    Ok(missing_optional)
+    Ok((binding, missing_optional))
 }
 
 /// The Python C-API symbol a loader error names as undefined (`_Py_NoneStruct`,
