@@ -89,7 +89,7 @@ BROKEN = broken_cases()
 def test_every_broken_description_is_read():
     # the count of the cases in validate.rs: a case the regular expression missed shows here
     n = len(re.findall(r"^    \w+: \"[\w-]+\",", CASES_RS.read_text(), re.M))
-    assert len(BROKEN) == n and n >= 55, (len(BROKEN), n)
+    assert len(BROKEN) == n and n >= 56, (len(BROKEN), n)
 
 
 @pytest.fixture(scope="session")
@@ -167,6 +167,20 @@ def test_broken_descriptions_agree_with_fmpy_but_for_the_deliberate_difference(o
         (agree if (fmpy_simulates(fmu) is None) == (code == 0) else differ).append(name)
     assert differ == list(DELIBERATE), differ
     assert len(agree) == len(BROKEN) - len(DELIBERATE)
+
+
+def test_a_latin1_description_that_says_so_runs_with_a_warning_as_in_fmpy(orchestrator, store_so, tmp_path):
+    """FMI 2.0 wants UTF-8; fmpy (lxml) reads the encoding the declaration names."""
+    xml = VALID_XML.replace('encoding="UTF-8"', 'encoding="ISO-8859-1"').replace('modelName="M"', 'modelName="M°"')
+    fmu = tmp_path / "latin1.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.writestr("modelDescription.xml", xml.encode("latin-1"))
+        z.write(store_so, "binaries/linux64/m.so")
+    assert fmpy_simulates(fmu) is None and validate_fmu(str(fmu)) == []
+    code, err = ours(orchestrator, fmu, tmp_path)
+    assert code == 0 and "line 1:" in err and "[encoding]" in err, err
+    p = subprocess.run([str(orchestrator), "info", str(fmu)], capture_output=True, text=True)
+    assert "Model:          M°" in p.stdout, p.stdout
 
 
 # --- the C test FMU's broken variants (orchestrator/tests/validation.rs) -------------------

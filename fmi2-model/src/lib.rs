@@ -38,7 +38,7 @@ mod xs;
 #[cfg(test)]
 mod tests;
 
-pub use parse::parse;
+pub use parse::{parse, parse_bytes};
 pub use types::{
     BaseUnit, Causality, CoSimulation, DefaultExperiment, DisplayUnit, EnumerationItem, Initial, LogCategory,
     ModelDescription, OutputDependency, SimpleType, Unit, Value, VarType, Variability, Variable,

@@ -13,6 +13,7 @@ use crate::types::{
     ModelDescription, OutputDependency, RawUnknown, SimpleType, Unit, VarType, Variability, Variable,
     VariableSource,
 };
+use crate::validate::{rule_severity, Problem};
 use crate::xml::{self, Element};
 use crate::xs::{parse_value, parse_xs_boolean, parse_xs_double, parse_xs_int, parse_xs_unsigned_int};
 
@@ -46,7 +47,60 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
     model_structure(root, &mut md);
     md.source.read = true;
     md.source.problems = schema::check(root);
+    if let Some(enc) = declared_encoding(xml).filter(|e| !e.eq_ignore_ascii_case("UTF-8")) {
+        md.source.problems.insert(
+            0,
+            Problem {
+                line: Some(1 + xml[..xml.find("<?xml").unwrap_or(0)].matches('\n').count()),
+                rule: "encoding",
+                message: format!(
+                    "the XML declaration says encoding=\"{enc}\", but FMI 2.0 wants modelDescription.xml \
+                     in UTF-8; save it as UTF-8 and declare encoding=\"UTF-8\""
+                ),
+                severity: rule_severity("encoding"),
+            },
+        );
+    }
     Ok(md)
+}
+
+/// The `encoding` of the XML declaration, if the file starts with one.
+fn declared_encoding(xml: &str) -> Option<&str> {
+    let decl = xml.trim_start_matches('\u{feff}').trim_start();
+    let decl = &decl[..decl.strip_prefix("<?xml")?.find("?>")? + "<?xml".len()];
+    let at = decl.find("encoding")? + "encoding".len();
+    let rest = decl[at..].trim_start().strip_prefix('=')?.trim_start();
+    let quote = rest.chars().next().filter(|c| *c == '"' || *c == '\'')?;
+    let value = &rest[1..];
+    Some(&value[..value.find(quote)?])
+}
+
+/// Parses modelDescription.xml from its bytes: UTF-8, or ISO-8859-1 where the XML
+/// declaration says so (FMI 2.0 wants UTF-8, but fmpy reads any encoding the declaration
+/// names and runs such FMUs; [`parse`] keeps the declaration as an `encoding` problem).
+/// Fails on bytes that are neither, and as [`parse`] does.
+pub fn parse_bytes(bytes: &[u8]) -> Result<ModelDescription, String> {
+    match std::str::from_utf8(bytes) {
+        Ok(xml) => parse(xml),
+        Err(e) => {
+            // the declaration is ASCII in every encoding this reads
+            let head = String::from_utf8_lossy(&bytes[..bytes.len().min(200)]);
+            let latin1 = declared_encoding(&head).is_some_and(|enc| {
+                ["ISO-8859-1", "ISO_8859-1", "LATIN1", "LATIN-1", "L1"]
+                    .iter()
+                    .any(|name| enc.eq_ignore_ascii_case(name))
+            });
+            if !latin1 {
+                let line = 1 + bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count();
+                return Err(format!(
+                    "line {line}: not valid UTF-8, and the XML declaration names no other encoding \
+                     this reader knows (ISO-8859-1)"
+                ));
+            }
+            // ISO-8859-1 maps each byte to the code point of its value
+            parse(&bytes.iter().map(|&b| char::from(b)).collect::<String>())
+        }
+    }
 }
 
 fn owned(e: &Element, name: &str) -> Option<String> {

@@ -70,7 +70,10 @@ pub(crate) fn rule_severity(rule: &str) -> Severity {
         // neither checks these: the FMU's binary decides what its values are, and a second
         // independent variable, a bound that excludes the start or an alias the standard
         // does not allow change nothing the master does
-        | "independent" | "min-max" | "start-range" | "value-reference" => Severity::Warning,
+        | "independent" | "min-max" | "start-range" | "value-reference"
+        // fmpy's XML reader decodes whatever encoding the declaration names, and so does
+        // crate::parse_bytes for ISO-8859-1
+        | "encoding" => Severity::Warning,
         _ => Severity::Error,
     }
 }
@@ -131,6 +134,11 @@ pub const RULES: &[(&str, &str)] = &[
     (
         "unexpected-text",
         "no text inside elements: values go in attributes",
+    ),
+    (
+        "encoding",
+        "the file is UTF-8 and its XML declaration says so (FMI 2.0 §2.2: modelDescription.xml \
+         is encoded in UTF-8)",
     ),
     // names
     ("unique-name", "variable names are unique"),

@@ -274,18 +274,23 @@ pub fn inspect(path: &Path) -> Result<(ModelDescription, Vec<String>)> {
                 "{shown}: cannot read modelDescription.xml from the archive: {e}"
             ))
         })?;
-        String::from_utf8(bytes).map_err(|_| {
-            input(format!(
-                "{shown}: modelDescription.xml is not valid UTF-8; save it as UTF-8"
-            ))
-        })?
+        bytes
     };
-    let desc = fmi2_model::parse(&xml).map_err(|e| {
-        input(format!(
-            "{shown}: modelDescription.xml is malformed: {e}; fix the file (it must follow the \
-             FMI 2.0 schema) or re-export the FMU"
-        ))
+    // UTF-8, or ISO-8859-1 where the file declares it (fmpy reads that; a warning says
+    // FMI 2.0 wants UTF-8)
+    let desc = fmi2_model::parse_bytes(&xml).map_err(|e| {
+        if std::str::from_utf8(&xml).is_err() && e.contains("not valid UTF-8") {
+            input(format!(
+                "{shown}: modelDescription.xml is not valid UTF-8; save it as UTF-8 ({e})"
+            ))
+        } else {
+            input(format!(
+                "{shown}: modelDescription.xml is malformed: {e}; fix the file (it must follow \
+                 the FMI 2.0 schema) or re-export the FMU"
+            ))
+        }
     })?;
+    let xml = String::from_utf8_lossy(&xml);
     check_fmi_version(path, &xml, &desc)?;
     Ok((desc, names))
 }

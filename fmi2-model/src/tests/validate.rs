@@ -71,6 +71,8 @@ broken! {
         [(r#"fmiVersion="2.0""#, r#"fmiVersion="3.0""#)], "<fmiModelDescription";
     a_generation_date_that_is_no_date_time_is_an_attribute_value_problem: "attribute-value",
         [("2024-01-31T12:00:00Z", "31.01.2024")], "<fmiModelDescription";
+    a_declared_encoding_other_than_utf8_is_an_encoding_problem: "encoding",
+        [(r#"encoding="UTF-8""#, r#"encoding="ISO-8859-1""#)], "<?xml";
     text_inside_a_type_element_is_unexpected_text: "unexpected-text",
         [(r#"<Real start="0" unit="m/s"/>"#, r#"<Real start="0" unit="m/s">5</Real>"#)], r#"name="u""#;
 
@@ -351,6 +353,7 @@ fn every_message_says_how_to_fix_it() {
 /// last variable (a negative Python index) and runs the file; for the orchestrator it
 /// points nowhere, and the Gauss–Seidel order would be built on it.
 const WARNINGS: &[&str] = &[
+    "a_declared_encoding_other_than_utf8_is_an_encoding_problem",
     "a_tab_in_a_flat_name_breaks_variable_name",
     "a_name_that_is_not_structured_breaks_variable_name",
     "a_type_named_like_a_variable_breaks_definition_name",
@@ -422,4 +425,32 @@ fn a_variable_may_be_called_time_or_der_of_a_state_and_use_declared_types() {
         "{:#?}",
         problems(&xml)
     );
+}
+
+#[test]
+fn a_latin1_file_that_says_so_is_read_with_an_encoding_warning() {
+    let xml = super::valid_with(&[
+        (r#"encoding="UTF-8""#, r#"encoding="ISO-8859-1""#),
+        (r#"modelName="M""#, r#"modelName="M°""#),
+    ]);
+    let bytes: Vec<u8> = xml.chars().map(|c| u8::try_from(u32::from(c)).unwrap()).collect();
+    assert!(
+        std::str::from_utf8(&bytes).is_err(),
+        "° is one byte in ISO-8859-1"
+    );
+    let md = crate::parse_bytes(&bytes).unwrap();
+    assert_eq!(md.model_name, "M°");
+    let p = crate::validate(&md);
+    assert_eq!(
+        p.iter().map(|p| (p.rule, p.line, p.severity)).collect::<Vec<_>>(),
+        [("encoding", Some(1), crate::Severity::Warning)]
+    );
+    // declared UTF-8, the same bytes are neither UTF-8 nor anything else
+    let undeclared = super::valid_with(&[(r#"modelName="M""#, r#"modelName="M°""#)]);
+    let bytes: Vec<u8> = undeclared
+        .chars()
+        .map(|c| u8::try_from(u32::from(c)).unwrap())
+        .collect();
+    let err = crate::parse_bytes(&bytes).unwrap_err();
+    assert!(err.starts_with("line 2: not valid UTF-8"), "{err}");
 }
