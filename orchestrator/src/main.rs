@@ -72,8 +72,9 @@ enum Command {
         /// Pass loggingOn to the FMU.
         #[arg(long)]
         fmu_logging: bool,
-        /// Run an FMU whose modelDescription.xml breaks FMI 2.0 anyway (with a warning that
-        /// lists the problems) instead of refusing it.
+        /// Run an FMU whose modelDescription.xml has validation errors anyway (with a warning
+        /// that lists the problems) instead of refusing it; problems that are only warnings
+        /// never stop a run.
         #[arg(long)]
         no_validate: bool,
     },
@@ -193,8 +194,9 @@ struct RunArgs {
     /// Skip the figures and the report.
     #[arg(long)]
     no_plots: bool,
-    /// Run FMUs whose modelDescription.xml breaks FMI 2.0 anyway (with a warning that lists
-    /// the problems) instead of refusing them.
+    /// Run FMUs whose modelDescription.xml has validation errors anyway (with a warning that
+    /// lists the problems) instead of refusing them; problems that are only warnings never
+    /// stop a run.
     #[arg(long)]
     no_validate: bool,
     /// Exit with code 3 when a check of the scenario's [[checks]] fails (for CI).
