@@ -48,18 +48,8 @@ pub enum Severity {
     Warning,
 }
 
-impl Severity {
-    /// "error", "warning".
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Severity::Error => "error",
-            Severity::Warning => "warning",
-        }
-    }
-}
-
-/// The severity of a rule's problems, where one rule has problems of both kinds the one of
-/// most: each exception is made where the problem is found ([`Problem::warning`]).
+/// The severity of a rule's problems; for a rule with problems of both kinds, that of most
+/// of them, the exceptions being made where the problem is found ([`Problem::warning`]).
 pub(crate) fn rule_severity(rule: &str) -> Severity {
     match rule {
         // fmpy's simulate_fmu checks neither (validate_fmu checks the names and
