@@ -48,6 +48,12 @@ pub struct RunOptions {
     /// FMU files already loaded by earlier runs of this process (a campaign worker's), used
     /// instead of loading them again; `None`: every run loads its own.
     pub fmu_cache: Option<Arc<crate::fmu::FmuCache>>,
+    /// Whether the master runs in a child process (default: when the scenario uses an FMU
+    /// file that is not builtin; see [`crate::isolation`]).
+    pub isolation: crate::Isolation,
+    /// An isolated run kills its child when one FMI call takes longer than this; `None`:
+    /// [`crate::isolation::DEFAULT_CALL_TIMEOUT`], zero: no limit.
+    pub call_timeout: Option<std::time::Duration>,
 }
 
 /// One worker thread per core.
@@ -354,8 +360,8 @@ pub fn run_scenario_with<O: Observer>(
         .zip(&loaded.instance_file)
         .map(|(i, &f)| (i.name.clone(), f))
         .collect();
-    let mut master = Master::new(MasterSpec {
-        fmus: loaded.files,
+    let spec = MasterSpec {
+        fmus: loaded.files.clone(),
         instances,
         wiring: &wiring,
         columns: layout.columns.clone(),
@@ -364,28 +370,52 @@ pub fn run_scenario_with<O: Observer>(
         external: Vec::new(),
         logging_on: opts.fmu_logging,
         threads: opts.threads.unwrap_or_else(default_threads),
-    })
-    .map_err(|e| instantiation_error(sc, e))?;
-    anyhow::ensure!(
-        master.columns() == &layout.names[..],
-        "internal error: the observer's column names differ from the master's"
-    );
-
+    };
     let results_csv = out_dir.join("results.csv");
     let written = layout.written();
-    let recorder = CsvRecorder::create(&results_csv, &written, layout.projection.clone())?;
+    let record = || CsvRecorder::create(&results_csv, &written, layout.projection.clone());
     let csv_columns: Vec<String> = written.iter().map(|s| (*s).to_owned()).collect();
+    let cancel = || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
 
-    let mut observers = (recorder, (checks, observer));
-    let stepped = step_loop(&mut master, &mut observers, opts);
-    master.shutdown();
-    let warnings = master.warning_counts();
+    let (stepped, warnings, observers) = if opts.isolation.isolates(sc) {
+        let files: Vec<String> = loaded
+            .instance_file
+            .iter()
+            .map(|&f| file_name(loaded.files[f].path()))
+            .collect();
+        let names = sc
+            .instances
+            .iter()
+            .zip(files)
+            .map(|(i, f)| format!("instance '{}' ({f})", i.name))
+            .collect();
+        isolated_steps(
+            spec,
+            names,
+            &layout.names,
+            opts,
+            (checks, observer),
+            record,
+            |e| instantiation_error(sc, e),
+        )?
+    } else {
+        let mut master = Master::new(spec).map_err(|e| instantiation_error(sc, e))?;
+        anyhow::ensure!(
+            master.columns() == &layout.names[..],
+            "internal error: the observer's column names differ from the master's"
+        );
+        let mut observers = (record()?, (checks, observer));
+        let stepped = step_loop(&mut master, &mut observers, opts.progress, &cancel);
+        master.shutdown();
+        let warnings = master.warning_counts();
+        drop(master); // frees every instance
+        (stepped, warnings, observers)
+    };
     for (name, count) in &warnings {
         if *count > 1 {
             log::warn!("instance '{name}' returned fmi2Warning {count} times");
         }
     }
-    drop(master); // frees every instance
     let (recorder, (checks, observer)) = observers;
     let rows_written = recorder.rows();
     let flush = recorder.finish();
@@ -416,6 +446,105 @@ pub fn run_scenario_with<O: Observer>(
         checks: checks.results(),
     };
     Ok((outcome, observer))
+}
+
+/// The file name of an FMU, as failures name it.
+pub(crate) fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// How [`isolated_steps`] ended: the stepping, the instances' warnings, the observers.
+type SteppedApart<O> = (Stepped, Vec<(String, u32)>, (CsvRecorder, O));
+
+/// The stepping of [`run_scenario_with`] in a child process (`crate::isolation`): the
+/// child instantiates and steps the master of `spec`; here the observers — results.csv,
+/// created by `record` once the instances exist, then `others` — see its rows.
+fn isolated_steps<O: Observer>(
+    spec: MasterSpec<'_>,
+    names: Vec<String>,
+    columns: &[String],
+    opts: &RunOptions,
+    others: O,
+    record: impl FnOnce() -> Result<CsvRecorder>,
+    setup_error: impl FnOnce(anyhow::Error) -> anyhow::Error,
+) -> Result<SteppedApart<O>> {
+    use crate::isolation::{self, RingWriter, Setup, Shared, Summary};
+    let n_cols = columns.len();
+    let grid = spec.wiring.grid;
+    let shared = Shared::new(names.len(), n_cols)?;
+    let timeout = isolation::effective_timeout(opts.call_timeout);
+    if opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
+        shared.cancel();
+    }
+    let mut child = isolation::spawn(&shared, names, timeout, |shared, tx| {
+        let mut master = match Master::new_traced(spec, Some(shared)) {
+            Ok(m) if m.columns() == columns => m,
+            Ok(_) => {
+                let e =
+                    anyhow::anyhow!("internal error: the observer's column names differ from the master's");
+                return tx.send(&Summary::setup(&e));
+            }
+            Err(e) => return tx.send(&Summary::setup(&e)),
+        };
+        let mut ring = RingWriter::new(shared);
+        ring.ready();
+        let stepped = step_loop(&mut master, &mut ring, false, &|| shared.cancelled());
+        master.shutdown();
+        tx.send(&Summary {
+            setup_error: None,
+            reason: stepped.reason,
+            wall_time_s: stepped.wall_time_s,
+            warnings: master.warning_counts(),
+        });
+        master.free_instances();
+    })?;
+    let reason = match child.wait_ready() {
+        Setup::Ready => None,
+        Setup::Error(e) => return Err(setup_error(e)),
+        Setup::Died(r) => Some(r),
+    };
+    let mut observers = (record()?, others);
+    let progress = make_progress(opts.progress && reason.is_none(), grid.n_steps);
+    let cancel = || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+    let began = Instant::now();
+    let streamed = match reason {
+        None => child.stream(
+            &mut observers,
+            n_cols,
+            &cancel,
+            progress.as_ref(),
+            (grid.n_steps / 200).max(1),
+        ),
+        Some(r) => isolation::Streamed {
+            reason: Some(r),
+            observer_error: None,
+            t_end: grid.t0,
+            steps: 0,
+            observed_any: false,
+            wall_time_s: 0.0,
+            warnings: Vec::new(),
+        },
+    };
+    if let Some(pb) = &progress {
+        pb.finish_and_clear();
+    }
+    drop(child);
+    let stepped = Stepped {
+        reason: streamed.reason,
+        observer_error: streamed.observer_error,
+        t_end: if streamed.observed_any {
+            streamed.t_end
+        } else {
+            grid.t0
+        },
+        steps: streamed.steps,
+        observed_any: streamed.observed_any,
+        wall_time_s: streamed.wall_time_s,
+        // the stepping began about when the instances were ready
+        started: began,
+    };
+    Ok((stepped, streamed.warnings, observers))
 }
 
 /// The columns of the master's row: every output, then the recorded variables that are not
@@ -498,12 +627,12 @@ pub(crate) struct Stepped {
 pub(crate) fn step_loop<S: Slave, O: Observer>(
     master: &mut Master<S>,
     observers: &mut O,
-    opts: &RunOptions,
+    progress: bool,
+    cancel: &(dyn Fn() -> bool + Sync),
 ) -> Stepped {
     let grid = *master.grid();
     let n = grid.n_steps;
-    let progress = make_progress(opts.progress, n);
-    let cancel = opts.cancel.clone();
+    let progress = make_progress(progress, n);
     let started = Instant::now();
 
     let mut t_end = grid.t0;
@@ -521,7 +650,7 @@ pub(crate) fn step_loop<S: Slave, O: Observer>(
                 let tick = (n / 200).max(1);
                 let mut k = 0u64;
                 loop {
-                    let interrupted = cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+                    let interrupted = cancel();
                     if k == n || interrupted {
                         master.final_row(k).map_err(|f| f.to_string())?;
                         let t = grid.t(k);

@@ -10,7 +10,8 @@
 //!   any [`slave::Slave`]: an FMU instance, or a [`slave::mock::MockSlave`] in tests;
 //! - observers: [`observer`] (the CSV [`recorder`] is one);
 //! - execution: [`execution`] (the run loop, interrupts, failure handling), [`simulate`]
-//!   (one FMU like `fmpy simulate`);
+//!   (one FMU like `fmpy simulate`), [`isolation`] (the master in a child process, so that
+//!   an FMU that crashes or hangs takes neither the orchestrator nor the rows with it);
 //! - exchange: [`ssp`] (SSP 1.0 import and export).
 //!
 //! ```no_run
@@ -37,6 +38,7 @@ pub mod error;
 pub mod execution;
 pub mod fmu;
 pub mod info;
+pub mod isolation;
 pub mod master;
 pub mod observer;
 pub(crate) mod plan;
@@ -52,6 +54,7 @@ mod tests;
 
 pub use error::{exit_code, InputError, SimulationError};
 pub use execution::{run_scenario, run_scenario_with, RunOptions, RunOutcome, RunSetup};
+pub use isolation::Isolation;
 pub use observer::Observer;
 pub use scenario::{Algorithm, Resolver, ResolverHandle, Scenario, StartValue};
 pub use simulate::{simulate_fmu, SimulateOptions, SimulateOutcome};

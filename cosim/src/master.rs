@@ -794,6 +794,15 @@ impl Master<FmuSlave> {
     /// Instantiates every instance and lays out the store. Errors here are input errors
     /// (the binary refused to instantiate).
     pub fn new(spec: MasterSpec<'_>) -> anyhow::Result<Master> {
+        Master::new_traced(spec, None)
+    }
+
+    /// [`Master::new`] in the child of an isolated run: every FMI call of instance `i`,
+    /// from fmi2Instantiate on, is noted in slot `i` of `flight` (`crate::isolation`).
+    pub(crate) fn new_traced(
+        spec: MasterSpec<'_>,
+        flight: Option<&'static crate::isolation::Shared>,
+    ) -> anyhow::Result<Master> {
         let MasterSpec {
             fmus,
             instances,
@@ -817,11 +826,29 @@ impl Master<FmuSlave> {
         )
         .map_err(|e| once_per_process(&fmus[e.fmu].path().display(), &e))?;
         let mut slaves = Vec::with_capacity(instances.len());
-        for (name, fi) in &instances {
-            slaves.push(FmuSlave::new(fmus[*fi].instantiate(name, logging_on)?));
+        for (i, (name, fi)) in instances.iter().enumerate() {
+            let flight = flight.map(|f| f.flight(i));
+            if let Some(f) = flight {
+                f.enter(crate::isolation::call::INSTANTIATE, Some(wiring.grid.t0));
+            }
+            let inst = fmus[*fi].instantiate(name, logging_on);
+            if let Some(f) = flight {
+                f.leave(None);
+            }
+            slaves.push(FmuSlave::new(inst?, flight));
         }
         let models = fmus.into_iter().map(|f| f as Arc<dyn Described>).collect();
         Master::assemble(plan, slaves, models, &instances, wiring, threads)
+    }
+}
+
+impl Master<FmuSlave> {
+    /// Frees every instance, in order, each fmi2FreeInstance noted on the flight page of an
+    /// isolated run.
+    pub(crate) fn free_instances(&mut self) {
+        for u in self.units.drain(..) {
+            u.inst.free();
+        }
     }
 }
 

@@ -58,6 +58,12 @@ pub struct SimulateOptions {
     /// What to do with an FMU whose modelDescription.xml breaks FMI 2.0 (default: refuse
     /// it; the CLI's `--no-validate` gives [`Validation::Warn`]).
     pub validation: Validation,
+    /// Whether the FMU runs in a child process (`Auto`, the default, and `Always`: yes;
+    /// see [`crate::isolation`]).
+    pub isolation: crate::Isolation,
+    /// The longest one FMI call may take in a child process; `None`:
+    /// [`crate::isolation::DEFAULT_CALL_TIMEOUT`], zero: no limit.
+    pub call_timeout: Option<std::time::Duration>,
 }
 
 /// What [`simulate_fmu`] produced.
@@ -264,22 +270,123 @@ pub fn simulate_fmu(fmu: &Path, opts: &SimulateOptions) -> Result<SimulateOutcom
         }
         None => (None, Vec::new()),
     };
-    let mut master = single_master(file, &md, grid, starts, external, opts.fmu_logging)?;
+    let file = std::sync::Arc::new(file);
+    if opts.isolation != crate::Isolation::Never {
+        return simulate_isolated(fmu, file, &md, grid, starts, external, inputs.as_ref(), opts);
+    }
+    let mut master = single_master(file, &md, grid, starts, external, opts.fmu_logging, None)?;
     let output = output_file(fmu, opts)?;
     let names: Vec<&str> = master.columns().iter().map(String::as_str).collect();
     let mut recorder = CsvRecorder::create(&output, &names, None)?;
+    let cancel = || opts.cancel.as_deref().is_some_and(|c| c.load(Ordering::Relaxed));
     let (reason, t_end, io_error) = run(
         &mut master,
-        &mut recorder,
+        &mut |_, t, row| recorder.write_row(t, row),
         &grid,
         inputs.as_ref(),
-        opts.cancel.as_deref(),
+        &cancel,
     );
     master.shutdown();
     drop(master);
     let rows = recorder.rows();
     let flushed = recorder.finish();
     if let Some(e) = io_error {
+        return Err(e);
+    }
+    flushed?;
+    Ok(SimulateOutcome {
+        output,
+        rows,
+        complete: reason.is_none(),
+        reason,
+        t_end_reached: t_end,
+    })
+}
+
+/// [`simulate_fmu`] with the FMU in a child process (`crate::isolation`): the child
+/// instantiates and steps it, the result file is written here from the rows it streams.
+#[allow(clippy::too_many_arguments)]
+fn simulate_isolated(
+    fmu: &Path,
+    file: std::sync::Arc<FmuFile>,
+    md: &ModelDescription,
+    grid: Grid,
+    starts: Vec<(usize, Value)>,
+    external: Vec<(usize, usize)>,
+    inputs: Option<&Inputs>,
+    opts: &SimulateOptions,
+) -> Result<SimulateOutcome> {
+    use crate::isolation::{self, RingWriter, Setup, Shared, Summary};
+    let columns: Vec<String> = fmpy_output_columns(md)
+        .into_iter()
+        .map(|vi| md.variables[vi].name.clone())
+        .collect();
+    let shared = Shared::new(1, columns.len())?;
+    let who = vec![format!(
+        "instance '{}' ({})",
+        md.model_name,
+        crate::execution::file_name(fmu)
+    )];
+    let n = grid.n_steps;
+    let timeout = isolation::effective_timeout(opts.call_timeout);
+    // The parent keeps the file, and with it the unpacked folder the child loads from.
+    let _kept = file.clone();
+    if opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
+        shared.cancel();
+    }
+    let mut child = isolation::spawn(&shared, who, timeout, |shared, tx| {
+        let master = single_master(file, md, grid, starts, external, opts.fmu_logging, Some(shared));
+        let mut master = match master {
+            Ok(m) if m.columns() == &columns[..] => m,
+            Ok(_) => {
+                let e = anyhow::anyhow!("internal error: the result columns differ from the master's");
+                return tx.send(&Summary::setup(&e));
+            }
+            Err(e) => return tx.send(&Summary::setup(&e)),
+        };
+        let mut ring = RingWriter::new(shared);
+        ring.ready();
+        let started = std::time::Instant::now();
+        let write = &mut |k: u64, t: f64, row: &[f64]| {
+            ring.complete(k, t, row, true, k == n);
+            Ok(())
+        };
+        let (reason, _, _) = run(&mut master, write, &grid, inputs, &|| {
+            shared.cancelled() || shared.stopped()
+        });
+        master.shutdown();
+        tx.send(&Summary {
+            setup_error: None,
+            reason,
+            wall_time_s: started.elapsed().as_secs_f64(),
+            warnings: master.warning_counts(),
+        });
+        master.free_instances();
+    })?;
+    let failed = match child.wait_ready() {
+        Setup::Ready => None,
+        Setup::Error(e) => return Err(e),
+        Setup::Died(r) => Some(r),
+    };
+    let output = output_file(fmu, opts)?;
+    let names: Vec<&str> = columns.iter().map(String::as_str).collect();
+    let mut recorder = CsvRecorder::create(&output, &names, None)?;
+    let cancel = || opts.cancel.as_deref().is_some_and(|c| c.load(Ordering::Relaxed));
+    let (reason, t_end, observer_error) = match failed {
+        None => {
+            let s = child.stream(&mut recorder, columns.len(), &cancel, None, 1);
+            (
+                s.reason,
+                if s.observed_any { s.t_end } else { grid.t0 },
+                s.observer_error,
+            )
+        }
+        Some(r) => (Some(r), grid.t0, None),
+    };
+    drop(child);
+    let rows = recorder.rows();
+    let flushed = recorder.finish();
+    if let Some(e) = observer_error {
         return Err(e);
     }
     flushed?;
@@ -405,12 +512,13 @@ impl Inputs {
 
 /// A master of the one FMU, recording its outputs in fmpy's order under bare names.
 fn single_master(
-    file: FmuFile,
+    file: std::sync::Arc<FmuFile>,
     md: &ModelDescription,
     grid: Grid,
     starts: Vec<(usize, Value)>,
     external: Vec<(usize, usize)>,
     logging_on: bool,
+    flight: Option<&'static crate::isolation::Shared>,
 ) -> Result<Master> {
     let wiring = Wiring {
         grid,
@@ -422,17 +530,20 @@ fn single_master(
         algorithm: Algorithm::GaussSeidel,
     };
     let columns: Vec<(usize, usize)> = fmpy_output_columns(md).into_iter().map(|vi| (0, vi)).collect();
-    Master::new(MasterSpec {
-        fmus: vec![std::sync::Arc::new(file)],
-        instances: vec![(md.model_name.clone(), 0)],
-        wiring: &wiring,
-        columns,
-        every_step: Vec::new(),
-        names: ColumnNames::Bare,
-        external,
-        logging_on,
-        threads: 1,
-    })
+    Master::new_traced(
+        MasterSpec {
+            fmus: vec![file],
+            instances: vec![(md.model_name.clone(), 0)],
+            wiring: &wiring,
+            columns,
+            every_step: Vec::new(),
+            names: ColumnNames::Bare,
+            external,
+            logging_on,
+            threads: 1,
+        },
+        flight,
+    )
 }
 
 /// `--out`, else `<fmu file stem>_out.csv`; its folder is created.
@@ -455,15 +566,18 @@ fn output_file(fmu: &Path, opts: &SimulateOptions) -> Result<PathBuf> {
     Ok(output)
 }
 
+/// Where [`run`] writes the row of t_k: (k, t_k, row).
+type RowSink<'a> = &'a mut dyn FnMut(u64, f64, &[f64]) -> Result<()>;
+
 /// Initializes the FMU and steps it over the grid, recording the row of every point.
 /// Returns why it stopped early (`None`: it reached the stop time), the time of the last
 /// row and the error of a failed write (the run stops at it).
 fn run(
     master: &mut Master,
-    recorder: &mut CsvRecorder,
+    write: RowSink<'_>,
     grid: &Grid,
     inputs: Option<&Inputs>,
-    cancel: Option<&AtomicBool>,
+    cancel: &dyn Fn() -> bool,
 ) -> (Option<String>, f64, Option<anyhow::Error>) {
     let apply = |master: &mut Master, t: f64, after_event: bool| {
         if let Some(inputs) = inputs {
@@ -480,7 +594,7 @@ fn run(
         for k in 0..=n {
             master.snapshot_all();
             let t = grid.t(k);
-            if let Err(e) = recorder.write_row(t, master.row()) {
+            if let Err(e) = write(k, t, master.row()) {
                 io_error = Some(e);
                 return Err("writing the result file failed".into());
             }
@@ -488,7 +602,7 @@ fn run(
             if k == n {
                 break;
             }
-            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            if cancel() {
                 return Err(format!("interrupted by the user (Ctrl-C) at t = {t} s"));
             }
             apply(master, t, true);

@@ -76,6 +76,15 @@ enum Command {
         /// lists the problems) instead of refusing it.
         #[arg(long)]
         no_validate: bool,
+        /// Where the FMUs run: auto (in a child process when a scenario uses an FMU file that
+        /// is not builtin; `simulate` always), always, or never (in this process: an FMU that
+        /// crashes takes the orchestrator with it).
+        #[arg(long, value_parser = parse_isolation, default_value = "auto")]
+        isolation: cosim::Isolation,
+        /// Seconds one FMI call may take in a child process before the run stops with a
+        /// timeout (default 60; 0: no limit).
+        #[arg(long, value_name = "SECONDS", value_parser = parse_timeout)]
+        call_timeout: Option<std::time::Duration>,
     },
     /// Show an FMU's variables, capabilities, default experiment and what the validation
     /// of its modelDescription.xml finds.
@@ -209,6 +218,15 @@ struct RunArgs {
     /// instances).
     #[arg(long)]
     threads: Option<usize>,
+    /// Where the FMUs run: auto (in a child process when a scenario uses an FMU file that
+    /// is not builtin; `simulate` always), always, or never (in this process: an FMU that
+    /// crashes takes the orchestrator with it).
+    #[arg(long, value_parser = parse_isolation, default_value = "auto")]
+    isolation: cosim::Isolation,
+    /// Seconds one FMI call may take in a child process before the run stops with a
+    /// timeout (default 60; 0: no limit).
+    #[arg(long, value_name = "SECONDS", value_parser = parse_timeout)]
+    call_timeout: Option<std::time::Duration>,
 }
 
 /// `orchestrator campaign`: the local run, `--list`, a worker (`--serve`) or `--collect`.
@@ -240,6 +258,10 @@ struct CampaignArgs {
     /// Write campaign.csv and the summary from the rows written so far.
     #[arg(long, conflicts_with = "resume")]
     collect: bool,
+    /// Seconds one FMI call of a case that uses a foreign FMU may take before the case
+    /// fails with a timeout (default 60; 0: no limit).
+    #[arg(long, value_name = "SECONDS", value_parser = parse_timeout)]
+    call_timeout: Option<std::time::Duration>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -305,6 +327,19 @@ fn parse_algorithm(s: &str) -> Result<Algorithm, String> {
     s.parse()
 }
 
+fn parse_isolation(s: &str) -> Result<cosim::Isolation, String> {
+    s.parse()
+}
+
+fn parse_timeout(s: &str) -> Result<std::time::Duration, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(std::time::Duration::from_secs_f64(x)),
+        _ => Err(format!(
+            "{s:?} is no number of seconds; give one >= 0, e.g. --call-timeout 30 (0: no limit)"
+        )),
+    }
+}
+
 fn split_assignment(s: &str, option: &str, example: &str) -> Result<(String, StartValue)> {
     match s.split_once('=') {
         Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_owned(), StartValue::parse_cli(v))),
@@ -347,6 +382,8 @@ fn dispatch(cli: Cli) -> Result<()> {
             out,
             fmu_logging,
             no_validate,
+            isolation,
+            call_timeout,
         } => {
             let start_values = start_values
                 .iter()
@@ -366,6 +403,8 @@ fn dispatch(cli: Cli) -> Result<()> {
                 } else {
                     cosim::fmu::Validation::Strict
                 },
+                isolation,
+                call_timeout,
             };
             simulate(&fmu, &opts, quiet)
         }
@@ -454,7 +493,14 @@ fn campaign(args: CampaignArgs, quiet: bool) -> Result<()> {
     if args.serve {
         let stdin = std::io::stdin();
         let stdout = std::io::stdout();
-        return campaign::serve(&c, &out, args.keep_results, &mut stdin.lock(), &mut stdout.lock());
+        return campaign::serve(
+            &c,
+            &out,
+            args.keep_results,
+            args.call_timeout,
+            &mut stdin.lock(),
+            &mut stdout.lock(),
+        );
     }
     if args.collect {
         let col = campaign::collect(&c, &out)?;
@@ -471,6 +517,7 @@ fn campaign(args: CampaignArgs, quiet: bool) -> Result<()> {
     }
     let exe = std::env::current_exe()?;
     let (file, dir, keep) = (args.file.clone(), out.clone(), args.keep_results);
+    let timeout = args.call_timeout;
     let opts = campaign::LocalOptions {
         out: out.clone(),
         jobs: args.jobs.unwrap_or_else(cosim::execution::default_threads).max(1),
@@ -488,6 +535,9 @@ fn campaign(args: CampaignArgs, quiet: bool) -> Result<()> {
                 .arg("--serve");
             if keep {
                 cmd.arg("--keep-results");
+            }
+            if let Some(t) = timeout {
+                cmd.arg("--call-timeout").arg(t.as_secs_f64().to_string());
             }
             cmd
         }),
@@ -540,6 +590,8 @@ fn run(args: RunArgs, quiet: bool) -> Result<()> {
         stop_on_claim_failure,
         threads,
         no_validate,
+        isolation,
+        call_timeout,
         ..
     } = args;
     let mut sc = study::load_for_run(scenario.as_deref(), out.as_deref(), step, stop)?;
@@ -568,6 +620,8 @@ fn run(args: RunArgs, quiet: bool) -> Result<()> {
             cosim::fmu::Validation::Strict
         },
         fmu_cache: None,
+        isolation,
+        call_timeout,
     };
     let study = formation_study::StudyOptions {
         stop_on_claim_failure,

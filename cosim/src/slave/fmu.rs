@@ -4,14 +4,46 @@ use std::ffi::CString;
 
 use super::{Slave, Status};
 use crate::fmu::{Common, FmuInstance};
+use crate::isolation::{call, Flight};
 use fmi::fmi2::Fmi2Res;
 
 /// A co-simulation instance of an FMU (freed when dropped).
-pub struct FmuSlave(FmuInstance);
+pub struct FmuSlave(FmuInstance, Option<Flight>);
 
 impl FmuSlave {
-    pub(crate) fn new(inst: FmuInstance) -> FmuSlave {
-        FmuSlave(inst)
+    pub(crate) fn new(inst: FmuInstance, flight: Option<Flight>) -> FmuSlave {
+        FmuSlave(inst, flight)
+    }
+
+    /// Makes call `id` on the instance, noted on the flight page of an isolated run (see
+    /// `crate::isolation`); `time` is the instance's time during the call, `after` its time
+    /// once the call succeeded, when either is known.
+    #[inline(always)]
+    fn traced<R>(
+        &mut self,
+        id: u64,
+        time: Option<f64>,
+        after: Option<f64>,
+        f: impl FnOnce(&mut FmuInstance) -> R,
+    ) -> R {
+        match self.1 {
+            None => f(&mut self.0),
+            Some(flight) => {
+                flight.enter(id, time);
+                let r = f(&mut self.0);
+                flight.leave(after);
+                r
+            }
+        }
+    }
+
+    /// Frees the instance (fmi2FreeInstance), noted on the flight page.
+    pub(crate) fn free(self) {
+        if let Some(flight) = self.1 {
+            flight.enter(call::FREE_INSTANCE, None);
+            drop(self.0);
+            flight.leave(None);
+        }
     }
 }
 
@@ -32,61 +64,64 @@ unsafe impl Send for FmuSlave {}
 impl Slave for FmuSlave {
     #[inline]
     fn setup_experiment(&mut self, start: f64, stop: f64) -> Status {
-        self.0.setup_experiment(None, start, Some(stop))
+        self.traced(call::SETUP_EXPERIMENT, Some(start), None, |i| {
+            i.setup_experiment(None, start, Some(stop))
+        })
     }
 
     #[inline]
     fn enter_initialization_mode(&mut self) -> Status {
-        self.0.enter_initialization_mode()
+        self.traced(call::ENTER_INIT, None, None, |i| i.enter_initialization_mode())
     }
 
     #[inline]
     fn exit_initialization_mode(&mut self) -> Status {
-        self.0.exit_initialization_mode()
+        self.traced(call::EXIT_INIT, None, None, |i| i.exit_initialization_mode())
     }
 
     #[inline]
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        self.0.set_real(vrs, values)
+        self.traced(call::SET_REAL, None, None, |i| i.set_real(vrs, values))
     }
 
     #[inline]
     fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        self.0.set_integer(vrs, values)
+        self.traced(call::SET_INTEGER, None, None, |i| i.set_integer(vrs, values))
     }
 
     #[inline]
     fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        self.0.set_boolean(vrs, values)
+        self.traced(call::SET_BOOLEAN, None, None, |i| i.set_boolean(vrs, values))
     }
 
     fn set_string(&mut self, vrs: &[u32], values: &[CString]) -> Status {
         // the fmi crate drops the status of fmi2SetString past its error
-        self.0.set_string(vrs, values).map(|()| Fmi2Res::OK)
+        self.traced(call::SET_STRING, None, None, |i| i.set_string(vrs, values))
+            .map(|()| Fmi2Res::OK)
     }
 
     #[inline]
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
-        self.0.get_real(vrs, values)
+        self.traced(call::GET_REAL, None, None, |i| i.get_real(vrs, values))
     }
 
     #[inline]
     fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
-        self.0.get_integer(vrs, values)
+        self.traced(call::GET_INTEGER, None, None, |i| i.get_integer(vrs, values))
     }
 
     #[inline]
     fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
-        self.0.get_boolean(vrs, values)
+        self.traced(call::GET_BOOLEAN, None, None, |i| i.get_boolean(vrs, values))
     }
 
     #[inline]
     fn do_step(&mut self, t: f64, h: f64) -> Status {
-        self.0.do_step(t, h, true)
+        self.traced(call::DO_STEP, Some(t), Some(t + h), |i| i.do_step(t, h, true))
     }
 
     fn terminate(&mut self) -> Status {
-        self.0.terminate()
+        self.traced(call::TERMINATE, None, None, |i| i.terminate())
     }
 
     fn failure_detail(&mut self, instance: &str) -> Option<String> {

@@ -11,7 +11,7 @@ use std::sync::Arc;
 use anyhow::Result;
 use fmi2_model::{Causality, CoSimulation, ModelDescription, VarType, Variability, Variable};
 
-use crate::execution::{step_loop, RunOptions, Stepped};
+use crate::execution::{step_loop, Stepped};
 use crate::master::{ColumnNames, Master, SlaveSpec};
 use crate::observer::Observer;
 use crate::scenario::{Algorithm, Connection, Grid, Wiring};
@@ -244,7 +244,7 @@ impl Observer for Rows {
 /// shut down).
 fn run(master: &mut Master<MockSlave>) -> (Stepped, Rows) {
     let mut rows = Rows::default();
-    let stepped = step_loop(master, &mut rows, &RunOptions::default());
+    let stepped = step_loop(master, &mut rows, false, &|| false);
     master.shutdown();
     (stepped, rows)
 }

@@ -244,6 +244,8 @@ pub(crate) struct Worker<'a> {
     campaign: &'a Campaign,
     out: PathBuf,
     keep_results: bool,
+    /// The call timeout of the cases that run their FMUs in a child process.
+    call_timeout: Option<std::time::Duration>,
     /// The FMU files this worker packs: uav.fmu and ugv.fmu once, network.fmu per graph.
     fmus: tempfile::TempDir,
     /// The FMU files loaded (checked, unpacked into folders of their own, parsed, their
@@ -264,11 +266,17 @@ const NETWORKS_KEPT: usize = 8;
 const SHAPE_SEED: u64 = 1;
 
 impl<'a> Worker<'a> {
-    pub(crate) fn new(campaign: &'a Campaign, out: &Path, keep_results: bool) -> Result<Worker<'a>> {
+    pub(crate) fn new(
+        campaign: &'a Campaign,
+        out: &Path,
+        keep_results: bool,
+        call_timeout: Option<std::time::Duration>,
+    ) -> Result<Worker<'a>> {
         Ok(Worker {
             campaign,
             out: out.to_owned(),
             keep_results,
+            call_timeout,
             fmus: tempfile::Builder::new().prefix("campaign-fmus-").tempdir()?,
             loaded: Default::default(),
             agents: None,
@@ -408,6 +416,15 @@ impl<'a> Worker<'a> {
             threads: Some(1),
             validation: cosim::fmu::Validation::Strict,
             fmu_cache: Some(self.loaded.clone()),
+            // The worker packs the builtin FMUs into files of its own (`runnable`): whether
+            // the case is isolated is decided on the campaign's scenario, where they are
+            // still `builtin:`. A crash or hang of a foreign FMU is then a failed row.
+            isolation: if cosim::isolation::uses_foreign_fmus(&sc) {
+                cosim::Isolation::Always
+            } else {
+                cosim::Isolation::Never
+            },
+            call_timeout: self.call_timeout,
         };
         let mut row = Row {
             index,
@@ -462,6 +479,7 @@ pub fn serve(
     c: &Campaign,
     out: &Path,
     keep_results: bool,
+    call_timeout: Option<std::time::Duration>,
     input: &mut dyn BufRead,
     output: &mut dyn Write,
 ) -> Result<()> {
@@ -471,7 +489,7 @@ pub fn serve(
             out.join("cases").display()
         ))
     })?;
-    let mut worker = Worker::new(c, out, keep_results)?;
+    let mut worker = Worker::new(c, out, keep_results, call_timeout)?;
     let mut line = String::new();
     loop {
         line.clear();

@@ -22,6 +22,9 @@ pub struct Variant {
     pub xml: Option<String>,
     /// Do not put binaries/linux64/lag.so into the archive.
     pub no_binary: bool,
+    /// What the step that reaches fail_at does instead of failing: "SEGV", "ABORT", "EXIT",
+    /// "HANG" or "BADLOG" (lag.c's -DCRASH_… defines).
+    pub crash: Option<&'static str>,
 }
 
 fn scratch() -> &'static Path {
@@ -37,6 +40,11 @@ fn scratch() -> &'static Path {
 
 /// Compiles lag.c (cached per set of defines) and returns the .so path.
 pub fn compile(guid: Option<&str>, omit_dostep: bool) -> PathBuf {
+    compile_with(guid, omit_dostep, None)
+}
+
+/// [`compile`], with one of lag.c's crash modes.
+pub fn compile_with(guid: Option<&str>, omit_dostep: bool, crash: Option<&str>) -> PathBuf {
     static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
     let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let tag = format!(
@@ -44,7 +52,7 @@ pub fn compile(guid: Option<&str>, omit_dostep: bool) -> PathBuf {
         guid.map(|g| g.replace(['{', '}', '-'], ""))
             .unwrap_or_else(|| "default".into()),
         if omit_dostep { "_nodostep" } else { "" }
-    );
+    ) + &crash.map(|c| format!("_crash_{c}")).unwrap_or_default();
     let out = scratch().join(format!("lag_{tag}.so"));
     if out.exists() {
         return out;
@@ -61,6 +69,9 @@ pub fn compile(guid: Option<&str>, omit_dostep: bool) -> PathBuf {
     if omit_dostep {
         cmd.arg("-DOMIT_DOSTEP");
     }
+    if let Some(c) = crash {
+        cmd.arg(format!("-DCRASH_{c}"));
+    }
     let status = cmd
         .status()
         .unwrap_or_else(|e| panic!("cannot run the C compiler {cc:?} (install gcc): {e}"));
@@ -70,7 +81,7 @@ pub fn compile(guid: Option<&str>, omit_dostep: bool) -> PathBuf {
 
 /// Builds `<dir>/<name>.fmu` from the C FMU.
 pub fn build_fmu(dir: &Path, name: &str, v: &Variant) -> PathBuf {
-    let so = compile(v.binary_guid.as_deref(), v.omit_dostep);
+    let so = compile_with(v.binary_guid.as_deref(), v.omit_dostep, v.crash);
     let path = dir.join(format!("{name}.fmu"));
     let file = std::fs::File::create(&path).unwrap();
     let mut zip = zip::ZipWriter::new(file);
