@@ -360,6 +360,7 @@ pub fn run_scenario_with<O: Observer>(
         .zip(&loaded.instance_file)
         .map(|(i, &f)| (i.name.clone(), f))
         .collect();
+    let every: Vec<usize> = (0..every_step.len()).filter(|&c| every_step[c]).collect();
     let spec = MasterSpec {
         fmus: loaded.files.clone(),
         instances,
@@ -393,6 +394,7 @@ pub fn run_scenario_with<O: Observer>(
             spec,
             names,
             &layout.names,
+            every,
             opts,
             (checks, observer),
             record,
@@ -464,6 +466,7 @@ fn isolated_steps<O: Observer>(
     spec: MasterSpec<'_>,
     names: Vec<String>,
     columns: &[String],
+    every: Vec<usize>,
     opts: &RunOptions,
     others: O,
     record: impl FnOnce() -> Result<CsvRecorder>,
@@ -487,7 +490,7 @@ fn isolated_steps<O: Observer>(
             }
             Err(e) => return tx.send(&Summary::setup(&e)),
         };
-        let mut ring = RingWriter::new(shared);
+        let mut ring = RingWriter::new(shared, every.clone());
         ring.ready();
         let stepped = step_loop(&mut master, &mut ring, false, &|| shared.cancelled());
         master.shutdown();
@@ -512,6 +515,7 @@ fn isolated_steps<O: Observer>(
         None => child.stream(
             &mut observers,
             n_cols,
+            &every,
             &cancel,
             progress.as_ref(),
             (grid.n_steps / 200).max(1),

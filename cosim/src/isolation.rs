@@ -141,6 +141,9 @@ const TAG_OBSERVE: u64 = 2;
 const TAG_COMPLETE: u64 = 3;
 const FLAG_RECORDED: u64 = 1;
 const FLAG_LAST: u64 = 2;
+/// The record holds the whole row (else: an observe record holds the columns read at every
+/// step, a step-complete record none, its row being the one observed last).
+const FLAG_ROW: u64 = 4;
 
 /// The mapping shared by the parent and the child.
 pub(crate) struct Shared {
@@ -359,14 +362,29 @@ impl SummaryTx {
 }
 
 /// The child's observer: streams every row to the parent, and stops when the parent asks.
+///
+/// The rows go as the observers read them: at every step the columns read at every step
+/// (`every`; the others are stale between recorded rows, see [`crate::observer`]), and the
+/// whole row once the step of a recorded row succeeded. The row a step completes is the row
+/// observed before it (the master takes the row before the instances step), so a
+/// step-complete record of a row that is not recorded carries no values.
 pub(crate) struct RingWriter {
     shared: &'static Shared,
     head: u64,
+    every: Vec<usize>,
+    buf: Vec<f64>,
 }
 
 impl RingWriter {
-    pub(crate) fn new(shared: &'static Shared) -> RingWriter {
-        RingWriter { shared, head: 0 }
+    /// `every`: the columns the parent's observers read at every step.
+    pub(crate) fn new(shared: &'static Shared, every: Vec<usize>) -> RingWriter {
+        let buf = Vec::with_capacity(every.len());
+        RingWriter {
+            shared,
+            head: 0,
+            every,
+            buf,
+        }
     }
 
     fn push(&mut self, tag: u64, k: u64, t: f64, flags: u64, row: &[f64]) {
@@ -394,19 +412,27 @@ impl RingWriter {
         self.push(TAG_READY, 0, 0.0, 0, &[]);
     }
 
-    pub(crate) fn complete(&mut self, k: u64, t: f64, row: &[f64], recorded: bool, last: bool) {
-        let flags = if recorded { FLAG_RECORDED } else { 0 } | if last { FLAG_LAST } else { 0 };
-        self.push(TAG_COMPLETE, k, t, flags, row);
+    /// The step from t_k succeeded; `row`: its whole row, or `None` for the row observed
+    /// last.
+    pub(crate) fn complete(&mut self, k: u64, t: f64, row: Option<&[f64]>, recorded: bool, last: bool) {
+        let flags = if recorded { FLAG_RECORDED } else { 0 }
+            | if last { FLAG_LAST } else { 0 }
+            | if row.is_some() { FLAG_ROW } else { 0 };
+        self.push(TAG_COMPLETE, k, t, flags, row.unwrap_or(&[]));
     }
 }
 
 impl Observer for RingWriter {
     fn observe(&mut self, t: f64, row: &[f64]) {
-        self.push(TAG_OBSERVE, 0, t, 0, row);
+        let mut buf = std::mem::take(&mut self.buf);
+        buf.clear();
+        buf.extend(self.every.iter().map(|&c| row[c]));
+        self.push(TAG_OBSERVE, 0, t, 0, &buf);
+        self.buf = buf;
     }
 
     fn step_complete(&mut self, k: u64, t: f64, row: &[f64], recorded: bool, last: bool) -> Result<()> {
-        self.complete(k, t, row, recorded, last);
+        self.complete(k, t, (recorded || last).then_some(row), recorded, last);
         Ok(())
     }
 
@@ -543,8 +569,9 @@ pub(crate) struct Supervisor<'a> {
 }
 
 impl Supervisor<'_> {
-    /// The next record, its row copied into `row`.
-    fn next(&mut self, row: &mut [f64]) -> Option<(u64, u64, f64, u64)> {
+    /// The next record, its values copied into `row` (those of the columns `every` of an
+    /// observe record, the whole row of a record with one).
+    fn next(&mut self, row: &mut [f64], every: &[usize]) -> Option<(u64, u64, f64, u64)> {
         let s = self.shared;
         if self.tail == s.word(W_HEAD).load(Ordering::Acquire) {
             return None;
@@ -556,8 +583,15 @@ impl Supervisor<'_> {
             f64::from_bits(r[2].load(Ordering::Relaxed)),
             r[3].load(Ordering::Relaxed),
         );
-        for (x, w) in row.iter_mut().zip(&r[RECORD_HEAD..]) {
-            *x = f64::from_bits(w.load(Ordering::Relaxed));
+        let values = &r[RECORD_HEAD..];
+        if head.0 == TAG_OBSERVE {
+            for (&c, w) in every.iter().zip(values) {
+                row[c] = f64::from_bits(w.load(Ordering::Relaxed));
+            }
+        } else if head.3 & FLAG_ROW != 0 {
+            for (x, w) in row.iter_mut().zip(values) {
+                *x = f64::from_bits(w.load(Ordering::Relaxed));
+            }
         }
         self.tail += 1;
         s.word(W_TAIL).store(self.tail, Ordering::Release);
@@ -624,7 +658,7 @@ impl Supervisor<'_> {
     pub(crate) fn wait_ready(&mut self) -> Setup {
         let mut row = [];
         loop {
-            if let Some((tag, ..)) = self.next(&mut row) {
+            if let Some((tag, ..)) = self.next(&mut row, &[]) {
                 debug_assert_eq!(tag, TAG_READY);
                 return Setup::Ready;
             }
@@ -660,6 +694,7 @@ impl Supervisor<'_> {
         &mut self,
         observers: &mut O,
         columns: usize,
+        every: &[usize],
         cancel: &dyn Fn() -> bool,
         progress: Option<&indicatif::ProgressBar>,
         tick: u64,
@@ -679,7 +714,7 @@ impl Supervisor<'_> {
         loop {
             let ended = self.status.is_some();
             let mut n = 0;
-            while let Some((tag, k, t, flags)) = self.next(&mut row) {
+            while let Some((tag, k, t, flags)) = self.next(&mut row, every) {
                 n += 1;
                 if !stopped {
                     stopped = self.deliver(observers, &mut out, &row, (tag, k, t, flags));

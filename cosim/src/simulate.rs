@@ -344,11 +344,11 @@ fn simulate_isolated(
             }
             Err(e) => return tx.send(&Summary::setup(&e)),
         };
-        let mut ring = RingWriter::new(shared);
+        let mut ring = RingWriter::new(shared, Vec::new());
         ring.ready();
         let started = std::time::Instant::now();
         let write = &mut |k: u64, t: f64, row: &[f64]| {
-            ring.complete(k, t, row, true, k == n);
+            ring.complete(k, t, Some(row), true, k == n);
             Ok(())
         };
         let (reason, _, _) = run(&mut master, write, &grid, inputs, &|| {
@@ -374,7 +374,7 @@ fn simulate_isolated(
     let cancel = || opts.cancel.as_deref().is_some_and(|c| c.load(Ordering::Relaxed));
     let (reason, t_end, observer_error) = match failed {
         None => {
-            let s = child.stream(&mut recorder, columns.len(), &cancel, None, 1);
+            let s = child.stream(&mut recorder, columns.len(), &[], &cancel, None, 1);
             (
                 s.reason,
                 if s.observed_any { s.t_end } else { grid.t0 },

@@ -113,3 +113,21 @@ fn an_ssp_round_trip_of_the_paper_is_bit_identical_to_the_golden_run() {
     run(&sc, &out);
     assert_golden("ssp", &out);
 }
+
+/// The master in a child process (`--isolation always`), the observers in the parent:
+/// the rows and the metrics travel through the shared ring bit for bit.
+#[test]
+fn the_paper_run_in_a_child_process_is_bit_identical_to_the_golden_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = formation_study::run_scenario(
+        &study::paper().unwrap(),
+        &cosim::RunOptions {
+            out_dir: Some(dir.path().to_path_buf()),
+            isolation: cosim::Isolation::Always,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(out.complete, "{:?}", out.reason);
+    assert_golden("paper", dir.path());
+}
