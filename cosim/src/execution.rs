@@ -393,8 +393,7 @@ pub fn run_scenario_with<O: Observer>(
         isolated_steps(
             spec,
             names,
-            &layout.names,
-            every,
+            (&layout.names, every),
             opts,
             (checks, observer),
             record,
@@ -461,12 +460,13 @@ type SteppedApart<O> = (Stepped, Vec<(String, u32)>, (CsvRecorder, O));
 
 /// The stepping of [`run_scenario_with`] in a child process (`crate::isolation`): the
 /// child instantiates and steps the master of `spec`; here the observers — results.csv,
-/// created by `record` once the instances exist, then `others` — see its rows.
+/// created by `record` once the instances exist, then `others` — see its rows. `names`:
+/// per instance, how a failure names it; `columns`: the names of the row's columns, and
+/// those some observer reads at every step.
 fn isolated_steps<O: Observer>(
     spec: MasterSpec<'_>,
     names: Vec<String>,
-    columns: &[String],
-    every: Vec<usize>,
+    (columns, every): (&[String], Vec<usize>),
     opts: &RunOptions,
     others: O,
     record: impl FnOnce() -> Result<CsvRecorder>,

@@ -747,8 +747,10 @@ impl Supervisor<'_> {
         let status = self.status.unwrap_or(0);
         let clean = libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0;
         match summary {
-            Some(s) if self.killed_for.is_none() => {
-                if !clean {
+            // The summary comes once the stepping is over: what happened after it (a crash
+            // or a hang while the instances were freed) leaves the results complete.
+            Some(s) => {
+                if !clean || self.killed_for.is_some() {
                     log::warn!(
                         "after the stepping, {}; the results are complete",
                         self.death(out.t_end)
