@@ -230,3 +230,70 @@ fn a_campaign_case_whose_fmu_crashes_is_a_failed_row_and_the_other_cases_run() {
         );
     }
 }
+
+#[test]
+fn with_isolation_never_a_crashing_fmu_takes_the_orchestrator_with_it() {
+    let dir = tempfile::tempdir().unwrap();
+    scenario(dir.path(), Some("SEGV"));
+    let (code, _, stderr) = run_cli(
+        &["run", "two.toml", "--out", "out", "--isolation", "never"],
+        dir.path(),
+    );
+    assert_eq!(code, -1, "killed by the signal, no exit code: {stderr}");
+    assert!(!stderr.contains("crashed with"), "{stderr}");
+}
+
+/// The study's observer stops a diverging run (--stop-on-claim-failure) in the parent; the
+/// child, a few steps on by then, stops too, and the parent keeps only the rows up to the
+/// point where its observer stopped: the same files as an in-process run.
+#[test]
+fn an_observer_that_stops_the_run_in_the_parent_keeps_the_rows_of_an_in_process_run() {
+    use cosim::{Algorithm, Isolation, RunOptions};
+    use formation_study::{run_scenario_with, study, StudyOptions};
+    let mut sc = study::paper().unwrap();
+    sc.experiment.algorithm = Algorithm::Jacobi;
+    sc.set_step(0.002);
+    let dir = tempfile::tempdir().unwrap();
+    let run = |isolation, name: &str| {
+        let out = run_scenario_with(
+            &sc,
+            &RunOptions {
+                out_dir: Some(dir.path().join(name)),
+                isolation,
+                ..Default::default()
+            },
+            &StudyOptions {
+                stop_on_claim_failure: true,
+            },
+        )
+        .unwrap();
+        assert!(!out.complete);
+        out
+    };
+    let (a, b) = (run(Isolation::Never, "in"), run(Isolation::Always, "child"));
+    assert_eq!(a.reason, b.reason);
+    assert_eq!(a.t_end_reached, b.t_end_reached);
+    assert_eq!(a.steps, b.steps);
+    assert_eq!(
+        std::fs::read(&a.results_csv).unwrap(),
+        std::fs::read(&b.results_csv).unwrap()
+    );
+    let metrics = |o: &formation_study::RunOutcome| {
+        let text = std::fs::read_to_string(&o.metrics_json).unwrap();
+        without_wall_time(serde_json::from_str(&text).unwrap())
+    };
+    assert_eq!(metrics(&a), metrics(&b), "the metrics, observed in the parent");
+}
+
+/// Drops the fields that measure the machine, not the run.
+fn without_wall_time(v: serde_json::Value) -> serde_json::Value {
+    match v {
+        serde_json::Value::Object(m) => m
+            .into_iter()
+            .filter(|(k, _)| !k.contains("wall") && !k.contains("real_time"))
+            .map(|(k, v)| (k, without_wall_time(v)))
+            .collect(),
+        serde_json::Value::Array(a) => a.into_iter().map(without_wall_time).collect(),
+        other => other,
+    }
+}
