@@ -37,6 +37,19 @@ use serde::{Deserialize, Serialize};
 use crate::observer::Observer;
 use crate::scenario::{FmuSource, Scenario};
 
+/// Held while an isolated run forks, while an FMU's library is loaded or unloaded
+/// (`FmuFile`), and by whoever starts a process in a program that also forks isolated runs
+/// from other threads (the test harnesses). A fork while another thread's dlopen or
+/// dlclose changes the dynamic linker's list of objects leaves the child a list in that
+/// state, and the child's own dlopen (each instance binds the library) then fails the
+/// linker's consistency assertion and exits with 127 ("Inconsistency detected by ld.so:
+/// dl-open.c … RT_CONSISTENT", seen in the tests). Hold it around `Command::spawn` only,
+/// not while waiting for the process.
+pub fn spawn_guard() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// Whether a run's master runs in a child process (see the module documentation).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Isolation {
@@ -467,10 +480,11 @@ pub(crate) fn spawn<'a>(
     // child, which logs to stderr, would wait for them forever): hold them ourselves.
     let out = std::io::stdout().lock();
     let err = std::io::stderr().lock();
+    let spawning = spawn_guard();
     // SAFETY: the child only runs `body` (our code and the FMUs', on this thread's copy of
     // the memory) and then _exit; glibc makes malloc usable after fork.
     let pid = unsafe { libc::fork() };
-    drop((out, err));
+    drop((out, err, spawning));
     if pid < 0 {
         return Err(anyhow::anyhow!(
             "cannot start the isolated simulation process: {}; run with --isolation never",

@@ -7,7 +7,7 @@ use fmi2_slave::Values;
 use formation_control::actuator::ActuatorFault;
 use formation_control::certified::Widening;
 use formation_control::channel::{
-    ChannelEval, ChannelInputs, ChannelParams, ChannelState, ConstantGains, Law,
+    CertifiedLaw, ChannelEval, ChannelInputs, ChannelParams, ChannelState, ConstantGains, Law, LawKind,
 };
 use formation_control::observer::{NetworkInputs, ObserverGains, Reference, ReferenceMode, RATIO_CLAMP};
 use formation_control::perf::PerformanceFunction;
@@ -357,7 +357,6 @@ impl<const D: usize> ControllerVars<D> {
             mode,
             law,
             constant,
-            widening: Widening::NONE,
         });
         let mut offset = [0.0; 3];
         for (o, d) in offset.iter_mut().zip(&self.dims) {
@@ -408,6 +407,7 @@ impl<const D: usize> ControllerVars<D> {
         &self,
         r: &mut [f64],
         params: &ControllerParams<D>,
+        widening: &Widening,
         states: &[ChannelState; D],
         s: &Steering<D>,
         t: f64,
@@ -415,7 +415,13 @@ impl<const D: usize> ControllerVars<D> {
         let h = params.offset.eval(t);
         for (l, d) in self.dims.iter().enumerate() {
             let (ch, state, eval) = (&params.channels[l], &states[l], &s.channels[l]);
-            let (perf, perf_eps) = ch.bounds(t, t);
+            // The paper's and the baseline's ρε output needs ρ only, not its derivatives.
+            let (perf, rho_eps) = if ch.law == Law::Certified {
+                let (perf, perf_eps) = CertifiedLaw::bounds(ch, widening, t, t);
+                (perf, perf_eps.rho)
+            } else {
+                (ch.perf.eval(t, t), ch.perf_eps.eval(t, t).rho)
+            };
             let o = &d.outputs;
             // w uses the xi_p held over the step that just ended (docs/decisions.md): no
             // output may feed through from an input.
@@ -432,7 +438,7 @@ impl<const D: usize> ControllerVars<D> {
             r[o.u] = s.u[l];
             r[o.q1] = state.aux.q1;
             r[self.outputs.rho] = perf.rho;
-            r[self.outputs.rho_eps] = perf_eps.rho;
+            r[self.outputs.rho_eps] = rho_eps;
         }
     }
 }

@@ -9,6 +9,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use fmi2_slave::{Ctx, Model, ModelDescription, ModelInfo, Values, VarTable};
+use formation_control::certified::Widening;
 use formation_control::channel::{
     channel_derivative, channel_eval_of, CertifiedLaw, ChannelInputs, ChannelState, ConstantGainLaw, Law,
     LawKind, PaperLaw,
@@ -241,6 +242,7 @@ fn channel_states<P: Plant<D>, const D: usize>(x: &[f64]) -> [ChannelState; D] {
 /// acts ([`rhs_of`] decides it from the window at `branch_t`, docs/model.md#actuator-faults).
 fn rhs<P: Plant<D>, L: LawKind, const FAULT: bool, const D: usize>(
     p: &Params<P, D>,
+    w: &Widening,
     inputs: &[ChannelInputs; D],
     t: f64,
     branch_t: f64,
@@ -255,6 +257,7 @@ fn rhs<P: Plant<D>, L: LawKind, const FAULT: bool, const D: usize>(
     let channels = array::from_fn(|l| {
         channel_eval_of::<L>(
             &p.controller.channels[l],
+            w,
             &xc[l],
             &inputs[l],
             pos[l],
@@ -297,6 +300,7 @@ fn rhs<P: Plant<D>, L: LawKind, const FAULT: bool, const D: usize>(
 #[inline(always)]
 fn rhs_of<P: Plant<D>, L: LawKind, const D: usize>(
     p: &Params<P, D>,
+    w: &Widening,
     inputs: &[ChannelInputs; D],
     t: f64,
     branch_t: f64,
@@ -304,15 +308,16 @@ fn rhs_of<P: Plant<D>, L: LawKind, const D: usize>(
     dx: &mut [f64],
 ) -> (Steering<D>, P::Controls, P::Controls) {
     if p.controller.fault.active(branch_t) {
-        rhs::<P, L, true, D>(p, inputs, t, branch_t, x, dx)
+        rhs::<P, L, true, D>(p, w, inputs, t, branch_t, x, dx)
     } else {
-        rhs::<P, L, false, D>(p, inputs, t, branch_t, x, dx)
+        rhs::<P, L, false, D>(p, w, inputs, t, branch_t, x, dx)
     }
 }
 
 /// [`rhs`] under the agent's law, for the evaluations outside the integration loop.
 fn rhs_any<P: Plant<D>, const D: usize>(
     p: &Params<P, D>,
+    w: &Widening,
     inputs: &[ChannelInputs; D],
     t: f64,
     branch_t: f64,
@@ -320,9 +325,9 @@ fn rhs_any<P: Plant<D>, const D: usize>(
     dx: &mut [f64],
 ) -> (Steering<D>, P::Controls, P::Controls) {
     match p.controller.channels[0].law {
-        Law::PrescribedPerformance => rhs_of::<P, PaperLaw, D>(p, inputs, t, branch_t, x, dx),
-        Law::ConstantGain => rhs_of::<P, ConstantGainLaw, D>(p, inputs, t, branch_t, x, dx),
-        Law::Certified => rhs_of::<P, CertifiedLaw, D>(p, inputs, t, branch_t, x, dx),
+        Law::PrescribedPerformance => rhs_of::<P, PaperLaw, D>(p, w, inputs, t, branch_t, x, dx),
+        Law::ConstantGain => rhs_of::<P, ConstantGainLaw, D>(p, w, inputs, t, branch_t, x, dx),
+        Law::Certified => rhs_of::<P, CertifiedLaw, D>(p, w, inputs, t, branch_t, x, dx),
     }
 }
 
@@ -361,13 +366,14 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
         &mut self,
         vars: &AgentVars<P, D>,
         p: &Params<P, D>,
+        w: &Widening,
         v: &mut Values,
         ctx: &mut Ctx,
         t: f64,
     ) {
         let inputs = vars.controller.inputs(&v.real);
         let mut dx = [0.0; N];
-        let (s, controls, applied) = rhs_any(p, &inputs, t, t, &self.x, &mut dx);
+        let (s, controls, applied) = rhs_any(p, w, &inputs, t, t, &self.x, &mut dx);
         if s.channels.iter().any(|c| c.obs.clamped) {
             if self.clamps == 0 {
                 ctx.warning(match p.controller.channels[0].law {
@@ -386,7 +392,7 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
         }
         let r = &mut v.real;
         let states = channel_states::<P, D>(&self.x);
-        vars.controller.write_outputs(r, &p.controller, &states, &s, t);
+        vars.controller.write_outputs(r, &p.controller, w, &states, &s, t);
         P::write_outputs(
             &vars.plant,
             &P::State::from_front(&self.x),
@@ -413,7 +419,7 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
         inputs: &mut [ChannelInputs; D],
         t: f64,
         shape: CertifiedShape,
-    ) {
+    ) -> Widening {
         let CertifiedShape {
             width,
             eps_margin,
@@ -421,13 +427,13 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
             eps_restart_factor,
             predict,
         } = shape;
-        let rho_floor = cert.iter().fold(0.0f64, |m, c| m.max(c.rho_floor));
-        for ch in &mut p.controller.channels {
-            ch.widening.rho_floor = rho_floor;
-            ch.widening.width = width;
-        }
+        let mut w = Widening {
+            rho_floor: cert.iter().fold(0.0f64, |m, c| m.max(c.rho_floor)),
+            rho_eps_floor: 0.0,
+            width,
+        };
         let mut dx = [0.0; N];
-        let (s, ..) = rhs_any(p, inputs, t, t, &self.x, &mut dx);
+        let (s, ..) = rhs_any(p, &w, inputs, t, t, &self.x, &mut dx);
         let states = channel_states::<P, D>(&self.x);
         let (d1, d2) = (
             p.controller.channels[0].vppb.delta1,
@@ -437,9 +443,7 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
             let e = c.eps_p - x.aux.q1;
             m.max(if e > 0.0 { e / d2 } else { -e / d1 })
         });
-        for ch in &mut p.controller.channels {
-            ch.widening.rho_eps_floor = (1.0 + eps_margin) * eps_need;
-        }
+        w.rho_eps_floor = (1.0 + eps_margin) * eps_need;
         let reconnected = self.events.seen.len() == D
             && cert
                 .iter()
@@ -448,7 +452,7 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
         self.events.seen = cert.iter().map(|c| c.reconnects).collect();
         if reconnected {
             let ch = &p.controller.channels[0];
-            let (rho, rho_eps) = ch.bounds(t, t);
+            let (rho, rho_eps) = CertifiedLaw::bounds(ch, &w, t, t);
             let (f, f_eps) = (
                 ch.perf.restarted_at(t, restart_factor * rho.rho),
                 ch.perf_eps.restarted_at(t, eps_restart_factor * rho_eps.rho),
@@ -466,6 +470,7 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
                 i.net.lt_w = 0.0;
             }
         }
+        w
     }
 
     /// The remedy, before the step [t, t + h] (docs/model.md#rho-re-initialisation): a bound
@@ -485,7 +490,7 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
         let (rho_end, rho_eps_end) = (ch.perf.eval(t_end, t_end).rho, ch.perf_eps.eval(t_end, t_end).rho);
         let xi_max = inputs.iter().fold(0.0f64, |m, i| m.max(i.net.xi_p.abs()));
         let mut dx = [0.0; N];
-        let (s, ..) = rhs_any(p, inputs, t, t, &self.x, &mut dx);
+        let (s, ..) = rhs_any(p, &Widening::NONE, inputs, t, t, &self.x, &mut dx);
         let states = channel_states::<P, D>(&self.x);
         // The smallest ρε that keeps −δ1 ρε < εp − q1 < δ2 ρε in every dimension.
         let (d1, d2) = (ch.vppb.delta1, ch.vppb.delta2);
@@ -573,7 +578,7 @@ where
         }
         self.x = x;
         let p = Params::read(vars, v, self.mode, self.t0, &self.reinit);
-        self.write_outputs(vars, &p, v, ctx, t0);
+        self.write_outputs(vars, &p, &Widening::NONE, v, ctx, t0);
         Ok(())
     }
 
@@ -590,6 +595,7 @@ where
         if p.controller.rho_reinit {
             self.reinit_bounds(&mut p, &inputs, ctx, t, h);
         }
+        let mut widening = Widening::NONE;
         if p.controller.channels[0].law == Law::Certified {
             let cert = vars.certified.inputs(v, P::DIMS)?;
             let cp = &vars.certified.params;
@@ -600,22 +606,22 @@ where
                 eps_restart_factor: v.real[cp.eps_restart_factor],
                 predict: v.boolean[cp.predict],
             };
-            self.certify(&mut p, &cert, &mut inputs, t, shape);
+            widening = self.certify(&mut p, &cert, &mut inputs, t, shape);
         }
         // One loop per law, each without a branch on the law in its stages.
         let max_step = p.controller.max_internal_step;
         match p.controller.channels[0].law {
             Law::PrescribedPerformance => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
-                rhs_of::<P, PaperLaw, D>(&p, &inputs, tt, branch_t, xx, dx);
+                rhs_of::<P, PaperLaw, D>(&p, &widening, &inputs, tt, branch_t, xx, dx);
             }),
             Law::ConstantGain => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
-                rhs_of::<P, ConstantGainLaw, D>(&p, &inputs, tt, branch_t, xx, dx);
+                rhs_of::<P, ConstantGainLaw, D>(&p, &widening, &inputs, tt, branch_t, xx, dx);
             }),
             Law::Certified => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
-                rhs_of::<P, CertifiedLaw, D>(&p, &inputs, tt, branch_t, xx, dx);
+                rhs_of::<P, CertifiedLaw, D>(&p, &widening, &inputs, tt, branch_t, xx, dx);
             }),
         }?;
-        self.write_outputs(vars, &p, v, ctx, t + h);
+        self.write_outputs(vars, &p, &widening, v, ctx, t + h);
         Ok(())
     }
 
@@ -834,7 +840,13 @@ mod tests {
             (
                 "law",
                 |i| *i.int("law") = 3,
-                &["law = 3", "[0, 2]", "0 for the paper", "1 for the constant-gain", "2 for the certified"],
+                &[
+                    "law = 3",
+                    "[0, 2]",
+                    "0 for the paper",
+                    "1 for the constant-gain",
+                    "2 for the certified",
+                ],
             ),
             (
                 "kappa",

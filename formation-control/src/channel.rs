@@ -77,8 +77,6 @@ pub struct ChannelParams {
     pub law: Law,
     /// The baseline's constant bounds; unused by the paper's law.
     pub constant: ConstantGains,
-    /// The certified law's floors, held over the step; unused by the other laws.
-    pub widening: Widening,
 }
 
 impl ChannelParams {
@@ -93,16 +91,6 @@ impl ChannelParams {
             mode: ReferenceMode::Observer,
             law: Law::PrescribedPerformance,
             constant: ConstantGains::tuned(),
-            widening: Widening::NONE,
-        }
-    }
-
-    /// ρ and ρε at t (branch of `branch_t`) under the channel's law: the paper's functions,
-    /// widened to their floors under the certified law (docs/model.md#certified-bound).
-    pub fn bounds(&self, t: f64, branch_t: f64) -> (Perf, Perf) {
-        match self.law {
-            Law::Certified => CertifiedLaw::bounds(self, t, branch_t),
-            _ => (self.perf.eval(t, branch_t), self.perf_eps.eval(t, branch_t)),
         }
     }
 
@@ -183,9 +171,10 @@ pub struct ChannelEval {
 /// loop is compiled once per law and has no branch on the law in its stages
 /// (docs/model.md#constant-gain-baseline).
 pub trait LawKind {
-    /// ρ and ρε at t, the branch of `branch_t` (docs/model.md#performance-functions).
+    /// ρ and ρε at t, the branch of `branch_t` (docs/model.md#performance-functions); the
+    /// certified law widens them to the floors of `w`, the others do not read it.
     #[inline(always)]
-    fn bounds(p: &ChannelParams, t: f64, branch_t: f64) -> (Perf, Perf) {
+    fn bounds(p: &ChannelParams, _w: &Widening, t: f64, branch_t: f64) -> (Perf, Perf) {
         (p.perf.eval(t, branch_t), p.perf_eps.eval(t, branch_t))
     }
     /// Eqs. (observer), (alpha) of the law.
@@ -212,8 +201,7 @@ pub struct CertifiedLaw;
 
 impl LawKind for CertifiedLaw {
     #[inline(always)]
-    fn bounds(p: &ChannelParams, t: f64, branch_t: f64) -> (Perf, Perf) {
-        let w = &p.widening;
+    fn bounds(p: &ChannelParams, w: &Widening, t: f64, branch_t: f64) -> (Perf, Perf) {
         (
             widen(p.perf.eval(t, branch_t), w.rho_floor, w.width * p.perf.rho_inf),
             widen(
@@ -288,7 +276,7 @@ impl LawKind for ConstantGainLaw {
     }
 }
 
-/// Evaluate the channel at time t (branch_t: midpoint of the current integration step) for agent position `pos`, velocity `vel` and formation offset (h_p, h_v, h_a) in this dimension, under `p.law`.
+/// Evaluate the channel at time t (branch_t: midpoint of the current integration step) for agent position `pos`, velocity `vel` and formation offset (h_p, h_v, h_a) in this dimension, under `p.law` (the certified law without widening: [`channel_eval_of`] takes the floors).
 #[allow(clippy::too_many_arguments)]
 pub fn channel_eval(
     p: &ChannelParams,
@@ -304,12 +292,24 @@ pub fn channel_eval(
 ) -> ChannelEval {
     match p.law {
         Law::PrescribedPerformance => {
-            channel_eval_of::<PaperLaw>(p, x, inp, pos, vel, h_p, h_v, h_a, t, branch_t)
+            channel_eval_of::<PaperLaw>(p, &Widening::NONE, x, inp, pos, vel, h_p, h_v, h_a, t, branch_t)
         }
-        Law::ConstantGain => {
-            channel_eval_of::<ConstantGainLaw>(p, x, inp, pos, vel, h_p, h_v, h_a, t, branch_t)
+        Law::ConstantGain => channel_eval_of::<ConstantGainLaw>(
+            p,
+            &Widening::NONE,
+            x,
+            inp,
+            pos,
+            vel,
+            h_p,
+            h_v,
+            h_a,
+            t,
+            branch_t,
+        ),
+        Law::Certified => {
+            channel_eval_of::<CertifiedLaw>(p, &Widening::NONE, x, inp, pos, vel, h_p, h_v, h_a, t, branch_t)
         }
-        Law::Certified => channel_eval_of::<CertifiedLaw>(p, x, inp, pos, vel, h_p, h_v, h_a, t, branch_t),
     }
 }
 
@@ -322,6 +322,7 @@ pub fn channel_eval(
 #[inline(never)]
 pub fn channel_eval_of<L: LawKind>(
     p: &ChannelParams,
+    w: &Widening,
     x: &ChannelState,
     inp: &ChannelInputs,
     pos: f64,
@@ -332,7 +333,7 @@ pub fn channel_eval_of<L: LawKind>(
     t: f64,
     branch_t: f64,
 ) -> ChannelEval {
-    let (perf, perf_eps) = L::bounds(p, t, branch_t);
+    let (perf, perf_eps) = L::bounds(p, w, t, branch_t);
     let obs = L::observer(p, &x.obs, &inp.net, &perf);
     let reference = reference(p.mode, &p.obs, &x.obs, &obs, &inp.leader);
     let eps_p = pos - h_p - reference.p;

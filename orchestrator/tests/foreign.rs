@@ -33,13 +33,18 @@ fn zip_fmu(path: &Path, xml: &str, binary: Option<(&Path, &str)>) {
 fn odd_fmu(dir: &Path) -> PathBuf {
     let so = dir.join("odd_logger.so");
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let status = Command::new(&cc)
-        .args(["-shared", "-fPIC", "-O2", "-o"])
-        .arg(&so)
-        .arg(Path::new(FIXTURES).join("c-fmu/odd_logger.c"))
-        .arg("-lm")
-        .status()
-        .unwrap_or_else(|e| panic!("cannot run the C compiler {cc:?} (install gcc): {e}"));
+    let mut child = {
+        // Not while another test thread forks an isolated run (cosim::isolation::spawn_guard).
+        let _spawning = cosim::isolation::spawn_guard();
+        Command::new(&cc)
+            .args(["-shared", "-fPIC", "-O2", "-o"])
+            .arg(&so)
+            .arg(Path::new(FIXTURES).join("c-fmu/odd_logger.c"))
+            .arg("-lm")
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot run the C compiler {cc:?} (install gcc): {e}"))
+    };
+    let status = child.wait().expect("wait for the C compiler");
     assert!(status.success(), "compiling odd_logger.c failed");
     let fmu = dir.join("odd.fmu");
     zip_fmu(&fmu, LAG_XML, Some((&so, "lag.so")));
@@ -57,7 +62,10 @@ fn run_bounded(args: &[&str], cwd: &Path, info: bool) -> (i32, String) {
     if info {
         cmd.env("RUST_LOG", "info");
     }
-    let mut child = cmd.spawn().expect("run the orchestrator binary");
+    let mut child = {
+        let _spawning = cosim::isolation::spawn_guard();
+        cmd.spawn().expect("run the orchestrator binary")
+    };
     let mut stderr = child.stderr.take().unwrap();
     let reader = std::thread::spawn(move || {
         let mut s = Vec::new();
@@ -401,12 +409,16 @@ fn a_library_without_the_fmi_functions_is_refused_naming_every_missing_one() {
     std::fs::write(&src, "int fmi2DoStep(void) { return 0; }\n").unwrap();
     let so = d.join("bare.so");
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let status = Command::new(&cc)
-        .args(["-shared", "-fPIC", "-o"])
-        .arg(&so)
-        .arg(&src)
-        .status()
-        .unwrap_or_else(|e| panic!("cannot run the C compiler {cc:?} (install gcc): {e}"));
+    let mut child = {
+        let _spawning = cosim::isolation::spawn_guard();
+        Command::new(&cc)
+            .args(["-shared", "-fPIC", "-o"])
+            .arg(&so)
+            .arg(&src)
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot run the C compiler {cc:?} (install gcc): {e}"))
+    };
+    let status = child.wait().expect("wait for the C compiler");
     assert!(status.success(), "compiling bare.c failed");
     let fmu = d.join("bare.fmu");
     zip_fmu(&fmu, LAG_XML, Some((&so, "lag.so")));

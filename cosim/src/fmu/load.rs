@@ -164,10 +164,21 @@ impl Unpacked {
             .join("binaries")
             .join(PLATFORM)
             .join(format!("{id}.so"));
+        // Bound now, not lazily, as the FMI Library and Python's ctypes (fmpy) open FMUs: a
+        // missing function fails here, not mid-run, and an isolated run's forked child never
+        // resolves a symbol against a link map that another thread's dlopen was changing at
+        // the fork (the dynamic linker then exits with 127: seen in the tests).
+        use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
         // SAFETY: opening the library runs its initialisers, which is what importing an FMU
         // means; the binding only resolves symbols and checks nothing of their types, which
         // are those of the FMI 2.0 headers the binding was generated from.
-        unsafe { Fmi2Binding::new(&lib) }.map_err(fmi::Error::from)
+        let lib = {
+            // Not while another thread forks an isolated run (crate::isolation::spawn_guard).
+            let _loading = crate::isolation::spawn_guard();
+            unsafe { Library::open(Some(&lib), RTLD_NOW | RTLD_LOCAL) }.map_err(fmi::Error::from)?
+        };
+        // SAFETY: as above; the binding takes the library over.
+        unsafe { Fmi2Binding::from_library(lib) }.map_err(fmi::Error::from)
     }
 
     /// The resource location fmi2Instantiate gets: the `file:` URI of the unpacked
@@ -217,13 +228,24 @@ pub struct FmuFile {
     /// process-wide state lives as long as the file: PythonFMU's binary finalizes the
     /// Python interpreter it started when it is unloaded, and an instance of another
     /// PythonFMU FMU freed after that would call into a finalized interpreter.
-    _library: Fmi2Binding,
+    /// `None` only while the file is dropped.
+    library: Option<Fmi2Binding>,
     pub(super) import: Unpacked,
     /// What the validation of modelDescription.xml found and did not refuse: the warnings,
     /// or with [`Validation::Warn`] every problem.
     problems: Vec<Problem>,
     /// FMI functions of the standard set the binary does not export (warned about).
     pub missing_optional: Vec<&'static str>,
+}
+
+impl Drop for FmuFile {
+    /// Unloads the library under the fork guard: a fork while the dynamic linker's list of
+    /// objects changes leaves the child a list it asserts on at its next dlopen
+    /// (crate::isolation::spawn_guard).
+    fn drop(&mut self) {
+        let _unloading = crate::isolation::spawn_guard();
+        drop(self.library.take());
+    }
 }
 
 impl std::fmt::Debug for FmuFile {
@@ -442,7 +464,7 @@ impl FmuFile {
         Ok(FmuFile {
             path: path.to_owned(),
             desc,
-            _library: library,
+            library: Some(library),
             import,
             problems,
             missing_optional,

@@ -72,9 +72,12 @@ pub fn compile_with(guid: Option<&str>, omit_dostep: bool, crash: Option<&str>) 
     if let Some(c) = crash {
         cmd.arg(format!("-DCRASH_{c}"));
     }
-    let status = cmd
-        .status()
-        .unwrap_or_else(|e| panic!("cannot run the C compiler {cc:?} (install gcc): {e}"));
+    let mut child = {
+        let _spawning = cosim::isolation::spawn_guard();
+        cmd.spawn()
+            .unwrap_or_else(|e| panic!("cannot run the C compiler {cc:?} (install gcc): {e}"))
+    };
+    let status = child.wait().expect("wait for the C compiler");
     assert!(status.success(), "compiling {LAG_C} failed");
     out
 }
@@ -131,11 +134,17 @@ pub fn col(header: &[String], name: &str) -> usize {
 
 /// Runs the orchestrator binary; returns (exit code, stdout, stderr).
 pub fn run_cli(args: &[&str], cwd: &Path) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_orchestrator"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("run the orchestrator binary");
+    let child = {
+        let _spawning = cosim::isolation::spawn_guard();
+        Command::new(env!("CARGO_BIN_EXE_orchestrator"))
+            .args(args)
+            .current_dir(cwd)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("run the orchestrator binary")
+    };
+    let out = child.wait_with_output().expect("run the orchestrator binary");
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
