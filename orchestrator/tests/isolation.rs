@@ -194,7 +194,7 @@ fn simulate_survives_every_crash_and_hang_and_keeps_the_rows_before_it() {
 fn a_campaign_case_whose_fmu_crashes_is_a_failed_row_and_the_other_cases_run() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    for (mode, said) in [CASES[0], CASES[4]] {
+    for (mode, said) in CASES {
         scenario(d, Some(mode));
         std::fs::write(
             d.join("crash.toml"),
