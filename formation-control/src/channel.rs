@@ -212,11 +212,13 @@ impl LawKind for CertifiedLaw {
         )
     }
 
+    /// The paper's observer, with the widened ρ.
     #[inline(always)]
     fn observer(p: &ChannelParams, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval {
-        observer(&p.obs, x, net, perf)
+        PaperLaw::observer(p, x, net, perf)
     }
 
+    /// The paper's controller, with the widened ρε.
     #[inline(always)]
     fn control(
         p: &ChannelParams,
@@ -226,7 +228,7 @@ impl LawKind for CertifiedLaw {
         perf_eps: &Perf,
         feedforward: f64,
     ) -> VppbEval {
-        vppb_control(&p.vppb, eps_p, eps_v, aux, perf_eps, feedforward)
+        PaperLaw::control(p, eps_p, eps_v, aux, perf_eps, feedforward)
     }
 }
 

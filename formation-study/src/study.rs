@@ -592,17 +592,7 @@ pub fn stress_scenario_text(
     // The claims go with their heading comment, which is the first check's.
     doc.remove("checks");
     // The paper's heading comment is the first key's; the stress test's replaces it.
-    let heading: String = comment
-        .lines()
-        .map(|l| {
-            if l.is_empty() {
-                "#\n".to_owned()
-            } else {
-                format!("# {l}\n")
-            }
-        })
-        .chain(["\n".to_owned()])
-        .collect();
+    let heading = comment_block(comment);
     if let Some(mut first) = doc.key_mut("connections") {
         first.leaf_decor_mut().set_prefix(heading);
     }
@@ -691,6 +681,22 @@ pub fn certified_refusals(sc: &Scenario, models: &[&ModelDescription]) -> Vec<St
     out
 }
 
+/// `comment` as a TOML comment block (`# ` before each line, `#` for an empty one) and an
+/// empty line: the heading of a generated scenario file.
+fn comment_block(comment: &str) -> String {
+    comment
+        .lines()
+        .map(|l| {
+            if l.is_empty() {
+                "#\n".to_owned()
+            } else {
+                format!("# {l}\n")
+            }
+        })
+        .chain(["\n".to_owned()])
+        .collect()
+}
+
 /// The certified law's connections of every agent (docs/model.md#certified-bound): the
 /// floor of ρ, the faulty in-degree and the reconnections, per dimension.
 pub fn certified_connections(cfg: &NetworkConfig, network: &str) -> Vec<String> {
@@ -729,17 +735,7 @@ pub fn certified_variant(
         .try_into()
         .expect("a generated [network] reads back");
     net.certified = Some(spec.clone());
-    let heading: String = comment
-        .lines()
-        .map(|l| {
-            if l.is_empty() {
-                "#\n".to_owned()
-            } else {
-                format!("# {l}\n")
-            }
-        })
-        .chain(["\n".to_owned()])
-        .collect();
+    let heading = comment_block(comment);
     if let Some(conns) = doc.get_mut("connections").and_then(Item::as_array_mut) {
         for c in certified_connections(&net, "network") {
             conns.push(c);

@@ -26,19 +26,6 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// Drops the fields that measure the machine, not the run.
-fn without_wall_time(v: serde_json::Value) -> serde_json::Value {
-    match v {
-        serde_json::Value::Object(m) => m
-            .into_iter()
-            .filter(|(k, _)| !k.contains("wall") && !k.contains("real_time"))
-            .map(|(k, v)| (k, without_wall_time(v)))
-            .collect(),
-        serde_json::Value::Array(a) => a.into_iter().map(without_wall_time).collect(),
-        other => other,
-    }
-}
-
 fn assert_golden(name: &str, run_dir: &Path) {
     let csv = std::fs::read(run_dir.join("results.csv")).unwrap();
     let digest: String = Sha256::digest(&csv).iter().map(|b| format!("{b:02x}")).collect();
@@ -56,7 +43,7 @@ fn assert_golden(name: &str, run_dir: &Path) {
     .unwrap();
     // Every key of the golden run keeps its value; keys added since (e.g. the checks) may
     // be there too.
-    let metrics = without_wall_time(metrics);
+    let metrics = common::without_wall_time(metrics);
     let (got, want) = (metrics.as_object().unwrap(), want.as_object().unwrap());
     for (k, v) in want {
         assert_eq!(

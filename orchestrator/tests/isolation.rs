@@ -280,20 +280,7 @@ fn an_observer_that_stops_the_run_in_the_parent_keeps_the_rows_of_an_in_process_
     );
     let metrics = |o: &formation_study::RunOutcome| {
         let text = std::fs::read_to_string(&o.metrics_json).unwrap();
-        without_wall_time(serde_json::from_str(&text).unwrap())
+        common::without_wall_time(serde_json::from_str(&text).unwrap())
     };
     assert_eq!(metrics(&a), metrics(&b), "the metrics, observed in the parent");
-}
-
-/// Drops the fields that measure the machine, not the run.
-fn without_wall_time(v: serde_json::Value) -> serde_json::Value {
-    match v {
-        serde_json::Value::Object(m) => m
-            .into_iter()
-            .filter(|(k, _)| !k.contains("wall") && !k.contains("real_time"))
-            .map(|(k, v)| (k, without_wall_time(v)))
-            .collect(),
-        serde_json::Value::Array(a) => a.into_iter().map(without_wall_time).collect(),
-        other => other,
-    }
 }

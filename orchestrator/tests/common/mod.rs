@@ -181,3 +181,17 @@ pub fn run_complete(sc: &cosim::Scenario, dir: &Path) -> formation_study::RunOut
     assert!(out.complete, "run stopped early: {:?}", out.reason);
     out
 }
+
+/// metrics.json without the fields that measure the machine, not the run (wall time, real-time
+/// factor), at any depth.
+pub fn without_wall_time(v: serde_json::Value) -> serde_json::Value {
+    match v {
+        serde_json::Value::Object(m) => m
+            .into_iter()
+            .filter(|(k, _)| !k.contains("wall") && !k.contains("real_time"))
+            .map(|(k, v)| (k, without_wall_time(v)))
+            .collect(),
+        serde_json::Value::Array(a) => a.into_iter().map(without_wall_time).collect(),
+        other => other,
+    }
+}
