@@ -864,6 +864,110 @@ periods on [10, 30) s; uav3's actuators at 60 % on [15, 25) s) under the certifi
 The checks are the law's claims (docs/faults.md#certified-law).
 Written by formation_study::study::harsh_certified_scenario (do not edit by hand).";
 
+/// scenarios/outages-base.toml: the paper's study with one link lost (a21 on [10, 15) s, the
+/// placeholder campaigns/outages.toml replaces) under the certified law, with its checks.
+pub fn outages_base_scenario() -> String {
+    use fmu_network::topology::{FaultKind, LinkRef};
+    let net = paper_network_with(vec![fault(
+        LinkRef::Edge { from: 1, to: 2 },
+        10.0,
+        15.0,
+        FaultKind::Loss,
+        0.01,
+    )]);
+    let text = stress_scenario_text("", "out/outages-base", &net, &[]);
+    certified_variant(
+        &text,
+        OUTAGES_BASE_COMMENT,
+        "out/outages-base",
+        &fmu_network::topology::CertifiedSpec::default(),
+    )
+}
+
+const OUTAGES_BASE_COMMENT: &str = "\
+The base of campaigns/outages.toml: the paper's study (scenarios/paper.toml) with one link
+lost, under the certified law (law = 2, docs/model.md#certified-bound) with its checks; the
+campaign replaces the outage (a21 on [10, 15) s here) and the law.
+Written by formation_study::study::outages_base_scenario (do not edit by hand).";
+
+/// The outages of campaigns/outages.toml: `n` losses of one link or pin of the paper's graph,
+/// each drawn uniformly (SplitMix64 from `seed`): the link among the ten edges and two pins,
+/// the start in [8, 30] s and the duration in [0.5, 5] s, both on a 10 ms grid. Returns
+/// (label, link, start, end).
+pub fn outage_draws(n: usize, seed: u64) -> Vec<(String, fmu_network::topology::LinkRef, f64, f64)> {
+    use fmu_network::faults::splitmix64;
+    use fmu_network::topology::LinkRef;
+    let paper = NetworkConfig::paper();
+    let links: Vec<LinkRef> = paper
+        .edges
+        .iter()
+        .map(|e| LinkRef::Edge {
+            from: e.from,
+            to: e.to,
+        })
+        .chain(paper.pins.iter().map(|p| LinkRef::Pin { agent: p.agent }))
+        .collect();
+    let mut state = seed;
+    let mut next = || {
+        state = state.wrapping_add(1);
+        splitmix64(state)
+    };
+    // A uniform integer in [0, m) from the top bits (m is small: no visible bias).
+    let mut below = |m: u64| ((u128::from(next()) * u128::from(m)) >> 64) as u64;
+    (0..n)
+        .map(|_| {
+            let link = links[below(links.len() as u64) as usize];
+            let start = 8.0 + below(2201) as f64 * 0.01;
+            let duration = 0.5 + below(451) as f64 * 0.01;
+            let (start, end) = (round2(start), round2(start + duration));
+            let name = match link {
+                LinkRef::Edge { from, to } => format!("a{to}{from}"),
+                LinkRef::Pin { agent } => format!("b{agent}"),
+            };
+            (format!("{name} [{start}, {end})"), link, start, end)
+        })
+        .collect()
+}
+
+fn round2(x: f64) -> f64 {
+    (x * 100.0).round() / 100.0
+}
+
+/// campaigns/outages.toml: [`outage_draws`] (200, seed 1) × the three laws, on
+/// scenarios/outages-base.toml.
+pub fn outages_campaign() -> String {
+    use fmu_network::topology::LinkRef;
+    let draws = outage_draws(200, 1);
+    let mut levels = String::new();
+    let mut labels = String::new();
+    for (label, link, start, end) in &draws {
+        let link = match link {
+            LinkRef::Edge { from, to } => format!("{{ from = {from}, to = {to} }}"),
+            LinkRef::Pin { agent } => format!("{{ pin = {agent} }}"),
+        };
+        levels.push_str(&format!(
+            "  {{ link = {link}, start = {start:?}, end = {end:?}, kind = \"loss\" }},\n"
+        ));
+        labels.push_str(&format!("  \"{label}\",\n"));
+    }
+    format!(
+        "{OUTAGES_HEADER}base = \"../scenarios/outages-base.toml\"\n\n[design]\nkind = \"factorial\"\n\n\
+         [[factor]]\nname = \"outage\"\nnetwork = \"faults[0]\"\nlevels = [\n{levels}]\nlabels = [\n{labels}]\n\n\
+         [[factor]]\nname = \"law\"\nstart = \"u*.law\"     # every UAV and UGV\nlevels = [0, 1, 2]\n"
+    )
+}
+
+const OUTAGES_HEADER: &str = "\
+# 200 random outages x the three laws: one link or leader pin of the paper's graph lost,
+# the link drawn among the ten edges and two pins, the start in [8, 30] s and the duration
+# in [0.5, 5] s (formation_study::study::outage_draws, seed 1), under the paper's law (0),
+# the constant-gain baseline (1) and the certified law (2, docs/model.md#certified-bound).
+# The base (scenarios/outages-base.toml) carries the network's certified bound for every
+# law, so that each run says whether |zeta_p - zeta_0| stayed below it, and the certified
+# law's checks. Written by formation_study::study::outages_campaign (do not edit by hand).
+# Run: orchestrator campaign campaigns/outages.toml   (docs/campaigns.md)
+";
+
 /// The paper's network with `faults` instead of its own.
 fn paper_network_with(faults: Vec<fmu_network::topology::FaultSpec>) -> NetworkConfig {
     let mut net = NetworkConfig::paper();

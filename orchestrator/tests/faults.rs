@@ -55,6 +55,8 @@ const HARSH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/harsh.tom
 const HARSH_INFEASIBLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/harsh-infeasible.toml");
 const LINK_LOSS_LAW2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/link-loss-law2.toml");
 const HARSH_LAW2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/harsh-law2.toml");
+const OUTAGES_BASE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/outages-base.toml");
+const OUTAGES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../campaigns/outages.toml");
 
 /// The stress-test scenarios are generated, not hand-edited: each file is what its
 /// generator writes (`WRITE_SCENARIOS=1 cargo test --release -p orchestrator --test faults
@@ -73,6 +75,8 @@ fn scenario_files_are_what_their_generators_write() {
             formation_study::study::link_loss_certified_scenario(),
         ),
         (HARSH_LAW2, formation_study::study::harsh_certified_scenario()),
+        (OUTAGES_BASE, formation_study::study::outages_base_scenario()),
+        (OUTAGES, formation_study::study::outages_campaign()),
     ] {
         if std::env::var_os("WRITE_SCENARIOS").is_some() {
             std::fs::write(path, &text).unwrap();
