@@ -115,52 +115,54 @@ impl Resolver for Study {
     }
 }
 
-/// `[network]` as its type. A table that does not deserialize is reported at its line when
-/// the scenario's text is known.
-fn typed_network(sc: &Scenario) -> Result<NetworkConfig> {
-    let Some(v) = sc.extensions.get(NETWORK) else {
-        return Ok(NetworkConfig::paper());
+/// A study table of the scenario (`key`) as its type, `default()` without the table. A
+/// table that does not deserialize is reported at its line when the scenario's text is
+/// known: `located` reads the whole text with the table typed (`toml::from_str` into a
+/// struct with the one field), whose error carries the position.
+fn typed_table<T: serde::de::DeserializeOwned>(
+    sc: &Scenario,
+    key: &'static str,
+    default: impl FnOnce() -> T,
+    located: impl FnOnce(&str) -> Option<toml::de::Error>,
+) -> Result<T> {
+    let Some(v) = sc.extensions.get(key) else {
+        return Ok(default());
     };
-    match v.clone().try_into::<NetworkConfig>() {
-        Ok(cfg) => Ok(cfg),
-        Err(e) => {
-            #[derive(serde::Deserialize)]
-            struct Tables {
-                #[allow(dead_code)]
-                network: Option<NetworkConfig>,
-            }
-            if let Some(text) = sc.origin.text.as_deref() {
-                if let Err(located) = toml::from_str::<Tables>(text) {
-                    return Err(toml_error(&sc.origin, text, &located));
-                }
-            }
-            Err(sc.field_error(&[Seg::Key(NETWORK)], e.message().trim()))
+    v.clone().try_into::<T>().map_err(|e| {
+        if let Some(err) = sc
+            .origin
+            .text
+            .as_deref()
+            .and_then(|text| located(text).map(|l| (text, l)))
+        {
+            return toml_error(&sc.origin, err.0, &err.1);
         }
-    }
+        sc.field_error(&[Seg::Key(key)], e.message().trim())
+    })
 }
 
-/// `[metrics]` as its type (the defaults without the table). A table that does not
-/// deserialize is reported at its line when the scenario's text is known.
-fn typed_metrics(sc: &Scenario) -> Result<MetricsConfig> {
-    let Some(v) = sc.extensions.get(METRICS) else {
-        return Ok(MetricsConfig::default());
-    };
-    match v.clone().try_into::<MetricsConfig>() {
-        Ok(cfg) => Ok(cfg),
-        Err(e) => {
-            #[derive(serde::Deserialize)]
-            struct Tables {
-                #[allow(dead_code)]
-                metrics: Option<MetricsConfig>,
-            }
-            if let Some(text) = sc.origin.text.as_deref() {
-                if let Err(located) = toml::from_str::<Tables>(text) {
-                    return Err(toml_error(&sc.origin, text, &located));
-                }
-            }
-            Err(sc.field_error(&[Seg::Key(METRICS)], e.message().trim()))
-        }
+/// `[network]` as its type (the paper's without the table).
+fn typed_network(sc: &Scenario) -> Result<NetworkConfig> {
+    #[derive(serde::Deserialize)]
+    struct Tables {
+        #[allow(dead_code)]
+        network: Option<NetworkConfig>,
     }
+    typed_table(sc, NETWORK, NetworkConfig::paper, |text| {
+        toml::from_str::<Tables>(text).err()
+    })
+}
+
+/// `[metrics]` as its type (the defaults without the table).
+fn typed_metrics(sc: &Scenario) -> Result<MetricsConfig> {
+    #[derive(serde::Deserialize)]
+    struct Tables {
+        #[allow(dead_code)]
+        metrics: Option<MetricsConfig>,
+    }
+    typed_table(sc, METRICS, MetricsConfig::default, |text| {
+        toml::from_str::<Tables>(text).err()
+    })
 }
 
 /// The scenario's metric settings: `[metrics]`, default [`MetricsConfig::default`] (a
