@@ -721,21 +721,23 @@ pub fn certified_connections(cfg: &NetworkConfig, network: &str) -> Vec<String> 
 /// A stress scenario's text under the certified law (`law = 2` for every agent,
 /// docs/model.md#certified-bound): its network gets `[certified]` with `spec`, every agent
 /// the law and the connections of [`certified_connections`], and the file the law's claims
-/// as `[[checks]]`; `comment` replaces the heading, `out_dir` the output directory.
+/// as `[[checks]]` (with `law_checks`; else it keeps its own); `comment` replaces the
+/// heading, `out_dir` the output directory.
 pub fn certified_variant(
     text: &str,
     comment: &str,
     out_dir: &str,
     spec: &fmu_network::topology::CertifiedSpec,
+    law_checks: bool,
 ) -> String {
     use toml_edit::{value, ArrayOfTables, DocumentMut, Item, Table};
     let mut doc: DocumentMut = text.parse().expect("a generated scenario is TOML");
     let mut sc: toml::Table = toml::from_str(text).expect("a generated scenario is TOML");
+    // Without a [network] table the scenario runs the paper's (the builtin default).
     let mut net: NetworkConfig = sc
         .remove("network")
-        .expect("a stress scenario has [network]")
-        .try_into()
-        .expect("a generated [network] reads back");
+        .map(|t| t.try_into().expect("a generated [network] reads back"))
+        .unwrap_or_else(NetworkConfig::paper);
     net.certified = Some(spec.clone());
     let heading = comment_block(comment);
     if let Some(conns) = doc.get_mut("connections").and_then(Item::as_array_mut) {
@@ -788,6 +790,9 @@ pub fn certified_variant(
     let mut network = net.to_toml_table();
     network.decor_mut().set_prefix("\n");
     doc.insert("network", Item::Table(network));
+    if !law_checks {
+        return doc.to_string();
+    }
     let mut checks = ArrayOfTables::new();
     for (name, metric, bound) in [
         (
@@ -836,6 +841,7 @@ pub fn link_loss_certified_scenario() -> String {
         LINK_LOSS_CERTIFIED_COMMENT,
         "out/link-loss-law2",
         &fmu_network::topology::CertifiedSpec::default(),
+        true,
     )
 }
 
@@ -846,6 +852,7 @@ pub fn harsh_certified_scenario() -> String {
         HARSH_CERTIFIED_COMMENT,
         "out/harsh-law2",
         &fmu_network::topology::CertifiedSpec::default(),
+        true,
     )
 }
 
@@ -866,6 +873,27 @@ periods on [10, 30) s; uav3's actuators at 60 % on [15, 25) s) under the certifi
 The checks are the law's claims (docs/faults.md#certified-law).
 Written by formation_study::study::harsh_certified_scenario (do not edit by hand).";
 
+/// scenarios/paper-certified.toml: the paper's study with the network's certified bound and
+/// the certified law's connections (every agent at `law = 2`), keeping the paper's claims:
+/// the base of campaigns/fault-envelope.toml, whose `law` factor picks the law.
+pub fn paper_certified_scenario() -> String {
+    certified_variant(
+        PAPER_TOML,
+        PAPER_CERTIFIED_COMMENT,
+        "out/paper-certified",
+        &fmu_network::topology::CertifiedSpec::default(),
+        false,
+    )
+}
+
+const PAPER_CERTIFIED_COMMENT: &str = "\
+The paper's study (scenarios/paper.toml, its faults and claims) with the network's certified
+bound ([network.certified]) and the certified law's connections, every agent at law = 2
+(docs/model.md#certified-bound): the base of campaigns/fault-envelope.toml, whose law factor
+sets the law; under laws 0 and 1 the runs are the paper's, bit for bit, with the bound's
+columns beside them.
+Written by formation_study::study::paper_certified_scenario (do not edit by hand).";
+
 /// scenarios/outages-base.toml: the paper's study with one link lost (a21 on [10, 15) s, the
 /// placeholder campaigns/outages.toml replaces) under the certified law, with its checks.
 pub fn outages_base_scenario() -> String {
@@ -883,6 +911,7 @@ pub fn outages_base_scenario() -> String {
         OUTAGES_BASE_COMMENT,
         "out/outages-base",
         &fmu_network::topology::CertifiedSpec::default(),
+        true,
     )
 }
 

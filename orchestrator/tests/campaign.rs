@@ -383,7 +383,7 @@ fn a_case_rerun_alone_from_its_folder_gives_the_same_metrics() {
 #[test]
 fn the_shipped_campaigns_load_and_list_their_cases() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../campaigns");
-    for (name, cases) in [("paper-seeds", 200), ("fault-envelope", 32), ("depth", 35)] {
+    for (name, cases) in [("paper-seeds", 200), ("fault-envelope", 48), ("depth", 35)] {
         let file = dir.join(format!("{name}.toml"));
         let tmp = tempfile::tempdir().unwrap();
         let listed = list_json(&file, tmp.path());

@@ -56,6 +56,7 @@ const HARSH_INFEASIBLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenario
 const LINK_LOSS_LAW2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/link-loss-law2.toml");
 const HARSH_LAW2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/harsh-law2.toml");
 const OUTAGES_BASE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/outages-base.toml");
+const PAPER_CERTIFIED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/paper-certified.toml");
 const OUTAGES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../campaigns/outages.toml");
 
 /// The stress-test scenarios are generated, not hand-edited: each file is what its
@@ -76,6 +77,10 @@ fn scenario_files_are_what_their_generators_write() {
         ),
         (HARSH_LAW2, formation_study::study::harsh_certified_scenario()),
         (OUTAGES_BASE, formation_study::study::outages_base_scenario()),
+        (
+            PAPER_CERTIFIED,
+            formation_study::study::paper_certified_scenario(),
+        ),
         (OUTAGES, formation_study::study::outages_campaign()),
     ] {
         if std::env::var_os("WRITE_SCENARIOS").is_some() {
