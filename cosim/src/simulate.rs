@@ -288,9 +288,21 @@ pub fn simulate_fmu(fmu: &Path, opts: &SimulateOptions) -> Result<SimulateOutcom
     );
     master.shutdown();
     drop(master);
+    finish(recorder, io_error, output, reason, t_end)
+}
+
+/// Closes the recorder and the outcome of a run that stopped for `reason` (None: at the stop
+/// time) at `t_end`; an error of the writing or of an observer comes first.
+fn finish(
+    recorder: CsvRecorder,
+    error: Option<anyhow::Error>,
+    output: PathBuf,
+    reason: Option<String>,
+    t_end: f64,
+) -> Result<SimulateOutcome> {
     let rows = recorder.rows();
     let flushed = recorder.finish();
-    if let Some(e) = io_error {
+    if let Some(e) = error {
         return Err(e);
     }
     flushed?;
@@ -384,19 +396,7 @@ fn simulate_isolated(
         Some(r) => (Some(r), grid.t0, None),
     };
     drop(child);
-    let rows = recorder.rows();
-    let flushed = recorder.finish();
-    if let Some(e) = observer_error {
-        return Err(e);
-    }
-    flushed?;
-    Ok(SimulateOutcome {
-        output,
-        rows,
-        complete: reason.is_none(),
-        reason,
-        t_end_reached: t_end,
-    })
+    finish(recorder, observer_error, output, reason, t_end)
 }
 
 /// The time grid from the options, else the FMU's DefaultExperiment, else fmpy's defaults;

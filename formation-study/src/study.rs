@@ -921,15 +921,11 @@ lost, under the certified law (law = 2, docs/model.md#certified-bound) with its 
 campaign replaces the outage (a21 on [10, 15) s here) and the law.
 Written by formation_study::study::outages_base_scenario (do not edit by hand).";
 
-/// The outages of campaigns/outages.toml: `n` losses of one link or pin of the paper's graph,
-/// each drawn uniformly (SplitMix64 from `seed`): the link among the ten edges and two pins,
-/// the start in [8, 30] s and the duration in [0.5, 5] s, both on a 10 ms grid. Returns
-/// (label, link, start, end).
-pub fn outage_draws(n: usize, seed: u64) -> Vec<(String, fmu_network::topology::LinkRef, f64, f64)> {
-    use fmu_network::faults::splitmix64;
+/// Every link of the paper's graph: its ten edges, then its two leader pins.
+fn paper_links() -> Vec<fmu_network::topology::LinkRef> {
     use fmu_network::topology::LinkRef;
     let paper = NetworkConfig::paper();
-    let links: Vec<LinkRef> = paper
+    paper
         .edges
         .iter()
         .map(|e| LinkRef::Edge {
@@ -937,7 +933,17 @@ pub fn outage_draws(n: usize, seed: u64) -> Vec<(String, fmu_network::topology::
             to: e.to,
         })
         .chain(paper.pins.iter().map(|p| LinkRef::Pin { agent: p.agent }))
-        .collect();
+        .collect()
+}
+
+/// The outages of campaigns/outages.toml: `n` losses of one link or pin of the paper's graph,
+/// each drawn uniformly (SplitMix64 from `seed`): the link among the ten edges and two pins,
+/// the start in [8, 30] s and the duration in [0.5, 5] s, both on a 10 ms grid. Returns
+/// (label, link, start, end).
+pub fn outage_draws(n: usize, seed: u64) -> Vec<(String, fmu_network::topology::LinkRef, f64, f64)> {
+    use fmu_network::faults::splitmix64;
+    use fmu_network::topology::LinkRef;
+    let links = paper_links();
     let mut state = seed;
     let mut next = || {
         state = state.wrapping_add(1);
@@ -1082,17 +1088,8 @@ pub fn harsh_infeasible_scenario() -> String {
 }
 
 fn harsh_with(kappa: f64, comment: &str, out_dir: &str) -> String {
-    use fmu_network::topology::{DropoutMode, FaultKind, LinkRef};
-    let paper = NetworkConfig::paper();
-    let links: Vec<LinkRef> = paper
-        .edges
-        .iter()
-        .map(|e| LinkRef::Edge {
-            from: e.from,
-            to: e.to,
-        })
-        .chain(paper.pins.iter().map(|p| LinkRef::Pin { agent: p.agent }))
-        .collect();
+    use fmu_network::topology::{DropoutMode, FaultKind};
+    let links = paper_links();
     let (a, b) = HARSH_WINDOW;
     let mut faults = Vec::new();
     for link in links {
