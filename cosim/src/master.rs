@@ -441,6 +441,16 @@ impl<S: Slave> Unit<S> {
     }
 }
 
+/// What [`Master::save_state`] captures; values as their bits, so that a state round trip
+/// is exact whatever the encoding.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct MasterState {
+    /// Per instance: its serialised FMU state.
+    pub units: Vec<Vec<u8>>,
+    store: Vec<u64>,
+    row: Vec<u64>,
+}
+
 /// The set of instances and their wiring, ready to step: FMU instances by default
 /// ([`Master::new`]), or any [`Slave`]s ([`Master::with_slaves`], e.g. mock slaves).
 ///
@@ -1294,6 +1304,71 @@ impl<S: Slave> Master<S> {
         }
         for u in units.iter_mut() {
             u.fetch(store, t_next, true)?;
+        }
+        Ok(())
+    }
+
+    /// The master's state between two steps: every instance's serialised FMU state, the
+    /// store and the row (a container FMU's `fmi2GetFMUstate`). `t` is the time, for the
+    /// failure's message.
+    pub fn save_state(&mut self, t: f64) -> Result<MasterState, Failure> {
+        let mut units = Vec::with_capacity(self.units.len());
+        for u in self.units.iter_mut() {
+            let r = u.inst.save_state();
+            let bytes = match r {
+                Ok(b) => b,
+                Err(e) => {
+                    u.check(Err(e), "fmi2SerializeFMUstate", t)?;
+                    Vec::new()
+                }
+            };
+            units.push(bytes);
+        }
+        Ok(MasterState {
+            units,
+            store: (0..self.store.len())
+                .map(|i| self.store.get(i).to_bits())
+                .collect(),
+            row: self.row.iter().map(|x| x.to_bits()).collect(),
+        })
+    }
+
+    /// Sets a state [`Master::save_state`] gave (of this master or of one built from the
+    /// same scenario): the instances may be fresh (instantiated only), as FMI 2.0 allows
+    /// fmi2SetFMUstate there.
+    pub fn load_state(&mut self, s: &MasterState, t: f64) -> Result<(), Failure> {
+        if s.units.len() != self.units.len()
+            || s.store.len() != self.store.len()
+            || s.row.len() != self.row.len()
+        {
+            return Err(Failure {
+                instance: String::new(),
+                call: "fmi2SetFMUstate",
+                time: t,
+                status: "fmi2Error",
+                detail: Some(format!(
+                    "the state holds {} instances, {} values and {} columns, this master {}, {} \
+                     and {}",
+                    s.units.len(),
+                    s.store.len(),
+                    s.row.len(),
+                    self.units.len(),
+                    self.store.len(),
+                    self.row.len()
+                )),
+            });
+        }
+        for (u, bytes) in self.units.iter_mut().zip(&s.units) {
+            let r = u.inst.load_state(bytes);
+            u.check(r, "fmi2SetFMUstate", t)?;
+            u.initialized = true;
+            u.health = Health::Ok;
+        }
+        for (i, &x) in s.store.iter().enumerate() {
+            self.store.set(i, f64::from_bits(x));
+        }
+        for (r, &x) in self.row.iter_mut().zip(&s.row) {
+            *r = f64::from_bits(x);
         }
         Ok(())
     }

@@ -818,7 +818,10 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
         if state.is_null() {
             return comp.inst.fail(F, "FMUstate is NULL");
         }
-        let snap = comp.inst.snapshot();
+        let snap = match comp.inst.snapshot() {
+            Ok(s) => s,
+            Err(e) => return comp.inst.fail(F, e),
+        };
         // SAFETY: `state` is not NULL (checked above) and points to the importer's
         // fmi2FMUstate (this function's contract).
         let existing = unsafe { *state };
@@ -855,8 +858,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
         let Some(i) = comp.live_state(state) else {
             return comp.inst.fail(F, "FMUstate is not a live state of this instance");
         };
-        comp.inst.restore(&comp.states[i]);
-        Status::Ok
+        comp.inst.restore(&comp.states[i])
     })
 }
 

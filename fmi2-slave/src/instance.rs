@@ -315,6 +315,7 @@ impl<M: Model> Instance<M> {
         self.cur.time = start;
         self.cur.stop_time = stop;
         self.cur.experiment_set = true;
+        self.cur.model.setup_experiment(start, stop);
         Status::Ok
     }
 
@@ -400,8 +401,13 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.allow("fmi2Terminate", STEP) {
             return s;
         }
+        let r = self.cur.model.terminate(&self.st, &mut self.ctx);
+        let logged = self.flush_ctx();
+        if let Err(e) = r {
+            return self.fail("fmi2Terminate", e);
+        }
         self.cur.state = FsmState::Terminated;
-        Status::Ok
+        logged
     }
 
     pub(crate) fn reset(&mut self) -> Status {
@@ -793,22 +799,56 @@ impl<M: Model> Instance<M> {
         self.allow(func, STEP | TERMINATED | ERROR)
     }
 
-    pub(crate) fn snapshot(&self) -> Snapshot<M> {
-        self.cur.clone()
+    /// The current state, for `fmi2GetFMUstate`; an error when the model declares no
+    /// FMU-state support or cannot capture its state.
+    pub(crate) fn snapshot(&mut self) -> Result<Snapshot<M>, String> {
+        if !self.desc.can_get_and_set_state {
+            return Err(
+                "this FMU declares canGetAndSetFMUstate=\"false\" (one of the FMUs it contains \
+                 cannot get and set its state)"
+                    .into(),
+            );
+        }
+        let model = self.cur.model.snapshot(&self.st)?;
+        let c = &self.cur;
+        Ok(Snapshot {
+            state: c.state,
+            time: c.time,
+            start_time: c.start_time,
+            stop_time: c.stop_time,
+            experiment_set: c.experiment_set,
+            values: c.values.clone(),
+            dirty: c.dirty,
+            model,
+        })
     }
 
-    pub(crate) fn restore(&mut self, s: &Snapshot<M>) {
-        self.cur = s.clone();
+    /// `fmi2SetFMUstate` of `s`.
+    pub(crate) fn restore(&mut self, s: &Snapshot<M>) -> Status {
+        const F: &str = "fmi2SetFMUstate";
+        if let Err(e) = self.cur.model.restore(&self.st, &s.model) {
+            return self.fail(F, e);
+        }
+        let c = &mut self.cur;
+        c.state = s.state;
+        c.time = s.time;
+        c.start_time = s.start_time;
+        c.stop_time = s.stop_time;
+        c.experiment_set = s.experiment_set;
+        c.values.clone_from(&s.values);
+        c.dirty = s.dirty;
         self.push_log(
             Status::Ok,
             "logEvents",
             format!("FMU state restored at t = {}", s.time),
         );
+        Status::Ok
     }
 
     /// Serialised snapshot: a magic prefix, the GUID (so a state is never restored into a
     /// different model), then the postcard encoding.
     pub(crate) fn serialize(&self, s: &Snapshot<M>) -> Result<Vec<u8>, String> {
+        self.check_serializable()?;
         let mut out = Vec::new();
         out.extend_from_slice(b"FMI2RSST");
         let guid = self.desc.guid.as_bytes();
@@ -819,7 +859,20 @@ impl<M: Model> Instance<M> {
         Ok(out)
     }
 
+    /// An error when the model declares no serialisation of its state.
+    fn check_serializable(&self) -> Result<(), String> {
+        if self.desc.can_serialize_state {
+            return Ok(());
+        }
+        Err(
+            "this FMU declares canSerializeFMUstate=\"false\" (one of the FMUs it contains cannot \
+             serialize its state)"
+                .into(),
+        )
+    }
+
     pub(crate) fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, String> {
+        self.check_serializable()?;
         let guid = self.desc.guid.as_bytes();
         let header = 8 + 4 + guid.len();
         if bytes.len() < header || &bytes[..8] != b"FMI2RSST" {

@@ -26,7 +26,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 pub use variables::{
-    Causality, Dependencies, Initial, Start, Values, VarTable, VarType, Variability, Variable, Vr,
+    Causality, Dependencies, Initial, Start, Values, VarTable, VarType, Variability, Variable, Vr, UNITS,
 };
 
 /// Log categories declared in modelDescription.xml and honoured by `fmi2SetDebugLogging`.
@@ -58,6 +58,11 @@ pub struct ModelDescription {
     pub guid: String,
     /// Default experiment (start, stop, step) written to modelDescription.xml.
     pub(crate) default_experiment: Option<(f64, f64, f64)>,
+    /// `canGetAndSetFMUstate` and `canSerializeFMUstate`: true unless the model says
+    /// otherwise ([`ModelDescription::with_state_support`]); the instance refuses the state
+    /// calls of a capability it does not declare.
+    pub(crate) can_get_and_set_state: bool,
+    pub(crate) can_serialize_state: bool,
 }
 
 impl ModelDescription {
@@ -68,7 +73,18 @@ impl ModelDescription {
             vars,
             guid,
             default_experiment,
+            can_get_and_set_state: true,
+            can_serialize_state: true,
         }
+    }
+
+    /// The description with the FMU-state capabilities `get_set` and `serialize` (serialising
+    /// needs get/set: `serialize` counts only with `get_set`). A model whose state lives
+    /// partly outside it (a container of other FMUs) declares what its parts support.
+    pub fn with_state_support(mut self, get_set: bool, serialize: bool) -> Self {
+        self.can_get_and_set_state = get_set;
+        self.can_serialize_state = get_set && serialize;
+        self
     }
 
     /// modelDescription.xml for this description.
@@ -96,6 +112,12 @@ impl Ctx {
     pub fn warning(&mut self, msg: impl Into<String>) {
         self.messages
             .push((LogLevel::Warning, "logStatusWarning", msg.into()));
+    }
+
+    /// A message in `category` (one of [`LOG_CATEGORIES`]) at `level`: shown when the
+    /// importer enabled logging and that category (errors always).
+    pub fn log(&mut self, level: LogLevel, category: &'static str, msg: impl Into<String>) {
+        self.messages.push((level, category, msg.into()));
     }
 
     pub(crate) fn is_empty(&self) -> bool {
@@ -165,6 +187,30 @@ pub trait Model: Clone + serde::Serialize + serde::de::DeserializeOwned + 'stati
 
     /// Checks that a deserialised state fits this instance (sizes, finite values).
     fn check_state(&self, _st: &Self::Static) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// The state `fmi2GetFMUstate` keeps. A model whose whole state is `Self` is its own
+    /// snapshot; one that drives live resources (other FMUs' instances) captures them here.
+    fn snapshot(&mut self, _st: &Self::Static) -> Result<Self, String> {
+        Ok(self.clone())
+    }
+
+    /// Makes `self` the state `snapshot` was taken of (`fmi2SetFMUstate`, and a deserialised
+    /// state). The default replaces `self`; a model with live resources keeps them and
+    /// restores their state.
+    fn restore(&mut self, _st: &Self::Static, snapshot: &Self) -> Result<(), String> {
+        *self = snapshot.clone();
+        Ok(())
+    }
+
+    /// `fmi2SetupExperiment` accepted `start` and `stop` (`None`: no stop time defined);
+    /// `initialize` gets the start time again. Nothing by default: a model that must know
+    /// the stop time before it initializes (a container sizing its inner time grid) keeps it.
+    fn setup_experiment(&mut self, _start: f64, _stop: Option<f64>) {}
+
+    /// `fmi2Terminate`: what the model must end (live resources); nothing by default.
+    fn terminate(&mut self, _st: &Self::Static, _ctx: &mut Ctx) -> Result<(), String> {
         Ok(())
     }
 }

@@ -39,8 +39,8 @@ fn model(d: &ModelDescription) -> fmi2_model::ModelDescription {
         can_be_instantiated_only_once_per_process: false,
         // the instance allocates with Rust's allocator, never through the callbacks
         can_not_use_memory_management_functions: true,
-        can_get_and_set_fmu_state: true,
-        can_serialize_fmu_state: true,
+        can_get_and_set_fmu_state: d.can_get_and_set_state,
+        can_serialize_fmu_state: d.can_serialize_state,
         provides_directional_derivative: false,
     });
     md.default_experiment = d

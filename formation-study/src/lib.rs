@@ -19,6 +19,7 @@
 
 pub mod bench;
 pub mod campaign;
+pub mod container;
 pub mod generate;
 pub mod inprocess;
 pub mod metrics;

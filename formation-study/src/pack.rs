@@ -94,6 +94,8 @@ fn build_under_cargo() -> anyhow::Result<Option<PathBuf>> {
             "fmu-ugv-export",
             "-p",
             "fmu-network-export",
+            "-p",
+            "fmu-container-export",
         ])
         .status()
         .context("running cargo to build the FMU libraries")?;

@@ -61,7 +61,7 @@ pub fn resolver() -> ResolverHandle {
 
 impl Resolver for Study {
     fn tables(&self) -> &[&'static str] {
-        &[NETWORK, METRICS]
+        &[NETWORK, METRICS, crate::container::CONTAINER]
     }
 
     fn builtins(&self) -> &[&'static str] {

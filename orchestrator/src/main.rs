@@ -174,6 +174,18 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Export a scenario as one FMI 2.0 co-simulation FMU that runs its FMUs inside (for
+    /// tools that import FMUs but not SSP; interface from its [container] table,
+    /// docs/container.md).
+    ExportFmu {
+        /// Scenario file (TOML) or SSP 1.0 archive (.ssp); default: the embedded
+        /// scenarios/paper.toml.
+        scenario: Option<PathBuf>,
+        /// The .fmu file to write (default: <scenario stem>.fmu; formation.fmu for the
+        /// paper's scenario).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 /// `orchestrator run`: a scenario and its overrides.
@@ -470,6 +482,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Scenario { kind } => write_generated(kind, quiet),
         Command::Pack { out, scenario } => pack(&out, scenario.as_deref(), quiet),
         Command::ExportSsp { scenario, out } => export_ssp(scenario.as_deref(), out, quiet),
+        Command::ExportFmu { scenario, out } => export_fmu(scenario.as_deref(), out, quiet),
         Command::Campaign(args) => campaign(args, quiet),
     }
 }
@@ -836,6 +849,41 @@ fn export_ssp(scenario: Option<&std::path::Path>, out: Option<PathBuf>, quiet: b
     let summary = cosim::ssp::export_ssp(&sc, &out)?;
     if !quiet {
         println!("{}", summary.summary());
+    }
+    Ok(())
+}
+
+fn export_fmu(scenario: Option<&std::path::Path>, out: Option<PathBuf>, quiet: bool) -> Result<()> {
+    // an SSP's FMUs are extracted for the export only
+    let extracted = tempfile::Builder::new()
+        .prefix("orchestrator-export-fmu-")
+        .tempdir()?;
+    let sc = match scenario {
+        Some(p) if cosim::ssp::is_ssp(p) => cosim::ssp::import_ssp(
+            p,
+            &cosim::ssp::ImportOptions {
+                extract_dir: extracted.path().to_owned(),
+                resolver: study::resolver(),
+                ..Default::default()
+            },
+        )?,
+        Some(p) => study::scenario_from_file(p)?,
+        None => study::paper()?,
+    };
+    let stem = match scenario {
+        None => "formation".to_owned(),
+        Some(_) => sc.origin.stem.clone(),
+    };
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("{stem}.fmu")));
+    let binary = formation_study::pack::library_dir()?.join("libcontainer.so");
+    let done = fmu_container::export::export_fmu(
+        &sc,
+        |back, models| formation_study::container::container_table(&sc, back, models),
+        &binary,
+        &out,
+    )?;
+    if !quiet {
+        println!("{}", done.summary());
     }
     Ok(())
 }

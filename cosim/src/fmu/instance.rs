@@ -389,6 +389,36 @@ impl FmuInstance {
         Ok(t)
     }
 
+    /// The instance's state as bytes: `fmi2GetFMUstate`, `fmi2SerializedFMUstateSize`,
+    /// `fmi2SerializeFMUstate`, then `fmi2FreeFMUstate` (a container FMU keeps the bytes of
+    /// its parts: they outlive the instance, and a state handle would not).
+    pub fn serialize_state(&mut self) -> Result<Vec<u8>, Fmi2Error> {
+        let mut state: binding::fmi2FMUstate = std::ptr::null_mut();
+        call!(self.fmi2GetFMUstate(&mut state))?;
+        let mut size = 0usize;
+        let mut out = call!(self.fmi2SerializedFMUstateSize(state, &mut size)).map(|_| Vec::new());
+        if let Ok(buf) = out.as_mut() {
+            buf.resize(size, 0u8);
+            let p = buf.as_mut_ptr().cast::<binding::fmi2Byte>();
+            out = call!(self.fmi2SerializeFMUstate(state, p, size)).map(|_| std::mem::take(buf));
+        }
+        // freed whatever the serialisation gave
+        let _ = call!(self.fmi2FreeFMUstate(&mut state));
+        out
+    }
+
+    /// Sets the state serialised by [`FmuInstance::serialize_state`] (of this instance or of
+    /// another instance of the same FMU): `fmi2DeSerializeFMUstate`, `fmi2SetFMUstate`,
+    /// `fmi2FreeFMUstate`.
+    pub fn restore_state(&mut self, bytes: &[u8]) -> Result<Fmi2Res, Fmi2Error> {
+        let mut state: binding::fmi2FMUstate = std::ptr::null_mut();
+        let p = bytes.as_ptr().cast::<binding::fmi2Byte>();
+        call!(self.fmi2DeSerializeFMUstate(p, bytes.len(), &mut state))?;
+        let r = call!(self.fmi2SetFMUstate(state));
+        let _ = call!(self.fmi2FreeFMUstate(&mut state));
+        r
+    }
+
     /// `fmi2GetBooleanStatus(fmi2Terminated)`.
     pub fn terminated(&mut self) -> Result<bool, Fmi2Error> {
         let mut b = 0;

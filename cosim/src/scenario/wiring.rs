@@ -295,3 +295,10 @@ pub struct Wiring {
     pub(crate) feedthrough: Vec<bool>,
     pub(crate) algorithm: Algorithm,
 }
+
+impl Wiring {
+    /// The time grid the scenario resolved to.
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+}

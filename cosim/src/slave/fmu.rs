@@ -5,7 +5,7 @@ use std::ffi::CString;
 use super::{Slave, Status};
 use crate::fmu::{Common, FmuInstance};
 use crate::isolation::{call, Flight};
-use fmi::fmi2::Fmi2Res;
+use fmi::fmi2::{Fmi2Error, Fmi2Res};
 
 /// A co-simulation instance of an FMU (freed when dropped).
 pub struct FmuSlave(FmuInstance, Option<Flight>);
@@ -127,5 +127,15 @@ impl Slave for FmuSlave {
     fn failure_detail(&mut self, instance: &str) -> Option<String> {
         // what the FMU logged about it (e.g. which variable became non-finite)
         crate::fmu::fmu_error_detail(instance)
+    }
+
+    // Not on the flight page: a master that saves states (a container FMU) runs in the
+    // importer's process, never in an isolated child.
+    fn save_state(&mut self) -> Result<Vec<u8>, Fmi2Error> {
+        self.0.serialize_state()
+    }
+
+    fn load_state(&mut self, bytes: &[u8]) -> Status {
+        self.0.restore_state(bytes)
     }
 }

@@ -40,4 +40,13 @@ pub trait Slave: Send {
     /// What the simulator said about the call that just failed (an FMU's logged errors),
     /// for the failure's message; `instance` is its instance name.
     fn failure_detail(&mut self, instance: &str) -> Option<String>;
+    /// The simulator's whole state as bytes (an FMU's serialised FMU state); `Err(Error)`
+    /// from one that cannot (the default).
+    fn save_state(&mut self) -> Result<Vec<u8>, Fmi2Error> {
+        Err(Fmi2Error::Error)
+    }
+    /// Sets a state [`Slave::save_state`] gave.
+    fn load_state(&mut self, _bytes: &[u8]) -> Status {
+        Err(Fmi2Error::Error)
+    }
 }

@@ -672,7 +672,7 @@ fn stepped(k: usize) -> Inst {
 #[test]
 fn restoring_a_snapshot_returns_to_its_time_values_and_model_state() {
     let mut i = stepped(2);
-    let snap = i.snapshot();
+    let snap = i.snapshot().unwrap();
     let (t, x) = (i.cur.time, real(&mut i, vr::X));
     assert_eq!(i.do_step(2.0, 0.5), Status::Ok);
     assert_eq!(i.set_real(&[vr32(vr::U)], &[5.0]), Status::Ok);
@@ -694,7 +694,8 @@ fn restoring_a_snapshot_returns_to_its_time_values_and_model_state() {
 #[test]
 fn serialized_state_round_trips_into_another_instance() {
     let mut a = stepped(3);
-    let bytes = a.serialize(&a.snapshot()).unwrap();
+    let snap = a.snapshot().unwrap();
+    let bytes = a.serialize(&snap).unwrap();
     assert!(bytes.starts_with(b"FMI2RSST"));
     let mut b = fresh(true);
     let snap = b.deserialize(&bytes).unwrap();
@@ -711,8 +712,9 @@ fn serialized_state_round_trips_into_another_instance() {
 
 #[test]
 fn deserializing_a_state_of_another_model_is_refused() {
-    let i = stepped(1);
-    let mut bytes = i.serialize(&i.snapshot()).unwrap();
+    let mut i = stepped(1);
+    let snap = i.snapshot().unwrap();
+    let mut bytes = i.serialize(&snap).unwrap();
     let g = 12; // after the magic and the GUID length
     bytes[g + 1] ^= 1;
     let err = i.deserialize(&bytes).unwrap_err();
@@ -721,8 +723,9 @@ fn deserializing_a_state_of_another_model_is_refused() {
 
 #[test]
 fn deserializing_a_truncated_or_foreign_buffer_is_refused() {
-    let i = stepped(1);
-    let bytes = i.serialize(&i.snapshot()).unwrap();
+    let mut i = stepped(1);
+    let snap = i.snapshot().unwrap();
+    let bytes = i.serialize(&snap).unwrap();
     assert!(i
         .deserialize(&bytes[..bytes.len() - 3])
         .unwrap_err()
@@ -739,8 +742,8 @@ fn deserializing_a_truncated_or_foreign_buffer_is_refused() {
 
 #[test]
 fn deserializing_a_state_with_another_variable_count_is_refused() {
-    let i = stepped(1);
-    let mut snap = i.snapshot();
+    let mut i = stepped(1);
+    let mut snap = i.snapshot().unwrap();
     snap.values.real.pop();
     let bytes = i.serialize(&snap).unwrap();
     let err = i.deserialize(&bytes).unwrap_err();
@@ -749,12 +752,12 @@ fn deserializing_a_state_with_another_variable_count_is_refused() {
 
 #[test]
 fn deserializing_a_state_the_model_rejects_is_refused() {
-    let i = stepped(1);
-    let mut snap = i.snapshot();
+    let mut i = stepped(1);
+    let mut snap = i.snapshot().unwrap();
     snap.model.x = f64::NAN;
     let err = i.deserialize(&i.serialize(&snap).unwrap()).unwrap_err();
     assert_eq!(err, "x = NaN", "the model's check_state decides");
-    let mut snap = i.snapshot();
+    let mut snap = i.snapshot().unwrap();
     snap.time = f64::INFINITY;
     let err = i.deserialize(&i.serialize(&snap).unwrap()).unwrap_err();
     assert!(err.contains("non-finite time"), "{err}");
