@@ -6,6 +6,10 @@
 //! * the Python master on fmpy (`tests/fmpy_master.py`, same FMUs, same step) against the
 //!   stepping through the FMUs, when the project's venv exists; the full `run` of the paper
 //!   scenario (recording and metrics included);
+//! * the paper scenario as one container FMU (`export-fmu`) simulated in this process as an
+//!   importer runs it (cosim's `simulate`, fmpy's rules, every output recorded every 10 ms)
+//!   against the paper's run (recording and metrics, no plots), both timed whole, loading
+//!   included; and the container's size and load time;
 //! * swarms (default 9, 90 and 900 agents, 5 s simulated, at most `swarm_agent_steps`
 //!   agent-steps each), each run in a child process so that its peak memory is its own:
 //!   start-up and stepping wall time, ns per agent-step, real-time factor, peak RSS; the
@@ -40,6 +44,8 @@ pub const TARGET_FMPY_OVER_FMU: Target = Target::AtLeast(30.0);
 pub const TARGET_ONE_OVER_TWO_THREADS: Target = Target::AtLeast(1.9);
 /// ns per agent-step of the largest swarm / of the smallest (both on one thread).
 pub const TARGET_SCALE: Target = Target::AtMost(1.25);
+/// The paper's container FMU simulated / the paper's run (both recording, no plots).
+pub const TARGET_CONTAINER_OVER_RUN: Target = Target::AtMost(1.05);
 
 /// Options of a benchmark run.
 #[derive(Clone, Debug)]
@@ -138,6 +144,13 @@ pub struct BenchReport {
     /// it): less sensitive to a machine whose speed drifts during the benchmark.
     pub ratio_fmu_over_inprocess_paired: f64,
     pub paper_run_s: f64,
+    /// Size of the paper's container FMU (formation.fmu).
+    pub container_fmu_bytes: u64,
+    /// Loading the container FMU and one 10 ms step (imports its SSP, loads and
+    /// instantiates its ten FMUs).
+    pub container_load_s: f64,
+    /// The container FMU simulated to 40 s (median).
+    pub container_s: f64,
     pub paper_fmpy_s: Option<f64>,
     /// fmpy master / stepping through the FMUs, paired (both on the same FMUs and step;
     /// the fmpy master also writes its CSV, so this flatters the orchestrator a little).
@@ -209,6 +222,54 @@ pub fn time_fmu_stepping(sc: &Scenario, dir: &Path, threads: usize) -> Result<f6
     let s = t.elapsed().as_secs_f64();
     master.shutdown();
     Ok(s)
+}
+
+/// The paper's container FMU, exported into `dir` (as `orchestrator export-fmu` does).
+pub fn export_container(sc: &Scenario, dir: &Path) -> Result<PathBuf> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let out = dir.join("formation.fmu");
+    let binary = crate::pack::library_dir()?.join("libcontainer.so");
+    fmu_container::export::export_fmu(
+        sc,
+        |back, models| crate::container::container_table(sc, back, models),
+        &binary,
+        &out,
+    )?;
+    Ok(out)
+}
+
+/// Seconds of `simulate` of the container FMU `fmu` to `stop` (None: its DefaultExperiment),
+/// in this process (as fmpy or another importer runs it), from loading it to its last row.
+pub fn time_container(fmu: &Path, dir: &Path, stop: Option<f64>) -> Result<f64> {
+    let t = Instant::now();
+    let out = cosim::simulate_fmu(
+        fmu,
+        &cosim::SimulateOptions {
+            stop_time: stop,
+            output: Some(dir.join("container.csv")),
+            isolation: cosim::Isolation::Never,
+            ..Default::default()
+        },
+    )?;
+    let s = t.elapsed().as_secs_f64();
+    anyhow::ensure!(out.complete, "the container stopped early: {:?}", out.reason);
+    Ok(s)
+}
+
+/// Seconds of the paper's run (`orchestrator run --no-plots`: recording and metrics), from
+/// loading its FMUs to its last row.
+pub fn time_run(sc: &Scenario, dir: &Path) -> Result<f64> {
+    let t = Instant::now();
+    let o = run_scenario(
+        sc,
+        &RunOptions {
+            out_dir: Some(dir.to_path_buf()),
+            threads: Some(1),
+            ..Default::default()
+        },
+    )?;
+    anyhow::ensure!(o.complete, "the run stopped early: {:?}", o.reason);
+    Ok(t.elapsed().as_secs_f64())
 }
 
 /// The in-process lower bound: seconds for initialization and every step.
@@ -449,6 +510,38 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
     }
     let paper_run_s = median(&full);
 
+    let container = export_container(&paper, &dir.join("container"))?;
+    // The paper's 0.001 to 40 s is not a whole number of 10 ms container steps (fmpy
+    // shortens the last one, cosim's simulate does not): both sides stop at the last whole
+    // step, 39.991 s.
+    let mut paper_whole = paper.clone();
+    paper_whole.experiment.stop = paper.experiment.start + 3999.0 * 0.01;
+    let container_fmu_bytes = std::fs::metadata(&container)?.len();
+    let start = paper.experiment.start;
+    let mut loads = Vec::new();
+    for r in 0..opts.rule.min_pairs.max(1) {
+        progress(&format!("paper container FMU, load and one step {}", r + 1));
+        loads.push(time_container(
+            &container,
+            &dir.join("container"),
+            Some(start + 0.01),
+        )?);
+    }
+    let container_load_s = median(&loads);
+    let container_run = stats::measure_pairs(
+        &opts.rule,
+        Some(TARGET_CONTAINER_OVER_RUN),
+        |i| {
+            progress(&format!("paper container FMU / paper run, pair {}", i + 1));
+            time_container(
+                &container,
+                &dir.join("container"),
+                Some(paper_whole.experiment.stop),
+            )
+        },
+        |_| time_run(&paper_whole, &dir.join("paper-run-total")),
+    )?;
+
     let fmpy = match python_for(opts) {
         Some(p) => Some(stats::measure_pairs(
             &opts.rule,
@@ -471,6 +564,11 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
         name: "fmu_over_inprocess".into(),
         what: "paper scenario: stepping through the FMUs / the same models in-process".into(),
         ratio: fmu_inproc.clone(),
+    });
+    figures.push(Figure {
+        name: "container_over_run".into(),
+        what: "paper scenario: its container FMU simulated in-process / its run, both whole".into(),
+        ratio: container_run.clone(),
     });
     if let Some(f) = &fmpy {
         figures.push(Figure {
@@ -563,6 +661,9 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
         ratio_fmu_over_inprocess: paper_fmu_s / paper_inprocess_s,
         ratio_fmu_over_inprocess_paired: fmu_inproc.median,
         paper_run_s,
+        container_fmu_bytes,
+        container_load_s,
+        container_s: median(&container_run.a_s),
         ratio_fmpy_over_fmu: fmpy.as_ref().map(|f| f.median),
         ratio_fmpy_over_run: paper_fmpy_s.map(|p| p / paper_run_s),
         paper_fmpy_s,
@@ -600,6 +701,12 @@ impl BenchReport {
         s.push_str(&format!(
             "  full run (recording + metrics)       {:8.3} s\n",
             self.paper_run_s
+        ));
+        s.push_str(&format!(
+            "  container FMU simulated (load incl.)  {:8.3} s ({:.1} MB, {:.3} s to load and step once)\n",
+            self.container_s,
+            self.container_fmu_bytes as f64 / 1e6,
+            self.container_load_s
         ));
         match self.paper_fmpy_s {
             Some(p) => s.push_str(&format!("  fmpy master (Python, records too)    {p:8.3} s\n")),

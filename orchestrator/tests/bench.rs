@@ -21,6 +21,9 @@ fn bench_json_reports_the_paper_ratios_and_one_and_two_threads_for_the_largest_s
         "paper_inprocess_s",
         "ratio_fmu_over_inprocess",
         "paper_run_s",
+        "container_load_s",
+        "container_s",
+        "container_fmu_bytes",
     ] {
         let x = j[key].as_f64().unwrap_or_else(|| panic!("{key} in {j}"));
         assert!(x > 0.0 && x.is_finite(), "{key} = {x}");
@@ -40,6 +43,7 @@ fn bench_json_reports_the_paper_ratios_and_one_and_two_threads_for_the_largest_s
         names,
         [
             "fmu_over_inprocess",
+            "container_over_run",
             "one_over_two_threads",
             "scale_largest_over_smallest"
         ]
