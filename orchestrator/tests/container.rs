@@ -328,3 +328,54 @@ fn cli_export_fmu_writes_formation_fmu_for_the_paper() {
         std::fs::read(dir.path().join("again.fmu")).unwrap()
     );
 }
+
+#[test]
+fn a_container_input_feeds_its_targets_at_every_inner_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let with_input = lag_pair(
+        dir.path(),
+        "[container]\n[[container.inputs]]\nname = \"drive\"\ntargets = [\"a.u\"]\n\
+         [[container.outputs]]\nname = \"a_y\"\nsource = \"a.y\"\n\
+         [[container.outputs]]\nname = \"b_y\"\nsource = \"b.y\"\n",
+    );
+    let fmu = export(&with_input, dir.path(), "driven");
+    let md = cosim::fmu::inspect(&fmu).unwrap().0;
+    let drive = md.variable("drive").unwrap();
+    assert_eq!(drive.causality, fmi2_model::Causality::Input);
+    // the input held at 0.7 gives the run whose a.u starts (and stays) at 0.7
+    let c = simulate(
+        &fmu,
+        dir.path(),
+        "driven",
+        2.0,
+        &[("drive", StartValue::Float(0.7))],
+    )
+    .unwrap();
+    let mut sc = lag_pair(dir.path(), "");
+    sc.instances[0].start.insert("u".into(), StartValue::Float(0.7));
+    let run = run_complete(&sc, &dir.path().join("run-0.7"));
+    assert_eq!(assert_same_as_run(&fmu, &c, &run.results_csv), 2 * 41);
+    let still = simulate(&fmu, dir.path(), "still", 2.0, &[]).unwrap();
+    assert_ne!(still.1, c.1, "the input changes the outputs");
+
+    // an input the scenario already feeds is refused at export
+    let fed = lag_pair(
+        dir.path(),
+        "[container]\n[[container.inputs]]\nname = \"u\"\ntargets = [\"b.u\"]\n\
+         [[container.outputs]]\nname = \"y\"\nsource = \"b.y\"\n",
+    );
+    let binary = formation_study::pack::library_dir()
+        .unwrap()
+        .join("libcontainer.so");
+    let err = fmu_container::export::export_fmu(
+        &fed,
+        |back, models| formation_study::container::container_table(&fed, back, models),
+        &binary,
+        &dir.path().join("fed.fmu"),
+    )
+    .unwrap_err();
+    assert!(
+        format!("{err:#}").contains("b.u is fed by a connection"),
+        "{err:#}"
+    );
+}
