@@ -60,7 +60,7 @@ fn formation_default(
             targets: vec!["*.law".into()],
             description: Some(
                 "Formation law of every agent: 0 the paper's, 1 the constant-gain baseline, 2 \
-                 the certified law (docs/model.md#laws)"
+                 the certified law (docs/model.md#constant-gain-baseline, docs/model.md#certified-bound)"
                     .into(),
             ),
         });
