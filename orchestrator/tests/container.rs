@@ -379,3 +379,34 @@ fn a_container_input_feeds_its_targets_at_every_inner_step() {
         "{err:#}"
     );
 }
+
+#[test]
+fn an_inner_crash_is_caught_by_the_importers_isolation_and_named() {
+    let dir = tempfile::tempdir().unwrap();
+    build_fmu(
+        dir.path(),
+        "lag",
+        &Variant {
+            crash: Some("SEGV"),
+            ..Default::default()
+        },
+    );
+    std::fs::write(
+        dir.path().join("crash.toml"),
+        "[experiment]\nstop = 1.0\nstep = 0.01\n[fmus]\nlag = \"lag.fmu\"\n\
+         [[instances]]\nname = \"a\"\nfmu = \"lag\"\nstart = { fail_at = 0.5 }\n",
+    )
+    .unwrap();
+    let (code, out, err) = run_cli(&["export-fmu", "crash.toml", "--out", "crash.fmu"], dir.path());
+    assert_eq!(code, 0, "{out}{err}");
+    // simulate isolates the FMU it runs: the container's process dies, the orchestrator
+    // reports it and keeps the rows before
+    let (code, _, err) = run_cli(&["simulate", "crash.fmu", "--out", "crash.csv"], dir.path());
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("crashed with SIGSEGV in fmi2DoStep"), "{err}");
+    let (_, rows) = read_csv(&dir.path().join("crash.csv"));
+    assert!(
+        !rows.is_empty() && rows.last().unwrap()[0] <= 0.5 + 1e-9,
+        "{rows:?}"
+    );
+}
