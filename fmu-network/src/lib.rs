@@ -27,7 +27,7 @@ use std::sync::Arc;
 use fmi2_slave::{Ctx, Dependencies, Model, ModelDescription, ModelInfo, Values, VarTable, Vr};
 use fmu_agent::table::{Decl, Unit};
 use fmu_agent::variables;
-use formation_control::trajectory::LeaderTrajectory;
+use formation_control::trajectory::{LeaderState, LeaderTrajectory};
 use serde::{Deserialize, Serialize};
 
 use certified::{BoundMemory, DimBounds, LinkErrors};
@@ -238,6 +238,8 @@ pub struct NetVars {
     bounds: Vec<Vec<BoundOutputs>>,
     /// The count of link values that broke the declared error bounds, with `[certified]`.
     declaration_violations: Option<Vr>,
+    /// With `[leader] input = true`: the inputs ζ0, ζ̇0 and ζ̈0 per dimension.
+    leader_in: Option<[[Vr; 3]; 3]>,
 }
 
 fn graphs(cfg: &NetworkConfig) -> Result<Vec<DimGraph>, String> {
@@ -335,6 +337,42 @@ fn describe_with_graphs(cfg: &NetworkConfig) -> Result<(ModelDescription, NetVar
             Dependencies::All,
         )
     });
+    // Last as well: the input leader (docs/container.md).
+    let leader_in = cfg.leader.input.then(|| {
+        [
+            (
+                "leader_in_p_{dim}",
+                M,
+                "Leader position zeta_0 in {dim}, from the environment ([leader] input = true)",
+            ),
+            (
+                "leader_in_v_{dim}",
+                MS,
+                "Leader velocity in {dim}, from the environment",
+            ),
+            (
+                "leader_in_a_{dim}",
+                MS2,
+                "Leader acceleration in {dim}, from the environment",
+            ),
+        ]
+        .map(|(name, unit, description)| {
+            Dim::ALL.map(|d| decl.with("dim", d.name()).input(name, unit, description))
+        })
+    });
+    drop(decl);
+    if leader_in.is_some() {
+        // Every output may now depend on the leader's inputs: the pinned agents' ξ and,
+        // through L^-1, the others'.
+        for vr in 0..table.len() {
+            if table
+                .get(vr)
+                .is_some_and(|v| v.causality == fmi2_slave::Causality::Output)
+            {
+                table.set_dependencies(vr, Dependencies::All);
+            }
+        }
+    }
     let info = ModelInfo {
         model_name: "network".into(),
         model_identifier: MODEL_IDENTIFIER,
@@ -359,6 +397,7 @@ fn describe_with_graphs(cfg: &NetworkConfig) -> Result<(ModelDescription, NetVar
         pins,
         bounds,
         declaration_violations,
+        leader_in,
     };
     // The paper's run: 40 s from t_s = 1 ms (docs/decisions.md), steps of 1 ms.
     Ok((
@@ -532,7 +571,14 @@ impl Network {
         // The leader's branch (at rest or moving) is taken with the same tolerance as the
         // fault windows, so that a sample a rounding error below t0 counts as at t0
         // (docs/decisions.md).
-        let leader = rt.leader.eval(t, t + fmi2_model::time::TOLERANCE);
+        let leader = match &vars.leader_in {
+            Some([p, vel, a]) => LeaderState {
+                p: p.map(|vr| v.real[vr]),
+                v: vel.map(|vr| v.real[vr]),
+                a: a.map(|vr| v.real[vr]),
+            },
+            None => rt.leader.eval(t, t + fmi2_model::time::TOLERANCE),
+        };
         let r = &mut v.real;
         for l in 0..3 {
             r[vars.leader_p[l]] = leader.p[l];

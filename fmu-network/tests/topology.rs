@@ -672,3 +672,18 @@ fn a_seed_above_toml_integers_does_not_read_back_as_another_seed() {
     let err = NetworkConfig::from_toml_str(&text).expect_err("the seed has no TOML integer");
     assert!(err.contains("seed"), "{err}");
 }
+
+#[test]
+fn an_input_leader_round_trips_and_refuses_what_needs_its_past_or_its_bounds() {
+    let mut cfg = NetworkConfig::paper();
+    cfg.leader.input = true;
+    cfg.validate().unwrap();
+    let back = NetworkConfig::from_toml_str(&cfg.to_toml_string()).unwrap();
+    assert_eq!(back, cfg);
+    assert!(!NetworkConfig::paper().to_toml_string().contains("input"), "absent when false");
+    let (md, _) = fmu_network::describe(&cfg).unwrap();
+    let inputs = md.vars.vars().iter().filter(|v| v.name.starts_with("leader_in_")).count();
+    assert_eq!(inputs, 9);
+    cfg.faults[1].kind = FaultKind::Delay { d: 0.05 };
+    expect_err(&cfg, &["faults[1] (delay on the pin of agent 5", "no past of the leader"]);
+}

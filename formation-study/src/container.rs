@@ -1,13 +1,15 @@
 //! The container FMU of a scenario (`orchestrator export-fmu`, docs/container.md): the
 //! scenario's `[container]` table, or a default interface: for the formation study the
-//! leader, the faults and their seed, and the law as parameters; the agents' positions,
+//! leader, the faults and their seed, and the law as parameters; the input leader's
+//! position, velocity and acceleration as inputs when the network has one
+//! (`[network.leader] input = true`); the agents' positions,
 //! formation errors and observer ratios, and the paper's two step-wise claims as outputs;
 //! for any other scenario every output of every instance.
 
 use anyhow::{Context, Result};
 use cosim::Scenario;
 use fmi2_model::{Causality, ModelDescription};
-use fmu_container::spec::{ContainerTable, OutputTable, ParameterTable};
+use fmu_container::spec::{ContainerTable, InputTable, OutputTable, ParameterTable};
 
 use crate::study;
 
@@ -70,6 +72,19 @@ fn formation_default(
         for v in &models[k].variables {
             if v.causality == Causality::Parameter && v.ty != fmi2_model::VarType::String {
                 parameters.push(ParameterTable {
+                    name: v.name.clone(),
+                    targets: vec![format!("{net}.{}", v.name)],
+                    description: None,
+                });
+            }
+        }
+    }
+    // an input leader ([network.leader] input = true) is driven from outside the container
+    let mut inputs = Vec::new();
+    if let Some(k) = net_index {
+        for v in &models[k].variables {
+            if v.causality == Causality::Input && v.name.starts_with("leader_in_") {
+                inputs.push(InputTable {
                     name: v.name.clone(),
                     targets: vec![format!("{net}.{}", v.name)],
                     description: None,
@@ -146,6 +161,7 @@ fn formation_default(
     ContainerTable {
         model_name: Some(sc.origin.stem.clone()),
         parameters,
+        inputs,
         outputs,
         ..Default::default()
     }

@@ -410,3 +410,91 @@ fn an_inner_crash_is_caught_by_the_importers_isolation_and_named() {
         "{rows:?}"
     );
 }
+
+/// The paper with the network's leader as inputs (`[network.leader] input = true`) and the
+/// leader starting at 0.5 s, recorded every 1 ms, to 1.5 s.
+fn paper_with_input_leader() -> Scenario {
+    let mut sc = formation_study::study::paper().unwrap();
+    let mut cfg = formation_study::pack::NetworkConfig::paper();
+    cfg.leader.input = true;
+    cfg.leader.t0 = 0.5;
+    sc.extensions
+        .insert("network".into(), toml::Value::try_from(&cfg).unwrap());
+    sc.experiment.stop = 1.501;
+    sc.record.interval = Some(0.001);
+    sc
+}
+
+#[test]
+fn an_input_leader_drives_the_formation_through_the_container() {
+    let dir = tempfile::tempdir().unwrap();
+    // the run with the network's own leader, whose trajectory the container is then fed
+    let mut own = formation_study::study::paper().unwrap();
+    own.experiment.stop = 1.501;
+    own.record.interval = Some(0.001);
+    own.instances[0]
+        .start
+        .insert("leader_t0".into(), StartValue::Float(0.5));
+    let run = run_complete(&own, &dir.path().join("own-leader"));
+    let (h, rows) = read_csv(&run.results_csv);
+    let mut table = String::from("time");
+    let mut cols = Vec::new();
+    for q in ["p", "v", "a"] {
+        for d in ["x", "y", "z"] {
+            table.push_str(&format!(",leader_in_{q}_{d}"));
+            cols.push(col(&h, &format!("network.leader_{q}_{d}")));
+        }
+    }
+    table.push('\n');
+    for r in &rows {
+        table.push_str(&format!("{}", r[0]));
+        for &c in &cols {
+            table.push_str(&format!(",{}", r[c]));
+        }
+        table.push('\n');
+    }
+    std::fs::write(dir.path().join("leader.csv"), table).unwrap();
+
+    let sc = paper_with_input_leader();
+    let fmu = export(&sc, dir.path(), "driven");
+    let md = cosim::fmu::inspect(&fmu).unwrap().0;
+    let inputs: Vec<&str> = md
+        .variables
+        .iter()
+        .filter(|v| v.causality == fmi2_model::Causality::Input)
+        .map(|v| v.name.as_str())
+        .collect();
+    assert_eq!(inputs.len(), 9, "{inputs:?}");
+    let output = dir.path().join("driven.csv");
+    let out = simulate_fmu(
+        &fmu,
+        &SimulateOptions {
+            stop_time: Some(1.501),
+            step: Some(0.001),
+            input: Some(dir.path().join("leader.csv")),
+            output: Some(output.clone()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(out.complete, "{:?}", out.reason);
+    let (ch, cr) = read_csv(&output);
+    assert_eq!(cr.len(), rows.len());
+    // fed the leader's samples at its own grid points, the formation follows as with the
+    // network's own leader
+    let mut worst = 0.0f64;
+    for name in ["uav1_pos_x", "uav3_pos_y", "ugv9_pos_x"] {
+        let c = col(&ch, name);
+        let src = name.replacen('_', ".", 1).replace("leader.p", "network.leader_p");
+        let r = col(&h, &src);
+        for (a, b) in cr.iter().zip(&rows) {
+            worst = worst.max((a[c] - b[r]).abs());
+        }
+    }
+    // bit for bit: the input table's samples are the run's leader at the container's own
+    // communication points (a network output read at the end of a step, such as
+    // leader_p_y, shows the input held over the step: one step late)
+    assert_eq!(worst, 0.0, "largest difference {worst}");
+    let leader_y = col(&ch, "leader_p_y");
+    assert!(cr.last().unwrap()[leader_y].abs() > 0.5, "the leader moved");
+}

@@ -313,6 +313,12 @@ pub struct LeaderSpec {
     pub amp_y: f64,
     pub omega_y: f64,
     pub z: f64,
+    /// The leader comes from the network's inputs `leader_in_p_<d>`, `leader_in_v_<d>` and
+    /// `leader_in_a_<d>` instead of this trajectory (a tool driving the formation, e.g.
+    /// through a container FMU, docs/container.md); absent or false, the variable table is
+    /// what it always was.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub input: bool,
 }
 
 impl Default for LeaderSpec {
@@ -324,6 +330,7 @@ impl Default for LeaderSpec {
             amp_y: 2.0,
             omega_y: 0.5,
             z: 4.0,
+            input: false,
         }
     }
 }

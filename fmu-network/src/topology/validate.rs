@@ -1,7 +1,7 @@
 //! What makes a configuration valid: the graph's references and weights, Assumption 1 in
 //! every dimension, the fault windows and parameters, the leader and the seed.
 
-use super::{Dim, FaultKind, FaultSpec, LinkRef, NetworkConfig};
+use super::{Dim, DropoutMode, FaultKind, FaultSpec, LinkRef, NetworkConfig};
 
 impl FaultSpec {
     /// Problems with the kind's parameters (not the window or the link), as (field, what is
@@ -339,6 +339,49 @@ impl NetworkConfig {
         .into_iter()
         .filter(|(_, v)| !v.is_finite())
         .map(|(name, v)| format!("leader.{name} = {v} must be finite"))
+        .chain(self.leader_input_errors())
         .collect()
+    }
+
+    /// What an input leader cannot have: the network knows no past of it (for a delayed,
+    /// noisy or held leader pin) and no declared bound of it (for `[certified]`).
+    fn leader_input_errors(&self) -> Vec<String> {
+        if !self.leader.input {
+            return Vec::new();
+        }
+        let mut errs: Vec<String> = self
+            .faults
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| {
+                matches!(f.link, LinkRef::Pin { .. })
+                    && matches!(
+                        f.kind,
+                        FaultKind::Delay { .. }
+                            | FaultKind::Noise { .. }
+                            | FaultKind::Dropout {
+                                mode: DropoutMode::Hold,
+                                ..
+                            }
+                    )
+            })
+            .map(|(k, f)| {
+                format!(
+                    "faults[{k}] ({} on the {}): with leader.input = true the network has no \
+                     past of the leader to delay, perturb or hold; put the fault on an edge or \
+                     use loss, scale, sin_rand or a dropout with mode zero",
+                    f.kind.name(),
+                    f.link
+                )
+            })
+            .collect();
+        if self.certified.is_some() {
+            errs.push(
+                "leader.input = true and [certified]: the certified bound needs the leader's \
+                 declared trajectory; drop one of them"
+                    .into(),
+            );
+        }
+        errs
     }
 }

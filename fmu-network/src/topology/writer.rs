@@ -69,6 +69,9 @@ impl NetworkConfig {
         ] {
             leader.insert(key, value(x));
         }
+        if l.input {
+            leader.insert("input", value(true));
+        }
         leader.decor_mut().set_prefix("\n");
         doc.insert("leader", Item::Table(leader));
         if let Some(c) = &self.certified {
