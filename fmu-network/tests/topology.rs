@@ -680,10 +680,21 @@ fn an_input_leader_round_trips_and_refuses_what_needs_its_past_or_its_bounds() {
     cfg.validate().unwrap();
     let back = NetworkConfig::from_toml_str(&cfg.to_toml_string()).unwrap();
     assert_eq!(back, cfg);
-    assert!(!NetworkConfig::paper().to_toml_string().contains("input"), "absent when false");
+    assert!(
+        !NetworkConfig::paper().to_toml_string().contains("input"),
+        "absent when false"
+    );
     let (md, _) = fmu_network::describe(&cfg).unwrap();
-    let inputs = md.vars.vars().iter().filter(|v| v.name.starts_with("leader_in_")).count();
+    let inputs = md
+        .vars
+        .vars()
+        .iter()
+        .filter(|v| v.name.starts_with("leader_in_"))
+        .count();
     assert_eq!(inputs, 9);
     cfg.faults[1].kind = FaultKind::Delay { d: 0.05 };
-    expect_err(&cfg, &["faults[1] (delay on the pin of agent 5", "no past of the leader"]);
+    expect_err(
+        &cfg,
+        &["faults[1] (delay on the pin of agent 5", "no past of the leader"],
+    );
 }

@@ -327,6 +327,15 @@ fn cli_export_fmu_writes_formation_fmu_for_the_paper() {
         std::fs::read(&fmu).unwrap(),
         std::fs::read(dir.path().join("again.fmu")).unwrap()
     );
+    // from an SSP: the same interface
+    let (code, out, err) = run_cli(&["export-ssp", "--out", "paper.ssp"], dir.path());
+    assert_eq!(code, 0, "{out}{err}");
+    let (code, out, err) = run_cli(&["export-fmu", "paper.ssp"], dir.path());
+    assert_eq!(code, 0, "{out}{err}");
+    let from_ssp = cosim::fmu::inspect(&dir.path().join("paper.fmu")).unwrap().0;
+    let names =
+        |m: &fmi2_model::ModelDescription| m.variables.iter().map(|v| v.name.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&from_ssp), names(&md));
 }
 
 #[test]
