@@ -63,6 +63,9 @@ pub struct ModelDescription {
     /// calls of a capability it does not declare.
     pub(crate) can_get_and_set_state: bool,
     pub(crate) can_serialize_state: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess` (false unless
+    /// [`ModelDescription::only_once_per_process`]).
+    pub(crate) only_once_per_process: bool,
 }
 
 impl ModelDescription {
@@ -75,7 +78,15 @@ impl ModelDescription {
             default_experiment,
             can_get_and_set_state: true,
             can_serialize_state: true,
+            only_once_per_process: false,
         }
+    }
+
+    /// The description declaring `canBeInstantiatedOnlyOncePerProcess`: a container of an
+    /// FMU that declares it instantiates that FMU once per instance of its own.
+    pub fn only_once_per_process(mut self, once: bool) -> Self {
+        self.only_once_per_process = once;
+        self
     }
 
     /// The description with the FMU-state capabilities `get_set` and `serialize` (serialising

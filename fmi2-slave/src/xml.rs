@@ -36,7 +36,7 @@ fn model(d: &ModelDescription) -> fmi2_model::ModelDescription {
         can_interpolate_inputs: false,
         max_output_derivative_order: 0,
         can_run_asynchronuously: false,
-        can_be_instantiated_only_once_per_process: false,
+        can_be_instantiated_only_once_per_process: d.only_once_per_process,
         // the instance allocates with Rust's allocator, never through the callbacks
         can_not_use_memory_management_functions: true,
         can_get_and_set_fmu_state: d.can_get_and_set_state,

@@ -123,7 +123,7 @@ fn documentation(r: &Resolved, sc: &Scenario, files: &[String]) -> String {
     let mut h = String::new();
     h.push_str(&format!(
         "<p>The scenario <code>{}</code> as one FMU: {} instances of {} ({}) with {} connections, \
-         stepped inside each <code>fmi2DoStep</code> by the cosim master ({:?}) with the inner \
+         stepped inside each <code>fmi2DoStep</code> by the cosim master ({}) with the inner \
          step {} s. The communication step must be a whole multiple of {} s (default {} s); \
          other steps are refused with fmi2Error and a logged message. The FMUs and the \
          scenario are in <code>resources/{SYSTEM_FILE}</code> (SSP 1.0), the interface in \
@@ -133,7 +133,7 @@ fn documentation(r: &Resolved, sc: &Scenario, files: &[String]) -> String {
         files.len(),
         escape(files.join(", ")),
         sc.connections.len(),
-        sc.experiment.algorithm,
+        crate::spec::algorithm_name(sc.experiment.algorithm),
         r.inner_step,
         r.inner_step,
         r.step

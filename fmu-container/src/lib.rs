@@ -132,7 +132,8 @@ pub(crate) fn describe_with_layout(r: &Resolved) -> (ModelDescription, Layout) {
         version: env!("CARGO_PKG_VERSION"),
     };
     let desc = ModelDescription::new(info, t, Some((r.start, r.stop, r.step)))
-        .with_state_support(r.can_get_and_set_state, r.can_serialize_state);
+        .with_state_support(r.can_get_and_set_state, r.can_serialize_state)
+        .only_once_per_process(r.only_once_per_process);
     (
         desc,
         Layout {

@@ -100,6 +100,9 @@ pub struct Resolved {
     /// Every inner FMU declares canGetAndSetFMUstate / canSerializeFMUstate.
     pub can_get_and_set_state: bool,
     pub can_serialize_state: bool,
+    /// Some inner FMU declares canBeInstantiatedOnlyOncePerProcess.
+    #[serde(default)]
+    pub only_once_per_process: bool,
     pub parameters: Vec<Parameter>,
     pub inputs: Vec<Input>,
     pub outputs: Vec<Output>,
@@ -442,12 +445,12 @@ pub fn resolve(sc: &Scenario, models: &[&ModelDescription], table: &ContainerTab
     Ok(Resolved {
         model_name: table.model_name.clone().unwrap_or_else(|| sc.origin.stem.clone()),
         description: format!(
-            "{} instances of the scenario {} stepped inside this FMU by the cosim master ({:?}, \
+            "{} instances of the scenario {} stepped inside this FMU by the cosim master ({}, \
              inner step {inner_step} s): the communication step must be a whole multiple of \
              {inner_step} s",
             sc.instances.len(),
             sc.origin.stem,
-            sc.experiment.algorithm,
+            algorithm_name(sc.experiment.algorithm),
         ),
         start: sc.experiment.start,
         stop: sc.experiment.stop,
@@ -456,10 +459,19 @@ pub fn resolve(sc: &Scenario, models: &[&ModelDescription], table: &ContainerTab
         threads: table.threads.unwrap_or(1).max(1),
         can_get_and_set_state,
         can_serialize_state: can_get_and_set_state && every(|cs| cs.can_serialize_fmu_state),
+        only_once_per_process: !every(|cs| !cs.can_be_instantiated_only_once_per_process),
         parameters,
         inputs,
         outputs,
     })
+}
+
+/// The master algorithm as the docs name it.
+pub(crate) fn algorithm_name(a: cosim::Algorithm) -> &'static str {
+    match a {
+        cosim::Algorithm::GaussSeidel => "Gauss-Seidel",
+        cosim::Algorithm::Jacobi => "Jacobi",
+    }
 }
 
 /// The scenario's start value of `instance.variable`, if it sets one.

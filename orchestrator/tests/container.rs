@@ -507,3 +507,45 @@ fn an_input_leader_drives_the_formation_through_the_container() {
     let leader_y = col(&ch, "leader_p_y");
     assert!(cr.last().unwrap()[leader_y].abs() > 0.5, "the leader moved");
 }
+
+#[test]
+fn a_container_of_an_fmu_instantiable_once_per_process_declares_it_too() {
+    let dir = tempfile::tempdir().unwrap();
+    build_fmu(
+        dir.path(),
+        "lag",
+        &Variant {
+            xml: Some(LAG_XML.replace(
+                r#"canHandleVariableCommunicationStepSize="true""#,
+                r#"canHandleVariableCommunicationStepSize="true"
+    canBeInstantiatedOnlyOncePerProcess="true""#,
+            )),
+            ..Default::default()
+        },
+    );
+    std::fs::write(
+        dir.path().join("once.toml"),
+        "[experiment]\nstop = 1.0\nstep = 0.01\n[fmus]\nlag = \"lag.fmu\"\n[[instances]]\nname = \"a\"\nfmu = \"lag\"\n",
+    )
+    .unwrap();
+    let sc = formation_study::study::scenario_from_file(&dir.path().join("once.toml")).unwrap();
+    let md = cosim::fmu::inspect(&export(&sc, dir.path(), "once")).unwrap().0;
+    assert!(
+        md.co_simulation
+            .unwrap()
+            .can_be_instantiated_only_once_per_process
+    );
+    let paper = cosim::fmu::inspect(&export(
+        &formation_study::study::paper().unwrap(),
+        dir.path(),
+        "paper",
+    ))
+    .unwrap()
+    .0;
+    assert!(
+        !paper
+            .co_simulation
+            .unwrap()
+            .can_be_instantiated_only_once_per_process
+    );
+}
