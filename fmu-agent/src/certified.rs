@@ -13,6 +13,8 @@ use crate::variables;
 
 const M: Unit = Some("m");
 const INF: f64 = f64::INFINITY;
+/// The default of `cert_release_accel` (docs/decisions.md#certified-auxiliary-release).
+pub const CERT_RELEASE_ACCEL: f64 = 1.5;
 /// `in_degree_<d>` before any connection delivers it: no faulty in-degree is negative.
 pub(crate) const UNCONNECTED: f64 = -1.0;
 
@@ -61,6 +63,9 @@ pub(crate) struct CertifiedVars<const D: usize> {
     /// Restarts of ρ and ρε at reconnections, a local so that a run recording every
     /// output is unchanged.
     pub(crate) event_restarts: fmi2_slave::Vr,
+    /// `cert_release_accel`, the release acceleration of the auxiliary system (declared
+    /// last, so that every variable before it keeps its value reference).
+    pub(crate) release_accel: fmi2_slave::Vr,
 }
 
 /// The certified law's inputs of one dimension at one instant.
@@ -80,10 +85,18 @@ impl<const D: usize> CertifiedVars<D> {
             None,
             "law = 2: restarts of rho and rho_eps at reconnections so far, one per reconnection instant (see the model docs: certified-bound)",
         );
+        let release_accel = decl.parameter(
+            "cert_release_accel",
+            CERT_RELEASE_ACCEL,
+            Some("m/s2"),
+            0.0..=INF,
+            "law = 2: release acceleration a_r of the auxiliary system: its bandwidth at q1 is min(omega_a, sqrt(8 a_r/|q1|)), so that it releases a large gap along the time-optimal braking curve of a_r instead of overshooting (0: omega_a throughout) (see the model docs: certified-bound)",
+        );
         Self {
             params,
             dims,
             event_restarts,
+            release_accel,
         }
     }
 

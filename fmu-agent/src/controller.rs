@@ -357,6 +357,8 @@ impl<const D: usize> ControllerVars<D> {
             mode,
             law,
             constant,
+            // The certified law's, set from its parameters (fmu_agent::certified).
+            release_accel: 0.0,
         });
         let mut offset = [0.0; 3];
         for (o, d) in offset.iter_mut().zip(&self.dims) {

@@ -206,6 +206,13 @@ impl<P: Plant<D>, const D: usize> Params<P, D> {
             controller: vars.controller.params(v, mode, t0),
             plant: P::read(&vars.plant, &v.real),
         };
+        // The certified law releases its auxiliary system along a braking curve
+        // (docs/model.md#certified-bound).
+        if p.controller.channels[0].law == Law::Certified {
+            for ch in &mut p.controller.channels {
+                ch.release_accel = v.real[vars.certified.release_accel];
+            }
+        }
         p.restart_clocks(reinit);
         p
     }
@@ -961,7 +968,7 @@ mod tests {
         assert_eq!(names.first(), Some(&"k1"));
         // The certified law's variables come last, so that the others keep their references.
         assert_eq!(
-            &names[names.len() - 17..],
+            &names[names.len() - 18..],
             [
                 "rho",
                 "rho_eps",
@@ -980,6 +987,7 @@ mod tests {
                 "in_degree_x",
                 "reconnects_x",
                 "event_restarts",
+                "cert_release_accel",
             ]
         );
     }

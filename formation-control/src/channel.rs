@@ -77,6 +77,11 @@ pub struct ChannelParams {
     pub law: Law,
     /// The baseline's constant bounds; unused by the paper's law.
     pub constant: ConstantGains,
+    /// The certified law's release acceleration a_r (m/s², `cert_release_accel`,
+    /// docs/model.md#certified-bound): its auxiliary system's bandwidth at q1 is
+    /// min(ωa, √(8 a_r/|q1|)), see [`ChannelParams::release_gains`]; 0 keeps ωa. Unused by
+    /// laws 0 and 1.
+    pub release_accel: f64,
 }
 
 impl ChannelParams {
@@ -91,7 +96,24 @@ impl ChannelParams {
             mode: ReferenceMode::Observer,
             law: Law::PrescribedPerformance,
             constant: ConstantGains::tuned(),
+            release_accel: 0.0,
         }
+    }
+
+    /// The VPPB gains of the certified law's controller and auxiliary system at q1
+    /// (docs/model.md#certified-bound): ωa lowered to √(8 a_r/|q1|) where that is smaller.
+    /// The auxiliary system releases q1 like a PD of bandwidth ωa, whose saturated switching
+    /// line q̇1 = −(ωa/2) q1 brakes in time only for |q1| ≤ 8 a_r/ωa²; with the bandwidth
+    /// at most √(8 a_r/|q1|) the line is q̇1² = 2 a_r |q1|, the time-optimal braking curve
+    /// of an acceleration a_r, so a large gap is closed without overshoot. For
+    /// |q1| ≤ 8 a_r/ωa² (and a_r = 0) the gains are the paper's.
+    #[inline(always)]
+    pub fn release_gains(&self, q1: f64) -> VppbGains {
+        let mut g = self.vppb;
+        if self.release_accel > 0.0 {
+            g.omega_a = g.omega_a.min((8.0 * self.release_accel / q1.abs()).sqrt());
+        }
+        g
     }
 
     /// w, what the agent sends the network for [Lᵀw]_i (docs/model.md#non-local-terms),
@@ -218,7 +240,8 @@ impl LawKind for CertifiedLaw {
         PaperLaw::observer(p, x, net, perf)
     }
 
-    /// The paper's controller, with the widened ρε.
+    /// The paper's controller, with the widened ρε and the release gains at q1
+    /// ([`ChannelParams::release_gains`]).
     #[inline(always)]
     fn control(
         p: &ChannelParams,
@@ -228,7 +251,7 @@ impl LawKind for CertifiedLaw {
         perf_eps: &Perf,
         feedforward: f64,
     ) -> VppbEval {
-        PaperLaw::control(p, eps_p, eps_v, aux, perf_eps, feedforward)
+        vppb_control(&p.release_gains(aux.q1), eps_p, eps_v, aux, perf_eps, feedforward)
     }
 }
 
@@ -358,8 +381,103 @@ pub fn channel_derivative(
     eval: &ChannelEval,
     delta_u: f64,
 ) -> ChannelState {
+    // The certified law's auxiliary system runs with the gains its controller used.
+    let gains = match p.law {
+        Law::Certified => p.release_gains(x.aux.q1),
+        Law::PrescribedPerformance | Law::ConstantGain => p.vppb,
+    };
     ChannelState {
         obs: eval.obs.deriv,
-        aux: aux_derivative(&p.vppb, &x.aux, delta_u),
+        aux: aux_derivative(&gains, &x.aux, delta_u),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrate::rk4_step;
+
+    /// One channel of the certified law closing a gap of `gap` to a reference at rest on a
+    /// double integrator with |u| ≤ 2.5 m/s² (the UGV's bound per axis), ρε widened to
+    /// (1 + 0.5)|εp − q1| as the agent does: (the largest overshoot past the reference, the
+    /// last time |εp| > 10 mm) over 20 s.
+    fn close_gap(release_accel: f64, gap: f64) -> (f64, f64) {
+        let p = ChannelParams {
+            law: Law::Certified,
+            release_accel,
+            ..ChannelParams::paper(5.0)
+        };
+        let (h, u_max, t0) = (1e-3, 2.5, 20.0);
+        let mut x = [gap, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let inp = ChannelInputs::default();
+        let (mut overshoot, mut last) = (0.0f64, 0.0);
+        for k in 0..20_000 {
+            let t = t0 + k as f64 * h;
+            let w = Widening {
+                rho_floor: 0.0,
+                rho_eps_floor: 1.5 * (x[0] - x[6]).abs(),
+                width: 0.1,
+            };
+            rk4_step(&mut x, t, h, |tt, xx, dx| {
+                let s = ChannelState::from_array(xx[2..8].try_into().unwrap());
+                let ev = channel_eval_of::<CertifiedLaw>(
+                    &p,
+                    &w,
+                    &s,
+                    &inp,
+                    xx[0],
+                    xx[1],
+                    0.0,
+                    0.0,
+                    0.0,
+                    tt,
+                    t + 0.5 * h,
+                );
+                let u = ev.vppb.v.clamp(-u_max, u_max);
+                let d = channel_derivative(&p, &s, &ev, u - ev.vppb.v).to_array();
+                dx[0] = xx[1];
+                dx[1] = u;
+                dx[2..8].copy_from_slice(&d);
+            });
+            overshoot = overshoot.max(-x[0]);
+            if x[0].abs() > 0.01 {
+                last = (k + 1) as f64 * h;
+            }
+        }
+        (overshoot, last)
+    }
+
+    #[test]
+    fn the_release_gains_are_the_papers_near_the_reference_and_brake_in_time_far_from_it() {
+        let p = ChannelParams {
+            law: Law::Certified,
+            release_accel: 1.5,
+            ..ChannelParams::paper(5.0)
+        };
+        // 8 a_r/ωa² = 0.1875 m: the paper's gains up to there.
+        for q1 in [0.0, 0.1, -0.18] {
+            assert_eq!(p.release_gains(q1), p.vppb);
+        }
+        let g = p.release_gains(-3.0);
+        assert!((g.omega_a - 2.0).abs() < 1e-12, "{}", g.omega_a);
+        // The switching line q̇1 = (ωa/2)|q1| is the braking curve √(2 a_r |q1|).
+        assert!((0.5 * g.omega_a * 3.0 - (2.0f64 * 1.5 * 3.0).sqrt()).abs() < 1e-12);
+        let paper = ChannelParams {
+            release_accel: 0.0,
+            ..p
+        };
+        assert_eq!(paper.release_gains(-3.0), p.vppb);
+    }
+
+    #[test]
+    fn a_released_gap_closes_without_the_papers_overshoot() {
+        let (over_paper, t_paper) = close_gap(0.0, 3.6);
+        let (over, t) = close_gap(1.5, 3.6);
+        eprintln!(
+            "paper's aux: overshoot {over_paper} m, last above 10 mm {t_paper} s; released: {over} m, {t} s"
+        );
+        assert!(over_paper > 0.5, "{over_paper}");
+        assert!(over < 0.01, "{over}");
+        assert!(t < t_paper, "{t} against {t_paper}");
     }
 }

@@ -683,6 +683,58 @@ pub fn certified_refusals(sc: &Scenario, models: &[&ModelDescription]) -> Vec<St
     out
 }
 
+/// Each `law = 2` agent's ρ∞ raised to what its declared link errors need, before the run
+/// (docs/model.md#certified-bound): `rho_inf` = max(its own, (1 + m) E_i rounded up to
+/// 0.1 mm), E_i its largest declared error (`declared_error_peaks`), so that
+/// [`certified_refusals`] has nothing to refuse; an agent without a `rho_inf` start value
+/// has the FMUs' default (the paper's 0.1 m). Laws 0 and 1 and agents without declared
+/// errors are left as they are. Returns (instance, old, new) of every raised agent.
+pub fn raise_certified_rho_inf(sc: &mut Scenario) -> Vec<(String, f64, f64)> {
+    use cosim::StartValue;
+    let Some(cfg) = network_table(sc) else {
+        return Vec::new();
+    };
+    let Some(spec) = &cfg.certified else {
+        return Vec::new();
+    };
+    let peaks = fmu_network::certified::declared_error_peaks(&cfg, spec);
+    let default = formation_control::perf::PerformanceFunction::observer_paper().rho_inf;
+    let number = |v: Option<&StartValue>| match v {
+        Some(StartValue::Float(x)) => Some(*x),
+        Some(StartValue::Int(i)) => Some(*i as f64),
+        _ => None,
+    };
+    let mut out = Vec::new();
+    for inst in &mut sc.instances {
+        if number(inst.start.get("law")) != Some(2.0) {
+            continue;
+        }
+        let Some(agent) = cfg.agents.iter().find(|a| {
+            a.name
+                .clone()
+                .unwrap_or_else(|| crate::generate::instance_name(a.kind, a.id))
+                == inst.name
+        }) else {
+            continue;
+        };
+        let need = peaks
+            .iter()
+            .filter(|(id, _, _)| *id == agent.id)
+            .map(|(_, _, e)| (1.0 + spec.margin) * e)
+            .reduce(f64::max);
+        let Some(need) = need else {
+            continue;
+        };
+        let need = (need * 1e4).ceil() / 1e4;
+        let own = number(inst.start.get("rho_inf")).unwrap_or(default);
+        if own < need {
+            inst.start.insert("rho_inf".to_owned(), StartValue::Float(need));
+            out.push((inst.name.clone(), own, need));
+        }
+    }
+    out
+}
+
 /// `comment` as a TOML comment block (`# ` before each line, `#` for an empty one) and an
 /// empty line: the heading of a generated scenario file.
 fn comment_block(comment: &str) -> String {
@@ -861,8 +913,9 @@ scenarios/link-loss.toml (a21 lost on [10, 15) s, b5 on [20, 25) s) under the ce
 (law = 2, docs/model.md#certified-bound): the network computes every agent's certified bound
 B >= |zeta_p - zeta_0| from what the agent hears ([network.certified]), each agent widens rho
 to the floor (1 + m)(d_i B_i + sum_j a_ij B_j), restarts rho and rho_eps once on the paper's
-curve when a link comes back, and predicts while it hears nobody. The checks are the law's
-claims (docs/faults.md#certified-law).
+curve when a link comes back, predicts while it hears nobody, and closes the gap a
+reconnection leaves along the braking curve of cert_release_accel (1.5 m/s2). The checks
+are the law's claims (docs/faults.md#certified-law).
 Written by formation_study::study::link_loss_certified_scenario (do not edit by hand).";
 
 const HARSH_CERTIFIED_COMMENT: &str = "\

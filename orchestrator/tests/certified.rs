@@ -16,6 +16,7 @@ use common::run_complete as run;
 const LINK_LOSS_LAW2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/link-loss-law2.toml");
 const HARSH_LAW2: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/harsh-law2.toml");
 const LINK_LOSS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/link-loss.toml");
+const PAPER_CERTIFIED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/paper-certified.toml");
 
 #[test]
 fn through_link_loss_the_certified_law_keeps_its_funnel_and_its_bound() {
@@ -33,9 +34,39 @@ fn through_link_loss_the_certified_law_keeps_its_funnel_and_its_bound() {
     assert!(margin > 0.0, "smallest margin {margin}");
     // The bound is not vacuous: somewhere it is as tight as the rounding slack.
     assert!(m.certified_bound_max_tightness.unwrap() > 0.99);
-    // Back below 10 mm 2.55 s after a21 returns (the baseline: 3.28 s); 8.73 s after b5
-    // returns (the baseline: 9.35 s), which misses the 6 s of the claim: uav5 heard nobody
-    // for 5 s and drifted 4.7 m, and its listener ugv9 3.6 m (docs/faults.md#certified-law).
+    // Back below 10 mm 2.27 s after a21 returns (the baseline: 3.28 s) and 3.41 s after b5
+    // returns (the baseline: 9.35 s), within the claim's 6 s: the auxiliary system releases
+    // the 4.7 m (uav5) and 3.6 m (ugv9) that the 5 s without the leader left along the
+    // braking curve of cert_release_accel, without the paper's overshoot
+    // (docs/faults.md#certified-law).
+    let f = &m.fault_metrics;
+    let (first, second) = (
+        f[0].recovery_time_to_tolerance_s.unwrap(),
+        f[1].recovery_time_to_tolerance_s.unwrap(),
+    );
+    assert!((first - 2.274).abs() < 5e-3, "{first}");
+    assert!((second - 3.406).abs() < 5e-3, "{second}");
+    assert_eq!(m.fault_windows_not_recovered, Some(0));
+    // No reactive restart (the remedy of law 0 is off), and every claim holds.
+    assert_eq!(m.checks_pass, Some(true), "{:?}", m.checks);
+}
+
+#[test]
+fn without_the_release_the_certified_law_overshoots_and_misses_the_6_s_after_b5() {
+    // cert_release_accel = 0: the paper's auxiliary system (omega_a = 8 throughout). The
+    // estimates are the same; the vehicles overshoot the 4.7 m and 3.6 m gaps and swing
+    // about the formation for 8.7 s (docs/decisions.md#certified-auxiliary-release).
+    let dir = tempfile::tempdir().unwrap();
+    let mut sc = scenario_from_file(Path::new(LINK_LOSS_LAW2)).unwrap();
+    for name in [
+        "uav1", "uav2", "uav3", "uav4", "uav5", "ugv6", "ugv7", "ugv8", "ugv9",
+    ] {
+        sc.set_start(&format!("{name}.cert_release_accel"), StartValue::Float(0.0))
+            .unwrap();
+    }
+    let out = run(&sc, dir.path());
+    let m = out.report.as_ref().unwrap();
+    assert_eq!(m.certified_bound_violations, Some(0));
     let f = &m.fault_metrics;
     let (first, second) = (
         f[0].recovery_time_to_tolerance_s.unwrap(),
@@ -43,20 +74,50 @@ fn through_link_loss_the_certified_law_keeps_its_funnel_and_its_bound() {
     );
     assert!((first - 2.554).abs() < 5e-3, "{first}");
     assert!((second - 8.733).abs() < 5e-3, "{second}");
-    assert_eq!(m.fault_windows_not_recovered, Some(0));
-    // No reactive restart: the law restarted once per reconnection (two), and the remedy
-    // of law 0 is off.
-    let checks = &m.checks;
-    let failed: Vec<_> = checks
-        .iter()
-        .filter(|c| c.pass == Some(false))
-        .map(|c| c.name.clone())
-        .collect();
-    assert_eq!(
-        failed,
-        vec!["formation error back below 10 mm within 6 s of each window's end".to_string()],
-        "{checks:?}"
+}
+
+#[test]
+fn raised_to_the_declared_errors_a_law_2_agent_runs_where_the_papers_rho_inf_is_refused() {
+    // The fault envelope's noise cell at sigma = 0.3 m: uav2 (a21) and uav5 (b5) need
+    // (1 + 0.5) x 6 x 0.3 = 2.7 m; the others hear no faulty link and keep the paper's 0.1 m.
+    let mut sc = scenario_from_file(Path::new(PAPER_CERTIFIED)).unwrap();
+    let cfg = formation_study::study::network_config(&sc);
+    let mut t = toml::Value::try_from(&cfg).unwrap();
+    for f in t["faults"].as_array_mut().unwrap() {
+        let f = f.as_table_mut().unwrap();
+        f.retain(|k, _| matches!(k.as_ref(), "link" | "start" | "end"));
+        f.insert("kind".into(), "noise".into());
+        f.insert("sigma".into(), 0.3.into());
+    }
+    formation_study::study::set_network(&mut sc, &t.try_into().unwrap());
+    sc.set_start("ugv9.law", StartValue::Int(0)).unwrap();
+    sc.set_stop(0.05);
+    let run_short = |sc: &cosim::Scenario| {
+        let dir = tempfile::tempdir().unwrap();
+        formation_study::run_scenario(
+            sc,
+            &cosim::RunOptions {
+                out_dir: Some(dir.path().to_path_buf()),
+                ..Default::default()
+            },
+        )
+        .map(|_| ())
+    };
+    let err = format!("{:#}", run_short(&sc).unwrap_err());
+    assert!(
+        err.contains("uav2's rho_inf = 0.1 m") && err.contains("uav5's rho_inf = 0.1 m"),
+        "{err}"
     );
+    let raised = formation_study::study::raise_certified_rho_inf(&mut sc);
+    assert_eq!(
+        raised,
+        vec![("uav2".to_string(), 0.1, 2.7), ("uav5".to_string(), 0.1, 2.7)]
+    );
+    run_short(&sc).unwrap();
+    // A law-0 agent is left alone, and a second pass changes nothing.
+    let ugv9 = sc.instances.iter().find(|i| i.name == "ugv9").unwrap();
+    assert!(ugv9.start.get("rho_inf").is_none());
+    assert!(formation_study::study::raise_certified_rho_inf(&mut sc).is_empty());
 }
 
 #[test]

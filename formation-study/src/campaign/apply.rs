@@ -1,6 +1,7 @@
 //! From a design point to a case's effective scenario: the base, `[experiment]`, then the
 //! factors in file order (generator options first, since they rebuild the scenario), then
-//! the replicate's network seed; and the case id, a hash of the effective scenario.
+//! the replicate's network seed, then (`[certified] rho_inf = "declared"`) the law-2 agents' ρ∞;
+//! and the case id, a hash of the effective scenario.
 //!
 //! The scenario is changed through its own types — start values through
 //! [`InstanceSpec::start`](cosim::scenario::InstanceSpec), the network through
@@ -215,6 +216,9 @@ pub(crate) fn scenario(
         let mut cfg = network_of(spec, &sc, None)?;
         cfg.seed = cfg.seed.wrapping_add(replicate as u64);
         study::set_network(&mut sc, &cfg);
+    }
+    if spec.rho_inf_declared {
+        study::raise_certified_rho_inf(&mut sc);
     }
     sc.output.dir = None;
     let resolver = sc.resolver.clone();

@@ -26,6 +26,18 @@ struct CampaignFile {
     design: Option<Spanned<DesignFile>>,
     #[serde(default, rename = "factor")]
     factors: Vec<Spanned<FactorFile>>,
+    /// Optional: what the certified law's agents take from the declared link errors.
+    #[serde(default)]
+    certified: Option<Spanned<CertifiedFile>>,
+}
+
+/// `[certified]`: `rho_inf = "declared"` raises each law-2 agent's ρ∞ in every case to what
+/// its declared link errors need (`study::raise_certified_rho_inf`); `"own"` (the default)
+/// keeps the scenario's, which a case whose errors need more is refused with.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct CertifiedFile {
+    rho_inf: Spanned<String>,
 }
 
 /// `[experiment]`: changes to the base's experiment for every case (e.g. a shorter stop).
@@ -153,6 +165,9 @@ pub(crate) struct Spec {
     pub experiment: ExperimentFile,
     pub design: Design,
     pub factors: Vec<Factor>,
+    /// `[certified] rho_inf = "declared"`: every case's law-2 agents get the ρ∞ their
+    /// declared link errors need.
+    pub rho_inf_declared: bool,
 }
 
 /// The 1-based line of a byte offset.
@@ -240,7 +255,22 @@ pub(crate) fn parse(path: &Path, text: String) -> anyhow::Result<Spec> {
             replicates: 1,
         },
         factors: Vec::new(),
+        rho_inf_declared: false,
     };
+    if let Some(c) = &file.certified {
+        let r = &c.get_ref().rho_inf;
+        spec.rho_inf_declared = match r.get_ref().as_str() {
+            "declared" => true,
+            "own" => false,
+            other => {
+                return Err(spec.error(
+                    at(r.span()),
+                    "certified.rho_inf",
+                    format!("unknown value {other:?}; use \"declared\" (each law-2 agent's rho_inf raised to what its declared link errors need) or \"own\" (the scenario's, the default)"),
+                ))
+            }
+        };
+    }
     let base = file.base.get_ref().trim();
     spec.base = match base {
         "builtin:paper" => Base::Paper,
