@@ -13,7 +13,7 @@ use crate::variables;
 
 const M: Unit = Some("m");
 const INF: f64 = f64::INFINITY;
-/// The default of `cert_release_accel` (docs/decisions.md#certified-auxiliary-release).
+/// The default of `cert_release_accel` (docs/decisions.md#certified-law-where-the-bound-lives-and-what-it-shares).
 pub const CERT_RELEASE_ACCEL: f64 = 1.5;
 /// `in_degree_<d>` before any connection delivers it: no faulty in-degree is negative.
 pub(crate) const UNCONNECTED: f64 = -1.0;

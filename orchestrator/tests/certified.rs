@@ -55,7 +55,7 @@ fn through_link_loss_the_certified_law_keeps_its_funnel_and_its_bound() {
 fn without_the_release_the_certified_law_overshoots_and_misses_the_6_s_after_b5() {
     // cert_release_accel = 0: the paper's auxiliary system (omega_a = 8 throughout). The
     // estimates are the same; the vehicles overshoot the 4.7 m and 3.6 m gaps and swing
-    // about the formation for 8.7 s (docs/decisions.md#certified-auxiliary-release).
+    // about the formation for 8.7 s (docs/decisions.md#certified-law-where-the-bound-lives-and-what-it-shares).
     let dir = tempfile::tempdir().unwrap();
     let mut sc = scenario_from_file(Path::new(LINK_LOSS_LAW2)).unwrap();
     for name in [
@@ -209,4 +209,47 @@ fn law_2_with_its_inputs_unconnected_names_the_connections_missing() {
         stderr.contains("in_degree_x still has its start value -1") && stderr.contains("a<i>_rho_floor_x"),
         "{stderr}"
     );
+}
+
+#[test]
+fn a_campaigns_certified_rho_inf_is_declared_or_own() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("c.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "base = {PAPER_CERTIFIED:?}\n\n[certified]\nrho_inf = \"wide\"\n\n[[factor]]\nname = \"kind\"\nnetwork = \"faults[*]\"\nlevels = [{{ kind = \"noise\", sigma = 0.1 }}]\nlabels = [\"noise\"]\n\n[[factor]]\nname = \"law\"\nstart = \"u*.law\"\nlevels = [0, 2]\n"
+        ),
+    )
+    .unwrap();
+    let (code, _, stderr) = common::run_cli(&["campaign", file.to_str().unwrap(), "--list"], Path::new("."));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("line 4, field `certified.rho_inf`") && stderr.contains("use \"declared\""),
+        "{stderr}"
+    );
+    // The raised rho_inf is part of the law-2 case's effective scenario (so of its id); the
+    // law-0 case is the same either way.
+    let mut ids = Vec::new();
+    for ok in ["declared", "own"] {
+        let text = std::fs::read_to_string(&file).unwrap();
+        let text = text
+            .replace("\"wide\"", &format!("{ok:?}"))
+            .replace("\"declared\"", &format!("{ok:?}"));
+        std::fs::write(&file, text).unwrap();
+        let (code, stdout, stderr) =
+            common::run_cli(&["campaign", file.to_str().unwrap(), "--list"], Path::new("."));
+        assert_eq!(code, 0, "{stderr}");
+        let rows: Vec<Vec<String>> = stdout
+            .lines()
+            .filter_map(|l| {
+                let w: Vec<String> = l.split_whitespace().map(str::to_owned).collect();
+                (w.len() == 4 && w[0].parse::<usize>().is_ok()).then_some(w)
+            })
+            .collect();
+        assert_eq!(rows.len(), 2, "{stdout}");
+        ids.push((rows[0][1].clone(), rows[1][1].clone()));
+    }
+    assert_eq!(ids[0].0, ids[1].0, "law 0: {ids:?}");
+    assert_ne!(ids[0].1, ids[1].1, "law 2: {ids:?}");
 }
