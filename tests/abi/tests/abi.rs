@@ -38,7 +38,7 @@ fn all_34_fmi2_functions_resolve_and_version_is_2_0_on_platform_default() {
     );
     assert_eq!(SYMBOLS.iter().collect::<BTreeSet<_>>().len(), 34);
     let dir = lib_dir().unwrap_or_else(|e| panic!("{e}"));
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let path = dir.join(kind.file_name());
         // SAFETY: as in `Api::load`.
         let lib = unsafe { libloading::Library::new(&path) }.expect("the library loads");
@@ -66,7 +66,7 @@ fn all_34_fmi2_functions_resolve_and_version_is_2_0_on_platform_default() {
 
 #[test]
 fn null_component_is_rejected_by_every_function_and_free_of_null_is_a_no_op() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let a = kind.api();
         let n: fmi2Component = ptr::null_mut();
         let vr = [0 as fmi2ValueReference];
@@ -195,7 +195,7 @@ fn null_component_is_rejected_by_every_function_and_free_of_null_is_a_no_op() {
 
 #[test]
 fn instantiate_returns_null_and_logs_why_for_bad_arguments() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let fail = |o: Opts, needles: &[&str]| {
             let log = match Inst::try_new(kind, &o) {
                 Ok(_) => panic!("{kind:?}: fmi2Instantiate with {o:?} must return NULL"),
@@ -339,7 +339,7 @@ fn network_resource_uri_is_percent_decoded_in_both_file_forms() {
 
 #[test]
 fn calls_in_the_wrong_state_return_error_and_log_the_function() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let i = Inst::new(kind);
         assert_eq!(i.step(T0, H), fmi2Error, "{kind:?}: DoStep before initialization");
         i.assert_logged(&["fmi2DoStep", "illegal call"]);
@@ -397,7 +397,7 @@ fn calls_in_the_wrong_state_return_error_and_log_the_function() {
 
 #[test]
 fn after_an_error_getters_work_steps_fail_and_reset_recovers() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let fresh = Inst::initialized(kind);
         let fresh_run = fresh.run(0, 5, 0.3);
 
@@ -411,7 +411,7 @@ fn after_an_error_getters_work_steps_fail_and_reset_recovers() {
         assert_eq!(i.step(tk(3), H), fmi2Error, "{kind:?}: DoStep in the error state");
         i.assert_logged(&["fmi2DoStep", "Error"]);
         assert_eq!(
-            i.set_real(&[kind.some_input()], &[0.1]),
+            i.set_real(&[kind.some_real_to_set()], &[0.1]),
             fmi2Error,
             "{kind:?}: SetReal in the error state"
         );
@@ -478,7 +478,7 @@ fn unknown_and_mistyped_value_references_are_errors() {
 
 #[test]
 fn zero_length_calls_accept_null_arrays_and_nonzero_lengths_reject_them() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let i = Inst::initialized(kind);
         let a = i.api;
         let n = ptr::null_mut::<c_void>();
@@ -508,7 +508,7 @@ fn zero_length_calls_accept_null_arrays_and_nonzero_lengths_reject_them() {
             i.take_log()
         );
 
-        let vr = [kind.some_input()];
+        let vr = [kind.some_real_to_set()];
         let mut r = [0.0];
         type Call = fn(&Inst, &[fmi2ValueReference; 1], &mut [f64; 1]) -> fmi2Status;
         let calls: [(&str, Call); 6] = [
@@ -578,7 +578,7 @@ fn non_finite_values_for_an_input_are_rejected_and_leave_it_unchanged() {
 
 #[test]
 fn outputs_and_fixed_parameters_cannot_be_set_after_initialization() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let i = Inst::initialized(kind);
         let out = kind.some_output();
         let before = i.real(out);
@@ -637,7 +637,7 @@ fn outputs_and_fixed_parameters_cannot_be_set_after_initialization() {
 
 #[test]
 fn do_step_rejects_bad_sizes_mismatched_points_and_steps_past_the_stop_time() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let cases: [(&str, f64, f64, &str); 7] = [
             ("h = 0", T0, 0.0, "communicationStepSize"),
             ("h < 0", T0, -H, "communicationStepSize"),
@@ -691,7 +691,7 @@ fn do_step_rejects_bad_sizes_mismatched_points_and_steps_past_the_stop_time() {
 
 #[test]
 fn debug_logging_rejects_unknown_categories_and_honours_known_ones() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let i = Inst::initialized(kind);
         assert_eq!(i.set_debug_logging(true, &["logNoSuchThing"]), fmi2Error);
         i.assert_logged(&[
@@ -727,7 +727,7 @@ fn debug_logging_rejects_unknown_categories_and_honours_known_ones() {
 
 #[test]
 fn logger_gets_percent_s_format_even_for_messages_with_percent_signs() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let i = Inst::initialized(kind);
         let evil = "log%s%n%x%d%%";
         assert_eq!(i.set_debug_logging(true, &[evil]), fmi2Error);
@@ -749,6 +749,9 @@ fn scenario(kind: Kind, n: usize) -> (Vec<(fmi2ValueReference, f64)>, f64) {
         (Kind::Network, 0) => (vec![], 0.4),
         (Kind::Network, _) => (vec![(kind.vr("leader_vx"), 2.0)], 2.9),
         (Kind::Ugv, _) => (vec![(kind.vr("y0"), 0.5 * n as f64)], 0.9 + n as f64),
+        // no inputs; the leader is at rest at [0, 0, leader_z] until leader_t0 = 5 s
+        (Kind::Container, 0) => (vec![], 0.0),
+        (Kind::Container, _) => (vec![(kind.vr("leader_z"), 1.0 + n as f64)], 0.0),
     }
 }
 
@@ -780,6 +783,8 @@ fn interleaved_instances_match_the_same_runs_alone_bit_for_bit() {
         (Kind::Uav, 1),
         (Kind::Network, 0),
         (Kind::Network, 1),
+        (Kind::Container, 0),
+        (Kind::Container, 1),
     ];
     let insts: Vec<Inst> = setups.iter().map(|(k, n)| start_scenario(*k, *n)).collect();
     let mut rows: Vec<Vec<Vec<u64>>> = insts.iter().map(|i| vec![i.bits(&i.kind.reals())]).collect();
@@ -794,6 +799,7 @@ fn interleaved_instances_match_the_same_runs_alone_bit_for_bit() {
         "the two UAV scenarios must differ for the test to mean anything"
     );
     assert_ne!(rows[2], rows[3], "the two network scenarios must differ");
+    assert_ne!(rows[4], rows[5], "the two container scenarios must differ");
     for (j, (kind, n)) in setups.iter().enumerate() {
         assert!(
             rows[j] == run_alone(*kind, *n),
@@ -835,7 +841,7 @@ const N_AFTER: usize = 60;
 
 #[test]
 fn fmu_state_get_set_replays_bit_identical_outputs() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let i = Inst::initialized(kind);
         i.run(0, K1, 0.6);
         let mut s: fmi2FMUstate = ptr::null_mut();
@@ -875,7 +881,7 @@ fn fmu_state_get_set_replays_bit_identical_outputs() {
 
 #[test]
 fn serialized_fmu_state_replays_in_the_same_and_in_a_fresh_instance() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let i = Inst::initialized(kind);
         i.run(0, K1, 1.1);
         let mut s: fmi2FMUstate = ptr::null_mut();
@@ -1042,7 +1048,7 @@ fn fmu_state_round_trips_keep_the_actuator_fault_the_law_and_the_restarted_bound
 
 #[test]
 fn corrupted_truncated_or_foreign_serialized_states_are_rejected() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let i = Inst::initialized(kind);
         i.run(0, 5, 0.2);
         let mut s: fmi2FMUstate = ptr::null_mut();
@@ -1099,7 +1105,7 @@ fn corrupted_truncated_or_foreign_serialized_states_are_rejected() {
 
 #[test]
 fn bogus_fmu_state_pointers_are_rejected() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let mut dummy = [0u64; 64];
         let bogus: Vec<fmi2FMUstate> = vec![
             ptr::null_mut(),
@@ -1152,7 +1158,9 @@ fn damaged_states(kind: Kind) -> BTreeMap<(fmi2Status, fmi2Status), usize> {
     assert_eq!(i.get_state(&mut s), fmi2OK);
     let bytes = i.serialize(s);
     let header = 8 + 4 + kind.desc().guid.len();
-    let every = ((bytes.len() - header) / 200).max(1);
+    // the container rebuilds its inner master (30 ms) after a refused state: fewer tries
+    let tries = if kind == Kind::Container { 40 } else { 200 };
+    let every = ((bytes.len() - header) / tries).max(1);
     let mut outcomes = BTreeMap::new();
     let mut j = Inst::initialized(kind);
     for p in (header..bytes.len()).step_by(every) {
@@ -1163,7 +1171,20 @@ fn damaged_states(kind: Kind) -> BTreeMap<(fmi2Status, fmi2Status), usize> {
         assert!((fmi2OK..=fmi2Fatal).contains(&d));
         let step = if d == fmi2OK {
             assert!(!t.is_null());
-            assert_eq!(j.set_state(t), fmi2OK);
+            let set = j.set_state(t);
+            // The agents check a state whole when it is deserialised; the container checks
+            // its own part, and the inner FMUs theirs when it is set into them.
+            if kind == Kind::Container && set == fmi2Error {
+                let log = j.take_log();
+                assert!(
+                    log.iter()
+                        .any(|e| e.status == fmi2Error && e.message.starts_with("fmi2SetFMUstate")),
+                    "a refused state is logged: {log:#?}"
+                );
+                assert_eq!(j.step(tk(3), H), fmi2Error, "no step from a half-restored state");
+            } else {
+                assert_eq!(set, fmi2OK, "{kind:?}: {:?}", j.take_log());
+            }
             let st = j.step(tk(3), H);
             assert!((fmi2OK..=fmi2Fatal).contains(&st));
             let _ = j.get_real(&kind.outputs());
@@ -1189,7 +1210,7 @@ fn damaged_states(kind: Kind) -> BTreeMap<(fmi2Status, fmi2Status), usize> {
 fn damaged_but_decodable_serialized_states_never_crash_or_hang() {
     // Flip about 200 bytes after the header in turn: whatever the FMU makes of the state,
     // every call must return a status (no abort, no crash) within a minute per FMU.
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             let _ = tx.send(damaged_states(kind));
@@ -1206,7 +1227,7 @@ fn damaged_but_decodable_serialized_states_never_crash_or_hang() {
 
 #[test]
 fn reset_restores_start_values_and_the_initial_outputs() {
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let fresh = Inst::initialized(kind);
         let initial = fresh.bits(&kind.reals());
 
@@ -1321,7 +1342,7 @@ fn ugv_wheel_torques_never_exceed_0_1_n_m_over_5_s() {
 #[test]
 fn model_description_names_refs_and_structure_are_consistent() {
     use fmi2_model::Value;
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let desc = kind.desc();
         let md = fmi2_model::parse(&desc.to_xml()).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
         let table = desc.vars.vars();
@@ -1454,7 +1475,7 @@ fn declared_dependencies_match_the_observed_feedthrough() {
     // step. An output may move only if it declares that input; the network's xi and L^T w
     // outputs must move for every input they declare, and the agents (dependencies="")
     // must not move at all.
-    for kind in Kind::ALL {
+    for kind in Kind::EVERY {
         let desc = kind.desc();
         let table = desc.vars.vars();
         let i = Inst::initialized(kind);

@@ -1,7 +1,9 @@
-//! Helpers shared by the C-ABI test binaries (`abi.rs`, `fuzz.rs`, `non_finite.rs`): the 34 FMI 2.0
-//! function types, loading `libuav.so`, `libugv.so` and `libnetwork.so` with `libloading`
-//! (with the freshness check), the three FMUs' value references, the `"%s"` logger and a
-//! safe wrapper around one instance ([`Inst`]).
+//! Helpers shared by the C-ABI test binaries (`abi.rs`, `container.rs`, `fuzz.rs`,
+//! `non_finite.rs`): the 34 FMI 2.0 function types, loading `libuav.so`, `libugv.so`,
+//! `libnetwork.so` and `libcontainer.so` with `libloading` (with the freshness check), the
+//! container's resources (the paper scenario exported by `orchestrator export-fmu` and
+//! unpacked, [`container_fmu`]), the FMUs' value references, the `"%s"` logger and a safe
+//! wrapper around one instance ([`Inst`]).
 //!
 //! The logger callback is variadic in C; stable Rust cannot define a variadic function, so
 //! [`logger`] takes the one variadic argument the FMU passes (the message, behind a `"%s"`
@@ -188,6 +190,15 @@ pub fn source_dirs(kind: Kind) -> &'static [&'static str] {
             "fmu-network/src",
             "fmu-network/export/src",
         ],
+        // the container links cosim (and its C logger callback) besides the export layer
+        Kind::Container => &[
+            "fmi2-model/src",
+            "fmi2-slave/src",
+            "cosim/src",
+            "cosim/build.rs",
+            "fmu-container/src",
+            "fmu-container/export/src",
+        ],
     }
 }
 
@@ -199,6 +210,14 @@ pub fn workspace_root() -> PathBuf {
 /// compiled only under `cfg(test)`, never into a library, so editing them rebuilds nothing
 /// and must not make a library look stale.
 pub fn newest_source(dir: &Path, newest: &mut Option<(SystemTime, PathBuf)>) {
+    if dir.is_file() {
+        if let Ok(m) = std::fs::metadata(dir).and_then(|m| m.modified()) {
+            if newest.as_ref().is_none_or(|(t, _)| m > *t) {
+                *newest = Some((m, dir.to_owned()));
+            }
+        }
+        return;
+    }
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
@@ -245,26 +264,34 @@ pub fn lib_dir() -> Result<PathBuf, String> {
             )
         })?;
     for k in Kind::ALL {
-        let mut newest = None;
-        for d in source_dirs(k) {
-            newest_source(&workspace_root().join(d), &mut newest);
-        }
-        if let Some((src_time, src)) = newest {
-            let lib = found.join(k.file_name());
-            let built = std::fs::metadata(&lib)
-                .and_then(|m| m.modified())
-                .map_err(|e| e.to_string())?;
-            if built < src_time {
-                return Err(format!(
-                    "{} is older than {}: the library is stale; run `cargo build --workspace` (with --release for \
-                     target/release) first",
-                    lib.display(),
-                    src.display()
-                ));
-            }
-        }
+        check_fresh(&found.join(k.file_name()), source_dirs(k))?;
     }
     Ok(found.clone())
+}
+
+/// Refuses `built` (a library or executable) when a file under `sources` is newer.
+pub fn check_fresh(built: &Path, sources: &[&str]) -> Result<(), String> {
+    let mut newest = None;
+    for d in sources {
+        newest_source(&workspace_root().join(d), &mut newest);
+    }
+    if let Some((src_time, src)) = newest {
+        let built_at = std::fs::metadata(built).and_then(|m| m.modified()).map_err(|e| {
+            format!(
+                "{}: {e}: run `cargo build --workspace` (or --release) first",
+                built.display()
+            )
+        })?;
+        if built_at < src_time {
+            return Err(format!(
+                "{} is older than {}: it is stale; run `cargo build --workspace` (with --release for \
+                 target/release) first",
+                built.display(),
+                src.display()
+            ));
+        }
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------
@@ -275,6 +302,9 @@ pub enum Kind {
     Uav,
     Ugv,
     Network,
+    /// `libcontainer.so` with the resources of the paper scenario exported as a container FMU
+    /// ([`container_fmu`]); not in [`Kind::ALL`], which are the three agent/network FMUs.
+    Container,
 }
 
 /// Start time of every run: the agents reject t0 <= 0 (ρ(0) = ∞,
@@ -290,12 +320,15 @@ pub fn tk(k: usize) -> f64 {
 
 impl Kind {
     pub const ALL: [Kind; 3] = [Kind::Uav, Kind::Ugv, Kind::Network];
+    /// The three and the container, for the tests that hold for any FMU of this workspace.
+    pub const EVERY: [Kind; 4] = [Kind::Uav, Kind::Ugv, Kind::Network, Kind::Container];
 
     pub fn identifier(self) -> &'static str {
         match self {
             Kind::Uav => "uav",
             Kind::Ugv => "ugv",
             Kind::Network => "network",
+            Kind::Container => "container",
         }
     }
 
@@ -304,11 +337,16 @@ impl Kind {
     }
 
     pub fn api(self) -> &'static Api {
-        static APIS: [OnceLock<Result<Api, String>>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+        static APIS: [OnceLock<Result<Api, String>>; 4] =
+            [OnceLock::new(), OnceLock::new(), OnceLock::new(), OnceLock::new()];
         let i = self as usize;
         let api = APIS[i].get_or_init(|| {
             let dir = lib_dir()?;
-            Api::load(&dir.join(self.file_name()))
+            let lib = dir.join(self.file_name());
+            if self == Kind::Container {
+                check_fresh(&lib, source_dirs(self))?;
+            }
+            Api::load(&lib)
         });
         match api {
             Ok(a) => a,
@@ -318,7 +356,8 @@ impl Kind {
 
     /// The model description the binary is built from.
     pub fn desc(self) -> &'static ModelDescription {
-        static DESCS: [OnceLock<ModelDescription>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
+        static DESCS: [OnceLock<ModelDescription>; 4] =
+            [OnceLock::new(), OnceLock::new(), OnceLock::new(), OnceLock::new()];
         DESCS[self as usize].get_or_init(|| match self {
             Kind::Uav => fmu_uav::describe().0,
             Kind::Ugv => fmu_ugv::describe().0,
@@ -327,6 +366,7 @@ impl Kind {
                     .expect("the paper's network is valid")
                     .0
             }
+            Kind::Container => fmu_container::describe(&container_fmu().resolved),
         })
     }
 
@@ -364,6 +404,16 @@ impl Kind {
         match self {
             Kind::Uav | Kind::Ugv => self.vr("xi_p_x"),
             Kind::Network => self.vr("a1_zeta_p_x"),
+            Kind::Container => panic!("the paper's container has no inputs"),
+        }
+    }
+
+    /// A Real the caller may set before initialization: an input, or for the container
+    /// (which has none) a fixed parameter.
+    pub fn some_real_to_set(self) -> fmi2ValueReference {
+        match self {
+            Kind::Container => self.some_fixed_parameter(),
+            _ => self.some_input(),
         }
     }
 
@@ -372,6 +422,7 @@ impl Kind {
             Kind::Uav => self.vr("phi"),
             Kind::Ugv => self.vr("T1"),
             Kind::Network => self.vr("a2_xi_p_x"),
+            Kind::Container => self.vr("observer_max_ratio"),
         }
     }
 
@@ -379,7 +430,97 @@ impl Kind {
         match self {
             Kind::Uav | Kind::Ugv => self.vr("x0"),
             Kind::Network => self.vr("leader_vx"),
+            Kind::Container => self.vr("leader_vx"),
         }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The container FMU.
+
+/// The paper scenario exported as a container FMU (`orchestrator export-fmu`) and unpacked,
+/// once per test process.
+pub struct ContainerFmu {
+    /// The unpacked archive.
+    pub dir: PathBuf,
+    pub resources: PathBuf,
+    /// resources/container.toml, parsed.
+    pub resolved: fmu_container::Resolved,
+    /// modelDescription.xml of the archive.
+    pub xml: String,
+}
+
+impl ContainerFmu {
+    /// `file:///…` of the unpacked resources folder, percent-encoded.
+    pub fn uri(&self) -> String {
+        format!("file://{}", percent_encode(&self.resources))
+    }
+}
+
+/// The source folders of the orchestrator binary that write the archive's resources.
+const EXPORTER_SOURCES: &[&str] = &[
+    "fmi2-model/src",
+    "fmi2-slave/src",
+    "cosim/src",
+    "fmu-container/src",
+    "formation-study/src",
+    "orchestrator/src",
+];
+
+/// Exports the paper scenario with this build's `orchestrator export-fmu` (0.2 s) into
+/// `target/<profile>/abi-container/<pid>` (folders of finished processes are removed) and
+/// unpacks it. Panics with the fix when the orchestrator is missing or stale.
+pub fn container_fmu() -> &'static ContainerFmu {
+    static FMU: OnceLock<Result<ContainerFmu, String>> = OnceLock::new();
+    let r = FMU.get_or_init(|| {
+        let dir = lib_dir()?;
+        let exe = dir.join("orchestrator");
+        check_fresh(&exe, EXPORTER_SOURCES)?;
+        let root = dir.join("abi-container");
+        if let Ok(entries) = std::fs::read_dir(&root) {
+            for e in entries.flatten() {
+                let pid = e.file_name().to_string_lossy().into_owned();
+                if pid.parse::<u32>().is_ok() && !Path::new("/proc").join(&pid).exists() {
+                    let _ = std::fs::remove_dir_all(e.path());
+                }
+            }
+        }
+        let out = root.join(std::process::id().to_string());
+        let _ = std::fs::remove_dir_all(&out);
+        std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+        let fmu = out.join("formation.fmu");
+        let done = std::process::Command::new(&exe)
+            .args(["--quiet", "export-fmu", "--out"])
+            .arg(&fmu)
+            .output()
+            .map_err(|e| format!("{}: {e}", exe.display()))?;
+        if !done.status.success() {
+            return Err(format!(
+                "orchestrator export-fmu failed: {}",
+                String::from_utf8_lossy(&done.stderr)
+            ));
+        }
+        let unpacked = out.join("unpacked with space");
+        let file = std::fs::File::open(&fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+        zip::ZipArchive::new(file)
+            .and_then(|mut z| z.extract(&unpacked))
+            .map_err(|e| format!("unzipping {}: {e}", fmu.display()))?;
+        let resources = unpacked.join("resources");
+        let spec = resources.join(fmu_container::SPEC_FILE);
+        let text = std::fs::read_to_string(&spec).map_err(|e| format!("{}: {e}", spec.display()))?;
+        let resolved = toml::from_str(&text).map_err(|e| format!("{}: {e}", spec.display()))?;
+        let xml =
+            std::fs::read_to_string(unpacked.join("modelDescription.xml")).map_err(|e| e.to_string())?;
+        Ok(ContainerFmu {
+            dir: unpacked,
+            resources,
+            resolved,
+            xml,
+        })
+    });
+    match r {
+        Ok(f) => f,
+        Err(e) => panic!("{e}"),
     }
 }
 
@@ -577,12 +718,18 @@ impl Inst {
 
     /// fmi2Instantiate; the messages logged on failure.
     pub fn try_new(kind: Kind, o: &Opts) -> Result<Inst, Vec<LogEntry>> {
-        let api = kind.api();
+        Inst::try_new_on(kind.api(), kind, o)
+    }
+
+    /// fmi2Instantiate of `api`, a library of model `kind` (another copy of it, e.g. the
+    /// binary of an unpacked archive).
+    pub fn try_new_on(api: &'static Api, kind: Kind, o: &Opts) -> Result<Inst, Vec<LogEntry>> {
         let sink: Box<Sink> = Box::default();
         let resources = (kind == Kind::Network && o.resource_uri.is_none()).then(Resources::paper);
         let uri = match (&o.resource_uri, &resources) {
             (Some(u), _) => u.clone(),
             (None, Some(r)) => Some(r.uri()),
+            (None, None) if kind == Kind::Container => Some(container_fmu().uri()),
             (None, None) => None,
         };
         let uri = uri.map(|u| cstring(&u));
