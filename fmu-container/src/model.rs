@@ -276,7 +276,7 @@ impl Static {
             .map(|t| var_of(t))
             .collect::<Result<Vec<_>, _>>()?;
         let n_external = external.len();
-        let instances = sc
+        let instances: Vec<(String, usize)> = sc
             .instances
             .iter()
             .zip(&loaded.instance_file)
@@ -284,6 +284,12 @@ impl Static {
             .collect();
         let grid = *wiring.grid();
         drop(models);
+        // More workers than inner instances would only idle (the results are the same for
+        // any number); an importer's `threads` = i32::MAX would otherwise start rayon's
+        // maximum of 65535 threads and hang the call.
+        let threads = usize::try_from(key.threads.max(1))
+            .unwrap_or(1)
+            .min(instances.len().max(1));
         let master = Master::new(MasterSpec {
             fmus: loaded.files.clone(),
             instances,
@@ -293,7 +299,7 @@ impl Static {
             names: ColumnNames::Qualified,
             external,
             logging_on: false,
-            threads: usize::try_from(key.threads.max(1)).unwrap_or(1),
+            threads,
         })
         .map_err(|e| format!("{e:#}"))?;
         if master.columns() != &self.columns[..] {

@@ -385,20 +385,41 @@ fn an_inner_fmu_refusing_a_parameter_fails_initialization_with_its_message() {
     assert!(i.step(T0, H) <= fmi2Warning, "{:?}", i.take_log());
 }
 
+/// Initialized with `threads` = `n`, set up to 0.05 s.
+fn with_threads(n: i32) -> Inst {
+    let i = Inst::new(C);
+    assert_eq!(i.setup(T0, Some(0.05)), fmi2OK);
+    assert_eq!(
+        i.set_integer(&[C.vr("threads")], &[n]),
+        fmi2OK,
+        "{:?}",
+        i.take_log()
+    );
+    assert_eq!(i.enter(), fmi2OK);
+    assert!(i.exit() <= fmi2Warning, "threads = {n}: {:?}", i.take_log());
+    i
+}
+
 #[test]
 fn two_worker_threads_give_the_same_outputs_as_one() {
     let one = container(&[], Some(0.05));
-    let two = Inst::new(C);
-    assert_eq!(two.setup(T0, Some(0.05)), fmi2OK);
-    assert_eq!(
-        two.set_integer(&[C.vr("threads")], &[2]),
-        fmi2OK,
-        "{:?}",
-        two.take_log()
-    );
-    assert_eq!(two.enter(), fmi2OK);
-    assert!(two.exit() <= fmi2Warning, "{:?}", two.take_log());
+    let two = with_threads(2);
     assert!(outputs(&one, T0, H10, 3) == outputs(&two, T0, H10, 3));
+}
+
+#[test]
+fn a_huge_threads_count_initializes_promptly_and_runs_like_one_thread() {
+    // threads has min 1 and no max: i32::MAX used to start rayon's 65535 workers (the call
+    // ran for minutes); the workers are capped at the inner instances (10)
+    let started = std::time::Instant::now();
+    let huge = with_threads(i32::MAX);
+    assert!(
+        started.elapsed().as_secs() < 20,
+        "threads = i32::MAX took {:?} to initialize",
+        started.elapsed()
+    );
+    let one = container(&[], Some(0.05));
+    assert!(outputs(&one, T0, H10, 2) == outputs(&huge, T0, H10, 2));
 }
 
 #[test]
