@@ -1,5 +1,10 @@
-//! Seeded FMI 2.0 call-sequence fuzzing of `libuav.so`, `libugv.so` and `libnetwork.so`
-//! through their C ABI (the libraries are loaded as in `abi.rs`; build them first, see there).
+//! Seeded FMI 2.0 call-sequence fuzzing of `libuav.so`, `libugv.so`, `libnetwork.so` and
+//! `libcontainer.so` (the paper scenario exported as one FMU, on the resources of an archive
+//! unpacked once per process, see `common::container_fmu`) through their C ABI (the
+//! libraries are loaded as in `abi.rs`; build them first, see there). For the container the
+//! shadow also knows that a communication step must be a whole multiple of its inner step
+//! (1 ms); its parameters (`threads`, `law`, `seed`, the leader's and the faults') get the
+//! same valid, out-of-range and non-finite values as the agents'.
 //!
 //! Each sequence (its own splitmix64 stream, derived from the seed, the FMU and the sequence
 //! number) drives one to four instances of one FMU, interleaved, with 5 to 80 calls drawn
@@ -38,6 +43,9 @@
 //!   instantiation builds its graph); the long mode is e.g.
 //!   `FUZZ_SEQUENCES=1000000 cargo test --release -p abi-tests --test fuzz -- --nocapture`
 //!   (some 5, 4 and 20 minutes); `scripts/valgrind.sh` runs 500 per FMU under memcheck;
+//! * `FUZZ_CONTAINER_SEQUENCES` — sequences for the container (default a 200th of
+//!   `FUZZ_SEQUENCES`, at least 1: 50 in the CI mode, some 10 s of CPU, 25 s on a loaded
+//!   machine);
 //! * `FUZZ_SEED` — base seed (decimal or 0x-hex; default [`DEFAULT_SEED`]); a failure prints
 //!   the seed, the FMU, the sequence number and the trace of that sequence;
 //! * `FUZZ_ONLY` — run just this sequence number (with `--nocapture`, its trace is printed).
@@ -57,6 +65,8 @@ use fmi2_slave::{Causality, Start, VarType, Variable};
 
 /// Sequences per FMU when `FUZZ_SEQUENCES` is not set.
 const DEFAULT_SEQUENCES: u64 = 10_000;
+/// The container runs this many times fewer sequences (see [`sequences`]).
+const CONTAINER_DIVISOR: u64 = 200;
 /// Base seed when `FUZZ_SEED` is not set.
 const DEFAULT_SEED: u64 = 0x00f1_2e55_5eed_2026;
 /// Most instances alive at once in a sequence.
@@ -367,7 +377,9 @@ impl<'a> Seq<'a> {
     fn opts(&self, name: &'static str) -> Opts {
         Opts {
             name: Some(name),
-            resource_uri: Some((self.kind() == Kind::Network).then(|| self.res_uri.to_owned())),
+            resource_uri: Some(
+                matches!(self.kind(), Kind::Network | Kind::Container).then(|| self.res_uri.to_owned()),
+            ),
             logging_on: true,
             ..Opts::default()
         }
@@ -847,7 +859,10 @@ impl<'a> Seq<'a> {
             && h.is_finite()
             && h > 0.0
             && (t - sh.time).abs() <= tol(sh.time)
-            && sh.stop.is_none_or(|s| t + h <= s + tol(s));
+            && sh.stop.is_none_or(|s| t + h <= s + tol(s))
+            // the container steps whole inner steps (1 ms) only
+            && (self.kind() != Kind::Container
+                || fmu_container::spec::steps_in(h, container_fmu().resolved.inner_step).is_some());
         trace!(
             self,
             "{}: {F}({t}, {h}) legal {legal} (shadow {sh:?})",
@@ -1000,7 +1015,8 @@ impl<'a> Seq<'a> {
     /// fmi2SetReal with random inputs or parameters.
     fn op_set_real(&mut self, si: usize) -> Result<(), String> {
         const F: &str = "fmi2SetReal";
-        let pool = if self.rng.chance(0.6) {
+        // (the container has no inputs: its parameters instead)
+        let pool = if self.rng.chance(0.6) && !self.vars.inputs.is_empty() {
             self.vars.inputs.clone()
         } else if self.rng.chance(0.15) {
             self.vars.outputs.clone()
@@ -1682,13 +1698,27 @@ fn sequence_seed(base: u64, kind: Kind, k: u64) -> u64 {
     r.next_u64() ^ k.wrapping_mul(0xe703_7ed1_a0b4_28db)
 }
 
+/// Sequences for `kind`: `FUZZ_SEQUENCES`; for the container, whose instances import the
+/// scenario's SSP and build an inner master of ten FMUs at each initialization (some 40 ms,
+/// and 50 ms more to free), `FUZZ_CONTAINER_SEQUENCES` or a 200th of that.
+fn sequences(kind: Kind) -> u64 {
+    let n = env_u64("FUZZ_SEQUENCES").unwrap_or(DEFAULT_SEQUENCES);
+    match kind {
+        Kind::Container => env_u64("FUZZ_CONTAINER_SEQUENCES").unwrap_or((n / CONTAINER_DIVISOR).max(1)),
+        _ => n,
+    }
+}
+
 fn fuzz(kind: Kind) {
-    let sequences = env_u64("FUZZ_SEQUENCES").unwrap_or(DEFAULT_SEQUENCES);
+    let sequences = sequences(kind);
     let seed = env_u64("FUZZ_SEED").unwrap_or(DEFAULT_SEED);
     let only = env_u64("FUZZ_ONLY");
     let vars = Vars::new(kind);
     let res = Resources::paper();
-    let uri = res.uri();
+    let uri = match kind {
+        Kind::Container => container_fmu().uri(),
+        _ => res.uri(),
+    };
     let started = Instant::now();
     let mut stats = Stats::default();
     let range = match only {
@@ -1754,6 +1784,11 @@ fn fuzz_ugv() {
 #[test]
 fn fuzz_network() {
     fuzz(Kind::Network);
+}
+
+#[test]
+fn fuzz_container() {
+    fuzz(Kind::Container);
 }
 
 #[test]
