@@ -80,7 +80,14 @@ where
 
 /// Forgets the prototypes of models whose instances are all freed.
 fn forget_dead_prototypes() {
-    prototypes().retain(|p| p.desc.strong_count() > 0);
+    let mut list = prototypes();
+    list.retain(|p| p.desc.strong_count() > 0);
+    if list.is_empty() {
+        // The buffer too: nothing frees it at dlclose, so a binary unloaded after its last
+        // instance (an importer closing the FMU, a container rebuilding its inner FMUs)
+        // would lose it (valgrind: 256 bytes definitely lost per load).
+        *list = Vec::new();
+    }
 }
 
 #[cfg(test)]

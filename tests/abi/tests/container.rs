@@ -77,9 +77,10 @@ fn exported_archive_carries_this_builds_library_and_its_model_description() {
 
 #[test]
 fn the_archives_own_binary_instantiates_and_steps_like_the_built_library() {
-    let api: &'static Api = Box::leak(Box::new(
-        Api::load(&container_fmu().dir.join("binaries/linux64/container.so")).expect("loading container.so"),
-    ));
+    static PACKED: std::sync::OnceLock<Api> = std::sync::OnceLock::new();
+    let api = PACKED.get_or_init(|| {
+        Api::load(&container_fmu().dir.join("binaries/linux64/container.so")).expect("loading container.so")
+    });
     let packed = Inst::try_new_on(api, C, &Opts::default()).unwrap_or_else(|log| panic!("{log:#?}"));
     packed.init_with(Some(0.05));
     let built = container(&[], Some(0.05));
