@@ -1,6 +1,11 @@
 #!/usr/bin/env bash
 # Memory-safety check of the FMUs' C ABI: runs the test binaries of tests/abi (abi.rs, the
-# C-ABI suite, and fuzz.rs, the call-sequence fuzzer) under valgrind memcheck. The run fails
+# C-ABI suite, container.rs, the container FMU's own tests, and fuzz.rs, the call-sequence
+# fuzzer) under valgrind memcheck, for libuav.so, libugv.so, libnetwork.so and
+# libcontainer.so (the paper scenario exported with `orchestrator export-fmu`, whose
+# instances load fresh copies of the three inner FMUs at each initialization and unload them
+# when freed: a heap block that only an unloaded library's statics pointed to shows up as
+# "definitely lost"). The run fails
 # on any invalid read or write, use of uninitialised memory, invalid free, or definitely
 # lost block (every instance is freed with fmi2FreeInstance, often with FMU states still
 # allocated, so a leak there shows up as "definitely lost"). The fuzzer sets every
@@ -8,12 +13,16 @@
 # out-of-range and non-finite values; abi.rs round-trips the state of faulted agents whose
 # bounds have been re-initialised.
 #
-#   scripts/valgrind.sh                 # the whole suite, 500 fuzz sequences per FMU
-#   VALGRIND_FUZZ_SEQUENCES=2000 scripts/valgrind.sh
+#   scripts/valgrind.sh                 # the whole suite, 500 fuzz sequences per agent FMU,
+#                                       # 3 for the container
+#   VALGRIND_FUZZ_SEQUENCES=2000 VALGRIND_FUZZ_CONTAINER_SEQUENCES=20 scripts/valgrind.sh
 #   scripts/valgrind.sh fuzz_network    # extra arguments go to the test binaries (a filter)
 #
-# Installs valgrind when it is missing (Debian/Ubuntu, as root or with sudo). Takes about
-# two minutes on two cores.
+# The container is slow under memcheck: each initialization imports the SSP and loads and
+# instantiates ten inner FMUs (some 40 ms natively, 1 to 2 s under valgrind), so its fuzzer
+# runs 3 sequences here (some 40 s; 500 for the agents take less) and container.rs about
+# 100 s. Installs valgrind when it is missing (Debian/Ubuntu, as root or with sudo). Takes
+# about six minutes on two cores, four of them for the container.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -49,13 +58,17 @@ if [ ${#bins[@]} -eq 0 ]; then
 fi
 
 export FUZZ_SEQUENCES="${VALGRIND_FUZZ_SEQUENCES:-500}"
+export FUZZ_CONTAINER_SEQUENCES="${VALGRIND_FUZZ_CONTAINER_SEQUENCES:-3}"
 start=$(date +%s)
 status=0
 for bin in "${bins[@]}"; do
-  echo "== valgrind $(basename "$bin") (FUZZ_SEQUENCES=$FUZZ_SEQUENCES)" >&2
+  echo "== valgrind $(basename "$bin") (FUZZ_SEQUENCES=$FUZZ_SEQUENCES," \
+    "FUZZ_CONTAINER_SEQUENCES=$FUZZ_CONTAINER_SEQUENCES)" >&2
+  t=$(date +%s)
   valgrind --tool=memcheck --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
     --show-leak-kinds=definite --quiet \
     "$bin" --test-threads=1 "$@" || status=1
+  echo "   $(basename "$bin"): $(($(date +%s) - t)) s" >&2
 done
 echo "valgrind.sh: $([ $status -eq 0 ] && echo clean || echo FAILED) in $(($(date +%s) - start)) s" >&2
 exit $status
