@@ -59,6 +59,9 @@ fi
 
 export FUZZ_SEQUENCES="${VALGRIND_FUZZ_SEQUENCES:-500}"
 export FUZZ_CONTAINER_SEQUENCES="${VALGRIND_FUZZ_CONTAINER_SEQUENCES:-3}"
+# abi.rs's damaged-state test widens its hang limit and flips fewer bytes of the
+# container's state under memcheck.
+export ABI_UNDER_VALGRIND=1
 start=$(date +%s)
 status=0
 for bin in "${bins[@]}"; do

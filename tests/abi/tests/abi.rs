@@ -1046,6 +1046,93 @@ fn fmu_state_round_trips_keep_the_actuator_fault_the_law_and_the_restarted_bound
     }
 }
 
+/// A law-2 agent (docs/model.md#certified-bound) whose network inputs cut it off in x over
+/// steps [20, 50) (`in_degree_x` 1 → 0: it predicts) and reconnect it at 50
+/// (`reconnects_x` 0 → 1: ρ and ρε restart once), under a floor of ρ that rises every step.
+fn certified_agent(kind: Kind) -> Inst {
+    let i = Inst::new(kind);
+    assert_eq!(i.setup(T0, None), fmi2OK);
+    assert_eq!(i.set_integer(&[kind.vr("law")], &[2]), fmi2OK);
+    assert_eq!(i.enter(), fmi2OK);
+    assert!(i.exit() <= fmi2Warning, "{:?}", i.take_log());
+    i
+}
+
+/// Steps k0..k0+n of [`certified_agent`]: the driven inputs, then the certified law's own.
+fn run_certified(i: &Inst, k0: usize, n: usize) -> Vec<Vec<u64>> {
+    let kind = i.kind;
+    let reals = kind.reals();
+    let named = |prefix: &str| kind.vrs_where(|v| v.name.starts_with(prefix));
+    let (degrees, floors, reconnects) = (named("in_degree_"), named("rho_floor_"), named("reconnects_"));
+    let x = (kind.vr("in_degree_x"), kind.vr("reconnects_x"));
+    (k0..k0 + n)
+        .map(|k| {
+            i.drive(k, 0.3);
+            let degree = |vr| {
+                if vr == x.0 && (20..50).contains(&k) {
+                    0.0
+                } else {
+                    1.0
+                }
+            };
+            let count = |vr| if vr == x.1 && k >= 50 { 1.0 } else { 0.0 };
+            let d: Vec<f64> = degrees.iter().map(|&vr| degree(vr)).collect();
+            let r: Vec<f64> = reconnects.iter().map(|&vr| count(vr)).collect();
+            let f = vec![0.2 + 0.001 * k as f64; floors.len()];
+            assert_eq!(i.set_real(&degrees, &d), fmi2OK);
+            assert_eq!(i.set_real(&reconnects, &r), fmi2OK);
+            assert_eq!(i.set_real(&floors, &f), fmi2OK);
+            let st = i.step(tk(k), H);
+            assert!(st <= fmi2Warning, "step {k}: {:?}", i.take_log());
+            i.bits(&reals)
+        })
+        .collect()
+}
+
+#[test]
+fn fmu_state_round_trips_keep_the_certified_laws_outage_and_its_reconnection_restart() {
+    for kind in [Kind::Uav, Kind::Ugv] {
+        let i = certified_agent(kind);
+        run_certified(&i, 0, K1);
+        let restarts = kind.vr("event_restarts");
+        assert_eq!(
+            i.real(restarts),
+            0.0,
+            "{kind:?}: the snapshot is taken mid-outage"
+        );
+        let mut s: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(i.get_state(&mut s), fmi2OK);
+        let bytes = i.serialize(s);
+        let first = run_certified(&i, K1, N_AFTER);
+        assert_eq!(i.real(restarts), 1.0, "{kind:?}: one restart at the reconnection");
+
+        assert_eq!(i.set_state(s), fmi2OK, "{kind:?}: {:?}", i.take_log());
+        assert!(
+            first == run_certified(&i, K1, N_AFTER),
+            "{kind:?}: replay after fmi2SetFMUstate differs"
+        );
+        assert_eq!(i.real(restarts), 1.0, "{kind:?}: the replay restarts once too");
+        assert_eq!(i.free_state(&mut s), fmi2OK);
+
+        // Into a fresh instance of law 0: the state carries the law, the reconnection count
+        // it has seen and the prediction.
+        let j = Inst::initialized(kind);
+        let mut s2: fmi2FMUstate = ptr::null_mut();
+        assert_eq!(
+            j.deserialize(&bytes, &mut s2),
+            fmi2OK,
+            "{kind:?}: {:?}",
+            j.take_log()
+        );
+        assert_eq!(j.set_state(s2), fmi2OK);
+        assert!(
+            first == run_certified(&j, K1, N_AFTER),
+            "{kind:?}: deserialised replay differs"
+        );
+        assert_eq!(j.free_state(&mut s2), fmi2OK);
+    }
+}
+
 #[test]
 fn corrupted_truncated_or_foreign_serialized_states_are_rejected() {
     for kind in Kind::EVERY {
@@ -1150,6 +1237,11 @@ fn bogus_fmu_state_pointers_are_rejected() {
     }
 }
 
+/// Whether scripts/valgrind.sh runs this binary (it sets `ABI_UNDER_VALGRIND=1`).
+fn under_valgrind() -> bool {
+    std::env::var_os("ABI_UNDER_VALGRIND").is_some_and(|v| v == "1")
+}
+
 /// One kind's damaged-state run; the (DeSerialize, DoStep) statuses and their counts.
 fn damaged_states(kind: Kind) -> BTreeMap<(fmi2Status, fmi2Status), usize> {
     let i = Inst::initialized(kind);
@@ -1158,8 +1250,13 @@ fn damaged_states(kind: Kind) -> BTreeMap<(fmi2Status, fmi2Status), usize> {
     assert_eq!(i.get_state(&mut s), fmi2OK);
     let bytes = i.serialize(s);
     let header = 8 + 4 + kind.desc().guid.len();
-    // the container rebuilds its inner master (30 ms) after a refused state: fewer tries
-    let tries = if kind == Kind::Container { 40 } else { 200 };
+    // the container rebuilds its inner master (30 ms, 1 to 2 s under memcheck) after a
+    // refused state: fewer tries, fewest under valgrind.sh
+    let tries = match kind {
+        Kind::Container if under_valgrind() => 6,
+        Kind::Container => 40,
+        _ => 200,
+    };
     let every = ((bytes.len() - header) / tries).max(1);
     let mut outcomes = BTreeMap::new();
     let mut j = Inst::initialized(kind);
@@ -1209,16 +1306,18 @@ fn damaged_states(kind: Kind) -> BTreeMap<(fmi2Status, fmi2Status), usize> {
 #[test]
 fn damaged_but_decodable_serialized_states_never_crash_or_hang() {
     // Flip about 200 bytes after the header in turn: whatever the FMU makes of the state,
-    // every call must return a status (no abort, no crash) within a minute per FMU.
+    // every call must return a status (no abort, no crash) within a minute per FMU (ten
+    // under valgrind.sh, whose memcheck runs the same calls some 50 times slower).
+    let limit = std::time::Duration::from_secs(if under_valgrind() { 600 } else { 60 });
     for kind in Kind::EVERY {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             let _ = tx.send(damaged_states(kind));
         });
-        match rx.recv_timeout(std::time::Duration::from_secs(60)) {
+        match rx.recv_timeout(limit) {
             Ok(outcomes) => eprintln!("{kind:?}: (DeSerialize, DoStep) -> count: {outcomes:?}"),
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-                panic!("{kind:?}: a damaged FMU state made a call run for more than 60 s")
+                panic!("{kind:?}: a damaged FMU state made a call run for more than {limit:?}")
             }
             Err(e) => panic!("{kind:?}: the damaged-state run failed: {e}"),
         }

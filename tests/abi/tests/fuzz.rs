@@ -12,7 +12,8 @@
 //! in legal and illegal orders; getters and setters with valid, mistyped, duplicate, huge
 //! (`u32::MAX`) value references and lengths from 0 to 40 against buffers of exactly that
 //! length, with NULL arrays; NaN, ±inf, out-of-range and huge values, for every parameter
-//! too (the agents' `law`, `rho_reinit`, `act_kappa`, `act_bias_*` and an actuator fault
+//! too (the agents' `law`, 0 to 2 and out of range, the certified law's `cert_*`, `rho_reinit`,
+//! `act_kappa`, `act_bias_*` and an actuator fault
 //! window whose edges mostly fall inside the sequence's steps); `fmi2DoStep` with the
 //! right, slightly-off and wrong communication points, zero, negative, NaN, infinite,
 //! subnormal and huge step sizes (the layer refuses a step needing more than 10⁷ internal
@@ -1095,7 +1096,7 @@ impl<'a> Seq<'a> {
         match ty {
             VarType::Integer => {
                 let vals: Vec<i32> = (0..n)
-                    .map(|_| self.rng.pick(&[0, 1, 7, 42, -1, i32::MAX, i32::MIN]))
+                    .map(|_| self.rng.pick(&[0, 1, 2, 7, 42, -1, i32::MAX, i32::MIN]))
                     .collect();
                 let legal = !nulls
                     && sh.settable_state()
