@@ -45,7 +45,7 @@ pub use types::{
 };
 pub use validate::{validate, Problem, Severity, RULES};
 pub use write::write;
-pub use xs::{parse_value, parse_xs_double};
+pub use xs::{format_xs_double, is_xs_date_time, parse_value, parse_xs_boolean, parse_xs_double};
 
 /// Escapes `&`, `<`, `>`, `'` and `"` for XML and HTML text and attribute values: the one
 /// escaper of the project (modelDescription.xml, the FMUs' documentation, the reports).

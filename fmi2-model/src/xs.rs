@@ -25,7 +25,7 @@ pub fn parse_xs_double(s: &str) -> Option<f64> {
 
 /// xs:double as written: the shortest text that reads back to the same bits (Rust's `{:?}`
 /// is round-trip exact), with xs:double's spelling of the infinities.
-pub(crate) fn format_xs_double(x: f64) -> String {
+pub fn format_xs_double(x: f64) -> String {
     if x.is_infinite() {
         if x > 0.0 {
             "INF".into()
@@ -48,7 +48,7 @@ pub(crate) fn parse_xs_unsigned_int(s: &str) -> Option<u32> {
 }
 
 /// xs:boolean: `true`, `false`, `1`, `0`.
-pub(crate) fn parse_xs_boolean(s: &str) -> Option<bool> {
+pub fn parse_xs_boolean(s: &str) -> Option<bool> {
     match s.trim() {
         "true" | "1" => Some(true),
         "false" | "0" => Some(false),
@@ -58,7 +58,7 @@ pub(crate) fn parse_xs_boolean(s: &str) -> Option<bool> {
 
 /// Whether `s` is an xs:dateTime: `[-]YYYY-MM-DDThh:mm:ss[.fff][Z|(+|-)hh:mm]`, with a real
 /// calendar date (February 29 only in leap years) and `24:00:00` as the end of a day.
-pub(crate) fn is_xs_date_time(s: &str) -> bool {
+pub fn is_xs_date_time(s: &str) -> bool {
     fn digits(s: &str, n: usize) -> Option<(u32, &str)> {
         let head = s.get(..n)?;
         if !head.bytes().all(|b| b.is_ascii_digit()) {
