@@ -548,7 +548,8 @@ impl Reader {
         if ty.start_as_elements() {
             for s in e.children_named("Start") {
                 start_given = true;
-                let value = self.required(s, "value");
+                // the schema lets `value` out; an empty value is what it then means
+                let value = self.string(s, "value").unwrap_or_default();
                 match parse_value(ty, &value) {
                     Ok(x) => v.start.push(x),
                     Err(why) => self.problem(s.line, "attribute-value", format!("<Start> value: {why}")),

@@ -820,11 +820,10 @@ fn dimensions(cx: &Cx, out: &mut Vec<Problem>) {
                                 line,
                                 "dimension",
                                 format!(
-                                    "{who}: a Dimension refers to {:?}, a {}{} variable with causality {} and variability {}: \
-                                     an array size is a scalar integer (UInt64) structural parameter or constant",
+                                    "{who}: a Dimension refers to {:?}, {} with causality {} and variability {}: an array size is a \
+                                     scalar integer (UInt64) structural parameter or constant",
                                     p.name,
-                                    if p.is_array() { "array " } else { "" },
-                                    p.ty,
+                                    if p.is_array() { format!("an array of {}", p.ty) } else { format!("a {}", p.ty) },
                                     p.causality,
                                     p.variability
                                 ),
