@@ -75,6 +75,8 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
         );
     }
     md.source.read = true;
+    md.source.root_line = root.line;
+    md.source.variables_line = root.child("ModelVariables").map_or(0, |e| e.line);
     md.source.problems = r.problems;
     Ok(md)
 }
@@ -587,6 +589,9 @@ impl Reader {
         }
         let known: &[&str] = if ty.start_as_elements() {
             &["Dimension", "Start", "Alias", "Annotations"]
+        } else if ty == VarType::Clock {
+            // a Clock is not arrayable
+            &["Alias", "Annotations"]
         } else {
             &["Dimension", "Alias", "Annotations"]
         };

@@ -658,6 +658,10 @@ pub struct ModelDescription {
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Source {
     pub(crate) read: bool,
+    /// Lines of `<fmiModelDescription>` and `<ModelVariables>`, for the problems of the file
+    /// as a whole and of its variables as a whole (0: built in code, or no such element).
+    pub(crate) root_line: usize,
+    pub(crate) variables_line: usize,
     pub(crate) problems: Vec<Problem>,
     /// One per variable, in ModelVariables order (empty when built in code).
     pub(crate) variables: Vec<VariableSource>,

@@ -115,7 +115,10 @@ pub const RULES: &[(&str, &str)] = &[
         "start-forbidden",
         "no start value where initial is calculated, nor for the independent variable or a Clock",
     ),
-    ("independent", "at most one independent variable"),
+    (
+        "independent",
+        "exactly one independent variable (FMI 3.0 §2.4.7.4; fmpy's validation wants it too)",
+    ),
     (
         "independent-type",
         "the independent variable is a scalar Float32 or Float64",
@@ -274,8 +277,7 @@ fn combination_ok(v: &Variable) -> bool {
 
 fn root(cx: &Cx, out: &mut Vec<Problem>) {
     let md = cx.md;
-    // the root element is on the first lines; the problems have no better line to name
-    let line = if md.source.read { 1 } else { 0 };
+    let line = md.source.root_line;
     if !md.fmi_version.starts_with("3.") {
         out.push(problem(
             line,
@@ -618,7 +620,7 @@ fn variables(cx: &Cx, out: &mut Vec<Problem>) {
                     v.line,
                     "independent",
                     format!(
-                        "{who} is a second independent variable ({:?} is the first); an FMU has at most one",
+                        "{who} is a second independent variable ({:?} is the first); an FMU has exactly one",
                         first.name
                     ),
                 )),
@@ -699,6 +701,15 @@ fn variables(cx: &Cx, out: &mut Vec<Problem>) {
             let unit = v.unit.clone().or_else(|| decl.and_then(|d| d.unit.clone()));
             units_of(cx, &unit, &v.display_unit, v.line, &who, out);
         }
+    }
+    if independent.is_none() {
+        out.push(problem(
+            cx.md.source.variables_line,
+            "independent",
+            "no variable has causality independent; FMI 3.0 wants exactly one (usually a Float64 \"time\", \
+             without start value)"
+                .to_string(),
+        ));
     }
 }
 

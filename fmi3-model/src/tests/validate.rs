@@ -57,9 +57,9 @@ fn cases() -> Vec<Case> {
         case("unknown-attribute", MINIMAL, VARS, "<ModelVariables>\n<Clock name=\"c\" valueReference=\"9\" causality=\"input\" variability=\"discrete\" start=\"1\"/>\n", 5),
         case("missing-attribute", MINIMAL, "<Float64 name=\"y\" ", "<Float64 ", 6),
         case("attribute-value", MINIMAL, "causality=\"output\"", "causality=\"output\" initial=\"exactly\"", 6),
-        case("fmi-version", MINIMAL, "fmiVersion=\"3.0\"", "fmiVersion=\"2.0\"", 1),
-        case("instantiation-token", MINIMAL, "instantiationToken=\"{x}\"", "instantiationToken=\" \"", 1),
-        case("interface", MINIMAL, "  <CoSimulation modelIdentifier=\"M\"/>\n", "", 1),
+        case("fmi-version", MINIMAL, "fmiVersion=\"3.0\"", "fmiVersion=\"2.0\"", 2),
+        case("instantiation-token", MINIMAL, "instantiationToken=\"{x}\"", "instantiationToken=\" \"", 2),
+        case("interface", MINIMAL, "  <CoSimulation modelIdentifier=\"M\"/>\n", "", 2),
         case("model-identifier", MINIMAL, "modelIdentifier=\"M\"", "modelIdentifier=\"1M\"", 3),
         case("unique-name", MINIMAL, VARS, "<ModelVariables>\n<Float64 name=\"y\" valueReference=\"7\"/>\n", 7),
         case("unique-value-reference", MINIMAL, VARS, "<ModelVariables>\n<Float64 name=\"z\" valueReference=\"1\"/>\n", 7),
@@ -77,6 +77,7 @@ fn cases() -> Vec<Case> {
         case("start-required", BOUNCING_BALL, "start=\"-9.81\" ", "", 44),
         case("start-forbidden", MINIMAL, "causality=\"independent\"", "causality=\"independent\" start=\"0\"", 5),
         case("independent", MINIMAL, VARS, "<ModelVariables>\n<Float64 name=\"t2\" valueReference=\"7\" causality=\"independent\"/>\n", 6),
+        case("independent", MINIMAL, "    <Float64 name=\"time\" valueReference=\"0\" causality=\"independent\"/>\n", "", 4),
         case("independent-type", MINIMAL, "<Float64 name=\"time\" valueReference=\"0\" causality=\"independent\"/>", "<Float32 name=\"time\" valueReference=\"0\" causality=\"independent\"><Dimension start=\"2\"/></Float32>", 5),
         case("dimension", ARRAYS, "<Dimension start=\"4\"/>", "<Dimension start=\"4\" valueReference=\"1\"/>", 27),
         case("start-size", ARRAYS, "start=\"0.1 0.2 0.3\"", "start=\"0.1 0.2\"", 20),
@@ -125,6 +126,7 @@ fn every_rule_has_a_broken_sample() {
     let listed: BTreeSet<&str> = RULES.iter().map(|(id, _)| *id).collect();
     let tested: BTreeSet<&str> = cases().iter().map(|c| c.rule).collect();
     assert_eq!(listed, tested);
+    assert!(cases().len() > RULES.len(), "some rules have more than one case");
     assert_eq!(listed.len(), RULES.len(), "rule ids are unique");
 }
 
