@@ -22,6 +22,105 @@ use crate::xs::{parse_start_list, parse_value};
 /// The root element's name.
 const ROOT: &str = "fmiModelDescription";
 
+/// The attributes of `<fmiModelDescription>`.
+const ROOT_ATTRIBUTES: &[&str] = &[
+    "fmiVersion",
+    "modelName",
+    "instantiationToken",
+    "description",
+    "author",
+    "version",
+    "copyright",
+    "license",
+    "generationTool",
+    "generationDateAndTime",
+    "variableNamingConvention",
+];
+
+/// The attributes the three interface elements share.
+const INTERFACE_ATTRIBUTES: &[&str] = &[
+    "modelIdentifier",
+    "needsExecutionTool",
+    "canBeInstantiatedOnlyOncePerProcess",
+    "canGetAndSetFMUState",
+    "canSerializeFMUState",
+    "providesDirectionalDerivatives",
+    "providesAdjointDerivatives",
+    "providesPerElementDependencies",
+];
+
+/// Model Exchange's own attributes.
+const ME_ATTRIBUTES: &[&str] = &["needsCompletedIntegratorStep", "providesEvaluateDiscreteStates"];
+
+/// Co-Simulation's own attributes.
+const CS_ATTRIBUTES: &[&str] = &[
+    "canHandleVariableCommunicationStepSize",
+    "fixedInternalStepSize",
+    "maxOutputDerivativeOrder",
+    "recommendedIntermediateInputSmoothness",
+    "providesIntermediateUpdate",
+    "mightReturnEarlyFromDoStep",
+    "canReturnEarlyAfterIntermediateUpdate",
+    "hasEventMode",
+    "providesEvaluateDiscreteStates",
+];
+
+/// The attributes of a Clock variable or ClockType.
+const CLOCK_ATTRIBUTES: &[&str] = &[
+    "canBeDeactivated",
+    "priority",
+    "intervalVariability",
+    "intervalDecimal",
+    "shiftDecimal",
+    "supportsFraction",
+    "resolution",
+    "intervalCounter",
+    "shiftCounter",
+];
+
+/// The attributes a type definition and a variable of base type `ty` share.
+fn type_attributes(ty: VarType) -> Vec<&'static str> {
+    let mut a = Vec::new();
+    if ty.has_bounds() {
+        a.extend(["quantity", "min", "max"]);
+    }
+    if ty.is_float() {
+        a.extend(["unit", "displayUnit", "relativeQuantity", "unbounded", "nominal"]);
+    }
+    match ty {
+        VarType::Binary => a.extend(["mimeType", "maxSize"]),
+        VarType::Clock => a.extend(CLOCK_ATTRIBUTES),
+        _ => {}
+    }
+    a
+}
+
+/// The attributes of a variable of base type `ty` (a Clock's `start` included: it has its
+/// own message).
+fn variable_attributes(ty: VarType) -> Vec<&'static str> {
+    let mut a = vec![
+        "name",
+        "valueReference",
+        "description",
+        "causality",
+        "variability",
+        "canHandleMultipleSetPerTimeInstant",
+        "clocks",
+        "declaredType",
+    ];
+    if ty != VarType::Clock {
+        a.extend(["intermediateUpdate", "previous", "initial"]);
+    }
+    if !ty.start_as_elements() {
+        a.push("start");
+    }
+    if ty.is_float() {
+        a.extend(["derivative", "reinit"]);
+    }
+    a.extend(type_attributes(ty));
+    a
+}
+
 /// Parses an FMI 3.0 modelDescription.xml. Fails only on XML that is not well-formed or
 /// whose root is not `<fmiModelDescription>` (errors read "line N: what is wrong");
 /// everything else that is wrong is kept for [`crate::validate`].
@@ -217,6 +316,26 @@ impl Reader {
         }
     }
 
+    /// Every unqualified attribute of `e` whose name is not in `known` is a problem (a typo
+    /// would otherwise leave the attribute at its default without a word).
+    fn unknown_attributes(&mut self, e: &Element, known: &[&str]) {
+        for a in e.attrs.iter().filter(|a| a.ns.is_none()) {
+            if !known.contains(&a.name.as_str()) {
+                let hint = fmi2_model::hint::did_you_mean(&a.name, known.iter().copied())
+                    .map(|s| format!("; did you mean {s}?"))
+                    .unwrap_or_default();
+                self.problem(
+                    a.line,
+                    "unknown-attribute",
+                    format!(
+                        "<{}> has an attribute {} that FMI 3.0 does not define for it{hint}",
+                        e.qname, a.name
+                    ),
+                );
+            }
+        }
+    }
+
     /// Every child whose name is not in `known` is a problem.
     fn unknown_children(&mut self, e: &Element, known: &[&str]) {
         for c in &e.children {
@@ -243,6 +362,7 @@ impl Reader {
 
     /// Phase 1: the attributes of `<fmiModelDescription>`.
     fn root_attributes(&mut self, root: &Element, md: &mut ModelDescription) {
+        self.unknown_attributes(root, ROOT_ATTRIBUTES);
         // an absent fmiVersion or instantiationToken is the `fmi-version` or
         // `instantiation-token` rule's, which also judges their values
         md.fmi_version = self.string(root, "fmiVersion").unwrap_or_default();
@@ -274,6 +394,16 @@ impl Reader {
 
     /// Phase 2: `<ModelExchange>`, `<CoSimulation>` and `<ScheduledExecution>`.
     fn interfaces(&mut self, root: &Element, md: &mut ModelDescription) {
+        for (name, own) in [
+            ("ModelExchange", ME_ATTRIBUTES),
+            ("CoSimulation", CS_ATTRIBUTES),
+            ("ScheduledExecution", &[][..]),
+        ] {
+            if let Some(e) = root.child(name) {
+                let known: Vec<&str> = INTERFACE_ATTRIBUTES.iter().chain(own).copied().collect();
+                self.unknown_attributes(e, &known);
+            }
+        }
         md.model_exchange = root.child("ModelExchange").map(|e| ModelExchange {
             model_identifier: self.required(e, "modelIdentifier"),
             needs_execution_tool: self.flag(e, "needsExecutionTool"),
@@ -331,6 +461,18 @@ impl Reader {
         self.unknown_children(defs, &["Unit"]);
         let mut units = Vec::new();
         for u in defs.children_named("Unit") {
+            self.unknown_attributes(u, &["name"]);
+            for b in u.children_named("BaseUnit") {
+                let known: Vec<&str> = BaseUnit::EXPONENT_NAMES
+                    .iter()
+                    .copied()
+                    .chain(["factor", "offset"])
+                    .collect();
+                self.unknown_attributes(b, &known);
+            }
+            for d in u.children_named("DisplayUnit") {
+                self.unknown_attributes(d, &["name", "factor", "offset", "inverse"]);
+            }
             let name = self.required(u, "name");
             let base_unit = u.child("BaseUnit").map(|b| {
                 let mut exponents = [0; 8];
@@ -395,6 +537,9 @@ impl Reader {
                 self.unknown_element(&defs.qname, e, &known);
                 continue;
             };
+            let mut known = vec!["name", "description"];
+            known.extend(type_attributes(ty));
+            self.unknown_attributes(e, &known);
             let mut t = TypeDefinition {
                 name: self.required(e, "name"),
                 ty,
@@ -422,6 +567,7 @@ impl Reader {
                 VarType::Clock => t.clock = self.clock_attributes(e),
                 VarType::Enumeration => {
                     for i in e.children_named("Item") {
+                        self.unknown_attributes(i, &["name", "value", "description"]);
                         let name = self.required(i, "name");
                         let value = match Self::raw(i, "value") {
                             Some(_) => self
@@ -452,17 +598,21 @@ impl Reader {
             return Vec::new();
         };
         self.unknown_children(cats, &["Category"]);
-        cats.children_named("Category")
-            .map(|c| LogCategory {
+        let mut out = Vec::new();
+        for c in cats.children_named("Category") {
+            self.unknown_attributes(c, &["name", "description"]);
+            out.push(LogCategory {
                 name: self.required(c, "name"),
                 description: self.string(c, "description"),
                 line: c.line,
-            })
-            .collect()
+            });
+        }
+        out
     }
 
     /// Phase 6: `<DefaultExperiment>`.
     fn default_experiment(&mut self, e: &Element) -> DefaultExperiment {
+        self.unknown_attributes(e, &["startTime", "stopTime", "tolerance", "stepSize"]);
         DefaultExperiment {
             start_time: self.double(e, "startTime"),
             stop_time: self.double(e, "stopTime"),
@@ -497,6 +647,7 @@ impl Reader {
 
     /// One variable; also whether a start value was written.
     fn variable(&mut self, e: &Element, ty: VarType) -> (Variable, bool) {
+        self.unknown_attributes(e, &variable_attributes(ty));
         let mut v = Variable {
             name: self.required(e, "name"),
             vr: match Self::raw(e, "valueReference") {
@@ -549,6 +700,7 @@ impl Reader {
         let mut start_given = false;
         if ty.start_as_elements() {
             for s in e.children_named("Start") {
+                self.unknown_attributes(s, &["value"]);
                 start_given = true;
                 // the schema lets `value` out; an empty value is what it then means
                 let value = self.string(s, "value").unwrap_or_default();
@@ -573,6 +725,7 @@ impl Reader {
             }
         }
         for d in e.children_named("Dimension") {
+            self.unknown_attributes(d, &["start", "valueReference"]);
             v.dimensions.push(Dimension {
                 start: self.uint64(d, "start"),
                 value_reference: self.uint32(d, "valueReference"),
@@ -580,6 +733,7 @@ impl Reader {
             });
         }
         for a in e.children_named("Alias") {
+            self.unknown_attributes(a, &["name", "description", "displayUnit"]);
             v.aliases.push(Alias {
                 name: self.required(a, "name"),
                 description: self.string(a, "description"),
@@ -624,6 +778,7 @@ impl Reader {
                 "EventIndicator" => &mut ms.event_indicators,
                 _ => continue,
             };
+            self.unknown_attributes(c, &["valueReference", "dependencies", "dependenciesKind"]);
             let vr = match Self::raw(c, "valueReference") {
                 Some(_) => self.uint32(c, "valueReference"),
                 None => {

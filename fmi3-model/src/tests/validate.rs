@@ -6,9 +6,10 @@ use std::collections::BTreeSet;
 use super::{built, ARRAYS, BOUNCING_BALL};
 use crate::{parse, validate, Causality, Problem, Severity, VarType, Variable, RULES};
 
-/// A valid description small enough that one edit makes one mistake.
+/// A valid description small enough that one edit makes one mistake (the schema-location
+/// attributes are namespaced, and no unknown attribute).
 const MINIMAL: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="3.0" modelName="M" instantiationToken="{x}">
+<fmiModelDescription xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="fmi3ModelDescription.xsd" fmiVersion="3.0" modelName="M" instantiationToken="{x}">
   <CoSimulation modelIdentifier="M"/>
   <ModelVariables>
     <Float64 name="time" valueReference="0" causality="independent"/>
@@ -55,6 +56,7 @@ fn cases() -> Vec<Case> {
         case("unknown-element", MINIMAL, VARS, "<ModelVariables>\n<Real name=\"r\" valueReference=\"9\"/>\n", 5),
         case("missing-element", MINIMAL, "  <ModelStructure>\n    <Output valueReference=\"1\"/>\n    <InitialUnknown valueReference=\"1\"/>\n  </ModelStructure>\n", "", 2),
         case("unknown-attribute", MINIMAL, VARS, "<ModelVariables>\n<Clock name=\"c\" valueReference=\"9\" causality=\"input\" variability=\"discrete\" start=\"1\"/>\n", 5),
+        case("unknown-attribute", MINIMAL, "causality=\"output\"", "causality=\"output\" startt=\"1\"", 6),
         case("missing-attribute", MINIMAL, "<Float64 name=\"y\" ", "<Float64 ", 6),
         case("attribute-value", MINIMAL, "causality=\"output\"", "causality=\"output\" initial=\"exactly\"", 6),
         case("fmi-version", MINIMAL, "fmiVersion=\"3.0\"", "fmiVersion=\"2.0\"", 2),
