@@ -716,6 +716,40 @@ impl ModelDescription {
         m
     }
 
+    /// The value references, in ModelVariables order, that ModelStructure/InitialUnknown must
+    /// list (FMI 3.0 §2.4.8, as fmpy checks it): the outputs with initial approx or
+    /// calculated that no clock ticks, the calculated parameters, and the continuous states
+    /// and state derivatives (from ContinuousStateDerivative) with initial approx or
+    /// calculated. The exporter writes this list, the validation rules expect it.
+    pub fn expected_initial_unknowns(&self) -> Vec<u32> {
+        let by_vr = self.vr_index();
+        let derivatives: Vec<u32> = self
+            .model_structure
+            .continuous_state_derivatives
+            .iter()
+            .map(|u| u.vr)
+            .collect();
+        let states: Vec<u32> = derivatives
+            .iter()
+            .filter_map(|vr| self.variables.get(*by_vr.get(vr)?)?.derivative)
+            .collect();
+        let approx_or_calculated = |v: &Variable| {
+            matches!(
+                v.initial_or_default(),
+                Some(Initial::Approx | Initial::Calculated)
+            )
+        };
+        self.variables
+            .iter()
+            .filter(|v| {
+                (v.causality == Causality::Output && v.clocks.is_empty() && approx_or_calculated(v))
+                    || v.causality == Causality::CalculatedParameter
+                    || ((states.contains(&v.vr) || derivatives.contains(&v.vr)) && approx_or_calculated(v))
+            })
+            .map(|v| v.vr)
+            .collect()
+    }
+
     /// The `modelIdentifier` of the Co-Simulation interface, if the FMU has one.
     pub fn co_simulation_identifier(&self) -> Option<&str> {
         self.co_simulation.as_ref().map(|c| c.model_identifier.as_str())

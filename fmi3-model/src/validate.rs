@@ -1033,25 +1033,11 @@ fn structure(cx: &Cx, out: &mut Vec<Problem>) {
         ));
     }
     // the initial unknowns
-    let approx_or_calculated = |v: &Variable| {
-        matches!(
-            v.initial_or_default(),
-            Some(Initial::Approx | Initial::Calculated)
-        )
-    };
-    let derivatives: HashSet<u32> = ms.continuous_state_derivatives.iter().map(|u| u.vr).collect();
     let expected: HashSet<u32> = cx
-        .vars
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| cx.trusted[*i])
-        .map(|(_, v)| v)
-        .filter(|v| {
-            (v.causality == Causality::Output && approx_or_calculated(v))
-                || v.causality == Causality::CalculatedParameter
-                || ((states.contains(&v.vr) || derivatives.contains(&v.vr)) && approx_or_calculated(v))
-        })
-        .map(|v| v.vr)
+        .md
+        .expected_initial_unknowns()
+        .into_iter()
+        .filter(|vr| cx.trusted[cx.by_vr[vr]])
         .collect();
     let given: HashSet<u32> = ms.initial_unknowns.iter().map(|u| u.vr).collect();
     for v in cx

@@ -233,3 +233,30 @@ fn a_description_built_in_code_is_checked_without_lines() {
         p[0]
     );
 }
+
+#[test]
+fn the_initial_unknowns_an_exporter_writes_are_those_the_rules_expect() {
+    assert_eq!(
+        parse(BOUNCING_BALL).unwrap().expected_initial_unknowns(),
+        [2, 4],
+        "the derivatives"
+    );
+    assert_eq!(
+        parse(ARRAYS).unwrap().expected_initial_unknowns(),
+        [5, 6],
+        "the outputs"
+    );
+    assert_eq!(built().expected_initial_unknowns(), [3, 17]);
+    // a clocked output is computed when its clock ticks, not in Initialization Mode
+    let clocked = MINIMAL
+        .replacen(
+            VARS,
+            "<ModelVariables>\n<Clock name=\"tick\" valueReference=\"9\" causality=\"input\" variability=\"discrete\"/>\n",
+            1,
+        )
+        .replacen("causality=\"output\"", "causality=\"output\" variability=\"discrete\" clocks=\"9\"", 1)
+        .replacen("    <InitialUnknown valueReference=\"1\"/>\n", "", 1);
+    let md = parse(&clocked).unwrap();
+    assert_eq!(md.expected_initial_unknowns(), [0u32; 0]);
+    assert_eq!(validate(&md), []);
+}
