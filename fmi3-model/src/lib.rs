@@ -18,6 +18,34 @@
 //!   The schema itself is checked by fmpy in the project's Python tests.
 //! * `xs`: the values of the fifteen base types as written ([`parse_value`],
 //!   [`format_value`], [`parse_start_list`]).
+//!
+//! An importer reads, refuses what has errors, and sizes its arrays:
+//!
+//! ```
+//! let xml = r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="{t}">
+//!   <CoSimulation modelIdentifier="m"/>
+//!   <ModelVariables>
+//!     <Float64 name="time" valueReference="0" causality="independent"/>
+//!     <UInt64 name="n" valueReference="1" causality="structuralParameter" variability="fixed" start="3"/>
+//!     <Float64 name="x" valueReference="2" causality="output">
+//!       <Dimension valueReference="1"/>
+//!     </Float64>
+//!   </ModelVariables>
+//!   <ModelStructure>
+//!     <Output valueReference="2"/>
+//!     <InitialUnknown valueReference="2"/>
+//!   </ModelStructure>
+//! </fmiModelDescription>"#;
+//! let md = fmi3_model::parse(xml)?;
+//! assert!(fmi3_model::validate(&md).iter().all(|p| !p.is_error()));
+//! let x = md.variable("x").unwrap();
+//! assert_eq!(md.array_size(x)?, 3);
+//! // the importer sets n to 5 in Configuration Mode
+//! assert_eq!(md.array_size_with(x, &[(1, 5)].into())?, 5);
+//! // and an exporter writes what it built
+//! assert!(fmi3_model::write(&md).contains(r#"<Dimension valueReference="1"/>"#));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod parse;
 mod types;

@@ -130,6 +130,11 @@ pub const RULES: &[(&str, &str)] = &[
          integer structural parameter or constant (UInt64 in the standard)",
     ),
     (
+        "dimension-type",
+        "a Dimension's valueReference names a UInt64 (another integer type gives the size too, \
+         but not the standard's way)",
+    ),
+    (
         "start-size",
         "a scalar has one start value; an array one per element (in row-major order) or one for all",
     ),
@@ -177,7 +182,9 @@ pub(crate) fn rule_severity(rule: &str) -> Severity {
         | "dependencies"
         // the FMU's binary decides its values: bounds that exclude the start, a second
         // independent variable or a name with a tab change nothing the master does
-        | "min-max" | "start-range" | "independent" | "variable-name" => Severity::Warning,
+        | "min-max" | "start-range" | "independent" | "variable-name"
+        // the size is still known: the value is an integer
+        | "dimension-type" => Severity::Warning,
         _ => Severity::Error,
     }
 }
@@ -837,6 +844,16 @@ fn dimensions(cx: &Cx, out: &mut Vec<Problem>) {
                                     if p.is_array() { format!("an array of {}", p.ty) } else { format!("a {}", p.ty) },
                                     p.causality,
                                     p.variability
+                                ),
+                            ));
+                        } else if p.ty != VarType::UInt64 {
+                            out.push(problem(
+                                line,
+                                "dimension-type",
+                                format!(
+                                    "{who}: a Dimension refers to {:?}, a {}: FMI 3.0 sizes arrays with UInt64 variables \
+                                     (fmi3GetUInt64 is what an importer calls for the size); make it a UInt64",
+                                    p.name, p.ty
                                 ),
                             ));
                         }

@@ -82,6 +82,7 @@ fn cases() -> Vec<Case> {
         case("independent", MINIMAL, "    <Float64 name=\"time\" valueReference=\"0\" causality=\"independent\"/>\n", "", 4),
         case("independent-type", MINIMAL, "<Float64 name=\"time\" valueReference=\"0\" causality=\"independent\"/>", "<Float32 name=\"time\" valueReference=\"0\" causality=\"independent\"><Dimension start=\"2\"/></Float32>", 5),
         case("dimension", ARRAYS, "<Dimension start=\"4\"/>", "<Dimension start=\"4\" valueReference=\"1\"/>", 27),
+        case("dimension-type", ARRAYS, "<UInt64 name=\"dims\"", "<UInt32 name=\"dims\"", 18),
         case("start-size", ARRAYS, "start=\"0.1 0.2 0.3\"", "start=\"0.1 0.2\"", 20),
         case("min-max", BOUNCING_BALL, "min=\"0.5\" max=\"1\"", "min=\"1.5\" max=\"1\"", 45),
         case("start-range", BOUNCING_BALL, "start=\"0.7\" min=\"0.5\"", "start=\"0.2\" min=\"0.5\"", 45),
