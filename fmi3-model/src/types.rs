@@ -7,7 +7,7 @@
 //! then breaks no caller. [`ModelDescription`] keeps what only a parsed file knows in a
 //! private field; build it with `ModelDescription::default()` and assign its fields.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::fmt;
 
 pub use fmi2_model::{BaseUnit, DefaultExperiment, LogCategory};
@@ -723,13 +723,13 @@ impl ModelDescription {
     /// calculated. The exporter writes this list, the validation rules expect it.
     pub fn expected_initial_unknowns(&self) -> Vec<u32> {
         let by_vr = self.vr_index();
-        let derivatives: Vec<u32> = self
+        let derivatives: HashSet<u32> = self
             .model_structure
             .continuous_state_derivatives
             .iter()
             .map(|u| u.vr)
             .collect();
-        let states: Vec<u32> = derivatives
+        let states: HashSet<u32> = derivatives
             .iter()
             .filter_map(|vr| self.variables.get(*by_vr.get(vr)?)?.derivative)
             .collect();

@@ -221,15 +221,19 @@ struct Cx<'a> {
 impl<'a> Cx<'a> {
     fn new(md: &'a ModelDescription) -> Self {
         let vars = &md.variables[..];
-        let src: Cow<'a, [VariableSource]> = if md.source.read {
+        // a description read and then changed in code may have more or fewer variables than
+        // the parser saw: those it did not see are taken as built in code
+        let assumed = |v: &Variable| VariableSource {
+            readable: true,
+            start_given: !v.start.is_empty(),
+        };
+        let src: Cow<'a, [VariableSource]> = if md.source.read && md.source.variables.len() == vars.len() {
             Cow::Borrowed(&md.source.variables[..])
         } else {
             Cow::Owned(
                 vars.iter()
-                    .map(|v| VariableSource {
-                        readable: true,
-                        start_given: !v.start.is_empty(),
-                    })
+                    .enumerate()
+                    .map(|(i, v)| md.source.variables.get(i).cloned().unwrap_or_else(|| assumed(v)))
                     .collect(),
             )
         };

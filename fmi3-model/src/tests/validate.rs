@@ -261,3 +261,22 @@ fn the_initial_unknowns_an_exporter_writes_are_those_the_rules_expect() {
     assert_eq!(md.expected_initial_unknowns(), [0u32; 0]);
     assert_eq!(validate(&md), []);
 }
+
+#[test]
+fn a_description_read_and_then_changed_in_code_is_still_checked() {
+    let mut md = parse(MINIMAL).unwrap();
+    md.variables.push(Variable {
+        causality: Causality::Parameter,
+        variability: crate::Variability::Fixed,
+        ..Variable::new("k", 5, VarType::Float64)
+    });
+    let p = validate(&md);
+    assert_eq!(
+        p.iter().map(|p| (p.rule, p.line)).collect::<Vec<_>>(),
+        [("start-required", None)],
+        "{p:#?}"
+    );
+    md.variables.clear();
+    let p = validate(&md);
+    assert!(p.iter().any(|p| p.rule == "independent"), "{p:#?}");
+}
