@@ -4,7 +4,7 @@
 use std::collections::BTreeSet;
 
 use super::{built, ARRAYS, BOUNCING_BALL};
-use crate::{parse, validate, Causality, Problem, Severity, VarType, Variable, RULES};
+use crate::{parse, validate, write, Causality, Problem, Severity, VarType, Variable, RULES};
 
 /// A valid description small enough that one edit makes one mistake (the schema-location
 /// attributes are namespaced, and no unknown attribute).
@@ -279,4 +279,34 @@ fn a_description_read_and_then_changed_in_code_is_still_checked() {
     md.variables.clear();
     let p = validate(&md);
     assert!(p.iter().any(|p| p.rule == "independent"), "{p:#?}");
+}
+
+#[test]
+fn no_edit_of_a_sample_makes_the_reader_the_rules_or_the_writer_panic() {
+    let mut edits = 0;
+    for sample in [BOUNCING_BALL, ARRAYS] {
+        let lines: Vec<&str> = sample.lines().collect();
+        let mut variants = Vec::new();
+        for i in 0..lines.len() {
+            // a line left out
+            variants.push([&lines[..i], &lines[i + 1..]].concat().join("\n"));
+        }
+        // each attribute value emptied, made a word, made a huge number
+        let quotes: Vec<usize> = sample.match_indices('"').map(|(i, _)| i).collect();
+        for pair in quotes.chunks(2).filter(|p| p.len() == 2) {
+            for value in ["", "x", "99999999999999999999", "-1", "0"] {
+                variants.push(format!("{}{value}{}", &sample[..pair[0] + 1], &sample[pair[1]..]));
+            }
+        }
+        for xml in variants {
+            edits += 1;
+            if let Ok(md) = parse(&xml) {
+                let problems = validate(&md);
+                let again = parse(&write(&md)).expect("what is written is well-formed");
+                // what was written says what was read, problems aside
+                assert_eq!(super::normalized(&again), super::normalized(&md), "{problems:#?}");
+            }
+        }
+    }
+    assert!(edits > 1000, "{edits}");
 }
