@@ -2,7 +2,9 @@
 
 The FMI 3.0 descriptions come from the crate's example `write_sample` (fmi3-model/examples):
 the network-like model it builds in code (arrays sized by a structural parameter, every base
-type but Clock) and the crate's two samples read and written again.
+type but Clock) and the crate's two samples read and written again. The other way round,
+each mistake fmpy finds in a broken copy of the BouncingBall sample, fmi3-model's rules find
+too (write_sample exits with 1 and prints the problems).
 """
 import subprocess
 
@@ -58,3 +60,40 @@ def test_the_check_fails_on_a_broken_file(tmp_path):
     broken.write_text(out.read_text().replace('causality="input"', 'causality="inputs"', 1))
     with pytest.raises(Exception, match="inputs"):
         fmpy_problems(broken)
+
+
+BROKEN = {
+    # what fmpy's validation reports, fmi3-model's rules report too
+    "a parameter without start": ('name="g" valueReference="5" causality="parameter" variability="fixed" '
+                                  'initial="exact" declaredType="Acceleration" start="-9.81"',
+                                  'name="g" valueReference="5" causality="parameter" variability="fixed" '
+                                  'initial="exact" declaredType="Acceleration"'),
+    "a continuous parameter": ('causality="parameter" variability="fixed"', 'causality="parameter" variability="continuous"'),
+    "an undefined unit": ('unit="m/s2"', 'unit="m/s^2"'),
+    "an undefined display unit": ('displayUnit="cm"', 'displayUnit="mm"'),
+    "a name twice": ('name="v_min"', 'name="e"'),
+    "a value reference twice": ('name="v_min" valueReference="7"', 'name="v_min" valueReference="6"'),
+    "no independent variable": ('causality="independent" variability="continuous"', 'causality="local" variability="continuous"'),
+    "an output not in ModelStructure": ('<Output valueReference="3"/>', ''),
+    "an initial unknown missing": ('<InitialUnknown valueReference="4"/>', ''),
+    "a calculated start": ('causality="output" variability="continuous" initial="exact"',
+                           'causality="output" variability="continuous" initial="calculated"'),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BROKEN))
+def test_what_fmpy_finds_fmi3_model_finds(tmp_path, case):
+    old, new = BROKEN[case]
+    text = (DATA / "BouncingBall.xml").read_text()
+    assert old in text
+    broken = tmp_path / "broken.xml"
+    broken.write_text(text.replace(old, new, 1))
+    try:
+        _, problems = fmpy_problems(broken)
+    except Exception as e:  # the schema check
+        problems = [str(e)]
+    assert problems, "fmpy finds the mistake"
+    args = ["cargo", "run", "--release", "-q", "-p", "fmi3-model", "--example", "write_sample", "--",
+            str(tmp_path / "out.xml"), str(broken)]
+    p = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert p.returncode == 1 and p.stderr.strip(), f"fmi3-model finds no problem where fmpy finds {problems}"
