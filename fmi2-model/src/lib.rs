@@ -43,7 +43,7 @@ pub use types::{
     BaseUnit, Causality, CoSimulation, DefaultExperiment, DisplayUnit, EnumerationItem, Initial, LogCategory,
     ModelDescription, OutputDependency, SimpleType, Unit, Value, VarType, Variability, Variable,
 };
-pub use validate::{validate, Problem, Severity, RULES};
+pub use validate::{is_structured_name, validate, Problem, Severity, RULES};
 pub use write::write;
 pub use xs::{format_xs_double, is_xs_date_time, parse_value, parse_xs_boolean, parse_xs_double};
 

@@ -12,8 +12,7 @@
 //! do not fit together, since whatever it found there would repeat that first problem.
 
 mod names;
-#[cfg(test)]
-pub(crate) use names::is_structured_name;
+pub use names::is_structured_name;
 mod references;
 mod structure;
 mod variables;

@@ -68,8 +68,8 @@ pub const RULES: &[(&str, &str)] = &[
     ),
     (
         "variable-name",
-        "variable names are not empty and, under the flat convention, hold no line feed, carriage \
-         return or tab",
+        "variable names are not empty and follow the naming convention (flat: no line feed, \
+         carriage return or tab; structured: the grammar of FMI 3.0 §2.4.7.8)",
     ),
     (
         "definition-name",
@@ -374,6 +374,15 @@ fn names(cx: &Cx, out: &mut Vec<Problem>) {
                     line,
                     "variable-name",
                     format!("the name {n:?} is empty or holds a line feed, carriage return or tab"),
+                ));
+            } else if !flat && !fmi2_model::is_structured_name(n) {
+                out.push(problem(
+                    line,
+                    "variable-name",
+                    format!(
+                        "the name {n:?} does not follow the structured naming convention (FMI 3.0 §2.4.7.8: \
+                         identifiers joined by '.', array indices in [..], der(..), or 'quoted names')"
+                    ),
                 ));
             }
         }

@@ -134,7 +134,7 @@ fn definition_names(cx: &Cx<'_>, out: &mut Vec<Problem>) {
 /// Q-name     = "'" (Q-char | escape) {Q-char | escape} "'"
 /// arrayIndices = "[" unsignedInteger {"," unsignedInteger} "]"
 /// ```
-pub(crate) fn is_structured_name(name: &str) -> bool {
+pub fn is_structured_name(name: &str) -> bool {
     struct P<'a> {
         s: &'a [u8],
         at: usize,

@@ -66,6 +66,7 @@ fn cases() -> Vec<Case> {
         case("unique-name", MINIMAL, VARS, "<ModelVariables>\n<Float64 name=\"y\" valueReference=\"7\"/>\n", 7),
         case("unique-value-reference", MINIMAL, VARS, "<ModelVariables>\n<Float64 name=\"z\" valueReference=\"1\"/>\n", 7),
         case("variable-name", MINIMAL, VARS, "<ModelVariables>\n<Float64 name=\"\" valueReference=\"7\"/>\n", 5),
+        case("variable-name", ARRAYS, "name=\"u\"", "name=\"u-1\"", 20),
         case("definition-name", BOUNCING_BALL, "<Unit name=\"m/s2\">", "<Unit name=\"m\">", 24),
         case("declared-type", BOUNCING_BALL, "declaredType=\"Position\"", "declaredType=\"Positon\"", 40),
         case("unit", BOUNCING_BALL, "unit=\"m/s2\"", "unit=\"m/s^2\"", 31),
