@@ -6,6 +6,10 @@
 //! another root element) fails. A value it cannot read is left at its FMI default and kept
 //! as a problem for [`crate::validate`], with its line, so that one run lists every mistake
 //! of a file.
+//!
+//! `<Annotations>` (vendor data the standard leaves to tools) are allowed everywhere the
+//! schema allows them and not kept: neither the exporter nor the importer of this project
+//! reads them, so a file read and written again loses them.
 
 use fmi2_model::xml::{self, Element};
 use fmi2_model::{parse_xs_boolean, parse_xs_double};

@@ -720,6 +720,15 @@ fn variables(cx: &Cx, out: &mut Vec<Problem>) {
         if v.ty.is_float() {
             let unit = v.unit.clone().or_else(|| decl.and_then(|d| d.unit.clone()));
             units_of(cx, &unit, &v.display_unit, v.line, &who, out);
+            for a in v.aliases.iter().filter(|a| a.display_unit.is_some()) {
+                let line = if a.line > 0 { a.line } else { v.line };
+                let alias = format!("alias {:?} of {who}", a.name);
+                match &unit {
+                    // an undefined unit is already reported for the variable
+                    Some(u) if !cx.md.units.iter().any(|x| &x.name == u) => {}
+                    _ => units_of(cx, &unit, &a.display_unit, line, &alias, out),
+                }
+            }
         }
     }
     if independent.is_none() {

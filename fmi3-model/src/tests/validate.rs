@@ -71,6 +71,13 @@ fn cases() -> Vec<Case> {
         case("declared-type", BOUNCING_BALL, "declaredType=\"Position\"", "declaredType=\"Positon\"", 40),
         case("unit", BOUNCING_BALL, "unit=\"m/s2\"", "unit=\"m/s^2\"", 31),
         case("display-unit", BOUNCING_BALL, "displayUnit=\"cm\"", "displayUnit=\"mm\"", 40),
+        case(
+            "display-unit",
+            BOUNCING_BALL,
+            "description=\"Position of the ball\"/>",
+            "description=\"Position of the ball\"><Alias name=\"height\" displayUnit=\"mm\"/></Float64>",
+            40,
+        ),
         case("clocks", MINIMAL, "causality=\"output\"", "causality=\"output\" clocks=\"0\"", 6),
         case("derivative", BOUNCING_BALL, "derivative=\"1\"", "derivative=\"42\"", 41),
         case("previous", MINIMAL, VARS, "<ModelVariables>\n<Float64 name=\"z\" valueReference=\"7\" variability=\"discrete\" previous=\"7\" initial=\"exact\" start=\"0\"/>\n", 5),
