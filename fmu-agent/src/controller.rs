@@ -5,13 +5,12 @@ use std::array;
 
 use fmi2_slave::Values;
 use formation_control::actuator::ActuatorFault;
-use formation_control::certified::Widening;
 use formation_control::channel::{
-    CertifiedLaw, ChannelEval, ChannelInputs, ChannelParams, ChannelState, ConstantGains, Law, LawKind,
+    ChannelDrive, ChannelEval, ChannelInputs, ChannelParams, ChannelState, ConstantGains, Law,
 };
 use formation_control::observer::{NetworkInputs, ObserverGains, Reference, ReferenceMode, RATIO_CLAMP};
 use formation_control::perf::PerformanceFunction;
-use formation_control::trajectory::FormationOffset;
+use formation_control::trajectory::{FormationOffset, Offset};
 use formation_control::vppb::VppbGains;
 
 use crate::table::{Decl, Unit};
@@ -404,30 +403,25 @@ impl<const D: usize> ControllerVars<D> {
         })
     }
 
-    /// Writes the outputs of every dimension and ρ, ρε at time `t`.
+    /// Writes the outputs of every dimension and ρ, ρε at the instant of the offset `h`
+    /// and the channels' `drives` (ρ, ρε and eq. alpha of the inputs held, widened under
+    /// the certified law).
     pub(crate) fn write_outputs(
         &self,
         r: &mut [f64],
         params: &ControllerParams<D>,
-        widening: &Widening,
+        h: &Offset,
+        drives: &[ChannelDrive; D],
         states: &[ChannelState; D],
         s: &Steering<D>,
-        t: f64,
     ) {
-        let h = params.offset.eval(t);
         for (l, d) in self.dims.iter().enumerate() {
-            let (ch, state, eval) = (&params.channels[l], &states[l], &s.channels[l]);
-            // The paper's and the baseline's ρε output needs ρ only, not its derivatives.
-            let (perf, rho_eps) = if ch.law == Law::Certified {
-                let (perf, perf_eps) = CertifiedLaw::bounds(ch, widening, t, t);
-                (perf, perf_eps.rho)
-            } else {
-                (ch.perf.eval(t, t), ch.perf_eps.eval(t, t).rho)
-            };
+            let (ch, state, eval, drive) = (&params.channels[l], &states[l], &s.channels[l], &drives[l]);
+            let (perf, rho_eps) = (drive.perf, drive.perf_eps.rho);
             let o = &d.outputs;
             // w uses the xi_p held over the step that just ended (docs/decisions.md): no
             // output may feed through from an input.
-            r[o.w] = ch.w(r[d.inputs.xi_p], &perf);
+            r[o.w] = drive.w(ch);
             r[o.zeta_p] = state.obs.zeta_p;
             r[o.zeta_v] = state.obs.zeta_v;
             r[o.pos] = s.pos[l];

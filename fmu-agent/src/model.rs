@@ -11,12 +11,13 @@ use std::sync::Arc;
 use fmi2_slave::{Ctx, Model, ModelDescription, ModelInfo, Values, VarTable};
 use formation_control::certified::Widening;
 use formation_control::channel::{
-    channel_derivative, channel_eval_of, CertifiedLaw, ChannelInputs, ChannelState, ConstantGainLaw, Law,
-    LawKind, PaperLaw,
+    channel_derivative, channel_drive_with, channel_eval_driven, CertifiedLaw, ChannelDrive, ChannelInputs,
+    ChannelState, ConstantGainLaw, Law, LawKind, PaperLaw,
 };
 use formation_control::integrate::{rk4_step, substeps};
 use formation_control::observer::ReferenceMode;
 use formation_control::perf::REINIT_FACTOR;
+use formation_control::trajectory::Offset;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
@@ -43,6 +44,10 @@ pub trait Plant<const D: usize>: Clone + Debug + 'static {
     type Vars: Debug + 'static;
     /// What drives the plant besides the realised u (thrust and torques, wheel torques).
     type Controls: Copy;
+    /// The trigonometry of the plant's attitude at one state (the UAV's R(φ, θ, ψ), the
+    /// UGV's R(θ)), which the velocity, the actuation and the derivative all read: taken
+    /// once per stage by [`Plant::pose`] and handed to each.
+    type Pose: Copy;
 
     /// The controller start values that belong to this kind of agent.
     fn defaults() -> AgentDefaults<D>;
@@ -54,16 +59,18 @@ pub trait Plant<const D: usize>: Clone + Debug + 'static {
     fn initial_state(vars: &Self::Vars, r: &[f64]) -> Self::State;
     /// Position of the point the controller steers.
     fn position(x: &Self::State) -> [f64; D];
+    /// The attitude's trigonometry at `x`.
+    fn pose(x: &Self::State) -> Self::Pose;
     /// Velocity of the point the controller steers.
-    fn velocity(&self, x: &Self::State) -> [f64; D];
+    fn velocity(&self, x: &Self::State, pose: &Self::Pose) -> [f64; D];
     /// The realised u for the virtual control v, and the controls that realise it
     /// (docs/model.md#plants-and-saturation).
-    fn actuate(&self, x: &Self::State, v: [f64; D]) -> ([f64; D], Self::Controls);
+    fn actuate(&self, x: &Self::State, pose: &Self::Pose, v: [f64; D]) -> ([f64; D], Self::Controls);
     /// The controls the plant receives inside an actuator fault window: κ·c + b per channel,
     /// b the plant's `act_bias_*` parameters (docs/model.md#actuator-faults).
     fn faulted(&self, controls: &Self::Controls, kappa: f64) -> Self::Controls;
     /// ẋ of the plant under `controls`.
-    fn derivative(&self, x: &Self::State, controls: &Self::Controls) -> Self::State;
+    fn derivative(&self, x: &Self::State, pose: &Self::Pose, controls: &Self::Controls) -> Self::State;
     /// Writes the plant's own outputs: the controls commanded and those applied (they differ
     /// inside an actuator fault window).
     fn write_outputs(
@@ -243,28 +250,137 @@ fn channel_states<P: Plant<D>, const D: usize>(x: &[f64]) -> [ChannelState; D] {
     })
 }
 
-/// ẋ of the whole agent at (t, x), and what the outputs show of it: the steering, the
-/// controls commanded and the controls applied; `branch_t` picks the branch of the piecewise
-/// signals (docs/model.md#performance-functions), `FAULT` says whether the actuator fault
-/// acts ([`rhs_of`] decides it from the window at `branch_t`, docs/model.md#actuator-faults).
-fn rhs<P: Plant<D>, L: LawKind, const FAULT: bool, const D: usize>(
+/// What the agent's right-hand side reads that depends on the time alone (the inputs are
+/// held over the communication step), not on the state: the formation offset h and each
+/// dimension's ρ, ρε and eq. (alpha) ([`ChannelDrive`]). An RK4 step needs it at three
+/// instants for its four stages, and the outputs at the end of the step once more; each
+/// evaluation costs sines, cosines and atanh that the state does not change
+/// ([`DriveMemo`] keeps the last one).
+#[derive(Clone, Copy, Debug)]
+struct Drive<const D: usize> {
+    h: Offset,
+    channels: [ChannelDrive; D],
+}
+
+/// Writes the drive at time t, the branches of `branch_t` (docs/model.md#performance-functions),
+/// under the law `L` into `out` (in place: it is some 50 numbers).
+fn drive_into<P: Plant<D>, L: LawKind, const D: usize>(
+    out: &mut Drive<D>,
     p: &Params<P, D>,
     w: &Widening,
     inputs: &[ChannelInputs; D],
     t: f64,
     branch_t: f64,
+) {
+    let chs = &p.controller.channels;
+    // The dimensions share ρ and ρε (one set of parameters, one restart for all): their
+    // bounds are evaluated once, unless a dimension's differ after all.
+    let first = L::bounds(&chs[0], w, t, branch_t);
+    for ((o, ch), inp) in out.channels.iter_mut().zip(chs).zip(inputs) {
+        let (perf, perf_eps) = if ch.perf == chs[0].perf && ch.perf_eps == chs[0].perf_eps {
+            first
+        } else {
+            L::bounds(ch, w, t, branch_t)
+        };
+        *o = channel_drive_with::<L>(ch, &inp.net, perf, perf_eps);
+    }
+    out.h = p.controller.offset.eval(t);
+}
+
+/// The last [`Drive`] and the instant it is of: the second and third RK4 stages share
+/// t + h/2, and the outputs at the end of a step the time t + h of its last stage. The
+/// instant is t and the branches of ρ and ρε that `branch_t` picks (all that the drive
+/// reads of it): the outputs evaluate at t + h on the branch of t + h, the last stage on
+/// that of the step's midpoint, the same one unless T lies between. A memo belongs to one
+/// set of parameters, inputs and widening: those of one step.
+struct DriveMemo<const D: usize> {
+    /// The bits of t and the `branch_t` of `drive`; `None` before the first.
+    at: Option<(u64, f64)>,
+    drive: Drive<D>,
+}
+
+impl<const D: usize> DriveMemo<D> {
+    fn new() -> Self {
+        Self {
+            at: None,
+            drive: Drive {
+                h: Offset::default(),
+                channels: [ChannelDrive::default(); D],
+            },
+        }
+    }
+
+    /// The drive at (t, `branch_t`) under the law `L`: the last one if it is of the same
+    /// instant, else computed.
+    #[inline(always)]
+    fn get<P: Plant<D>, L: LawKind>(
+        &mut self,
+        p: &Params<P, D>,
+        w: &Widening,
+        inputs: &[ChannelInputs; D],
+        t: f64,
+        branch_t: f64,
+    ) -> &Drive<D> {
+        let hit = match self.at {
+            Some((tb, b)) if tb == t.to_bits() => {
+                b.to_bits() == branch_t.to_bits() || same_branches(p, b, branch_t)
+            }
+            _ => false,
+        };
+        if !hit {
+            drive_into::<P, L, D>(&mut self.drive, p, w, inputs, t, branch_t);
+            self.at = Some((t.to_bits(), branch_t));
+        }
+        &self.drive
+    }
+}
+
+/// `a` and `b` pick the same branches of every dimension's ρ and ρε.
+fn same_branches<P: Plant<D>, const D: usize>(p: &Params<P, D>, a: f64, b: f64) -> bool {
+    p.controller.channels.iter().all(|c| {
+        c.perf.in_csc_branch(a) == c.perf.in_csc_branch(b)
+            && c.perf_eps.in_csc_branch(a) == c.perf_eps.in_csc_branch(b)
+    })
+}
+
+/// `a` and `b` are the same inputs bit for bit (a drive computed from one serves the other).
+fn same_inputs<const D: usize>(a: &[ChannelInputs; D], b: &[ChannelInputs; D]) -> bool {
+    let bits = |i: &ChannelInputs| {
+        [
+            i.net.xi_p,
+            i.net.xi_v,
+            i.net.linv_xi,
+            i.net.lt_w,
+            i.leader.p,
+            i.leader.v,
+            i.leader.a,
+        ]
+        .map(f64::to_bits)
+    };
+    a.iter().zip(b).all(|(a, b)| bits(a) == bits(b))
+}
+
+/// What the controller and the plant make of the state `x` under the drive of its instant:
+/// the steering, the controls commanded and the controls applied (`FAULT`: inside the
+/// actuator fault window, which [`rhs_of`] decides from the window at `branch_t`,
+/// docs/model.md#actuator-faults); and the plant's pose, for its derivative.
+#[inline(always)]
+fn steer<P: Plant<D>, L: LawKind, const FAULT: bool, const D: usize>(
+    p: &Params<P, D>,
+    inputs: &[ChannelInputs; D],
+    drive: &Drive<D>,
     x: &[f64],
-    dx: &mut [f64],
-) -> (Steering<D>, P::Controls, P::Controls) {
-    let h = p.controller.offset.eval(t);
+) -> (Steering<D>, P::Controls, P::Controls, P::Pose) {
+    let h = &drive.h;
     let plant = P::State::from_front(x);
+    let pose = P::pose(&plant);
     let pos = P::position(&plant);
-    let vel = p.plant.velocity(&plant);
+    let vel = p.plant.velocity(&plant, &pose);
     let xc = channel_states::<P, D>(x);
     let channels = array::from_fn(|l| {
-        channel_eval_of::<L>(
+        channel_eval_driven::<L>(
             &p.controller.channels[l],
-            w,
+            &drive.channels[l],
             &xc[l],
             &inputs[l],
             pos[l],
@@ -272,69 +388,106 @@ fn rhs<P: Plant<D>, L: LawKind, const FAULT: bool, const D: usize>(
             h.h_p[l],
             h.h_v[l],
             h.h_a[l],
-            t,
-            branch_t,
         )
     });
     let v = channels.map(|c| c.vppb.v);
-    let (u, controls) = p.plant.actuate(&plant, v);
+    let (u, controls) = p.plant.actuate(&plant, &pose, v);
     // The controller's u (and so Δu) is the commanded one: it does not know the fault.
-    // FAULT is decided by the caller, per RK4 step, from the window: a branch here, around
-    // the plant's derivative, would keep the compiler from sharing its sin/cos of the
-    // attitude with `velocity` (it cost the UGV one more sincos per stage, 9 % of its step).
+    // FAULT is decided by the caller, per RK4 step, from the window: no branch on it in
+    // the stages.
     let applied = if FAULT {
         p.plant.faulted(&controls, p.controller.fault.kappa)
     } else {
         controls
     };
-    dx[..P::State::LEN].copy_from_slice(p.plant.derivative(&plant, &applied).as_slice());
-    for l in 0..D {
-        // The auxiliary system is driven by Δu = u − v (docs/model.md#formation-controller).
-        let d = channel_derivative(&p.controller.channels[l], &xc[l], &channels[l], u[l] - v[l]);
-        let o = channel_offset::<P, D>(l);
-        dx[o..o + ChannelState::LEN].copy_from_slice(&d.to_array());
-    }
     let s = Steering {
         pos,
         vel,
         channels,
         u,
     };
-    (s, controls, applied)
+    (s, controls, applied, pose)
+}
+
+/// ẋ of the whole agent at x under the drive of its instant into `dx`.
+#[inline(always)]
+fn rhs<P: Plant<D>, L: LawKind, const FAULT: bool, const D: usize>(
+    p: &Params<P, D>,
+    inputs: &[ChannelInputs; D],
+    drive: &Drive<D>,
+    x: &[f64],
+    dx: &mut [f64],
+) {
+    let (s, _, applied, pose) = steer::<P, L, FAULT, D>(p, inputs, drive, x);
+    let plant = P::State::from_front(x);
+    let (dx_plant, dx_channels) = dx.split_at_mut(P::State::LEN);
+    dx_plant.copy_from_slice(p.plant.derivative(&plant, &pose, &applied).as_slice());
+    let xc = channel_states::<P, D>(x);
+    let per_channel = dx_channels.chunks_exact_mut(ChannelState::LEN);
+    for ((((dxl, ch), xl), c), u) in per_channel
+        .zip(&p.controller.channels)
+        .zip(&xc)
+        .zip(&s.channels)
+        .zip(s.u)
+    {
+        // The auxiliary system is driven by Δu = u − v (docs/model.md#formation-controller).
+        let d = channel_derivative(ch, xl, c, u - c.vppb.v);
+        dxl.copy_from_slice(&d.to_array());
+    }
 }
 
 /// [`rhs`] under the law `L` and the actuator fault window at `branch_t`.
 #[inline(always)]
 fn rhs_of<P: Plant<D>, L: LawKind, const D: usize>(
     p: &Params<P, D>,
-    w: &Widening,
     inputs: &[ChannelInputs; D],
-    t: f64,
+    drive: &Drive<D>,
     branch_t: f64,
     x: &[f64],
     dx: &mut [f64],
-) -> (Steering<D>, P::Controls, P::Controls) {
+) {
     if p.controller.fault.active(branch_t) {
-        rhs::<P, L, true, D>(p, w, inputs, t, branch_t, x, dx)
+        rhs::<P, L, true, D>(p, inputs, drive, x, dx)
     } else {
-        rhs::<P, L, false, D>(p, w, inputs, t, branch_t, x, dx)
+        rhs::<P, L, false, D>(p, inputs, drive, x, dx)
     }
 }
 
-/// [`rhs`] under the agent's law, for the evaluations outside the integration loop.
-fn rhs_any<P: Plant<D>, const D: usize>(
+/// [`steer`] under the agent's law at (t, `branch_t`), for the evaluations outside the
+/// integration loop (the outputs, the remedy's and the certified law's checks), with the
+/// drive of that instant, taken from `memo` when it holds it and left there.
+#[allow(clippy::too_many_arguments)]
+fn steer_any<P: Plant<D>, const D: usize>(
     p: &Params<P, D>,
     w: &Widening,
     inputs: &[ChannelInputs; D],
+    memo: &mut DriveMemo<D>,
     t: f64,
     branch_t: f64,
     x: &[f64],
-    dx: &mut [f64],
 ) -> (Steering<D>, P::Controls, P::Controls) {
+    #[allow(clippy::too_many_arguments)]
+    fn of<P: Plant<D>, L: LawKind, const D: usize>(
+        p: &Params<P, D>,
+        w: &Widening,
+        inputs: &[ChannelInputs; D],
+        memo: &mut DriveMemo<D>,
+        t: f64,
+        branch_t: f64,
+        x: &[f64],
+    ) -> (Steering<D>, P::Controls, P::Controls) {
+        let d = memo.get::<P, L>(p, w, inputs, t, branch_t);
+        let (s, controls, applied, _) = if p.controller.fault.active(branch_t) {
+            steer::<P, L, true, D>(p, inputs, d, x)
+        } else {
+            steer::<P, L, false, D>(p, inputs, d, x)
+        };
+        (s, controls, applied)
+    }
     match p.controller.channels[0].law {
-        Law::PrescribedPerformance => rhs_of::<P, PaperLaw, D>(p, w, inputs, t, branch_t, x, dx),
-        Law::ConstantGain => rhs_of::<P, ConstantGainLaw, D>(p, w, inputs, t, branch_t, x, dx),
-        Law::Certified => rhs_of::<P, CertifiedLaw, D>(p, w, inputs, t, branch_t, x, dx),
+        Law::PrescribedPerformance => of::<P, PaperLaw, D>(p, w, inputs, memo, t, branch_t, x),
+        Law::ConstantGain => of::<P, ConstantGainLaw, D>(p, w, inputs, memo, t, branch_t, x),
+        Law::Certified => of::<P, CertifiedLaw, D>(p, w, inputs, memo, t, branch_t, x),
     }
 }
 
@@ -368,7 +521,10 @@ fn integrate<const N: usize>(
 }
 
 impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
-    /// Writes every output at time t from the state and the held inputs.
+    /// Writes every output at time t from the state and the held inputs. `step` is the
+    /// inputs and the drive memo of the step that ends at t, if any: its last drive serves
+    /// the outputs when the inputs are still those the step was integrated with.
+    #[allow(clippy::too_many_arguments)]
     fn write_outputs(
         &mut self,
         vars: &AgentVars<P, D>,
@@ -377,10 +533,16 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
         v: &mut Values,
         ctx: &mut Ctx,
         t: f64,
+        step: Option<(&[ChannelInputs; D], &mut DriveMemo<D>)>,
     ) {
         let inputs = vars.controller.inputs(&v.real);
-        let mut dx = [0.0; N];
-        let (s, controls, applied) = rhs_any(p, w, &inputs, t, t, &self.x, &mut dx);
+        let mut fresh = DriveMemo::new();
+        let memo = match step {
+            Some((step_inputs, memo)) if same_inputs(step_inputs, &inputs) => memo,
+            _ => &mut fresh,
+        };
+        let (s, controls, applied) = steer_any(p, w, &inputs, memo, t, t, &self.x);
+        let drive = &memo.drive;
         if s.channels.iter().any(|c| c.obs.clamped) {
             if self.clamps == 0 {
                 ctx.warning(match p.controller.channels[0].law {
@@ -399,7 +561,8 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
         }
         let r = &mut v.real;
         let states = channel_states::<P, D>(&self.x);
-        vars.controller.write_outputs(r, &p.controller, w, &states, &s, t);
+        vars.controller
+            .write_outputs(r, &p.controller, &drive.h, &drive.channels, &states, &s);
         P::write_outputs(
             &vars.plant,
             &P::State::from_front(&self.x),
@@ -439,8 +602,7 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
             rho_eps_floor: 0.0,
             width,
         };
-        let mut dx = [0.0; N];
-        let (s, ..) = rhs_any(p, &w, inputs, t, t, &self.x, &mut dx);
+        let (s, ..) = steer_any(p, &w, inputs, &mut DriveMemo::new(), t, t, &self.x);
         let states = channel_states::<P, D>(&self.x);
         let (d1, d2) = (
             p.controller.channels[0].vppb.delta1,
@@ -496,8 +658,7 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
         let ch = &p.controller.channels[0];
         let (rho_end, rho_eps_end) = (ch.perf.eval(t_end, t_end).rho, ch.perf_eps.eval(t_end, t_end).rho);
         let xi_max = inputs.iter().fold(0.0f64, |m, i| m.max(i.net.xi_p.abs()));
-        let mut dx = [0.0; N];
-        let (s, ..) = rhs_any(p, &Widening::NONE, inputs, t, t, &self.x, &mut dx);
+        let (s, ..) = steer_any(p, &Widening::NONE, inputs, &mut DriveMemo::new(), t, t, &self.x);
         let states = channel_states::<P, D>(&self.x);
         // The smallest ρε that keeps −δ1 ρε < εp − q1 < δ2 ρε in every dimension.
         let (d1, d2) = (ch.vppb.delta1, ch.vppb.delta2);
@@ -585,7 +746,7 @@ where
         }
         self.x = x;
         let p = Params::read(vars, v, self.mode, self.t0, &self.reinit);
-        self.write_outputs(vars, &p, &Widening::NONE, v, ctx, t0);
+        self.write_outputs(vars, &p, &Widening::NONE, v, ctx, t0, None);
         Ok(())
     }
 
@@ -615,20 +776,25 @@ where
             };
             widening = self.certify(&mut p, &cert, &mut inputs, t, shape);
         }
-        // One loop per law, each without a branch on the law in its stages.
+        // One loop per law, each without a branch on the law in its stages. The drive of an
+        // instant is computed once for the stages at it and the outputs ([`DriveMemo`]).
         let max_step = p.controller.max_internal_step;
+        let mut memo = DriveMemo::new();
         match p.controller.channels[0].law {
             Law::PrescribedPerformance => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
-                rhs_of::<P, PaperLaw, D>(&p, &widening, &inputs, tt, branch_t, xx, dx);
+                let d = memo.get::<P, PaperLaw>(&p, &widening, &inputs, tt, branch_t);
+                rhs_of::<P, PaperLaw, D>(&p, &inputs, d, branch_t, xx, dx);
             }),
             Law::ConstantGain => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
-                rhs_of::<P, ConstantGainLaw, D>(&p, &widening, &inputs, tt, branch_t, xx, dx);
+                let d = memo.get::<P, ConstantGainLaw>(&p, &widening, &inputs, tt, branch_t);
+                rhs_of::<P, ConstantGainLaw, D>(&p, &inputs, d, branch_t, xx, dx);
             }),
             Law::Certified => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
-                rhs_of::<P, CertifiedLaw, D>(&p, &widening, &inputs, tt, branch_t, xx, dx);
+                let d = memo.get::<P, CertifiedLaw>(&p, &widening, &inputs, tt, branch_t);
+                rhs_of::<P, CertifiedLaw, D>(&p, &inputs, d, branch_t, xx, dx);
             }),
         }?;
-        self.write_outputs(vars, &p, &widening, v, ctx, t + h);
+        self.write_outputs(vars, &p, &widening, v, ctx, t + h, Some((&inputs, &mut memo)));
         Ok(())
     }
 
@@ -688,6 +854,7 @@ mod tests {
         type State = [f64; 2];
         type Vars = PointVars;
         type Controls = f64;
+        type Pose = ();
 
         fn defaults() -> AgentDefaults<1> {
             AgentDefaults {
@@ -712,11 +879,13 @@ mod tests {
             [x[0]]
         }
 
-        fn velocity(&self, x: &[f64; 2]) -> [f64; 1] {
+        fn pose(_x: &[f64; 2]) {}
+
+        fn velocity(&self, x: &[f64; 2], _pose: &()) -> [f64; 1] {
             [x[1]]
         }
 
-        fn actuate(&self, _x: &[f64; 2], v: [f64; 1]) -> ([f64; 1], f64) {
+        fn actuate(&self, _x: &[f64; 2], _pose: &(), v: [f64; 1]) -> ([f64; 1], f64) {
             (v, v[0])
         }
 
@@ -724,7 +893,7 @@ mod tests {
             kappa * u + POINT_BIAS
         }
 
-        fn derivative(&self, x: &[f64; 2], u: &f64) -> [f64; 2] {
+        fn derivative(&self, x: &[f64; 2], _pose: &(), u: &f64) -> [f64; 2] {
             [x[1], *u]
         }
 

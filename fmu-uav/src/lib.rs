@@ -15,10 +15,10 @@ use fmu_agent::table::{Decl, Unit};
 use fmu_agent::{state_len, variables, AgentDefaults, AgentModel, AgentVars, Plant};
 use formation_control::actuator::faulted;
 use formation_control::saturation::{
-    attitude_command, attitude_torques, saturate_uav, thrust, AttitudeGains, UavLimits,
+    attitude_command_with, attitude_torques, saturate_uav_with, thrust_with, AttitudeGains, UavLimits,
 };
 use formation_control::trajectory::FormationOffset;
-use plant::{uav_derivative, UavPlantParams};
+use plant::{euler_trig, uav_derivative_with, EulerTrig, UavPlantParams};
 
 /// The UAV model: the quadrotor under the agent's observer and controller in x, y, z.
 pub type Uav = AgentModel<UavPlant, 3, { state_len::<UavPlant, 3>() }>;
@@ -146,6 +146,10 @@ pub struct UavPlant {
     psi_d: f64,
     /// b of [U1, U2, U3, U4] in the actuator fault window (docs/model.md#actuator-faults).
     bias: [f64; 4],
+    /// tan(tilt_max) and (sin ψ_d, cos ψ_d): functions of the parameters, taken once per
+    /// step rather than in each of its stages.
+    tan_tilt: f64,
+    psi_d_trig: (f64, f64),
 }
 
 impl Plant<3> for UavPlant {
@@ -158,6 +162,8 @@ impl Plant<3> for UavPlant {
     type Vars = UavPlantVars;
     /// [U1, U2, U3, U4]: total thrust and the roll, pitch, yaw torques.
     type Controls = [f64; 4];
+    /// sin and cos of φ, θ, ψ: R(φ, θ, ψ) and U1 read them.
+    type Pose = EulerTrig;
 
     fn defaults() -> AgentDefaults<3> {
         AgentDefaults {
@@ -188,6 +194,13 @@ impl Plant<3> for UavPlant {
         } else {
             f64::INFINITY
         };
+        let lim = UavLimits {
+            mass: r[p.m],
+            g: r[p.g],
+            tilt_max: r[p.tilt_max],
+            thrust_max: r[p.u1_max],
+            az_min_frac: r[p.az_min_frac],
+        };
         Self {
             params: UavPlantParams {
                 mass: r[p.m],
@@ -198,13 +211,7 @@ impl Plant<3> for UavPlant {
                 ir: r[p.ir],
                 omega_bar: r[p.omega_bar],
             },
-            lim: UavLimits {
-                mass: r[p.m],
-                g: r[p.g],
-                tilt_max: r[p.tilt_max],
-                thrust_max: r[p.u1_max],
-                az_min_frac: r[p.az_min_frac],
-            },
+            lim,
             att: AttitudeGains {
                 omega_rp: r[p.omega_att],
                 zeta_rp: r[p.zeta_att],
@@ -214,6 +221,8 @@ impl Plant<3> for UavPlant {
             },
             psi_d: r[p.psi_d],
             bias: [r[p.bias_u1], r[p.bias_u2], r[p.bias_u3], r[p.bias_u4]],
+            tan_tilt: lim.tan_tilt(),
+            psi_d_trig: r[p.psi_d].sin_cos(),
         }
     }
 
@@ -225,17 +234,22 @@ impl Plant<3> for UavPlant {
         [x[0], x[1], x[2]]
     }
 
-    fn velocity(&self, x: &[f64; 12]) -> [f64; 3] {
+    fn pose(x: &[f64; 12]) -> EulerTrig {
+        euler_trig(x[6], x[7], x[8])
+    }
+
+    fn velocity(&self, x: &[f64; 12], _pose: &EulerTrig) -> [f64; 3] {
         [x[3], x[4], x[5]]
     }
 
     /// u = sat(v), then the attitude that tilts the thrust along u and the thrust and
     /// torques that reach it (docs/model.md#plants-and-saturation).
-    fn actuate(&self, x: &[f64; 12], v: [f64; 3]) -> ([f64; 3], [f64; 4]) {
+    fn actuate(&self, x: &[f64; 12], pose: &EulerTrig, v: [f64; 3]) -> ([f64; 3], [f64; 4]) {
         let [_, _, _, _, _, _, phi, theta, psi, phi_dot, theta_dot, psi_dot] = *x;
-        let u = saturate_uav(v, &self.lim);
-        let cmd = attitude_command(u, self.psi_d, &self.lim);
-        let u1 = thrust(u[2], phi, theta, &self.lim);
+        let u = saturate_uav_with(v, &self.lim, self.tan_tilt);
+        let cmd = attitude_command_with(u, self.psi_d, self.psi_d_trig, &self.lim);
+        let [(_, cos_phi), (_, cos_theta), _] = *pose;
+        let u1 = thrust_with(u[2], cos_phi, cos_theta, &self.lim);
         let attitude = [phi, theta, psi, phi_dot, theta_dot, psi_dot];
         let [u2, u3, u4] = attitude_torques(&attitude, &cmd, self.params.inertia(), &self.att);
         (u, [u1, u2, u3, u4])
@@ -246,8 +260,8 @@ impl Plant<3> for UavPlant {
         faulted(*controls, kappa, self.bias)
     }
 
-    fn derivative(&self, x: &[f64; 12], controls: &[f64; 4]) -> [f64; 12] {
-        uav_derivative(x, controls, &self.params)
+    fn derivative(&self, x: &[f64; 12], pose: &EulerTrig, controls: &[f64; 4]) -> [f64; 12] {
+        uav_derivative_with(x, pose, controls, &self.params)
     }
 
     fn write_outputs(

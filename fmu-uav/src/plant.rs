@@ -48,10 +48,22 @@ impl UavPlantParams {
 ///
 /// Each entry is written as eq. (UAV) prints it, factor by factor, so that the products round
 /// as the paper's formula does (nalgebra's `Rotation3::from_euler_angles` groups them otherwise).
+#[cfg(test)]
 pub(crate) fn rotation(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
-    let (s_phi, c_phi) = phi.sin_cos();
-    let (s_theta, c_theta) = theta.sin_cos();
-    let (s_psi, c_psi) = psi.sin_cos();
+    rotation_of(&euler_trig(phi, theta, psi))
+}
+
+/// (sin, cos) of φ, θ and ψ: what R(φ, θ, ψ) and the thrust U1 read of the attitude.
+pub(crate) type EulerTrig = [(f64, f64); 3];
+
+/// [`EulerTrig`] of the attitude (φ, θ, ψ).
+pub(crate) fn euler_trig(phi: f64, theta: f64, psi: f64) -> EulerTrig {
+    [phi.sin_cos(), theta.sin_cos(), psi.sin_cos()]
+}
+
+/// R(φ, θ, ψ) from the sines and cosines of the angles.
+pub(crate) fn rotation_of(trig: &EulerTrig) -> Matrix3<f64> {
+    let [(s_phi, c_phi), (s_theta, c_theta), (s_psi, c_psi)] = *trig;
     Matrix3::new(
         c_theta * c_psi,
         s_phi * s_theta * c_psi - c_phi * s_psi,
@@ -66,8 +78,19 @@ pub(crate) fn rotation(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
 }
 
 /// ẋ of eq. (UAV) for controls U = [U1, U2, U3, U4] (docs/model.md#uav-plant).
+#[cfg(test)]
 pub(crate) fn uav_derivative(x: &[f64; 12], u: &[f64; 4], p: &UavPlantParams) -> [f64; 12] {
-    let [_, _, _, vx, vy, vz, phi, theta, psi, phi_dot, theta_dot, psi_dot] = *x;
+    uav_derivative_with(x, &euler_trig(x[6], x[7], x[8]), u, p)
+}
+
+/// [`uav_derivative`] with the attitude's [`EulerTrig`], which the thrust has read already.
+pub(crate) fn uav_derivative_with(
+    x: &[f64; 12],
+    trig: &EulerTrig,
+    u: &[f64; 4],
+    p: &UavPlantParams,
+) -> [f64; 12] {
+    let [_, _, _, vx, vy, vz, _, _, _, phi_dot, theta_dot, psi_dot] = *x;
     let [u1, u2, u3, u4] = *u;
     let velocity = Vector3::new(vx, vy, vz);
     let rates = Vector3::new(phi_dot, theta_dot, psi_dot);
@@ -75,7 +98,7 @@ pub(crate) fn uav_derivative(x: &[f64; 12], u: &[f64; 4], p: &UavPlantParams) ->
     let gravity = Vector3::new(0.0, 0.0, p.g);
 
     // ẍ = R e₃ U1/m − g e₃: the thrust along the body z axis, gravity along the world one.
-    let acceleration = rotation(phi, theta, psi).column(2) * (u1 / p.mass) - gravity;
+    let acceleration = rotation_of(trig).column(2) * (u1 / p.mass) - gravity;
 
     // Euler's equations axis by axis: the other two rates times the inertia difference, the
     // rotor's gyroscopic term (none about z), the torque.

@@ -14,8 +14,9 @@ use fmu_agent::table::{Decl, Unit};
 use fmu_agent::{state_len, variables, AgentDefaults, AgentModel, AgentVars, Plant};
 use formation_control::actuator::faulted;
 use formation_control::trajectory::FormationOffset;
-use formation_control::ugv::{ugv_actuation, UgvActuation, UgvParams};
-use plant::{offset_point_velocity, ugv_derivative};
+use formation_control::ugv::{ugv_actuation_with, UgvActuation, UgvParams};
+use nalgebra::Rotation2;
+use plant::{offset_point_velocity_with, ugv_derivative_with};
 
 /// The UGV model: the robot under the agent's observer and controller in x, y.
 pub type Ugv = AgentModel<UgvPlant, 2, { state_len::<UgvPlant, 2>() }>;
@@ -116,6 +117,8 @@ impl Plant<2> for UgvPlant {
     type State = [f64; 5];
     type Vars = UgvPlantVars;
     type Controls = UgvActuation;
+    /// R(θ): the kinematics and the feedback linearisation read it.
+    type Pose = Rotation2<f64>;
 
     fn defaults() -> AgentDefaults<2> {
         AgentDefaults {
@@ -160,15 +163,19 @@ impl Plant<2> for UgvPlant {
         [x[0], x[1]]
     }
 
-    fn velocity(&self, x: &[f64; 5]) -> [f64; 2] {
-        offset_point_velocity(x, self.0.l_r)
+    fn pose(x: &[f64; 5]) -> Rotation2<f64> {
+        Rotation2::new(x[2])
+    }
+
+    fn velocity(&self, x: &[f64; 5], heading: &Rotation2<f64>) -> [f64; 2] {
+        offset_point_velocity_with(x, heading, self.0.l_r)
     }
 
     /// Feedback linearisation of the offset point, with the per-axis and the torque limits
     /// (docs/model.md#plants-and-saturation).
-    fn actuate(&self, x: &[f64; 5], v: [f64; 2]) -> ([f64; 2], UgvActuation) {
-        let [_, _, theta, speed, omega] = *x;
-        let act = ugv_actuation(v, theta, speed, omega, &self.0);
+    fn actuate(&self, x: &[f64; 5], heading: &Rotation2<f64>, v: [f64; 2]) -> ([f64; 2], UgvActuation) {
+        let [_, _, _, speed, omega] = *x;
+        let act = ugv_actuation_with(v, heading, speed, omega, &self.0);
         (act.u, act)
     }
 
@@ -179,8 +186,8 @@ impl Plant<2> for UgvPlant {
         UgvActuation { t1, t2, ..*act }
     }
 
-    fn derivative(&self, x: &[f64; 5], act: &UgvActuation) -> [f64; 5] {
-        ugv_derivative(x, act.t1, act.t2, &self.0)
+    fn derivative(&self, x: &[f64; 5], heading: &Rotation2<f64>, act: &UgvActuation) -> [f64; 5] {
+        ugv_derivative_with(x, heading, act.t1, act.t2, &self.0)
     }
 
     fn write_outputs(
@@ -220,13 +227,15 @@ mod tests {
     #[test]
     fn a_fault_scales_both_wheel_torques_adds_their_biases_and_keeps_the_commanded_u() {
         let p = plant(&[("act_bias_T1", 0.02), ("act_bias_T2", -0.01)]);
-        let act = p.actuate(&[0.0, 0.0, 0.3, 0.5, 0.1], [1.0, -0.5]).1;
+        let x0 = [0.0, 0.0, 0.3, 0.5, 0.1];
+        let act = p.actuate(&x0, &UgvPlant::pose(&x0), [1.0, -0.5]).1;
         let f = p.faulted(&act, 0.25);
         assert_eq!((f.t1, f.t2), (0.25 * act.t1 + 0.02, 0.25 * act.t2 - 0.01));
         // What the controller believes it realised is the command's.
         assert_eq!(f.u, act.u);
         // The plant moves under the faulted torques.
         let x = [0.0, 0.0, 0.3, 0.5, 0.1];
-        assert_ne!(p.derivative(&x, &f), p.derivative(&x, &act));
+        let pose = UgvPlant::pose(&x);
+        assert_ne!(p.derivative(&x, &pose, &f), p.derivative(&x, &pose, &act));
     }
 }

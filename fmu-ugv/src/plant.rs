@@ -8,9 +8,21 @@ use nalgebra::{Rotation2, Vector2};
 ///
 /// State [x, y, θ, v, ω]: ẋ = v cosθ − L_r ω sinθ, ẏ = v sinθ + L_r ω cosθ, θ̇ = ω,
 /// v̇ = (T1 + T2)/(m r), ω̇ = (T1 − T2) d/(J r).
+#[cfg(test)]
 pub(crate) fn ugv_derivative(x: &[f64; 5], t1: f64, t2: f64, p: &UgvParams) -> [f64; 5] {
+    ugv_derivative_with(x, &Rotation2::new(x[2]), t1, t2, p)
+}
+
+/// [`ugv_derivative`] with the heading's rotation R(θ), which the actuation has read already.
+pub(crate) fn ugv_derivative_with(
+    x: &[f64; 5],
+    heading: &Rotation2<f64>,
+    t1: f64,
+    t2: f64,
+    p: &UgvParams,
+) -> [f64; 5] {
     let [_, _, _, _, omega] = *x;
-    let [x_dot, y_dot] = offset_point_velocity(x, p.l_r);
+    let [x_dot, y_dot] = offset_point_velocity_with(x, heading, p.l_r);
     [
         x_dot,
         y_dot,
@@ -20,11 +32,12 @@ pub(crate) fn ugv_derivative(x: &[f64; 5], t1: f64, t2: f64, p: &UgvParams) -> [
     ]
 }
 
-/// Velocity of the offset point, R(θ) [v, L_r ω]ᵀ: the axle's speed along the heading and the
-/// offset's swing across it, turned into the world frame (eq. UGV, docs/model.md#ugv-plant).
-pub(crate) fn offset_point_velocity(x: &[f64; 5], l_r: f64) -> [f64; 2] {
-    let [_, _, theta, v, omega] = *x;
-    (Rotation2::new(theta) * Vector2::new(v, l_r * omega)).into()
+/// Velocity of the offset point, R(θ) [v, L_r ω]ᵀ for the heading's rotation R(θ) of the
+/// state `x`: the axle's speed along the heading and the offset's swing across it, turned
+/// into the world frame (eq. UGV, docs/model.md#ugv-plant).
+pub(crate) fn offset_point_velocity_with(x: &[f64; 5], heading: &Rotation2<f64>, l_r: f64) -> [f64; 2] {
+    let [_, _, _, v, omega] = *x;
+    (heading * Vector2::new(v, l_r * omega)).into()
 }
 
 #[cfg(test)]

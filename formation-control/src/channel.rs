@@ -5,8 +5,9 @@
 
 use crate::certified::{widen, Widening};
 use crate::observer::{
-    observer, observer_constant_gain, observer_w, observer_w_constant_gain, reference, NetworkInputs,
-    ObserverEval, ObserverGains, ObserverState, Reference, ReferenceMode,
+    observer_drive, observer_drive_constant_gain, observer_driven, observer_w, observer_w_constant_gain,
+    reference, NetworkInputs, ObserverDrive, ObserverEval, ObserverGains, ObserverState, Reference,
+    ReferenceMode,
 };
 use crate::perf::{Perf, PerformanceFunction};
 use crate::vppb::{aux_derivative, constant_gain_control, vppb_control, AuxState, VppbEval, VppbGains};
@@ -197,10 +198,10 @@ pub trait LawKind {
     /// certified law widens them to the floors of `w`, the others do not read it.
     #[inline(always)]
     fn bounds(p: &ChannelParams, _w: &Widening, t: f64, branch_t: f64) -> (Perf, Perf) {
-        (p.perf.eval(t, branch_t), p.perf_eps.eval(t, branch_t))
+        PerformanceFunction::eval_pair(&p.perf, &p.perf_eps, t, branch_t)
     }
-    /// Eqs. (observer), (alpha) of the law.
-    fn observer(p: &ChannelParams, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval;
+    /// Eq. (alpha) of the law: the observer's part that its state does not enter.
+    fn drive(p: &ChannelParams, net: &NetworkInputs, perf: &Perf) -> ObserverDrive;
     /// The law's virtual control v for the formation error (εp, εv).
     fn control(
         p: &ChannelParams,
@@ -224,20 +225,17 @@ pub struct CertifiedLaw;
 impl LawKind for CertifiedLaw {
     #[inline(always)]
     fn bounds(p: &ChannelParams, w: &Widening, t: f64, branch_t: f64) -> (Perf, Perf) {
+        let (rho, rho_eps) = PerformanceFunction::eval_pair(&p.perf, &p.perf_eps, t, branch_t);
         (
-            widen(p.perf.eval(t, branch_t), w.rho_floor, w.width * p.perf.rho_inf),
-            widen(
-                p.perf_eps.eval(t, branch_t),
-                w.rho_eps_floor,
-                w.width * p.perf_eps.rho_inf,
-            ),
+            widen(rho, w.rho_floor, w.width * p.perf.rho_inf),
+            widen(rho_eps, w.rho_eps_floor, w.width * p.perf_eps.rho_inf),
         )
     }
 
     /// The paper's observer, with the widened ρ.
     #[inline(always)]
-    fn observer(p: &ChannelParams, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval {
-        PaperLaw::observer(p, x, net, perf)
+    fn drive(p: &ChannelParams, net: &NetworkInputs, perf: &Perf) -> ObserverDrive {
+        PaperLaw::drive(p, net, perf)
     }
 
     /// The paper's controller, with the widened ρε and the release gains at q1
@@ -257,8 +255,8 @@ impl LawKind for CertifiedLaw {
 
 impl LawKind for PaperLaw {
     #[inline(always)]
-    fn observer(p: &ChannelParams, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval {
-        observer(&p.obs, x, net, perf)
+    fn drive(p: &ChannelParams, net: &NetworkInputs, perf: &Perf) -> ObserverDrive {
+        observer_drive(&p.obs, net, perf)
     }
 
     #[inline(always)]
@@ -276,8 +274,8 @@ impl LawKind for PaperLaw {
 
 impl LawKind for ConstantGainLaw {
     #[inline(always)]
-    fn observer(p: &ChannelParams, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval {
-        observer_constant_gain(&p.obs, p.constant.rho_c, x, net, perf)
+    fn drive(p: &ChannelParams, net: &NetworkInputs, perf: &Perf) -> ObserverDrive {
+        observer_drive_constant_gain(&p.obs, p.constant.rho_c, net, perf)
     }
 
     #[inline(always)]
@@ -338,13 +336,62 @@ pub fn channel_eval(
     }
 }
 
+/// What one channel's right-hand side reads that depends on the time and the inputs held
+/// over the communication step, but not on the state: ρ, ρε and eq. (alpha). An RK4 step
+/// evaluates its right-hand side four times at three instants (the middle two share
+/// t + h/2), so the caller can compute this once per instant ([`channel_drive_of`]) and
+/// hand it to every stage at that instant ([`channel_eval_driven`]): the same numbers,
+/// without the csc's sin_cos and the transformation's atanh of the repeats.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ChannelDrive {
+    /// ρ at the instant (widened under the certified law).
+    pub perf: Perf,
+    /// ρε at the instant (widened under the certified law).
+    pub perf_eps: Perf,
+    /// Eq. (alpha) under ρ.
+    pub obs: ObserverDrive,
+}
+
+impl ChannelDrive {
+    /// w = r p ε, what the agent sends the network for [Lᵀw]_i
+    /// (docs/model.md#non-local-terms), from the transformation of this drive's ξp: the
+    /// value of [`ChannelParams::w`] under every law (the baseline's r = 1/ρc, ε = ξp/ρc).
+    pub fn w(&self, p: &ChannelParams) -> f64 {
+        self.obs.r * p.obs.p * self.obs.epsilon
+    }
+}
+
+/// The drive of one channel at time t, the branch of `branch_t`, under the law `L`.
+#[inline(always)]
+pub fn channel_drive_of<L: LawKind>(
+    p: &ChannelParams,
+    w: &Widening,
+    net: &NetworkInputs,
+    t: f64,
+    branch_t: f64,
+) -> ChannelDrive {
+    let (perf, perf_eps) = L::bounds(p, w, t, branch_t);
+    channel_drive_with::<L>(p, net, perf, perf_eps)
+}
+
+/// The drive of one channel for given bounds ρ, ρε (the dimensions of an agent share them,
+/// so it evaluates them once for all).
+#[inline(always)]
+pub fn channel_drive_with<L: LawKind>(
+    p: &ChannelParams,
+    net: &NetworkInputs,
+    perf: Perf,
+    perf_eps: Perf,
+) -> ChannelDrive {
+    ChannelDrive {
+        obs: L::drive(p, net, &perf),
+        perf,
+        perf_eps,
+    }
+}
+
 /// [`channel_eval`] under the law `L`, whatever `p.law` says (the caller has dispatched on it).
-///
-/// Not inlined into the agent's right-hand side: one call per channel and stage, as for the
-/// non-generic function before the baseline existed, keeps the stage loop as fast as it was
-/// (inlined, it measured 35 % slower per UAV step).
 #[allow(clippy::too_many_arguments)]
-#[inline(never)]
 pub fn channel_eval_of<L: LawKind>(
     p: &ChannelParams,
     w: &Widening,
@@ -358,13 +405,34 @@ pub fn channel_eval_of<L: LawKind>(
     t: f64,
     branch_t: f64,
 ) -> ChannelEval {
-    let (perf, perf_eps) = L::bounds(p, w, t, branch_t);
-    let obs = L::observer(p, &x.obs, &inp.net, &perf);
+    let drive = channel_drive_of::<L>(p, w, &inp.net, t, branch_t);
+    channel_eval_driven::<L>(p, &drive, x, inp, pos, vel, h_p, h_v, h_a)
+}
+
+/// The channel at the state `x` under the drive of its instant ([`channel_drive_of`]).
+///
+/// Not inlined into the agent's right-hand side: one call per channel and stage, as for the
+/// non-generic function before the baseline existed, keeps the stage loop as fast as it was
+/// (inlined, it measured 35 % slower per UAV step).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+pub fn channel_eval_driven<L: LawKind>(
+    p: &ChannelParams,
+    drive: &ChannelDrive,
+    x: &ChannelState,
+    inp: &ChannelInputs,
+    pos: f64,
+    vel: f64,
+    h_p: f64,
+    h_v: f64,
+    h_a: f64,
+) -> ChannelEval {
+    let obs = observer_driven(&p.obs, &x.obs, &drive.obs);
     let reference = reference(p.mode, &p.obs, &x.obs, &obs, &inp.leader);
     let eps_p = pos - h_p - reference.p;
     let eps_v = vel - h_v - reference.v;
     let feedforward = h_a + reference.a;
-    let vppb = L::control(p, eps_p, eps_v, &x.aux, &perf_eps, feedforward);
+    let vppb = L::control(p, eps_p, eps_v, &x.aux, &drive.perf_eps, feedforward);
     ChannelEval {
         obs,
         reference,

@@ -143,21 +143,34 @@ pub fn observer_transform(xi_p: f64, rho: f64, clamp: f64) -> ObserverTransform 
     }
 }
 
-/// Eqs. (observer) and (alpha) for one agent and dimension, given the network's inputs
+/// What eq. (alpha) makes of the network's inputs and ρ alone: α1, α2 and the
+/// transformation of ξp. The observer's state does not enter, so over a communication step
+/// (inputs held) it changes only with ρ(t): an RK4 step needs it at three instants, not four
+/// times per stage ([`observer_driven`] adds the state).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ObserverDrive {
+    /// α1 = −k1 r ε + γ [L⁻¹ξp]_i (eq. alpha).
+    pub alpha1: f64,
+    /// α2 = −η k2 ξv − η [Lᵀw]_i (eq. alpha).
+    pub alpha2: f64,
+    /// ξp/ρ before clamping.
+    pub ratio: f64,
+    /// |ξp/ρ| ≥ 1: clamped to ±c ([`ObserverGains::ratio_clamp`]).
+    pub clamped: bool,
+    /// ε of the clamped ratio (eq. transformation).
+    pub epsilon: f64,
+    /// r = 1/(ρ(1−x²)) (eq. dot_transformation).
+    pub r: f64,
+}
+
+/// Eq. (alpha) for one agent and dimension, given the network's inputs and ρ
 /// (docs/model.md#observer-and-virtual-laws).
-pub fn observer(gains: &ObserverGains, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval {
+pub fn observer_drive(gains: &ObserverGains, net: &NetworkInputs, perf: &Perf) -> ObserverDrive {
     let tr = observer_transform(net.xi_p, perf.rho, gains.ratio_clamp);
     let gamma = perf.gamma();
     let alpha1 = -gains.k1 * tr.r * tr.epsilon + gamma * net.linv_xi;
     let alpha2 = -gains.eta * gains.k2 * net.xi_v - gains.eta * net.lt_w;
-    let deriv = ObserverState {
-        zeta_p: x.zeta_v + x.alpha1_bar,
-        zeta_v: x.alpha2_bar,
-        alpha1_bar: (alpha1 - x.alpha1_bar) / gains.varsigma1,
-        alpha2_bar: (alpha2 - x.alpha2_bar) / gains.varsigma2,
-    };
-    ObserverEval {
-        deriv,
+    ObserverDrive {
         alpha1,
         alpha2,
         ratio: tr.ratio,
@@ -165,6 +178,33 @@ pub fn observer(gains: &ObserverGains, x: &ObserverState, net: &NetworkInputs, p
         epsilon: tr.epsilon,
         r: tr.r,
     }
+}
+
+/// Eq. (observer) for the state `x` under the virtual laws `d` of eq. (alpha)
+/// (docs/model.md#observer-and-virtual-laws): ζ̇p = ζv + ᾱ1, ζ̇v = ᾱ2 and the filters.
+#[inline]
+pub fn observer_driven(gains: &ObserverGains, x: &ObserverState, d: &ObserverDrive) -> ObserverEval {
+    let deriv = ObserverState {
+        zeta_p: x.zeta_v + x.alpha1_bar,
+        zeta_v: x.alpha2_bar,
+        alpha1_bar: (d.alpha1 - x.alpha1_bar) / gains.varsigma1,
+        alpha2_bar: (d.alpha2 - x.alpha2_bar) / gains.varsigma2,
+    };
+    ObserverEval {
+        deriv,
+        alpha1: d.alpha1,
+        alpha2: d.alpha2,
+        ratio: d.ratio,
+        clamped: d.clamped,
+        epsilon: d.epsilon,
+        r: d.r,
+    }
+}
+
+/// Eqs. (observer) and (alpha) for one agent and dimension, given the network's inputs
+/// (docs/model.md#observer-and-virtual-laws).
+pub fn observer(gains: &ObserverGains, x: &ObserverState, net: &NetworkInputs, perf: &Perf) -> ObserverEval {
+    observer_driven(gains, x, &observer_drive(gains, net, perf))
 }
 
 /// w = r p ε, what the agent sends the network for [Lᵀw]_i (docs/model.md#non-local-terms).
@@ -188,19 +228,22 @@ pub fn observer_constant_gain(
     net: &NetworkInputs,
     perf: &Perf,
 ) -> ObserverEval {
+    observer_driven(gains, x, &observer_drive_constant_gain(gains, rho_c, net, perf))
+}
+
+/// Eq. (alpha) of the constant-gain baseline ([`observer_constant_gain`] without the state).
+pub fn observer_drive_constant_gain(
+    gains: &ObserverGains,
+    rho_c: f64,
+    net: &NetworkInputs,
+    perf: &Perf,
+) -> ObserverDrive {
     let r = 1.0 / rho_c;
     let epsilon = net.xi_p * r;
     let alpha1 = -gains.k1 * r * epsilon;
     let alpha2 = -gains.eta * gains.k2 * net.xi_v - gains.eta * net.lt_w;
-    let deriv = ObserverState {
-        zeta_p: x.zeta_v + x.alpha1_bar,
-        zeta_v: x.alpha2_bar,
-        alpha1_bar: (alpha1 - x.alpha1_bar) / gains.varsigma1,
-        alpha2_bar: (alpha2 - x.alpha2_bar) / gains.varsigma2,
-    };
     let ratio = net.xi_p / perf.rho;
-    ObserverEval {
-        deriv,
+    ObserverDrive {
         alpha1,
         alpha2,
         ratio,

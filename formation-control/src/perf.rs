@@ -34,7 +34,7 @@ pub struct PerformanceFunction {
 pub const REINIT_FACTOR: f64 = 2.0;
 
 /// ρ and its analytic derivatives at one instant.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Perf {
     /// ρ(t).
     pub rho: f64,
@@ -133,15 +133,51 @@ impl PerformanceFunction {
     /// docs/decisions.md#start-time and the shift of [`PerformanceFunction::started_at`]).
     /// A non-positive or non-finite T has no csc part and yields the constant ρ∞.
     pub fn eval(&self, t: f64, branch_t: f64) -> Perf {
-        // t + 0.0 is t bit for bit (but for t = −0): an unshifted run computes exactly what it
-        // computed before the shift existed.
-        let (t, branch_t) = (t + self.clock_shift, branch_t + self.clock_shift);
-        let in_csc_branch = self.t_conv > 0.0 && self.t_conv.is_finite() && branch_t <= self.t_conv;
-        if !in_csc_branch {
+        if !self.in_csc_branch(branch_t) {
             return Perf::constant(self.rho_inf);
         }
+        self.on_csc_branch(self.angle(t).sin_cos())
+    }
+
+    /// ρ and ρε at one instant, as [`PerformanceFunction::eval`] gives each: one `sin_cos`
+    /// serves both when their angles aτ agree bit for bit (the paper's: the same T and
+    /// the same clock), since the sine and cosine of the same number are the same numbers.
+    pub fn eval_pair(rho: &Self, rho_eps: &Self, t: f64, branch_t: f64) -> (Perf, Perf) {
+        let angle = |f: &Self| f.in_csc_branch(branch_t).then(|| f.angle(t));
+        let (a, a_eps) = (angle(rho), angle(rho_eps));
+        let sc = a.map(f64::sin_cos);
+        let sc_eps = match (a_eps, a, sc) {
+            (Some(x), Some(y), Some(sc)) if x.to_bits() == y.to_bits() => Some(sc),
+            _ => a_eps.map(f64::sin_cos),
+        };
+        let at = |f: &Self, sc: Option<(f64, f64)>| match sc {
+            Some(sc) => f.on_csc_branch(sc),
+            None => Perf::constant(f.rho_inf),
+        };
+        (at(rho, sc), at(rho_eps, sc_eps))
+    }
+
+    /// Whether `branch_t` (on the clock τ) lies on the csc branch: T positive and finite and
+    /// τ ≤ T. [`PerformanceFunction::eval`] reads `branch_t` through this alone.
+    #[inline]
+    pub fn in_csc_branch(&self, branch_t: f64) -> bool {
+        // t + 0.0 is t bit for bit (but for t = −0): an unshifted run computes exactly what it
+        // computed before the shift existed.
+        let branch_t = branch_t + self.clock_shift;
+        self.t_conv > 0.0 && self.t_conv.is_finite() && branch_t <= self.t_conv
+    }
+
+    /// aτ with a = π/(2T), τ = t + `clock_shift`: the argument of the csc branch.
+    #[inline]
+    fn angle(&self, t: f64) -> f64 {
         let a = FRAC_PI_2 / self.t_conv;
-        let (sin_at, cos_at) = (a * t).sin_cos();
+        a * (t + self.clock_shift)
+    }
+
+    /// ρ, ρ̇, ρ̈ on the csc branch from (sin aτ, cos aτ).
+    #[inline]
+    fn on_csc_branch(&self, (sin_at, cos_at): (f64, f64)) -> Perf {
+        let a = FRAC_PI_2 / self.t_conv;
         let rho = self.rho_inf / sin_at;
         let rho_dot = -self.rho_inf * a * cos_at / (sin_at * sin_at);
         let rho_ddot = self.rho_inf * a * a * (1.0 + cos_at * cos_at) / (sin_at * sin_at * sin_at);
@@ -222,6 +258,35 @@ mod tests {
         assert_eq!(f.restarted_at(12.0, f64::NAN), f);
         let constant = PerformanceFunction { t_conv: 0.0, ..f };
         assert_eq!(constant.restarted_at(12.0, 3.0), constant);
+    }
+
+    #[test]
+    fn a_pair_is_each_bound_evaluated_alone_bit_for_bit() {
+        let (rho, eps) = (
+            PerformanceFunction::observer_paper(),
+            PerformanceFunction::formation_paper(),
+        );
+        let other_t = PerformanceFunction { t_conv: 3.0, ..eps };
+        let shifted = eps.restarted_at(2.0, 1.7);
+        for g in [eps, other_t, shifted] {
+            for (t, branch_t) in [
+                (1e-3, 1.5e-3),
+                (2.5, 2.5),
+                (4.9995, 5.0005),
+                (3.0, 3.0),
+                (7.0, 7.0),
+            ] {
+                let (a, b) = PerformanceFunction::eval_pair(&rho, &g, t, branch_t);
+                let (x, y) = (rho.eval(t, branch_t), g.eval(t, branch_t));
+                for (p, q) in [(a, x), (b, y)] {
+                    assert_eq!(
+                        [p.rho, p.rho_dot, p.rho_ddot].map(f64::to_bits),
+                        [q.rho, q.rho_dot, q.rho_ddot].map(f64::to_bits),
+                        "t = {t}, branch {branch_t}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -60,7 +60,7 @@ impl UavLimits {
     }
 
     /// tan(tilt_max), with tilts of 90° or more meaning "no cone" and negative ones "vertical only".
-    fn tan_tilt(&self) -> f64 {
+    pub fn tan_tilt(&self) -> f64 {
         if self.tilt_max >= FRAC_PI_2 {
             f64::INFINITY
         } else {
@@ -73,6 +73,12 @@ impl UavLimits {
 ///
 /// See the module docs for the exact order and the choices made.
 pub fn saturate_uav(v: [f64; 3], lim: &UavLimits) -> [f64; 3] {
+    saturate_uav_with(v, lim, lim.tan_tilt())
+}
+
+/// [`saturate_uav`] with `tan_tilt` = [`UavLimits::tan_tilt`] computed by the caller: the
+/// limits are parameters, so a model takes the tangent once per step, not in every stage.
+pub fn saturate_uav_with(v: [f64; 3], lim: &UavLimits, tan_tilt: f64) -> [f64; 3] {
     let [a_x, a_y, mut a_z] = v;
     let mut horizontal = Vector2::new(a_x, a_y);
     let t_max = lim.thrust_max / lim.mass;
@@ -90,7 +96,7 @@ pub fn saturate_uav(v: [f64; 3], lim: &UavLimits) -> [f64; 3] {
     }
 
     // 2. tilt cone.
-    let radius = lim.tan_tilt() * t_z.max(0.0);
+    let radius = tan_tilt * t_z.max(0.0);
     let h = horizontal.norm();
     if h > radius {
         horizontal *= radius / h;
@@ -130,10 +136,20 @@ pub struct AttitudeCommand {
 /// |a| = |(a_x, a_y, g + a_z)|; these invert the translational part of eq. (UAV), so with
 /// U1 = m|a| the plant's acceleration is u. A zero thrust vector gives a level command.
 pub fn attitude_command(u: [f64; 3], psi_d: f64, lim: &UavLimits) -> AttitudeCommand {
+    attitude_command_with(u, psi_d, psi_d.sin_cos(), lim)
+}
+
+/// [`attitude_command`] with (sin ψ_d, cos ψ_d) computed by the caller: ψ_d is a parameter,
+/// so a model takes its sine and cosine once per step, not in every stage.
+pub fn attitude_command_with(
+    u: [f64; 3],
+    psi_d: f64,
+    (sin_psi, cos_psi): (f64, f64),
+    lim: &UavLimits,
+) -> AttitudeCommand {
     let [a_x, a_y, a_z] = u;
     let t_z = lim.g + a_z;
     let norm = Vector3::new(a_x, a_y, t_z).norm();
-    let (sin_psi, cos_psi) = psi_d.sin_cos();
     let sin_phi = if norm > 0.0 {
         ((a_x * sin_psi - a_y * cos_psi) / norm).clamp(-1.0, 1.0)
     } else {
@@ -152,7 +168,13 @@ pub fn attitude_command(u: [f64; 3], psi_d: f64, lim: &UavLimits) -> AttitudeCom
 /// Pass the measured φ, θ to hold the vertical acceleration exactly while the attitude is
 /// still converging; an inverted attitude (cos φ cos θ ≤ 0) gives 0 or U1max, never NaN.
 pub fn thrust(u_z: f64, phi: f64, theta: f64, lim: &UavLimits) -> f64 {
-    let u1 = lim.mass * (lim.g + u_z) / (phi.cos() * theta.cos());
+    thrust_with(u_z, phi.cos(), theta.cos(), lim)
+}
+
+/// [`thrust`] from cos φ and cos θ, which the plant's rotation R(φ, θ, ψ) needs as well:
+/// a model takes them once per stage for both.
+pub fn thrust_with(u_z: f64, cos_phi: f64, cos_theta: f64, lim: &UavLimits) -> f64 {
+    let u1 = lim.mass * (lim.g + u_z) / (cos_phi * cos_theta);
     // f64::max drops a NaN (0/0), which then reads as zero thrust.
     u1.max(0.0).min(lim.thrust_max)
 }

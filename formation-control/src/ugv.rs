@@ -70,10 +70,21 @@ pub struct UgvActuation {
 /// clip u_cmd to ±accel_max per axis, map to T1, T2, clip each to ±torque_max, return what
 /// is realised.
 pub fn ugv_actuation(u_cmd: [f64; 2], theta: f64, v: f64, omega: f64, p: &UgvParams) -> UgvActuation {
+    ugv_actuation_with(u_cmd, &Rotation2::new(theta), v, omega, p)
+}
+
+/// [`ugv_actuation`] for the heading's rotation R(θ), which the plant's kinematics need as
+/// well: a model takes sin θ and cos θ once per stage for both.
+pub fn ugv_actuation_with(
+    u_cmd: [f64; 2],
+    heading: &Rotation2<f64>,
+    v: f64,
+    omega: f64,
+    p: &UgvParams,
+) -> UgvActuation {
     let accel_max = p.accel_max.abs();
     let u = Vector2::from(u_cmd.map(|u| u.max(-accel_max).min(accel_max)));
     // R(θ) maps the body frame (along the heading, across it) into the world frame.
-    let heading = Rotation2::new(theta);
     let [a_par, a_perp]: [f64; 2] = heading.inverse_transform_vector(&u).into();
     let v_dot_d = a_par + p.l_r * omega * omega;
     let omega_dot_d = (a_perp - v * omega) / p.l_r;
