@@ -341,14 +341,17 @@ impl<const D: usize> ControllerVars<D> {
             clock_shift: 0.0,
         }
         .started_at(r[s.t_s], t0);
-        // Arrays, not Vecs: this runs twice per step and must not allocate.
-        let channels = array::from_fn(|l| ChannelParams {
+        // Arrays, not Vecs: this runs every step and must not allocate. The dimensions
+        // differ in k_s only: one channel's parameters, copied and given each its own k_s
+        // (array::from_fn would build each in a temporary and move it, some 800
+        // instructions per step).
+        let shared = ChannelParams {
             obs,
             vppb: VppbGains {
                 delta1: r[s.delta1],
                 delta2: r[s.delta2],
                 lambda_s: r[s.lambda_s],
-                k_s: r[self.dims[l].params.k_s],
+                k_s: 0.0,
                 omega_a: r[s.omega_a],
             },
             perf,
@@ -358,7 +361,11 @@ impl<const D: usize> ControllerVars<D> {
             constant,
             // The certified law's, set from its parameters (fmu_agent::certified).
             release_accel: 0.0,
-        });
+        };
+        let mut channels = [shared; D];
+        for (ch, d) in channels.iter_mut().zip(&self.dims) {
+            ch.vppb.k_s = r[d.params.k_s];
+        }
         let mut offset = [0.0; 3];
         for (o, d) in offset.iter_mut().zip(&self.dims) {
             *o = r[d.params.h_offset];
@@ -388,19 +395,24 @@ impl<const D: usize> ControllerVars<D> {
 
     /// The inputs of every dimension, held over the step.
     pub(crate) fn inputs(&self, r: &[f64]) -> [ChannelInputs; D] {
-        self.dims.map(|DimVars { inputs: i, .. }| ChannelInputs {
-            net: NetworkInputs {
-                xi_p: r[i.xi_p],
-                xi_v: r[i.xi_v],
-                linv_xi: r[i.linv_xi],
-                lt_w: r[i.lt_w],
-            },
-            leader: Reference {
-                p: r[i.leader_p],
-                v: r[i.leader_v],
-                a: r[i.leader_a],
-            },
-        })
+        // Filled in place: `map` moves every element through a drain guard.
+        let mut inputs = [ChannelInputs::default(); D];
+        for (inp, DimVars { inputs: i, .. }) in inputs.iter_mut().zip(&self.dims) {
+            *inp = ChannelInputs {
+                net: NetworkInputs {
+                    xi_p: r[i.xi_p],
+                    xi_v: r[i.xi_v],
+                    linv_xi: r[i.linv_xi],
+                    lt_w: r[i.lt_w],
+                },
+                leader: Reference {
+                    p: r[i.leader_p],
+                    v: r[i.leader_v],
+                    a: r[i.leader_a],
+                },
+            };
+        }
+        inputs
     }
 
     /// Writes the outputs of every dimension and ρ, ρε at the instant of the offset `h`

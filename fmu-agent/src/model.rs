@@ -536,10 +536,13 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
         step: Option<(&[ChannelInputs; D], &mut DriveMemo<D>)>,
     ) {
         let inputs = vars.controller.inputs(&v.real);
-        let mut fresh = DriveMemo::new();
+        let mut fresh;
         let memo = match step {
             Some((step_inputs, memo)) if same_inputs(step_inputs, &inputs) => memo,
-            _ => &mut fresh,
+            _ => {
+                fresh = DriveMemo::new();
+                &mut fresh
+            }
         };
         let (s, controls, applied) = steer_any(p, w, &inputs, memo, t, t, &self.x);
         let drive = &memo.drive;

@@ -188,6 +188,10 @@ pub struct VppbEval {
 ///
 /// v = −k_s s + feedforward − ωa² q1 − 2ωa q2 − (ρε/E')(Δ + λs Ė); see the module docs for
 /// why this yields ṡ = −(E'/ρε) k_s s.
+///
+/// Inlined into the channel's evaluation, its one caller per stage: as a call it spent
+/// some 20 of its 150 instructions on the call and on returning the struct through memory.
+#[inline(always)]
 pub fn vppb_control(
     g: &VppbGains,
     eps_p: f64,
