@@ -343,6 +343,16 @@ fn same_branches<P: Plant<D>, const D: usize>(p: &Params<P, D>, a: f64, b: f64) 
     })
 }
 
+/// What a step hands the outputs at its end ([`AgentModel::write_outputs`]).
+struct StepEnd<'a, const D: usize> {
+    /// The inputs the step read from the variables.
+    read: &'a [ChannelInputs; D],
+    /// The inputs it integrated with (the certified law cuts some off).
+    integrated: &'a [ChannelInputs; D],
+    /// The drives of its last instant.
+    memo: &'a mut DriveMemo<D>,
+}
+
 /// `a` and `b` are the same inputs bit for bit (a drive computed from one serves the other).
 fn same_inputs<const D: usize>(a: &[ChannelInputs; D], b: &[ChannelInputs; D]) -> bool {
     let bits = |i: &ChannelInputs| {
@@ -521,9 +531,10 @@ fn integrate<const N: usize>(
 }
 
 impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
-    /// Writes every output at time t from the state and the held inputs. `step` is the
-    /// inputs and the drive memo of the step that ends at t, if any: its last drive serves
-    /// the outputs when the inputs are still those the step was integrated with.
+    /// Writes every output at time t from the state and the held inputs. `step` is what
+    /// the step that ends at t has: the inputs it read (still those of `v`: nothing writes
+    /// them during a step), the inputs it integrated with and its drive memo, whose last
+    /// drive serves the outputs when the two agree.
     #[allow(clippy::too_many_arguments)]
     fn write_outputs(
         &mut self,
@@ -533,15 +544,22 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
         v: &mut Values,
         ctx: &mut Ctx,
         t: f64,
-        step: Option<(&[ChannelInputs; D], &mut DriveMemo<D>)>,
+        step: Option<StepEnd<'_, D>>,
     ) {
-        let inputs = vars.controller.inputs(&v.real);
         let mut fresh;
-        let memo = match step {
-            Some((step_inputs, memo)) if same_inputs(step_inputs, &inputs) => memo,
-            _ => {
+        let (inputs, memo) = match step {
+            Some(StepEnd {
+                read,
+                integrated,
+                memo,
+            }) if same_inputs(read, integrated) => (*read, memo),
+            Some(StepEnd { read, .. }) => {
                 fresh = DriveMemo::new();
-                &mut fresh
+                (*read, &mut fresh)
+            }
+            None => {
+                fresh = DriveMemo::new();
+                (vars.controller.inputs(&v.real), &mut fresh)
             }
         };
         let (s, controls, applied) = steer_any(p, w, &inputs, memo, t, t, &self.x);
@@ -762,7 +780,8 @@ where
         h: f64,
     ) -> Result<(), String> {
         let mut p = Params::read(vars, v, self.mode, self.t0, &self.reinit);
-        let mut inputs = vars.controller.inputs(&v.real);
+        let read = vars.controller.inputs(&v.real);
+        let mut inputs = read;
         if p.controller.rho_reinit {
             self.reinit_bounds(&mut p, &inputs, ctx, t, h);
         }
@@ -797,7 +816,12 @@ where
                 rhs_of::<P, CertifiedLaw, D>(&p, &inputs, d, branch_t, xx, dx);
             }),
         }?;
-        self.write_outputs(vars, &p, &widening, v, ctx, t + h, Some((&inputs, &mut memo)));
+        let end = StepEnd {
+            read: &read,
+            integrated: &inputs,
+            memo: &mut memo,
+        };
+        self.write_outputs(vars, &p, &widening, v, ctx, t + h, Some(end));
         Ok(())
     }
 
