@@ -5,13 +5,12 @@ use std::array;
 
 use fmi2_slave::Values;
 use formation_control::actuator::ActuatorFault;
-use formation_control::certified::Widening;
 use formation_control::channel::{
-    CertifiedLaw, ChannelEval, ChannelInputs, ChannelParams, ChannelState, ConstantGains, Law, LawKind,
+    ChannelDrive, ChannelEval, ChannelInputs, ChannelParams, ChannelState, ConstantGains, Law,
 };
 use formation_control::observer::{NetworkInputs, ObserverGains, Reference, ReferenceMode, RATIO_CLAMP};
 use formation_control::perf::PerformanceFunction;
-use formation_control::trajectory::FormationOffset;
+use formation_control::trajectory::{FormationOffset, Offset};
 use formation_control::vppb::VppbGains;
 
 use crate::table::{Decl, Unit};
@@ -342,14 +341,17 @@ impl<const D: usize> ControllerVars<D> {
             clock_shift: 0.0,
         }
         .started_at(r[s.t_s], t0);
-        // Arrays, not Vecs: this runs twice per step and must not allocate.
-        let channels = array::from_fn(|l| ChannelParams {
+        // Arrays, not Vecs: this runs every step and must not allocate. The dimensions
+        // differ in k_s only: one channel's parameters, copied and given each its own k_s
+        // (array::from_fn would build each in a temporary and move it, some 800
+        // instructions per step).
+        let shared = ChannelParams {
             obs,
             vppb: VppbGains {
                 delta1: r[s.delta1],
                 delta2: r[s.delta2],
                 lambda_s: r[s.lambda_s],
-                k_s: r[self.dims[l].params.k_s],
+                k_s: 0.0,
                 omega_a: r[s.omega_a],
             },
             perf,
@@ -359,7 +361,11 @@ impl<const D: usize> ControllerVars<D> {
             constant,
             // The certified law's, set from its parameters (fmu_agent::certified).
             release_accel: 0.0,
-        });
+        };
+        let mut channels = [shared; D];
+        for (ch, d) in channels.iter_mut().zip(&self.dims) {
+            ch.vppb.k_s = r[d.params.k_s];
+        }
         let mut offset = [0.0; 3];
         for (o, d) in offset.iter_mut().zip(&self.dims) {
             *o = r[d.params.h_offset];
@@ -389,45 +395,45 @@ impl<const D: usize> ControllerVars<D> {
 
     /// The inputs of every dimension, held over the step.
     pub(crate) fn inputs(&self, r: &[f64]) -> [ChannelInputs; D] {
-        self.dims.map(|DimVars { inputs: i, .. }| ChannelInputs {
-            net: NetworkInputs {
-                xi_p: r[i.xi_p],
-                xi_v: r[i.xi_v],
-                linv_xi: r[i.linv_xi],
-                lt_w: r[i.lt_w],
-            },
-            leader: Reference {
-                p: r[i.leader_p],
-                v: r[i.leader_v],
-                a: r[i.leader_a],
-            },
-        })
+        // Filled in place: `map` moves every element through a drain guard.
+        let mut inputs = [ChannelInputs::default(); D];
+        for (inp, DimVars { inputs: i, .. }) in inputs.iter_mut().zip(&self.dims) {
+            *inp = ChannelInputs {
+                net: NetworkInputs {
+                    xi_p: r[i.xi_p],
+                    xi_v: r[i.xi_v],
+                    linv_xi: r[i.linv_xi],
+                    lt_w: r[i.lt_w],
+                },
+                leader: Reference {
+                    p: r[i.leader_p],
+                    v: r[i.leader_v],
+                    a: r[i.leader_a],
+                },
+            };
+        }
+        inputs
     }
 
-    /// Writes the outputs of every dimension and ρ, ρε at time `t`.
+    /// Writes the outputs of every dimension and ρ, ρε at the instant of the offset `h`
+    /// and the channels' `drives` (ρ, ρε and eq. alpha of the inputs held, widened under
+    /// the certified law).
     pub(crate) fn write_outputs(
         &self,
         r: &mut [f64],
         params: &ControllerParams<D>,
-        widening: &Widening,
+        h: &Offset,
+        drives: &[ChannelDrive; D],
         states: &[ChannelState; D],
         s: &Steering<D>,
-        t: f64,
     ) {
-        let h = params.offset.eval(t);
         for (l, d) in self.dims.iter().enumerate() {
-            let (ch, state, eval) = (&params.channels[l], &states[l], &s.channels[l]);
-            // The paper's and the baseline's ρε output needs ρ only, not its derivatives.
-            let (perf, rho_eps) = if ch.law == Law::Certified {
-                let (perf, perf_eps) = CertifiedLaw::bounds(ch, widening, t, t);
-                (perf, perf_eps.rho)
-            } else {
-                (ch.perf.eval(t, t), ch.perf_eps.eval(t, t).rho)
-            };
+            let (ch, state, eval, drive) = (&params.channels[l], &states[l], &s.channels[l], &drives[l]);
+            let (perf, rho_eps) = (drive.perf, drive.perf_eps.rho);
             let o = &d.outputs;
             // w uses the xi_p held over the step that just ended (docs/decisions.md): no
             // output may feed through from an input.
-            r[o.w] = ch.w(r[d.inputs.xi_p], &perf);
+            r[o.w] = drive.w(ch);
             r[o.zeta_p] = state.obs.zeta_p;
             r[o.zeta_v] = state.obs.zeta_v;
             r[o.pos] = s.pos[l];
