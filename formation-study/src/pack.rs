@@ -1,10 +1,12 @@
-//! Packaging of the project's own FMUs (uav.fmu, ugv.fmu, network.fmu) from this build:
-//! the model descriptions come from the same functions the binaries call at
-//! `fmi2Instantiate`, the binaries from the build folder next to this executable.
+//! Packaging of the project's own FMUs (uav.fmu, ugv.fmu, network.fmu) from this build, as
+//! FMI 2.0 or FMI 3.0 Co-Simulation FMUs: the model descriptions come from the same
+//! functions the binaries call at `fmi2Instantiate` / `fmi3InstantiateCoSimulation`, the
+//! binaries (`lib<m>.so`, `lib<m>_fmi3.so`) from the build folder next to this executable.
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use fmi2_slave::package::{write_fmu, FmuPackage};
+pub use fmi2_slave::package::FmiVersion;
+use fmi2_slave::package::{write_fmu_version, FmuPackage};
 pub use fmu_network::topology::NetworkConfig;
 
 /// Paths of the three packed FMUs.
@@ -18,6 +20,31 @@ pub struct PackedFmus {
 /// Environment variable naming the folder that holds `libuav.so` & co., when they are not
 /// next to the running executable.
 pub const LIB_DIR_ENV: &str = "FORMATION_FMU_LIB_DIR";
+
+/// Every FMU shared library the workspace builds (`lib<name>.so`): the FMI 2.0 and FMI 3.0
+/// exports of the three models and the container. A folder counts as this build's only
+/// when it holds them all, so that a stale folder from before a library was added is not
+/// taken for a complete one.
+pub const LIBRARIES: &[&str] = &[
+    "uav",
+    "ugv",
+    "network",
+    "container",
+    "uav_fmi3",
+    "ugv_fmi3",
+    "network_fmi3",
+];
+
+/// The cargo packages of [`LIBRARIES`].
+const LIBRARY_PACKAGES: &[&str] = &[
+    "fmu-uav-export",
+    "fmu-ugv-export",
+    "fmu-network-export",
+    "fmu-container-export",
+    "fmu-uav-export3",
+    "fmu-ugv-export3",
+    "fmu-network-export3",
+];
 
 /// Folder holding the FMU shared libraries of this build.
 pub fn library_dir() -> anyhow::Result<PathBuf> {
@@ -34,11 +61,7 @@ pub fn library_dir() -> anyhow::Result<PathBuf> {
             }
         }
     }
-    let complete = |dir: &Path| {
-        ["uav", "ugv", "network"]
-            .iter()
-            .all(|m| dir.join(format!("lib{m}.so")).is_file())
-    };
+    let complete = |dir: &Path| LIBRARIES.iter().all(|m| dir.join(format!("lib{m}.so")).is_file());
     if let Some(dir) = candidates.iter().find(|d| complete(d)) {
         return Ok(dir.clone());
     }
@@ -47,8 +70,10 @@ pub fn library_dir() -> anyhow::Result<PathBuf> {
             return Ok(dir);
         }
     }
+    let names: Vec<String> = LIBRARIES.iter().map(|m| format!("lib{m}.so")).collect();
     bail!(
-        "the FMU libraries libuav.so, libugv.so, libnetwork.so were not found in {}; build them with `cargo build --release --workspace` (or set {LIB_DIR_ENV})",
+        "the FMU libraries {} were not all found in {}; build them with `cargo build --release --workspace` (or set {LIB_DIR_ENV})",
+        names.join(", "),
         candidates.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
     )
 }
@@ -83,31 +108,34 @@ fn build_under_cargo() -> anyhow::Result<Option<PathBuf>> {
         "building the FMU libraries ({profile} profile) into {}",
         dir.display()
     );
+    let packages: Vec<&str> = LIBRARY_PACKAGES.iter().flat_map(|p| ["-p", p]).collect();
     let status = std::process::Command::new(cargo)
         .current_dir(&workspace)
         .args(["build", "--profile", &profile, "--target-dir"])
         .arg(&target_dir)
-        .args([
-            "-p",
-            "fmu-uav-export",
-            "-p",
-            "fmu-ugv-export",
-            "-p",
-            "fmu-network-export",
-            "-p",
-            "fmu-container-export",
-        ])
+        .args(&packages)
         .status()
         .context("running cargo to build the FMU libraries")?;
     if !status.success() {
-        bail!("`cargo build -p fmu-uav-export -p fmu-ugv-export -p fmu-network-export` failed ({status})");
+        bail!("`cargo build {}` failed ({status})", packages.join(" "));
     }
     *built = Some(dir.clone());
     Ok(Some(dir))
 }
 
-/// Writes `uav.fmu`, `ugv.fmu` and `network.fmu` (for `network`) into `out_dir`.
+/// Writes `uav.fmu`, `ugv.fmu` and `network.fmu` (for `network`) into `out_dir`, as FMI 2.0.
 pub fn pack_builtin(out_dir: &Path, network: &NetworkConfig) -> anyhow::Result<PackedFmus> {
+    pack_builtin_version(out_dir, network, FmiVersion::V2)
+}
+
+/// Writes `uav.fmu`, `ugv.fmu` and `network.fmu` (for `network`) into `out_dir` as FMUs of
+/// `version`: the same descriptions, documentation and resources either way; FMI 3.0 takes
+/// the `lib<m>_fmi3.so` binaries.
+pub fn pack_builtin_version(
+    out_dir: &Path,
+    network: &NetworkConfig,
+    version: FmiVersion,
+) -> anyhow::Result<PackedFmus> {
     let lib = library_dir()?;
     std::fs::create_dir_all(out_dir)
         .with_context(|| format!("cannot create the output folder {}", out_dir.display()))?;
@@ -128,14 +156,17 @@ pub fn pack_builtin(out_dir: &Path, network: &NetworkConfig) -> anyhow::Result<P
         ),
     ];
     for (desc, name, documentation, resources) in packs {
-        let binary = lib.join(format!("lib{name}.so"));
+        let binary = match version {
+            FmiVersion::V2 => lib.join(format!("lib{name}.so")),
+            FmiVersion::V3 => lib.join(format!("lib{name}_fmi3.so")),
+        };
         let pkg = FmuPackage {
             desc,
             binary: &binary,
             documentation,
             resources,
         };
-        write_fmu(&pkg, &out_dir.join(format!("{name}.fmu"))).map_err(anyhow::Error::msg)?;
+        write_fmu_version(&pkg, &out_dir.join(format!("{name}.fmu")), version).map_err(anyhow::Error::msg)?;
     }
     Ok(PackedFmus {
         uav: out_dir.join("uav.fmu"),

@@ -161,6 +161,10 @@ enum Command {
         /// Take the network from this scenario's [network] (default: the paper's).
         #[arg(long)]
         scenario: Option<PathBuf>,
+        /// FMI version of the archives: 2 (FMI 2.0, the default) or 3 (FMI 3.0
+        /// Co-Simulation, binaries/x86_64-linux).
+        #[arg(long, default_value = "2", value_parser = ["2", "3"])]
+        fmi_version: String,
     },
     /// Run a campaign: the cases of a design over a base scenario, on local worker
     /// processes; writes DIR/campaign.csv, summary.md, summary.html and cases/<id>/.
@@ -480,7 +484,17 @@ fn dispatch(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Scenario { kind } => write_generated(kind, quiet),
-        Command::Pack { out, scenario } => pack(&out, scenario.as_deref(), quiet),
+        Command::Pack {
+            out,
+            scenario,
+            fmi_version,
+        } => {
+            let version = match fmi_version.as_str() {
+                "3" => formation_study::pack::FmiVersion::V3,
+                _ => formation_study::pack::FmiVersion::V2,
+            };
+            pack(&out, scenario.as_deref(), version, quiet)
+        }
         Command::ExportSsp { scenario, out } => export_ssp(scenario.as_deref(), out, quiet),
         Command::ExportFmu { scenario, out } => export_fmu(scenario.as_deref(), out, quiet),
         Command::Campaign(args) => campaign(args, quiet),
@@ -811,7 +825,12 @@ fn write_generated(kind: ScenarioKind, quiet: bool) -> Result<()> {
 }
 
 /// `pack`: the project's FMUs from this build.
-fn pack(out: &std::path::Path, scenario: Option<&std::path::Path>, quiet: bool) -> Result<()> {
+fn pack(
+    out: &std::path::Path,
+    scenario: Option<&std::path::Path>,
+    version: formation_study::pack::FmiVersion,
+    quiet: bool,
+) -> Result<()> {
     let net = match scenario {
         Some(p) => study::network_config(&study::scenario_from_file(p)?),
         None => fmu_network_paper(),
@@ -822,7 +841,7 @@ fn pack(out: &std::path::Path, scenario: Option<&std::path::Path>, quiet: bool) 
             out.display()
         ))
     })?;
-    let p = formation_study::pack::pack_builtin(out, &net)?;
+    let p = formation_study::pack::pack_builtin_version(out, &net, version)?;
     if !quiet {
         println!(
             "{}\n{}\n{}",

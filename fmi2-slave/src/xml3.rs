@@ -1,0 +1,232 @@
+//! The FMI 3.0 modelDescription.xml, written from the same [`ModelDescription`] (variable
+//! table, capabilities, units, log categories, default experiment) as the FMI 2.0 one in
+//! [`crate::xml`]. The mapping (docs/fmi-notes.md#fmi-30):
+//!
+//! - Real → `<Float64>`, Integer → `<Int32>`, Boolean → `<Boolean>`, String → `<String>`
+//!   with its start as a `<Start value="…"/>` child; value references unchanged;
+//! - `instantiationToken` is the FMI 2.0 GUID, which `fmi3InstantiateCoSimulation` checks;
+//! - the independent variable `time` (FMI 3.0 requires one) is a `<Float64>` with
+//!   causality `independent` and value reference [`ModelDescription::time_vr`];
+//! - `<Output>` for each output with the FMI 2.0 dependencies (value references in FMI
+//!   3.0, indices in FMI 2.0: with value reference = index they are the same numbers),
+//!   `<InitialUnknown>` for the outputs with initial approx/calculated and the calculated
+//!   parameters, without a dependency list.
+//!
+//! Written directly here while the `fmi3-model` crate (types, writer and validator of FMI
+//! 3.0 descriptions) is not on this branch; no `generationDateAndTime`, so the same source
+//! gives the same bytes.
+
+use std::fmt::Write as _;
+
+use fmi2_model::escape;
+
+use crate::variables::{Causality, Dependencies, Initial, Start, VarType, Variability, UNITS};
+use crate::{ModelDescription, LOG_CATEGORIES};
+
+/// The FMI 3.0 modelDescription.xml.
+pub(crate) fn model_description_xml3(d: &ModelDescription) -> String {
+    let mut x = String::new();
+    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let _ = write!(
+        x,
+        "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"{}\" instantiationToken=\"{}\" description=\"{}\" version=\"{}\" generationTool=\"fmi2-slave {}\" variableNamingConvention=\"flat\">\n",
+        escape(&d.info.model_name),
+        escape(&d.guid),
+        escape(&d.info.description),
+        escape(d.info.version),
+        env!("CARGO_PKG_VERSION"),
+    );
+    let _ = write!(
+        x,
+        "  <CoSimulation modelIdentifier=\"{}\" canBeInstantiatedOnlyOncePerProcess=\"{}\" canGetAndSetFMUState=\"{}\" canSerializeFMUState=\"{}\" canHandleVariableCommunicationStepSize=\"true\" maxOutputDerivativeOrder=\"0\" providesIntermediateUpdate=\"false\" mightReturnEarlyFromDoStep=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\"/>\n",
+        escape(d.info.model_identifier),
+        d.only_once_per_process,
+        d.can_get_and_set_state,
+        d.can_serialize_state,
+    );
+    units(&mut x, d);
+    x.push_str("  <LogCategories>\n");
+    for (name, description) in LOG_CATEGORIES {
+        let _ = writeln!(
+            x,
+            "    <Category name=\"{}\" description=\"{}\"/>",
+            escape(*name),
+            escape(*description)
+        );
+    }
+    x.push_str("  </LogCategories>\n");
+    if let Some((start, stop, step)) = d.default_experiment {
+        let _ = writeln!(
+            x,
+            "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
+            real(start),
+            real(stop),
+            real(step)
+        );
+    }
+    variables(&mut x, d);
+    model_structure(&mut x, d);
+    x.push_str("</fmiModelDescription>\n");
+    x
+}
+
+/// An xs:double: Rust's shortest representation that reads back to the same bits.
+fn real(v: f64) -> String {
+    format!("{v:?}")
+}
+
+fn units(x: &mut String, d: &ModelDescription) {
+    let mut used: Vec<&str> = d.vars.vars().iter().filter_map(|v| v.unit).collect();
+    used.push("s"); // the unit of `time`
+    used.sort_unstable();
+    used.dedup();
+    const BASE: [&str; 8] = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
+    x.push_str("  <UnitDefinitions>\n");
+    for u in used {
+        match UNITS.iter().find(|(n, _, _)| *n == u) {
+            Some((_, exponents, factor)) => {
+                let _ = write!(x, "    <Unit name=\"{}\">\n      <BaseUnit", escape(u));
+                for (n, e) in BASE.iter().zip(exponents) {
+                    if *e != 0 {
+                        let _ = write!(x, " {n}=\"{e}\"");
+                    }
+                }
+                if *factor != 1.0 {
+                    let _ = write!(x, " factor=\"{}\"", real(*factor));
+                }
+                x.push_str("/>\n    </Unit>\n");
+            }
+            None => {
+                let _ = writeln!(x, "    <Unit name=\"{}\"/>", escape(u));
+            }
+        }
+    }
+    x.push_str("  </UnitDefinitions>\n");
+}
+
+/// The FMI 3.0 element name of a variable of base type `ty`.
+pub(crate) fn element(ty: VarType) -> &'static str {
+    crate::ffi3::fmi3_type_name(ty)
+}
+
+fn variables(x: &mut String, d: &ModelDescription) {
+    x.push_str("  <ModelVariables>\n");
+    let _ = writeln!(
+        x,
+        "    <Float64 name=\"time\" valueReference=\"{}\" description=\"Simulation time\" causality=\"independent\" variability=\"continuous\" unit=\"s\"/>",
+        d.time_vr()
+    );
+    for (vr, v) in d.vars.vars().iter().enumerate() {
+        let el = element(v.ty);
+        let _ = write!(
+            x,
+            "    <{el} name=\"{}\" valueReference=\"{vr}\"",
+            escape(&v.name)
+        );
+        if !v.description.is_empty() {
+            let _ = write!(x, " description=\"{}\"", escape(&v.description));
+        }
+        let _ = write!(
+            x,
+            " causality=\"{}\" variability=\"{}\"",
+            v.causality.xml_name(),
+            v.variability.xml_name()
+        );
+        if let Some(i) = v.initial {
+            let _ = write!(x, " initial=\"{}\"", i.xml_name());
+        }
+        if v.ty == VarType::Real {
+            if let Some(u) = v.unit {
+                let _ = write!(x, " unit=\"{}\"", escape(u));
+            }
+        }
+        match v.ty {
+            VarType::Real => {
+                if let Some(m) = v.min {
+                    let _ = write!(x, " min=\"{}\"", real(m));
+                }
+                if let Some(m) = v.max {
+                    let _ = write!(x, " max=\"{}\"", real(m));
+                }
+            }
+            VarType::Integer | VarType::Enumeration => {
+                if let Some(m) = v.min {
+                    let _ = write!(x, " min=\"{}\"", m as i64);
+                }
+                if let Some(m) = v.max {
+                    let _ = write!(x, " max=\"{}\"", m as i64);
+                }
+            }
+            VarType::Boolean | VarType::String => {}
+        }
+        match &v.start {
+            Some(Start::Real(s)) => {
+                let _ = write!(x, " start=\"{}\"", real(*s));
+            }
+            Some(Start::Integer(s)) => {
+                let _ = write!(x, " start=\"{s}\"");
+            }
+            Some(Start::Boolean(s)) => {
+                let _ = write!(x, " start=\"{s}\"");
+            }
+            Some(Start::String(s)) => {
+                let _ = write!(x, ">\n      <Start value=\"{}\"/>\n    </{el}>\n", escape(s));
+                continue;
+            }
+            _ => {}
+        }
+        x.push_str("/>\n");
+    }
+    x.push_str("  </ModelVariables>\n");
+}
+
+fn model_structure(x: &mut String, d: &ModelDescription) {
+    let vars = d.vars.vars();
+    x.push_str("  <ModelStructure>\n");
+    for (vr, v) in vars.iter().enumerate() {
+        if v.causality != Causality::Output {
+            continue;
+        }
+        match &v.dependencies {
+            Dependencies::All => {
+                let _ = writeln!(x, "    <Output valueReference=\"{vr}\"/>");
+            }
+            Dependencies::None => {
+                let _ = writeln!(x, "    <Output valueReference=\"{vr}\" dependencies=\"\"/>");
+            }
+            Dependencies::Inputs(list) => {
+                let deps: Vec<String> = list.iter().map(|i| i.to_string()).collect();
+                let _ = writeln!(
+                    x,
+                    "    <Output valueReference=\"{vr}\" dependencies=\"{}\"/>",
+                    deps.join(" ")
+                );
+            }
+        }
+    }
+    for vr in initial_unknowns(d) {
+        let _ = writeln!(x, "    <InitialUnknown valueReference=\"{vr}\"/>");
+    }
+    x.push_str("  </ModelStructure>\n");
+}
+
+/// The outputs with initial approx or calculated and the calculated parameters (FMI 3.0
+/// §2.4.8: the model has no continuous states), in value-reference order.
+pub(crate) fn initial_unknowns(d: &ModelDescription) -> Vec<usize> {
+    d.vars
+        .vars()
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| {
+            let initial = v.initial.or(match (v.causality, v.variability) {
+                (Causality::Output, Variability::Constant) => Some(Initial::Exact),
+                (Causality::Output, _) | (Causality::CalculatedParameter, _) => Some(Initial::Calculated),
+                _ => None,
+            });
+            (v.causality == Causality::Output
+                && matches!(initial, Some(Initial::Approx | Initial::Calculated)))
+                || v.causality == Causality::CalculatedParameter
+        })
+        .map(|(i, _)| i)
+        .collect()
+}
