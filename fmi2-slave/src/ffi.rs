@@ -43,7 +43,7 @@ fn prototypes() -> std::sync::MutexGuard<'static, Vec<Prototype>> {
 /// and resources folder that is still alive (the contract of `Model::instantiate`: its
 /// result depends on the resources only).
 #[allow(clippy::type_complexity)]
-pub(crate) fn instantiate_shared<M: Model + Send>(
+fn instantiate_shared<M: Model + Send>(
     resources: Option<&std::path::Path>,
 ) -> Result<(M, std::sync::Arc<M::Static>, std::sync::Arc<ModelDescription>), String>
 where
@@ -79,7 +79,7 @@ where
 }
 
 /// Forgets the prototypes of models whose instances are all freed.
-pub(crate) fn forget_dead_prototypes() {
+fn forget_dead_prototypes() {
     let mut list = prototypes();
     list.retain(|p| p.desc.strong_count() > 0);
     if list.is_empty() {
@@ -151,7 +151,7 @@ fn handle<M>(s: &Snapshot<M>) -> fmi2FMUstate {
     (s as *const Snapshot<M>).cast_mut().cast()
 }
 
-pub(crate) fn to_cstring(s: &str) -> CString {
+fn to_cstring(s: &str) -> CString {
     CString::new(s.replace('\0', "\u{fffd}")).unwrap_or_default()
 }
 
@@ -224,7 +224,7 @@ impl<M: Model> Component<M> {
     }
 }
 
-pub(crate) fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
+fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
     if let Some(s) = p.downcast_ref::<&str>() {
         format!("internal error (panic): {s}")
     } else if let Some(s) = p.downcast_ref::<String>() {
@@ -279,7 +279,7 @@ fn with<M: Model>(
 /// # Safety
 /// When `n > 0` and `p` is not NULL, `p` points to `n` initialised, aligned elements that
 /// nothing writes to during `'a`.
-pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
     } else if p.is_null() {
@@ -296,7 +296,7 @@ pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
 /// # Safety
 /// When `n > 0` and `p` is not NULL, `p` points to `n` aligned elements that nothing else
 /// reads or writes during `'a`.
-pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
     } else if p.is_null() {
@@ -350,7 +350,7 @@ unsafe fn set_args<'a, T>(
 /// # Safety
 /// `p` is NULL or points to a NUL-terminated string (an `fmi2String`, FMI 2.0 §2.1.2) that
 /// stays unchanged during the call.
-pub(crate) unsafe fn opt_str(p: fmi2String) -> Option<String> {
+unsafe fn opt_str(p: fmi2String) -> Option<String> {
     if p.is_null() {
         None
     } else {

@@ -898,10 +898,4 @@ impl<M: Model> Instance<M> {
     pub(crate) fn last_successful_time(&self) -> f64 {
         self.cur.time
     }
-
-    /// The description the instance was made from (the FMI 3.0 layer reads the variable
-    /// types and dependencies from it).
-    pub(crate) fn desc(&self) -> &ModelDescription {
-        &self.desc
-    }
 }

@@ -13,14 +13,11 @@
 
 #[allow(unsafe_code)]
 pub mod ffi;
-#[allow(unsafe_code)]
-pub mod ffi3;
 pub(crate) mod instance;
 pub mod package;
 pub(crate) mod uri;
 pub(crate) mod variables;
 pub(crate) mod xml;
-pub(crate) mod xml3;
 
 #[cfg(test)]
 mod tests;
@@ -104,18 +101,6 @@ impl ModelDescription {
     /// modelDescription.xml for this description.
     pub fn to_xml(&self) -> String {
         xml::model_description_xml(self)
-    }
-
-    /// The FMI 3.0 modelDescription.xml for this description: the same variables, with the
-    /// independent variable `time` added (value reference [`ModelDescription::time_vr`]).
-    pub fn to_xml3(&self) -> String {
-        xml3::model_description_xml3(self)
-    }
-
-    /// The value reference of the independent variable `time` in FMI 3.0: the first one
-    /// after the table.
-    pub fn time_vr(&self) -> u32 {
-        u32::try_from(self.vars.len()).expect("a table of at most 2^32 - 1 variables")
     }
 }
 

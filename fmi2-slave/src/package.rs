@@ -1,6 +1,5 @@
-//! `.fmu` archives: modelDescription.xml, `binaries/linux64/<id>.so` (FMI 2.0) or
-//! `binaries/x86_64-linux/<id>.so` (FMI 3.0), documentation and resources, zipped with
-//! fixed timestamps so that the same build gives the same bytes.
+//! `.fmu` archives: modelDescription.xml, `binaries/linux64/<id>.so`, documentation and
+//! resources, zipped with fixed timestamps so that the same build gives the same bytes.
 
 use std::io::Write;
 use std::path::Path;
@@ -24,22 +23,8 @@ pub struct FmuPackage<'a> {
     pub resources: Vec<(String, Vec<u8>)>,
 }
 
-/// The FMI version of an archive.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FmiVersion {
-    /// FMI 2.0: `binaries/linux64`, the `fmi2*` functions.
-    V2,
-    /// FMI 3.0: `binaries/x86_64-linux`, the `fmi3*` functions.
-    V3,
-}
-
-/// documentation/index.html: the given prose followed by the variable table, in the terms of
-/// `version` (the FMI 2.0 text is the one this layer always wrote).
-pub(crate) fn documentation_html_for(
-    desc: &ModelDescription,
-    body_html: &str,
-    version: FmiVersion,
-) -> String {
+/// documentation/index.html: the given prose followed by the variable table.
+pub(crate) fn documentation_html(desc: &ModelDescription, body_html: &str) -> String {
     let mut h = String::new();
     h.push_str("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">");
     h.push_str(&format!("<title>{}</title>", escape(&desc.info.model_name)));
@@ -52,16 +37,8 @@ pub(crate) fn documentation_html_for(
     ));
     h.push_str(body_html);
     h.push_str(&format!(
-        "\n<h2>Interface</h2>\n<p>{}, model identifier <code>{}</code>, {} <code>{}</code>. Inputs are held over a communication step; states are integrated with fixed-step RK4.</p>\n",
-        match version {
-            FmiVersion::V2 => "FMI 2.0 Co-Simulation",
-            FmiVersion::V3 => "FMI 3.0 Co-Simulation",
-        },
+        "\n<h2>Interface</h2>\n<p>FMI 2.0 Co-Simulation, model identifier <code>{}</code>, GUID <code>{}</code>. Inputs are held over a communication step; states are integrated with fixed-step RK4.</p>\n",
         escape(desc.info.model_identifier),
-        match version {
-            FmiVersion::V2 => "GUID",
-            FmiVersion::V3 => "instantiation token",
-        },
         escape(&desc.guid)
     ));
     h.push_str("<table><tr><th>vr</th><th>name</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>\n");
@@ -78,10 +55,7 @@ pub(crate) fn documentation_html_for(
             escape(&v.name),
             v.causality.xml_name(),
             v.variability.xml_name(),
-            match version {
-                FmiVersion::V2 => v.ty.xml_name(),
-                FmiVersion::V3 => crate::ffi3::fmi3_type_name(v.ty),
-            },
+            v.ty.xml_name(),
             v.unit.unwrap_or(""),
             escape(&start),
             escape(&v.description)
@@ -91,14 +65,8 @@ pub(crate) fn documentation_html_for(
     h
 }
 
-/// Writes the archive to `out` (FMI 2.0).
+/// Writes the archive to `out`.
 pub fn write_fmu(pkg: &FmuPackage, out: &Path) -> Result<(), String> {
-    write_fmu_version(pkg, out, FmiVersion::V2)
-}
-
-/// Writes the archive to `out` as an FMU of `version`: for FMI 3.0 the binary must be the
-/// model's FMI 3.0 `cdylib` (`lib<id>_fmi3.so`), packed as `<id>.so`.
-pub fn write_fmu_version(pkg: &FmuPackage, out: &Path, version: FmiVersion) -> Result<(), String> {
     let binary = std::fs::read(pkg.binary).map_err(|e| {
         format!(
             "cannot read the FMU binary {}: {e}; build it first with `cargo build --release --workspace`",
@@ -120,16 +88,16 @@ pub fn write_fmu_version(pkg: &FmuPackage, out: &Path, version: FmiVersion) -> R
         .unix_permissions(0o644);
     let bin_opts = opts.unix_permissions(0o755);
     let id = pkg.desc.info.model_identifier;
-    let (xml, platform) = match version {
-        FmiVersion::V2 => (pkg.desc.to_xml(), "linux64"),
-        FmiVersion::V3 => (pkg.desc.to_xml3(), "x86_64-linux"),
-    };
     let mut entries: Vec<(String, Vec<u8>, SimpleFileOptions)> = vec![
-        ("modelDescription.xml".into(), xml.into_bytes(), opts),
-        (format!("binaries/{platform}/{id}.so"), binary, bin_opts),
+        (
+            "modelDescription.xml".into(),
+            pkg.desc.to_xml().into_bytes(),
+            opts,
+        ),
+        (format!("binaries/linux64/{id}.so"), binary, bin_opts),
         (
             "documentation/index.html".into(),
-            documentation_html_for(pkg.desc, &pkg.documentation, version).into_bytes(),
+            documentation_html(pkg.desc, &pkg.documentation).into_bytes(),
             opts,
         ),
     ];

@@ -5,8 +5,17 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-pub use fmi2_slave::package::FmiVersion;
-use fmi2_slave::package::{write_fmu_version, FmuPackage};
+use fmi2_slave::package::{write_fmu, FmuPackage};
+
+/// The FMI version of the packed archives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FmiVersion {
+    /// FMI 2.0: `lib<m>.so` under `binaries/linux64` (`fmi2_slave::package`).
+    V2,
+    /// FMI 3.0 Co-Simulation: `lib<m>_fmi3.so` under `binaries/x86_64-linux`
+    /// (`fmi3_slave::package3`).
+    V3,
+}
 pub use fmu_network::topology::NetworkConfig;
 
 /// Paths of the three packed FMUs.
@@ -166,7 +175,12 @@ pub fn pack_builtin_version(
             documentation,
             resources,
         };
-        write_fmu_version(&pkg, &out_dir.join(format!("{name}.fmu")), version).map_err(anyhow::Error::msg)?;
+        let out = out_dir.join(format!("{name}.fmu"));
+        match version {
+            FmiVersion::V2 => write_fmu(&pkg, &out),
+            FmiVersion::V3 => fmi3_slave::package3::write_fmu3(&pkg, &out),
+        }
+        .map_err(anyhow::Error::msg)?;
     }
     Ok(PackedFmus {
         uav: out_dir.join("uav.fmu"),

@@ -1,38 +1,42 @@
 //! The FMI 3.0 Co-Simulation boundary: the C types of fmi3PlatformTypes.h and one generic
-//! function per fmi3* export, over the same [`Instance`] (state machine, values, FMU state,
-//! logging) as the FMI 2.0 functions of [`crate::ffi`]. [`crate::export_fmu3!`]
-//! instantiates these for a model with `#[no_mangle]` names.
+//! function per fmi3* export. Each is a translation onto the FMI 2.0 functions of
+//! [`fmi2_slave::ffi`] for the same model: the instance behind an `fmi3Instance` is an
+//! `fmi2Component` of `fmi2_slave`, with its state machine, values, FMU states, range and
+//! finiteness checks and log filter. What FMI 3.0 changes is translated here
+//! (docs/fmi-notes.md#fmi-30):
 //!
-//! The mapping onto the FMI 2.0 instance (docs/fmi-notes.md#fmi-30):
-//! - `fmi3EnterInitializationMode` carries the experiment (`fmi2SetupExperiment` +
-//!   `fmi2EnterInitializationMode`); `fmi3ExitInitializationMode` goes straight to Step
-//!   Mode (no event mode), the instance's `StepComplete`.
-//! - Float64 / Int32 / Boolean / String are the instance's Real / Integer / Boolean /
-//!   String; the other types have no variable, so any value reference is an error.
-//! - The independent variable `time` has value reference `vars.len()` (the first one after
-//!   the table): it is read here from the instance's time and can never be set.
-//! - The instance's messages name FMI 2.0 functions; [`fmi3_wording`] renames them before
-//!   they reach the FMI 3.0 logger.
+//! - `fmi3InstantiateCoSimulation` checks `eventModeUsed`, turns the native `resourcePath`
+//!   into the `file:` URI `fmi2Instantiate` takes and the instantiation token into its
+//!   GUID, and gives it a logger that forwards to the FMI 3.0 `logMessage`, renaming the
+//!   FMI 2.0 functions in the messages ([`fmi3_wording`]);
+//! - `fmi3EnterInitializationMode` is `fmi2SetupExperiment` + `fmi2EnterInitializationMode`;
+//!   `fmi3ExitInitializationMode` leads to Step Mode (this FMU has no event mode);
+//! - Float64 / Int32 / Boolean / String are Real / Integer / Boolean / String, `nValues`
+//!   must equal `nValueReferences` (all variables are scalars), fmi3Boolean is a C `bool`;
+//!   the other types have no variable;
+//! - the independent variable `time` has value reference `vars.len()`; this layer keeps the
+//!   instance's time to answer it, and stores it in front of a serialized FMU state;
+//! - `fmi3DoStep` writes its four outputs on every return.
 //!
-//! As in `ffi`, every `unsafe` block covers one raw access and says in its `// SAFETY:`
-//! comment which rule makes it sound; what the importer must guarantee is the `# Safety`
-//! section of each `pub unsafe fn`. Section numbers (§) are those of the FMI 3.0 standard.
+//! Nothing of `fmi2_slave` is changed for this: the FMI 2.0 binaries stay byte-identical.
+//!
+//! Every `unsafe` block covers one raw access and says in its `// SAFETY:` comment which
+//! rule makes it sound; what the importer must guarantee is the `# Safety` section of each
+//! `pub unsafe fn`. Section numbers (§) are those of the FMI 3.0 standard.
 #![allow(non_camel_case_types, non_upper_case_globals)]
 #![deny(clippy::undocumented_unsafe_blocks, clippy::multiple_unsafe_ops_per_block)]
 
-use std::ffi::{c_char, c_int, c_void, CString};
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use crate::ffi::{
-    forget_dead_prototypes, instantiate_shared, opt_str, panic_message, slice, slice_mut, to_cstring,
+use fmi2_slave::ffi::{
+    self as f2, fmi2Boolean, fmi2CallbackFunctions, fmi2CallbackLogger, fmi2Component,
+    fmi2ComponentEnvironment, fmi2FMUstate, fmi2Status, fmi2String,
 };
-use crate::instance::{Instance, Snapshot, Status};
-use crate::variables::{Dependencies, VarType};
-use crate::Causality;
-use crate::Model;
+use fmi2_slave::{Causality, Dependencies, Model, ModelDescription, VarType};
 
-#[cfg(test)]
-mod tests;
+#[cfg(not(all(target_os = "linux", any(target_arch = "x86_64", target_arch = "aarch64"))))]
+compile_error!("the logger bridge below relies on the Linux x86-64 / AArch64 calling convention");
 
 pub type fmi3Instance = *mut c_void;
 pub type fmi3InstanceEnvironment = *mut c_void;
@@ -49,7 +53,8 @@ pub type fmi3UInt32 = u32;
 pub type fmi3Int64 = i64;
 pub type fmi3UInt64 = u64;
 /// C `bool`: one byte. Arrays of it coming from the importer are read as bytes (any
-/// non-zero byte is true), never as Rust `bool`, whose other bit patterns are undefined.
+/// non-zero byte is true) and written as the bytes 0 and 1, never through Rust `bool`
+/// references, for which other bit patterns are undefined.
 pub type fmi3Boolean = bool;
 pub type fmi3Char = c_char;
 pub type fmi3String = *const fmi3Char;
@@ -70,7 +75,7 @@ pub const fmi3Fatal: fmi3Status = 4;
 /// `fmi3Dependent` of `fmi3DependencyKind`.
 pub const fmi3Dependent: fmi3DependencyKind = 5;
 
-/// `fmi3LogMessageCallback`: not variadic, and without an instance name (§2.3.1).
+/// `fmi3LogMessageCallback`: not variadic, and without an instance name.
 pub type fmi3LogMessageCallback =
     unsafe extern "C" fn(fmi3InstanceEnvironment, fmi3Status, fmi3String, fmi3String);
 /// `fmi3IntermediateUpdateCallback`: accepted and never called
@@ -92,28 +97,31 @@ pub type fmi3PreemptionCallback = unsafe extern "C" fn();
 
 const MAGIC3: u64 = 0x464d_4933_5253_5431; // "FMI3RST1"
 
-/// What an `fmi3Instance` points to.
-struct Component3<M: Model> {
-    magic: u64,
-    inst: Instance<M>,
+/// Where the FMI 2.0 logger of the inner component sends its messages: the importer's FMI
+/// 3.0 callback. Boxed, so that its address (the inner component's environment) is stable.
+struct LogTarget {
     logger: Option<fmi3LogMessageCallback>,
     env: fmi3InstanceEnvironment,
-    /// The value reference of the independent variable `time`.
-    time_vr: fmi3ValueReference,
-    /// Keeps the strings of the last `fmi3GetString` alive until the next call.
-    strings: Vec<CString>,
-    string_scratch: Vec<String>,
-    /// Live FMU states; a handle from the host is only compared with these addresses.
-    states: Vec<Box<Snapshot<M>>>,
 }
 
-fn handle<M>(s: &Snapshot<M>) -> fmi3FMUState {
-    (s as *const Snapshot<M>).cast_mut().cast()
+/// What an `fmi3Instance` points to.
+struct Component3 {
+    magic: u64,
+    /// The FMI 2.0 component of `fmi2_slave` doing the work.
+    inner: fmi2Component,
+    log: Box<LogTarget>,
+    desc: std::sync::Arc<ModelDescription>,
+    /// The instance's time: the start time from `fmi3EnterInitializationMode`, the reached
+    /// time after each step, the time of a restored state.
+    time: f64,
+    /// The time of each live FMU state (by handle).
+    state_times: Vec<(fmi3FMUState, f64)>,
 }
 
-/// The FMI 2.0 names in the instance's messages, in FMI 3.0 terms. Longer names first, so
-/// that a prefix never shadows a longer match.
+/// The FMI 2.0 names in the inner component's messages, in FMI 3.0 terms. Longer names
+/// first, so that a prefix never shadows a longer match.
 const WORDING: &[(&str, &str)] = &[
+    ("fmi2Instantiate", "fmi3InstantiateCoSimulation"),
     ("fmi2SetupExperiment", "fmi3EnterInitializationMode"),
     ("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"),
     ("fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"),
@@ -122,6 +130,7 @@ const WORDING: &[(&str, &str)] = &[
     ("fmi2GetInteger", "fmi3GetInt32"),
     ("fmi2SetInteger", "fmi3SetInt32"),
     ("FMUstate", "FMUState"),
+    ("GUID", "instantiationToken"),
     ("is a Real,", "is a Float64,"),
     ("is a Integer,", "is an Int32,"),
     ("not a Real", "not a Float64"),
@@ -129,16 +138,9 @@ const WORDING: &[(&str, &str)] = &[
     ("fmi2", "fmi3"),
 ];
 
-/// `msg` with the FMI 2.0 function, flag and type names of the shared instance replaced by
-/// their FMI 3.0 counterparts.
-pub(crate) fn fmi3_wording(msg: &str) -> String {
-    if !msg.contains("fmi2")
-        && !msg.contains("FMUstate")
-        && !msg.contains(" a Real")
-        && !msg.contains(" a Integer")
-    {
-        return msg.to_owned();
-    }
+/// `msg` with the FMI 2.0 function, flag and type names of the inner component replaced
+/// by their FMI 3.0 counterparts.
+pub fn fmi3_wording(msg: &str) -> String {
     let mut s = msg.to_owned();
     for (from, to) in WORDING {
         if s.contains(from) {
@@ -148,62 +150,7 @@ pub(crate) fn fmi3_wording(msg: &str) -> String {
     s
 }
 
-/// Passes one message to the host's logger, if there is one.
-///
-/// # Safety
-/// `logger` and `env` are the `logMessage` and `instanceEnvironment` the importer passed to
-/// `fmi3InstantiateCoSimulation`, which must stay callable while the instance lives (§2.3.1).
-unsafe fn emit3(
-    logger: Option<fmi3LogMessageCallback>,
-    env: fmi3InstanceEnvironment,
-    status: Status,
-    category: &str,
-    message: &str,
-) {
-    if let Some(log) = logger {
-        let cat = to_cstring(category);
-        let msg = to_cstring(&fmi3_wording(message));
-        // SAFETY: `log` is the importer's callback (this function's contract); both strings
-        // are NUL-terminated and outlive the call. FMI 3.0's logger takes the message as
-        // is, not as a format.
-        unsafe { log(env, status as c_int, cat.as_ptr(), msg.as_ptr()) };
-    }
-}
-
-impl<M: Model> Component3<M> {
-    #[inline]
-    fn flush_log(&mut self) {
-        if self.inst.log_is_empty() {
-            return;
-        }
-        self.flush_queued_log();
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn flush_queued_log(&mut self) {
-        for m in self.inst.drain_log() {
-            // SAFETY: `logger` and `env` were copied from the importer's arguments in
-            // `instantiate_co_simulation`, the only place a `Component3` is made.
-            unsafe { emit3(self.logger, self.env, m.status, m.category, &m.message) };
-        }
-    }
-
-    fn live_state(&self, s: fmi3FMUState) -> Option<usize> {
-        self.states.iter().position(|b| handle(b) == s)
-    }
-
-    /// The FMI 3.0 type name of value reference `vr`, or `None` when there is no such one.
-    fn type_of(&self, vr: fmi3ValueReference) -> Option<(&str, &'static str)> {
-        if vr == self.time_vr {
-            return Some(("time", "Float64"));
-        }
-        let v = self.inst.desc().vars.get(vr as usize)?;
-        Some((v.name.as_str(), fmi3_type_name(v.ty)))
-    }
-}
-
-/// The FMI 3.0 element of a variable of base type `ty` (docs/fmi-notes.md#fmi-30).
+/// The FMI 3.0 element of a variable of base type `ty`.
 pub fn fmi3_type_name(ty: VarType) -> &'static str {
     match ty {
         VarType::Real => "Float64",
@@ -213,19 +160,143 @@ pub fn fmi3_type_name(ty: VarType) -> &'static str {
     }
 }
 
+fn to_cstring(s: &str) -> CString {
+    CString::new(s.replace('\0', "\u{fffd}")).unwrap_or_default()
+}
+
+/// Passes one message to the importer's FMI 3.0 logger, if there is one.
+///
+/// # Safety
+/// `logger` and `env` are the `logMessage` and `instanceEnvironment` the importer passed to
+/// `fmi3InstantiateCoSimulation`, callable while the instance lives (§2.3.1).
+unsafe fn emit3(
+    logger: Option<fmi3LogMessageCallback>,
+    env: fmi3InstanceEnvironment,
+    status: c_int,
+    category: &str,
+    message: &str,
+) {
+    if let Some(log) = logger {
+        let cat = to_cstring(category);
+        let msg = to_cstring(&fmi3_wording(message));
+        // SAFETY: `log` is the importer's callback (this function's contract); both strings
+        // are NUL-terminated and outlive the call.
+        unsafe { log(env, status, cat.as_ptr(), msg.as_ptr()) };
+    }
+}
+
+/// The FMI 2.0 logger given to the inner component. FMI 2.0's logger is variadic and the
+/// inner component always calls it with the format `"%s"` and the message as the one
+/// variadic argument; stable Rust cannot define a variadic function, so this takes that
+/// argument as a sixth fixed parameter (see [`bridge_logger`]).
+extern "C" fn bridge(
+    env: fmi2ComponentEnvironment,
+    _instance: fmi2String,
+    status: fmi2Status,
+    category: fmi2String,
+    _format: fmi2String,
+    message: fmi2String,
+) {
+    let _ = catch_unwind(|| {
+        if env.is_null() {
+            return;
+        }
+        // SAFETY: `env` is the `LogTarget` box of the `Component3` that owns the inner
+        // component (set in `instantiate_co_simulation`), alive until after the inner
+        // component is freed.
+        let target = unsafe { &*env.cast::<LogTarget>() };
+        // SAFETY: the inner component passes NUL-terminated strings that live during the call.
+        let cat = unsafe { opt_str(category) }.unwrap_or_default();
+        // SAFETY: as above.
+        let msg = unsafe { opt_str(message) }.unwrap_or_default();
+        // SAFETY: the importer's logger and environment, kept in `target`.
+        unsafe { emit3(target.logger, target.env, status, &cat, &msg) };
+    });
+}
+
+/// [`bridge`] as the variadic FMI 2.0 logger type.
+fn bridge_logger() -> fmi2CallbackLogger {
+    type Fixed =
+        extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, fmi2String);
+    // SAFETY: on the SysV x86-64 and AAPCS64 (Linux) calling conventions, which the
+    // compile_error above restricts this crate to, the first six integer/pointer arguments
+    // of a call travel in the same registers whether or not the callee is variadic, so the
+    // `"%s"` argument arrives where `bridge` reads its sixth parameter.
+    unsafe { std::mem::transmute::<Fixed, fmi2CallbackLogger>(bridge as Fixed) }
+}
+
+/// An owned copy of a host string, or `None` when it is NULL.
+///
+/// # Safety
+/// `p` is NULL or points to a NUL-terminated string that stays unchanged during the call.
+unsafe fn opt_str(p: *const c_char) -> Option<String> {
+    if p.is_null() {
+        None
+    } else {
+        // SAFETY: `p` is not NULL (checked above), so this function's contract makes it a
+        // NUL-terminated string.
+        Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
+    }
+}
+
+/// A slice from a host array, or `None` when it is NULL with `n > 0`.
+///
+/// # Safety
+/// When `n > 0` and `p` is not NULL, `p` points to `n` initialised, aligned elements that
+/// nothing writes to during `'a`.
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if p.is_null() {
+        None
+    } else {
+        // SAFETY: `p` is not NULL and `n > 0` (checked above), so this function's contract
+        // gives `n` readable elements at `p`.
+        Some(unsafe { std::slice::from_raw_parts(p, n) })
+    }
+}
+
+/// A mutable slice over a host array of plain numbers, or `None` when it is NULL with
+/// `n > 0`.
+///
+/// # Safety
+/// When `n > 0` and `p` is not NULL, `p` points to `n` aligned elements that nothing else
+/// reads or writes during `'a`, and every bit pattern is a valid `T`.
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if p.is_null() {
+        None
+    } else {
+        // SAFETY: `p` is not NULL and `n > 0` (checked above), so this function's contract
+        // gives `n` writable elements at `p`, borrowed by no one else.
+        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
+    }
+}
+
+fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        format!("internal error (panic): {s}")
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        format!("internal error (panic): {s}")
+    } else {
+        "internal error (panic)".to_owned()
+    }
+}
+
 /// The component behind `c`, or `None` when `c` is NULL or does not carry the magic.
 ///
 /// # Safety
-/// `c` is NULL or an `fmi3Instance` that `instantiate_co_simulation::<M>` returned and that
-/// has not been freed, and no other call on the same instance runs meanwhile (§2.2.2:
-/// the functions of one instance need not be thread-safe).
-unsafe fn component3<'a, M: Model>(c: fmi3Instance) -> Option<&'a mut Component3<M>> {
-    let p = c.cast::<Component3<M>>();
+/// `c` is NULL or an `fmi3Instance` that `instantiate_co_simulation` returned and that has
+/// not been freed, and no other call on the same instance runs meanwhile (the functions of
+/// one instance need not be thread-safe).
+unsafe fn component3<'a>(c: fmi3Instance) -> Option<&'a mut Component3> {
+    let p = c.cast::<Component3>();
     if p.is_null() {
         return None;
     }
     // SAFETY: `p` is not NULL (checked above), so by this function's contract it points to
-    // a live `Component3<M>`; the magic catches common misuse (an FMI 2.0 component).
+    // a live `Component3`; the magic catches common misuse (an FMI 2.0 component).
     if unsafe { (*p).magic } != MAGIC3 {
         return None;
     }
@@ -233,42 +304,96 @@ unsafe fn component3<'a, M: Model>(c: fmi3Instance) -> Option<&'a mut Component3
     Some(unsafe { &mut *p })
 }
 
-/// Runs `f` on the component (an error for a NULL or foreign instance), catching panics
-/// and flushing the log.
-fn with3<M: Model>(
-    comp: Option<&mut Component3<M>>,
-    func: &str,
-    f: impl FnOnce(&mut Component3<M>) -> Status,
-) -> fmi3Status {
-    let Some(comp) = comp else {
-        return fmi3Error;
-    };
-    let st = match catch_unwind(AssertUnwindSafe(|| f(comp))) {
-        Ok(s) => s,
-        Err(p) => comp.inst.fatal(func, panic_message(p)),
-    };
-    comp.flush_log();
-    st as fmi3Status
+impl Component3 {
+    /// Logs an error of this layer (the inner component logs its own) and returns fmi3Error.
+    fn error(&self, func: &str, msg: impl std::fmt::Display) -> fmi3Status {
+        // SAFETY: the importer's logger and environment, kept since instantiation.
+        unsafe {
+            emit3(
+                self.log.logger,
+                self.log.env,
+                fmi3Error,
+                "logStatusError",
+                &format!("{func}: {msg}"),
+            )
+        };
+        fmi3Error
+    }
+
+    fn time_vr(&self) -> fmi3ValueReference {
+        self.desc.vars.len() as fmi3ValueReference
+    }
+
+    /// `nValues` must equal `nValueReferences`: every variable of this FMU is a scalar.
+    fn check_counts(&self, func: &str, nvr: usize, nv: usize) -> Result<(), fmi3Status> {
+        if nvr == nv {
+            return Ok(());
+        }
+        Err(self.error(
+            func,
+            format!("nValues = {nv} but nValueReferences = {nvr}: every variable of this FMU is a scalar, so they must be equal"),
+        ))
+    }
+
+    /// The FMI 3.0 type of value reference `vr`, with the variable's name.
+    fn type_of(&self, vr: fmi3ValueReference) -> Option<(&str, &'static str)> {
+        if vr == self.time_vr() {
+            return Some(("time", "Float64"));
+        }
+        let v = self.desc.vars.get(vr as usize)?;
+        Some((v.name.as_str(), fmi3_type_name(v.ty)))
+    }
 }
 
-/// `nValues` must equal `nValueReferences`: every variable here is a scalar.
-fn check_counts<M: Model>(comp: &mut Component3<M>, func: &str, nvr: usize, nv: usize) -> Result<(), Status> {
-    if nvr == nv {
-        return Ok(());
+/// Runs `f` on the component (fmi3Error for a NULL or foreign instance), catching panics.
+fn with3(c: fmi3Instance, func: &str, f: impl FnOnce(&mut Component3) -> fmi3Status) -> fmi3Status {
+    // SAFETY: every caller passes the importer's instance, which FMI 3.0 requires to be
+    // NULL or live and not in use by another call (the contract of `component3`).
+    let Some(comp) = (unsafe { component3(c) }) else {
+        return fmi3Error;
+    };
+    let log = (comp.log.logger, comp.log.env);
+    match catch_unwind(AssertUnwindSafe(|| f(comp))) {
+        Ok(s) => s,
+        Err(p) => {
+            // SAFETY: the importer's logger and environment, kept since instantiation.
+            unsafe {
+                emit3(
+                    log.0,
+                    log.1,
+                    fmi3Fatal,
+                    "logStatusFatal",
+                    &format!("{func}: {}", panic_message(p)),
+                )
+            };
+            fmi3Fatal
+        }
     }
-    let msg = format!(
-        "nValues = {nv} but nValueReferences = {nvr}: every variable of this FMU is a scalar, so they must be equal"
-    );
-    Err(comp.inst.fail(func, msg))
 }
 
 pub fn get_version() -> *const c_char {
     c"3.0".as_ptr()
 }
 
+/// A native absolute path as the `file:` URI `fmi2Instantiate` takes (percent-encoded).
+fn path_to_uri(path: &str) -> String {
+    let abs = std::path::absolute(path).unwrap_or_else(|_| path.into());
+    let mut uri = String::from("file://");
+    for b in abs.as_os_str().as_encoded_bytes() {
+        if b.is_ascii_alphanumeric() || b"/-._~".contains(b) {
+            uri.push(char::from(*b));
+        } else {
+            uri.push_str(&format!("%{b:02X}"));
+        }
+    }
+    uri
+}
+
 /// `fmi3InstantiateCoSimulation`: a new instance of `M`, or NULL (after logging why) for a
-/// NULL instance name, a wrong instantiation token, event mode requested, or a model that
-/// refuses to instantiate. `resourcePath` is a native path (§2.3.1), NULL or empty for none.
+/// NULL or empty instance name, event mode requested, a wrong instantiation token or a
+/// model that refuses to instantiate. `resourcePath` is a native path, NULL or empty for
+/// none; `earlyReturnAllowed` and the intermediate-update arguments are accepted and
+/// unused (the FMU never returns early and provides no intermediate update).
 ///
 /// # Safety
 /// `instance_name`, `token` and `resource_path` are NULL or NUL-terminated strings;
@@ -278,7 +403,7 @@ pub unsafe fn instantiate_co_simulation<M: Model + Send>(
     instance_name: fmi3String,
     token: fmi3String,
     resource_path: fmi3String,
-    _visible: fmi3Boolean,
+    visible: fmi3Boolean,
     logging_on: fmi3Boolean,
     event_mode_used: fmi3Boolean,
     _early_return_allowed: fmi3Boolean,
@@ -292,7 +417,7 @@ where
     M::Static: Send + Sync,
 {
     const F: &str = "fmi3InstantiateCoSimulation";
-    let result = catch_unwind(AssertUnwindSafe(|| -> Result<Box<Component3<M>>, String> {
+    let result = catch_unwind(AssertUnwindSafe(|| -> Result<Box<Component3>, String> {
         // SAFETY: `instanceName` is NULL or an fmi3String (this function's contract).
         let name = unsafe { opt_str(instance_name) }.ok_or("instanceName is NULL")?;
         if name.is_empty() {
@@ -305,34 +430,58 @@ where
             ));
         }
         // SAFETY: `resourcePath` is NULL or an fmi3String (this function's contract).
-        let resources = match unsafe { opt_str(resource_path) } {
-            Some(p) if !p.is_empty() => Some(std::path::PathBuf::from(p)),
-            _ => None,
-        };
-        let (model, st, desc) = instantiate_shared::<M>(resources.as_deref())?;
+        let resources = unsafe { opt_str(resource_path) }.filter(|p| !p.is_empty());
+        let uri = resources.as_deref().map(path_to_uri).unwrap_or_default();
+        let desc = description::<M>(resources.as_deref().map(std::path::Path::new))?;
         // SAFETY: `instantiationToken` is NULL or an fmi3String (this function's contract).
         let given = unsafe { opt_str(token) }.unwrap_or_default();
-        if given != desc.guid {
-            return Err(format!(
-                "instantiationToken {given:?} does not match this binary's {:?}: the modelDescription.xml and the binary come from different builds",
-                desc.guid
-            ));
-        }
-        let time_vr = fmi3ValueReference::try_from(desc.vars.len()).map_err(|_| "too many variables")?;
-        let inst = Instance::new(model, st, desc, logging_on);
-        Ok(Box::new(Component3 {
+        let mut comp = Box::new(Component3 {
             magic: MAGIC3,
-            inst,
-            logger: log_message,
-            env,
-            time_vr,
-            strings: Vec::new(),
-            string_scratch: Vec::new(),
-            states: Vec::new(),
-        }))
+            inner: std::ptr::null_mut(),
+            log: Box::new(LogTarget {
+                logger: log_message,
+                env,
+            }),
+            desc,
+            time: 0.0,
+            state_times: Vec::new(),
+        });
+        let callbacks = fmi2CallbackFunctions {
+            logger: Some(bridge_logger()),
+            allocate_memory: None,
+            free_memory: None,
+            step_finished: None,
+            component_environment: (&*comp.log as *const LogTarget).cast_mut().cast(),
+        };
+        let (name_c, token_c, uri_c) = (to_cstring(&name), to_cstring(&given), to_cstring(&uri));
+        // SAFETY: NUL-terminated strings and callbacks that outlive the call (the callbacks
+        // are copied); the logger's environment, `comp.log`, lives as long as the inner
+        // component, which `free_instance` frees before dropping it.
+        let inner = unsafe {
+            f2::instantiate::<M>(
+                name_c.as_ptr(),
+                1, // fmi2CoSimulation
+                token_c.as_ptr(),
+                if uri.is_empty() {
+                    std::ptr::null()
+                } else {
+                    uri_c.as_ptr()
+                },
+                &callbacks,
+                fmi2Boolean::from(visible),
+                fmi2Boolean::from(logging_on),
+            )
+        };
+        if inner.is_null() {
+            // the inner component logged why
+            return Err(String::new());
+        }
+        comp.inner = inner;
+        Ok(comp)
     }));
     let err = match result {
         Ok(Ok(comp)) => return Box::into_raw(comp).cast(),
+        Ok(Err(e)) if e.is_empty() => return std::ptr::null_mut(),
         Ok(Err(e)) => e,
         Err(p) => panic_message(p),
     };
@@ -341,12 +490,54 @@ where
         emit3(
             log_message,
             env,
-            Status::Error,
+            fmi3Error,
             "logStatusError",
             &format!("{F}: {err}"),
         )
     };
     std::ptr::null_mut()
+}
+
+/// The descriptions of this binary's live instances, by model and resources folder: a
+/// swarm instantiates one FMU thousands of times, and [`Model::instantiate`] builds the
+/// same description (names, descriptions, units) each time.
+#[allow(clippy::type_complexity)]
+static DESCRIPTIONS: std::sync::Mutex<
+    Vec<(
+        std::any::TypeId,
+        Option<std::path::PathBuf>,
+        std::sync::Weak<ModelDescription>,
+    )>,
+> = std::sync::Mutex::new(Vec::new());
+
+/// The description of `M` for `resources` (the variable types and dependencies this layer
+/// answers from), shared with the live instances of the same resources.
+fn description<M: Model>(
+    resources: Option<&std::path::Path>,
+) -> Result<std::sync::Arc<ModelDescription>, String> {
+    let id = std::any::TypeId::of::<M>();
+    let mut list = DESCRIPTIONS.lock().unwrap_or_else(|e| e.into_inner());
+    list.retain(|(_, _, d)| d.strong_count() > 0);
+    if list.is_empty() {
+        // the buffer too: nothing frees it at dlclose
+        *list = Vec::new();
+    }
+    if let Some(d) = list
+        .iter()
+        .filter(|(m, r, _)| *m == id && r.as_deref() == resources)
+        .find_map(|(_, _, d)| d.upgrade())
+    {
+        return Ok(d);
+    }
+    drop(list);
+    let (_, _, desc) = M::instantiate(resources)?;
+    let mut list = DESCRIPTIONS.lock().unwrap_or_else(|e| e.into_inner());
+    list.push((
+        id,
+        resources.map(std::path::Path::to_path_buf),
+        std::sync::Arc::downgrade(&desc),
+    ));
+    Ok(desc)
 }
 
 /// `fmi3InstantiateModelExchange` / `fmi3InstantiateScheduledExecution`: always NULL, after
@@ -365,33 +556,35 @@ pub unsafe fn instantiate_refused<M: Model>(
         M::MODEL_IDENTIFIER
     );
     // SAFETY: `log_message` and `env` are the importer's (this function's contract).
-    unsafe { emit3(log_message, env, Status::Error, "logStatusError", &msg) };
+    unsafe { emit3(log_message, env, fmi3Error, "logStatusError", &msg) };
     std::ptr::null_mut()
 }
 
-/// `fmi3FreeInstance`: frees the instance and its FMU states; NULL and foreign instances
-/// are ignored.
+/// `fmi3FreeInstance`: frees the inner component (and its FMU states); NULL and foreign
+/// instances are ignored.
 ///
 /// # Safety
 /// `c` is NULL or an instance of `M` that has not been freed and is not used after this
 /// call (§2.3.1).
 pub unsafe fn free_instance<M: Model>(c: fmi3Instance) {
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let Some(comp) = (unsafe { component3::<M>(c) }) else {
+    // SAFETY: `c` is NULL or a live instance (this function's contract).
+    let Some(comp) = (unsafe { component3(c) }) else {
         return;
     };
     comp.magic = 0;
-    let (logger, env) = (comp.logger, comp.env);
+    // SAFETY: the inner component of a live instance, freed once, here; it logs through
+    // `comp.log`, which is still alive.
+    unsafe { f2::free_instance::<M>(comp.inner) };
     // SAFETY: `component3` found the magic, so `c` came from `Box::into_raw` in
     // `instantiate_co_simulation`; it is freed once (this function's contract) and the
     // reference above is not used again.
-    let comp = unsafe { Box::from_raw(c.cast::<Component3<M>>()) };
-    let dropped = catch_unwind(AssertUnwindSafe(|| drop(comp)));
-    forget_dead_prototypes();
-    if let Err(p) = dropped {
-        let msg = format!("fmi3FreeInstance: {}", panic_message(p));
-        // SAFETY: the importer's logger, valid during fmi3FreeInstance (§2.3.1).
-        unsafe { emit3(logger, env, Status::Fatal, "logStatusFatal", &msg) };
+    let comp = unsafe { Box::from_raw(c.cast::<Component3>()) };
+    drop(comp);
+    // forget the descriptions no instance holds any more
+    let mut list = DESCRIPTIONS.lock().unwrap_or_else(|e| e.into_inner());
+    list.retain(|(_, _, d)| d.strong_count() > 0);
+    if list.is_empty() {
+        *list = Vec::new();
     }
 }
 
@@ -406,28 +599,14 @@ pub unsafe fn set_debug_logging<M: Model>(
     n: usize,
     categories: *const fmi3String,
 ) -> fmi3Status {
-    const F: &str = "fmi3SetDebugLogging";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
-        // SAFETY: `categories[]` holds `nCategories` entries (this function's contract).
-        let Some(cats) = (unsafe { slice(categories, n) }) else {
-            return comp.inst.fail(F, "categories is NULL with nCategories > 0");
-        };
-        let mut names = Vec::with_capacity(n);
-        for p in cats {
-            // SAFETY: each category is NULL or an fmi3String (this function's contract).
-            match unsafe { opt_str(*p) } {
-                Some(s) => names.push(s),
-                None => return comp.inst.fail(F, "a category is NULL"),
-            }
-        }
-        comp.inst.set_debug_logging(logging_on, &names)
+    with3(c, "fmi3SetDebugLogging", |comp| {
+        // SAFETY: the importer's arguments (this function's contract); fmi3String and
+        // fmi2String are both `const char*`.
+        unsafe { f2::set_debug_logging::<M>(comp.inner, fmi2Boolean::from(logging_on), n, categories) }
     })
 }
 
-/// `fmi3EnterInitializationMode`: the experiment (tolerance, start, stop) and the entry
-/// into initialization mode in one call.
+/// `fmi3EnterInitializationMode`: the experiment and the entry into initialization mode.
 ///
 /// # Safety
 /// `c` is NULL or a live instance of `M` used by no other call meanwhile.
@@ -439,30 +618,38 @@ pub unsafe fn enter_initialization_mode<M: Model>(
     stop_defined: fmi3Boolean,
     stop: f64,
 ) -> fmi3Status {
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, "fmi3EnterInitializationMode", |comp| {
-        let st = comp.inst.setup_experiment(
-            tolerance_defined.then_some(tolerance),
-            start,
-            stop_defined.then_some(stop),
-        );
-        if st >= Status::Error {
+    with3(c, "fmi3EnterInitializationMode", |comp| {
+        // SAFETY: the live inner component (this function's contract).
+        let st = unsafe {
+            f2::setup_experiment::<M>(
+                comp.inner,
+                fmi2Boolean::from(tolerance_defined),
+                tolerance,
+                start,
+                fmi2Boolean::from(stop_defined),
+                stop,
+            )
+        };
+        if st >= fmi3Error {
             return st;
         }
-        comp.inst.enter_initialization_mode().max(st)
+        // SAFETY: as above.
+        let st2 = unsafe { f2::enter_initialization_mode::<M>(comp.inner) };
+        if st2 < fmi3Error {
+            comp.time = start;
+        }
+        st.max(st2)
     })
 }
 
-/// `fmi3ExitInitializationMode`: to Step Mode (this FMU has no event mode).
+/// `fmi3ExitInitializationMode`: to Step Mode.
 ///
 /// # Safety
 /// `c` is NULL or a live instance of `M` used by no other call meanwhile.
 pub unsafe fn exit_initialization_mode<M: Model>(c: fmi3Instance) -> fmi3Status {
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, "fmi3ExitInitializationMode", |comp| {
-        comp.inst.exit_initialization_mode()
+    // SAFETY: the live inner component (this function's contract).
+    with3(c, "fmi3ExitInitializationMode", |comp| unsafe {
+        f2::exit_initialization_mode::<M>(comp.inner)
     })
 }
 
@@ -471,9 +658,10 @@ pub unsafe fn exit_initialization_mode<M: Model>(c: fmi3Instance) -> fmi3Status 
 /// # Safety
 /// `c` is NULL or a live instance of `M` used by no other call meanwhile.
 pub unsafe fn terminate<M: Model>(c: fmi3Instance) -> fmi3Status {
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, "fmi3Terminate", |comp| comp.inst.terminate())
+    // SAFETY: the live inner component (this function's contract).
+    with3(c, "fmi3Terminate", |comp| unsafe {
+        f2::terminate::<M>(comp.inner)
+    })
 }
 
 /// `fmi3Reset`.
@@ -481,61 +669,35 @@ pub unsafe fn terminate<M: Model>(c: fmi3Instance) -> fmi3Status {
 /// # Safety
 /// `c` is NULL or a live instance of `M` used by no other call meanwhile.
 pub unsafe fn reset<M: Model>(c: fmi3Instance) -> fmi3Status {
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, "fmi3Reset", |comp| comp.inst.reset())
+    with3(c, "fmi3Reset", |comp| {
+        // SAFETY: the live inner component (this function's contract).
+        let st = unsafe { f2::reset::<M>(comp.inner) };
+        if st < fmi3Error {
+            comp.time = 0.0;
+        }
+        st
+    })
 }
 
-/// The `valueReferences[]` and `values[]` of a getter, or an error (logged) when the
-/// counts differ or an array is NULL while not empty.
+/// The arrays of a getter or setter, or fmi3Error (logged) when the counts differ or an
+/// array is NULL while not empty.
 ///
 /// # Safety
-/// `vr` is NULL or holds `nvr` value references, and `value` is NULL or has room for `nv`
-/// values that nothing else accesses during `'a` (§2.2.6.2).
-unsafe fn get_args3<'a, M: Model, T>(
-    comp: &mut Component3<M>,
-    func: &str,
-    vr: *const fmi3ValueReference,
-    nvr: usize,
-    value: *mut T,
-    nv: usize,
-) -> Result<(&'a [fmi3ValueReference], &'a mut [T]), Status> {
-    check_counts(comp, func, nvr, nv)?;
-    // SAFETY: `vr[]` holds `nvr` value references (this function's contract).
-    let vrs = unsafe { slice(vr, nvr) };
-    // SAFETY: `values[]` has room for `nv == nvr` values (this function's contract).
-    let out = unsafe { slice_mut(value, nv) };
-    match (vrs, out) {
-        (Some(v), Some(o)) => Ok((v, o)),
-        _ => Err(comp.inst.fail(
-            func,
-            "valueReferences or values is NULL with nValueReferences > 0",
-        )),
-    }
-}
-
-/// The `valueReferences[]` and `values[]` of a setter, or an error (logged) when the
-/// counts differ or an array is NULL while not empty.
-///
-/// # Safety
-/// `vr` is NULL or holds `nvr` value references, and `value` is NULL or holds `nv`
-/// values, both unchanged during `'a` (§2.2.6.2).
-unsafe fn set_args3<'a, M: Model, T>(
-    comp: &mut Component3<M>,
+/// `vr` is NULL or holds `nvr` value references, and `value` is NULL or holds `nv` values.
+unsafe fn args<'a, T>(
+    comp: &Component3,
     func: &str,
     vr: *const fmi3ValueReference,
     nvr: usize,
     value: *const T,
     nv: usize,
-) -> Result<(&'a [fmi3ValueReference], &'a [T]), Status> {
-    check_counts(comp, func, nvr, nv)?;
+) -> Result<&'a [fmi3ValueReference], fmi3Status> {
+    comp.check_counts(func, nvr, nv)?;
     // SAFETY: `vr[]` holds `nvr` value references (this function's contract).
     let vrs = unsafe { slice(vr, nvr) };
-    // SAFETY: `values[]` holds `nv == nvr` values (this function's contract).
-    let vals = unsafe { slice(value, nv) };
-    match (vrs, vals) {
-        (Some(v), Some(x)) => Ok((v, x)),
-        _ => Err(comp.inst.fail(
+    match vrs {
+        Some(v) if nvr == 0 || !value.is_null() => Ok(v),
+        _ => Err(comp.error(
             func,
             "valueReferences or values is NULL with nValueReferences > 0",
         )),
@@ -555,27 +717,31 @@ pub unsafe fn get_float64<M: Model>(
     nv: usize,
 ) -> fmi3Status {
     const F: &str = "fmi3GetFloat64";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
+    with3(c, F, |comp| {
         // SAFETY: the arrays hold `nvr` and `nv` elements (this function's contract).
-        let (vrs, out) = match unsafe { get_args3(comp, F, vr, nvr, value, nv) } {
-            Ok(a) => a,
+        let vrs = match unsafe { args(comp, F, vr, nvr, value.cast_const(), nv) } {
+            Ok(v) => v,
             Err(s) => return s,
         };
-        let tvr = comp.time_vr;
+        let tvr = comp.time_vr();
         if !vrs.contains(&tvr) {
-            return comp.inst.get_real(vrs, out);
+            // SAFETY: the live inner component; `vr` and `value` hold `nvr` elements
+            // (checked above and this function's contract).
+            return unsafe { f2::get_real::<M>(comp.inner, vr, nvr, value) };
         }
         let others: Vec<u32> = vrs.iter().copied().filter(|v| *v != tvr).collect();
         let mut tmp = vec![0.0; others.len()];
-        let st = comp.inst.get_real(&others, &mut tmp);
-        if st < Status::Error {
-            let t = comp.inst.last_successful_time();
+        // SAFETY: the live inner component and arrays of `others.len()` elements.
+        let st = unsafe { f2::get_real::<M>(comp.inner, others.as_ptr(), others.len(), tmp.as_mut_ptr()) };
+        if st < fmi3Error {
+            // SAFETY: `value` has room for `nv == nvr` f64 (this function's contract).
+            let Some(out) = (unsafe { slice_mut(value, nv) }) else {
+                return comp.error(F, "values is NULL");
+            };
             let mut rest = tmp.into_iter();
             for (o, v) in out.iter_mut().zip(vrs) {
                 *o = if *v == tvr {
-                    t
+                    comp.time
                 } else {
                     rest.next().unwrap_or(f64::NAN)
                 };
@@ -597,18 +763,17 @@ pub unsafe fn get_int32<M: Model>(
     nv: usize,
 ) -> fmi3Status {
     const F: &str = "fmi3GetInt32";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
+    with3(c, F, |comp| {
         // SAFETY: the arrays hold `nvr` and `nv` elements (this function's contract).
-        match unsafe { get_args3(comp, F, vr, nvr, value, nv) } {
-            Ok((vrs, out)) => comp.inst.get_integer(vrs, out),
-            Err(s) => s,
+        if let Err(s) = unsafe { args(comp, F, vr, nvr, value.cast_const(), nv) } {
+            return s;
         }
+        // SAFETY: the live inner component; fmi3Int32 is fmi2Integer (`int`).
+        unsafe { f2::get_integer::<M>(comp.inner, vr, nvr, value) }
     })
 }
 
-/// `fmi3GetBoolean`.
+/// `fmi3GetBoolean`: written as the bytes 0 and 1.
 ///
 /// # Safety
 /// As [`get_float64`].
@@ -620,21 +785,22 @@ pub unsafe fn get_boolean<M: Model>(
     nv: usize,
 ) -> fmi3Status {
     const F: &str = "fmi3GetBoolean";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
-        // SAFETY: the arrays hold `nvr` and `nv` elements (this function's contract); a C
-        // `bool` is one byte, written here as the byte 0 or 1 (the importer's memory may
-        // hold any bit pattern before, which a `&mut [bool]` must not see).
-        let (vrs, out) = match unsafe { get_args3(comp, F, vr, nvr, value.cast::<u8>(), nv) } {
-            Ok(a) => a,
-            Err(s) => return s,
-        };
-        let mut tmp = vec![false; vrs.len()];
-        let st = comp.inst.get_boolean(vrs, &mut tmp);
-        if st < Status::Error {
+    with3(c, F, |comp| {
+        // SAFETY: the arrays hold `nvr` and `nv` elements (this function's contract).
+        if let Err(s) = unsafe { args(comp, F, vr, nvr, value.cast_const(), nv) } {
+            return s;
+        }
+        let mut tmp: Vec<fmi2Boolean> = vec![0; nvr];
+        // SAFETY: the live inner component; `vr` holds `nvr` references and `tmp` has room.
+        let st = unsafe { f2::get_boolean::<M>(comp.inner, vr, nvr, tmp.as_mut_ptr()) };
+        if st < fmi3Error {
+            // SAFETY: `value` has room for `nv` one-byte C `bool`s (this function's
+            // contract), written as bytes.
+            let Some(out) = (unsafe { slice_mut(value.cast::<u8>(), nv) }) else {
+                return comp.error(F, "values is NULL");
+            };
             for (o, x) in out.iter_mut().zip(tmp) {
-                *o = u8::from(x);
+                *o = u8::from(x != 0);
             }
         }
         st
@@ -653,24 +819,13 @@ pub unsafe fn get_string<M: Model>(
     nv: usize,
 ) -> fmi3Status {
     const F: &str = "fmi3GetString";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
+    with3(c, F, |comp| {
         // SAFETY: the arrays hold `nvr` and `nv` elements (this function's contract).
-        let (vrs, out) = match unsafe { get_args3(comp, F, vr, nvr, value, nv) } {
-            Ok(a) => a,
-            Err(s) => return s,
-        };
-        let mut scratch = std::mem::take(&mut comp.string_scratch);
-        let st = comp.inst.get_string(vrs, &mut scratch);
-        if st < Status::Error {
-            comp.strings = scratch.iter().map(|s| to_cstring(s)).collect();
-            for (o, s) in out.iter_mut().zip(&comp.strings) {
-                *o = s.as_ptr();
-            }
+        if let Err(s) = unsafe { args(comp, F, vr, nvr, value.cast_const(), nv) } {
+            return s;
         }
-        comp.string_scratch = scratch;
-        st
+        // SAFETY: the live inner component; fmi3String and fmi2String are `const char*`.
+        unsafe { f2::get_string::<M>(comp.inner, vr, nvr, value) }
     })
 }
 
@@ -687,22 +842,21 @@ pub unsafe fn set_float64<M: Model>(
     nv: usize,
 ) -> fmi3Status {
     const F: &str = "fmi3SetFloat64";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
+    with3(c, F, |comp| {
         // SAFETY: the arrays hold `nvr` and `nv` elements (this function's contract).
-        let (vrs, vals) = match unsafe { set_args3(comp, F, vr, nvr, value, nv) } {
-            Ok(a) => a,
+        let vrs = match unsafe { args(comp, F, vr, nvr, value, nv) } {
+            Ok(v) => v,
             Err(s) => return s,
         };
-        if vrs.contains(&comp.time_vr) {
+        if vrs.contains(&comp.time_vr()) {
             let msg = format!(
                 "value reference {} is the independent variable time, which cannot be set",
-                comp.time_vr
+                comp.time_vr()
             );
-            return comp.inst.fail(F, msg);
+            return comp.error(F, msg);
         }
-        comp.inst.set_real(vrs, vals)
+        // SAFETY: the live inner component and the importer's arrays.
+        unsafe { f2::set_real::<M>(comp.inner, vr, nvr, value) }
     })
 }
 
@@ -718,14 +872,13 @@ pub unsafe fn set_int32<M: Model>(
     nv: usize,
 ) -> fmi3Status {
     const F: &str = "fmi3SetInt32";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
+    with3(c, F, |comp| {
         // SAFETY: the arrays hold `nvr` and `nv` elements (this function's contract).
-        match unsafe { set_args3(comp, F, vr, nvr, value, nv) } {
-            Ok((vrs, vals)) => comp.inst.set_integer(vrs, vals),
-            Err(s) => s,
+        if let Err(s) = unsafe { args(comp, F, vr, nvr, value, nv) } {
+            return s;
         }
+        // SAFETY: the live inner component and the importer's arrays.
+        unsafe { f2::set_integer::<M>(comp.inner, vr, nvr, value) }
     })
 }
 
@@ -741,18 +894,19 @@ pub unsafe fn set_boolean<M: Model>(
     nv: usize,
 ) -> fmi3Status {
     const F: &str = "fmi3SetBoolean";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
-        // SAFETY: the arrays hold `nvr` and `nv` elements (this function's contract); a C
-        // `bool` is one byte, read here as `u8` so that any bit pattern is defined.
-        match unsafe { set_args3(comp, F, vr, nvr, value.cast::<u8>(), nv) } {
-            Ok((vrs, vals)) => {
-                let vals: Vec<bool> = vals.iter().map(|b| *b != 0).collect();
-                comp.inst.set_boolean(vrs, &vals)
-            }
-            Err(s) => s,
+    with3(c, F, |comp| {
+        // SAFETY: the arrays hold `nvr` and `nv` elements (this function's contract).
+        if let Err(s) = unsafe { args(comp, F, vr, nvr, value, nv) } {
+            return s;
         }
+        // SAFETY: `value` holds `nv` one-byte C `bool`s (this function's contract), read as
+        // bytes so that any bit pattern is defined.
+        let Some(bytes) = (unsafe { slice(value.cast::<u8>(), nv) }) else {
+            return comp.error(F, "values is NULL");
+        };
+        let tmp: Vec<fmi2Boolean> = bytes.iter().map(|b| fmi2Boolean::from(*b != 0)).collect();
+        // SAFETY: the live inner component; `vr` and `tmp` hold `nvr` elements.
+        unsafe { f2::set_boolean::<M>(comp.inner, vr, nvr, tmp.as_ptr()) }
     })
 }
 
@@ -768,34 +922,24 @@ pub unsafe fn set_string<M: Model>(
     nv: usize,
 ) -> fmi3Status {
     const F: &str = "fmi3SetString";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
+    with3(c, F, |comp| {
         // SAFETY: the arrays hold `nvr` and `nv` elements (this function's contract).
-        let (vrs, vals) = match unsafe { set_args3(comp, F, vr, nvr, value, nv) } {
-            Ok(a) => a,
-            Err(s) => return s,
-        };
-        let mut strs = Vec::with_capacity(nv);
-        for p in vals {
-            // SAFETY: each value is NULL or an fmi3String (this function's contract).
-            match unsafe { opt_str(*p) } {
-                Some(s) => strs.push(s),
-                None => return comp.inst.fail(F, "a string value is NULL"),
-            }
+        if let Err(s) = unsafe { args(comp, F, vr, nvr, value, nv) } {
+            return s;
         }
-        comp.inst.set_string(vrs, &strs)
+        // SAFETY: the live inner component and the importer's arrays.
+        unsafe { f2::set_string::<M>(comp.inner, vr, nvr, value) }
     })
 }
 
 /// Getters and setters of a type no variable of this FMU has (Float32, the integer types
-/// other than Int32, Binary, Clock): `fmi3OK` for an empty call in a state that allows
-/// values to be accessed, else `fmi3Error` naming the value reference's real type.
+/// other than Int32, Binary, Clock): fmi3OK for an empty call, else fmi3Error naming the
+/// value reference's real type.
 ///
 /// # Safety
-/// `c` is NULL or a live instance of `M` used by no other call meanwhile; `vr` is NULL or
-/// holds `nvr` value references.
-pub unsafe fn no_variable_of_type<M: Model>(
+/// `c` is NULL or a live instance used by no other call meanwhile; `vr` is NULL or holds
+/// `nvr` value references.
+pub unsafe fn no_variable_of_type(
     c: fmi3Instance,
     func: &str,
     ty: &str,
@@ -803,61 +947,52 @@ pub unsafe fn no_variable_of_type<M: Model>(
     nvr: usize,
     nv: Option<usize>,
 ) -> fmi3Status {
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, func, |comp| {
+    with3(c, func, |comp| {
         if let Some(nv) = nv {
-            if let Err(s) = check_counts(comp, func, nvr, nv) {
+            if let Err(s) = comp.check_counts(func, nvr, nv) {
                 return s;
             }
         }
         // SAFETY: `vr[]` holds `nvr` value references (this function's contract).
         let Some(vrs) = (unsafe { slice(vr, nvr) }) else {
-            return comp
-                .inst
-                .fail(func, "valueReferences is NULL with nValueReferences > 0");
+            return comp.error(func, "valueReferences is NULL with nValueReferences > 0");
         };
-        if let Err(s) = comp.inst.check_state_call(func) {
-            return s;
-        }
         let Some(first) = vrs.first() else {
-            return Status::Ok;
+            return fmi3OK;
         };
         let msg = match comp.type_of(*first) {
-            Some((name, real)) => format!(
-                "value reference {first} ({name}) is a {real}, not a {ty}: this FMU has no {ty} variable"
-            ),
+            Some((name, real)) => {
+                format!("value reference {first} ({name}) is a {real}, not a {ty}: this FMU has no {ty} variable")
+            }
             None => format!(
-                "unknown value reference {first} (the model has {} variables and time = {}); this FMU has no {ty} variable",
-                comp.inst.desc().vars.len(),
-                comp.time_vr
+                "unknown value reference {first} (the model has value references 0 to {}); this FMU has no {ty} variable",
+                comp.time_vr()
             ),
         };
-        comp.inst.fail(func, msg)
+        comp.error(func, msg)
     })
 }
 
 /// For functions this FMU does not provide (Model Exchange, Scheduled Execution, event
-/// mode, clocks, derivatives, configuration mode): `fmi3Error` with a logged message
-/// naming the function and the capability flag that says so.
+/// mode, clocks, derivatives, configuration mode): fmi3Error with a logged message naming
+/// the function and the capability that says so; the instance goes to the error state.
 ///
 /// # Safety
 /// `c` is NULL or a live instance of `M` used by no other call meanwhile.
 pub unsafe fn unsupported<M: Model>(c: fmi3Instance, func: &str, why: &str) -> fmi3Status {
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, func, |comp| {
-        comp.inst.fail(func, format!("not supported: {why}"))
+    // SAFETY: the live inner component (this function's contract).
+    with3(c, func, |comp| unsafe {
+        f2::unsupported::<M>(comp.inner, func, why)
     })
 }
 
 /// The inputs output `vr` depends on, as value references; `None` when `vr` is no
-/// variable. A non-output depends on nothing it could be told about here.
-fn dependencies_of<M: Model>(comp: &Component3<M>, vr: fmi3ValueReference) -> Option<Vec<u32>> {
-    if vr == comp.time_vr {
+/// variable. A variable that is not an output has no dependencies to report.
+fn dependencies_of(comp: &Component3, vr: fmi3ValueReference) -> Option<Vec<u32>> {
+    if vr == comp.time_vr() {
         return Some(Vec::new());
     }
-    let vars = comp.inst.desc().vars.vars();
+    let vars = comp.desc.vars.vars();
     let v = vars.get(vr as usize)?;
     if v.causality != Causality::Output {
         return Some(Vec::new());
@@ -877,38 +1012,33 @@ fn dependencies_of<M: Model>(comp: &Component3<M>, vr: fmi3ValueReference) -> Op
 /// `fmi3GetNumberOfVariableDependencies`: the ModelStructure of modelDescription.xml.
 ///
 /// # Safety
-/// `c` is NULL or a live instance of `M` used by no other call meanwhile; `n` is NULL or
-/// points to a writable `size_t`.
-pub unsafe fn get_number_of_variable_dependencies<M: Model>(
+/// `c` is NULL or a live instance used by no other call meanwhile; `n` is NULL or points
+/// to a writable `size_t`.
+pub unsafe fn get_number_of_variable_dependencies(
     c: fmi3Instance,
     vr: fmi3ValueReference,
     n: *mut usize,
 ) -> fmi3Status {
     const F: &str = "fmi3GetNumberOfVariableDependencies";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
-        if let Err(s) = comp.inst.check_state_call(F) {
-            return s;
-        }
+    with3(c, F, |comp| {
         let Some(deps) = dependencies_of(comp, vr) else {
-            return comp.inst.fail(F, format!("unknown value reference {vr}"));
+            return comp.error(F, format!("unknown value reference {vr}"));
         };
         if n.is_null() {
-            return comp.inst.fail(F, "nDependencies is NULL");
+            return comp.error(F, "nDependencies is NULL");
         }
         // SAFETY: `n` is not NULL (checked above) and points to a size_t (contract).
-        unsafe { *n = deps.len() };
-        Status::Ok
+        unsafe { n.write(deps.len()) };
+        fmi3OK
     })
 }
 
 /// `fmi3GetVariableDependencies`: element indices 0 (scalars), kind `fmi3Dependent`.
 ///
 /// # Safety
-/// `c` is NULL or a live instance of `M` used by no other call meanwhile; each array is
-/// NULL or has room for `n` elements.
-pub unsafe fn get_variable_dependencies<M: Model>(
+/// `c` is NULL or a live instance used by no other call meanwhile; each array is NULL or
+/// has room for `n` elements.
+pub unsafe fn get_variable_dependencies(
     c: fmi3Instance,
     vr: fmi3ValueReference,
     element_of_dependent: *mut usize,
@@ -918,21 +1048,16 @@ pub unsafe fn get_variable_dependencies<M: Model>(
     n: usize,
 ) -> fmi3Status {
     const F: &str = "fmi3GetVariableDependencies";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
-        if let Err(s) = comp.inst.check_state_call(F) {
-            return s;
-        }
+    with3(c, F, |comp| {
         let Some(deps) = dependencies_of(comp, vr) else {
-            return comp.inst.fail(F, format!("unknown value reference {vr}"));
+            return comp.error(F, format!("unknown value reference {vr}"));
         };
         if deps.len() != n {
             let msg = format!(
                 "nDependencies = {n}, but value reference {vr} has {} dependencies",
                 deps.len()
             );
-            return comp.inst.fail(F, msg);
+            return comp.error(F, msg);
         }
         // SAFETY: each array has room for `n` elements (this function's contract).
         let a = unsafe { slice_mut(element_of_dependent, n) };
@@ -943,9 +1068,7 @@ pub unsafe fn get_variable_dependencies<M: Model>(
         // SAFETY: as above.
         let k = unsafe { slice_mut(kinds, n) };
         let (Some(a), Some(b), Some(d), Some(k)) = (a, b, d, k) else {
-            return comp
-                .inst
-                .fail(F, "an output array is NULL with nDependencies > 0");
+            return comp.error(F, "an output array is NULL with nDependencies > 0");
         };
         for (i, dep) in deps.iter().enumerate() {
             a[i] = 0;
@@ -953,7 +1076,7 @@ pub unsafe fn get_variable_dependencies<M: Model>(
             d[i] = 0;
             k[i] = fmi3Dependent;
         }
-        Status::Ok
+        fmi3OK
     })
 }
 
@@ -963,57 +1086,33 @@ pub unsafe fn get_variable_dependencies<M: Model>(
 /// `c` is NULL or a live instance of `M` used by no other call meanwhile; `state` is NULL
 /// or points to a readable and writable `fmi3FMUState`.
 pub unsafe fn get_fmu_state<M: Model>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
-    const F: &str = "fmi3GetFMUState";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
-        if let Err(s) = comp.inst.check_state_call(F) {
-            return s;
+    with3(c, "fmi3GetFMUState", |comp| {
+        // SAFETY: the live inner component and the importer's pointer.
+        let st = unsafe { f2::get_fmu_state::<M>(comp.inner, state.cast::<fmi2FMUstate>()) };
+        if st < fmi3Error {
+            // SAFETY: the call succeeded, so `state` is not NULL and holds the handle.
+            let h = unsafe { *state };
+            comp.state_times.retain(|(s, _)| *s != h);
+            comp.state_times.push((h, comp.time));
         }
-        if state.is_null() {
-            return comp.inst.fail(F, "FMUState is NULL");
-        }
-        let snap = match comp.inst.snapshot() {
-            Ok(s) => s,
-            Err(e) => return comp.inst.fail(F, e),
-        };
-        // SAFETY: `state` is not NULL (checked above) and points to the importer's
-        // fmi3FMUState (this function's contract).
-        let existing = unsafe { *state };
-        if existing.is_null() {
-            let b = Box::new(snap);
-            let h = handle(&b);
-            comp.states.push(b);
-            // SAFETY: as for the read above.
-            unsafe { *state = h };
-        } else if let Some(i) = comp.live_state(existing) {
-            *comp.states[i] = snap;
-        } else {
-            return comp
-                .inst
-                .fail(F, "*FMUState is neither NULL nor a state of this instance");
-        }
-        Status::Ok
+        st
     })
 }
 
 /// `fmi3SetFMUState`.
 ///
 /// # Safety
-/// `c` is NULL or a live instance of `M` used by no other call meanwhile (`state` is only
-/// compared with the instance's live states).
+/// `c` is NULL or a live instance of `M` used by no other call meanwhile.
 pub unsafe fn set_fmu_state<M: Model>(c: fmi3Instance, state: fmi3FMUState) -> fmi3Status {
-    const F: &str = "fmi3SetFMUState";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
-        if let Err(s) = comp.inst.check_state_call(F) {
-            return s;
+    with3(c, "fmi3SetFMUState", |comp| {
+        // SAFETY: the live inner component; the handle is only compared with live ones.
+        let st = unsafe { f2::set_fmu_state::<M>(comp.inner, state) };
+        if st < fmi3Error {
+            if let Some((_, t)) = comp.state_times.iter().find(|(s, _)| *s == state) {
+                comp.time = *t;
+            }
         }
-        let Some(i) = comp.live_state(state) else {
-            return comp.inst.fail(F, "FMUState is not a live state of this instance");
-        };
-        comp.inst.restore(&comp.states[i])
+        st
     })
 }
 
@@ -1023,28 +1122,26 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi3Instance, state: fmi3FMUState) -> f
 /// `c` is NULL or a live instance of `M` used by no other call meanwhile; `state` is NULL
 /// or points to a readable and writable `fmi3FMUState`.
 pub unsafe fn free_fmu_state<M: Model>(c: fmi3Instance, state: *mut fmi3FMUState) -> fmi3Status {
-    const F: &str = "fmi3FreeFMUState";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
-        if state.is_null() {
-            return Status::Ok;
-        }
-        // SAFETY: `state` is not NULL (checked above) and points to the importer's
-        // fmi3FMUState (this function's contract).
-        let s = unsafe { *state };
-        if s.is_null() {
-            return Status::Ok;
-        }
-        let Some(i) = comp.live_state(s) else {
-            return comp.inst.fail(F, "FMUState is not a live state of this instance");
+    with3(c, "fmi3FreeFMUState", |comp| {
+        let h = if state.is_null() {
+            std::ptr::null_mut()
+        } else {
+            // SAFETY: `state` is not NULL (checked above) and readable (contract).
+            unsafe { *state }
         };
-        drop(comp.states.swap_remove(i));
-        // SAFETY: as for the read above.
-        unsafe { *state = std::ptr::null_mut() };
-        Status::Ok
+        // SAFETY: the live inner component and the importer's pointer.
+        let st = unsafe { f2::free_fmu_state::<M>(comp.inner, state.cast::<fmi2FMUstate>()) };
+        if st < fmi3Error {
+            comp.state_times.retain(|(s, _)| *s != h);
+        }
+        st
     })
 }
+
+/// The bytes this layer puts in front of the inner component's serialized state: a tag
+/// and the instance's time.
+const TIME_HEADER: usize = 16;
+const TIME_TAG: &[u8; 8] = b"FMI3TIME";
 
 /// `fmi3SerializedFMUStateSize`.
 ///
@@ -1056,28 +1153,18 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
     state: fmi3FMUState,
     size: *mut usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3SerializedFMUStateSize";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
-        let (false, Some(i)) = (size.is_null(), comp.live_state(state)) else {
-            return comp
-                .inst
-                .fail(F, "size is NULL or FMUState is not a live state of this instance");
-        };
-        match comp.inst.serialize(&comp.states[i]) {
-            Ok(b) => {
-                // SAFETY: `size` is not NULL (checked above) and points to a writable
-                // size_t (this function's contract).
-                unsafe { *size = b.len() };
-                Status::Ok
-            }
-            Err(e) => comp.inst.fail(F, e),
+    with3(c, "fmi3SerializedFMUStateSize", |comp| {
+        // SAFETY: the live inner component and the importer's pointer.
+        let st = unsafe { f2::serialized_fmu_state_size::<M>(comp.inner, state, size) };
+        if st < fmi3Error {
+            // SAFETY: the call succeeded, so `size` is not NULL and was written.
+            unsafe { *size += TIME_HEADER };
         }
+        st
     })
 }
 
-/// `fmi3SerializeFMUState`.
+/// `fmi3SerializeFMUState`: the time of the state, then the inner component's bytes.
 ///
 /// # Safety
 /// `c` is NULL or a live instance of `M` used by no other call meanwhile; `buf` is NULL or
@@ -1089,35 +1176,35 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     size: usize,
 ) -> fmi3Status {
     const F: &str = "fmi3SerializeFMUState";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
-        let Some(i) = comp.live_state(state) else {
-            return comp.inst.fail(F, "FMUState is not a live state of this instance");
-        };
-        let bytes = match comp.inst.serialize(&comp.states[i]) {
-            Ok(b) => b,
-            Err(e) => return comp.inst.fail(F, e),
-        };
-        if bytes.len() > size {
-            let msg = format!(
-                "buffer of {size} bytes is smaller than the {} the state needs",
-                bytes.len()
+    with3(c, F, |comp| {
+        if size < TIME_HEADER || buf.is_null() {
+            return comp.error(
+                F,
+                format!("serializedState is NULL or its {size} bytes are too few"),
             );
-            return comp.inst.fail(F, msg);
         }
-        // SAFETY: `buf` has room for `size >= bytes.len()` bytes (this function's
-        // contract and the check above); NULL gives None.
-        let Some(out) = (unsafe { slice_mut(buf, bytes.len()) }) else {
-            return comp.inst.fail(F, "serializedState is NULL");
-        };
-        out.copy_from_slice(&bytes);
-        Status::Ok
+        // SAFETY: `buf` has room for `size >= TIME_HEADER` bytes (this function's contract).
+        let rest = unsafe { buf.add(TIME_HEADER) };
+        // SAFETY: the live inner component; `rest` has room for `size - TIME_HEADER` bytes.
+        let st = unsafe { f2::serialize_fmu_state::<M>(comp.inner, state, rest.cast(), size - TIME_HEADER) };
+        if st < fmi3Error {
+            let t = comp
+                .state_times
+                .iter()
+                .find(|(s, _)| *s == state)
+                .map_or(comp.time, |(_, t)| *t);
+            // SAFETY: `buf` has room for at least TIME_HEADER bytes (checked above).
+            let Some(head) = (unsafe { slice_mut(buf, TIME_HEADER) }) else {
+                return comp.error(F, "serializedState is NULL");
+            };
+            head[..8].copy_from_slice(TIME_TAG);
+            head[8..].copy_from_slice(&t.to_le_bytes());
+        }
+        st
     })
 }
 
-/// `fmi3DeserializeFMUState`: a new state when `*state` is not one of the instance's live
-/// states, else overwrites that state.
+/// `fmi3DeserializeFMUState`.
 ///
 /// # Safety
 /// `c` is NULL or a live instance of `M` used by no other call meanwhile; `buf` is NULL or
@@ -1130,34 +1217,30 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     state: *mut fmi3FMUState,
 ) -> fmi3Status {
     const F: &str = "fmi3DeserializeFMUState";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    with3(comp, F, |comp| {
-        if let Err(s) = comp.inst.check_state_call(F) {
-            return s;
-        }
+    with3(c, F, |comp| {
         // SAFETY: `buf` holds `size` bytes (this function's contract); NULL gives None.
-        let bytes = unsafe { slice(buf, size) };
-        let (Some(bytes), false) = (bytes, state.is_null()) else {
-            return comp.inst.fail(F, "serializedState or FMUState is NULL");
+        let Some(bytes) = (unsafe { slice(buf, size) }) else {
+            return comp.error(F, "serializedState is NULL");
         };
-        let snap = match comp.inst.deserialize(bytes) {
-            Ok(s) => s,
-            Err(e) => return comp.inst.fail(F, e),
-        };
-        // SAFETY: `state` is not NULL (checked above) and points to the importer's
-        // fmi3FMUState (this function's contract).
-        let existing = unsafe { *state };
-        if let Some(i) = comp.live_state(existing) {
-            *comp.states[i] = snap;
-        } else {
-            let b = Box::new(snap);
-            let h = handle(&b);
-            comp.states.push(b);
-            // SAFETY: as for the read above.
-            unsafe { *state = h };
+        if bytes.len() < TIME_HEADER || &bytes[..8] != TIME_TAG {
+            return comp.error(F, "the buffer is not a serialised FMI 3.0 state of this FMU");
         }
-        Status::Ok
+        let mut t = [0u8; 8];
+        t.copy_from_slice(&bytes[8..TIME_HEADER]);
+        let t = f64::from_le_bytes(t);
+        let body = &bytes[TIME_HEADER..];
+        // SAFETY: the live inner component; `body` holds `body.len()` bytes and `state` is
+        // the importer's pointer.
+        let st = unsafe {
+            f2::deserialize_fmu_state::<M>(comp.inner, body.as_ptr().cast(), body.len(), state.cast())
+        };
+        if st < fmi3Error {
+            // SAFETY: the call succeeded, so `state` is not NULL and holds the handle.
+            let h = unsafe { *state };
+            comp.state_times.retain(|(s, _)| *s != h);
+            comp.state_times.push((h, t));
+        }
+        st
     })
 }
 
@@ -1174,63 +1257,64 @@ unsafe fn put<T>(p: *mut T, x: T) -> bool {
     true
 }
 
-/// `fmi3DoStep`: one communication step. The four outputs are written on every return,
-/// whatever the status: no event handling is ever needed, the FMU never asks to terminate
-/// and never returns early, and `lastSuccessfulTime` is the time the instance reached
-/// (`t + h` after a successful step, the unchanged time after a refused one).
+/// `fmi3DoStep`: one communication step. The four outputs are written on every return:
+/// no event handling is ever needed, the FMU never asks to terminate and never returns
+/// early, and `lastSuccessfulTime` is the time the instance reached (`t + h` after a
+/// successful step, the unchanged time after a refused one).
 ///
 /// # Safety
 /// `c` is NULL or a live instance of `M` used by no other call meanwhile; each output
-/// pointer is NULL or points to a writable value of its type (§4.2.1).
+/// pointer is NULL or points to a writable value of its type.
 #[allow(clippy::too_many_arguments)]
 pub unsafe fn do_step<M: Model>(
     c: fmi3Instance,
     t: f64,
     h: f64,
-    _no_set_prior: fmi3Boolean,
+    no_set_prior: fmi3Boolean,
     event_handling_needed: *mut fmi3Boolean,
     terminate_simulation: *mut fmi3Boolean,
     early_return: *mut fmi3Boolean,
     last_successful_time: *mut fmi3Float64,
 ) -> fmi3Status {
     const F: &str = "fmi3DoStep";
-    // SAFETY: `c` is NULL or a live instance of `M` (this function's contract).
-    let comp = unsafe { component3::<M>(c) };
-    let Some(comp) = comp else {
-        // No instance: the flags are still defined for the caller.
-        // SAFETY: each pointer is NULL or writable (this function's contract).
-        unsafe {
-            put(event_handling_needed, false);
-        }
-        // SAFETY: as above.
-        unsafe {
-            put(terminate_simulation, false);
-        }
-        // SAFETY: as above.
-        unsafe {
-            put(early_return, false);
-        }
-        return fmi3Error;
-    };
-    with3(Some(comp), F, |comp| {
-        let st = comp.inst.do_step(t, h);
-        let reached = comp.inst.last_successful_time();
+    let flags = || {
         // SAFETY: each pointer is NULL or writable (this function's contract).
         let a = unsafe { put(event_handling_needed, false) };
         // SAFETY: as above.
         let b = unsafe { put(terminate_simulation, false) };
         // SAFETY: as above.
         let e = unsafe { put(early_return, false) };
+        a && b && e
+    };
+    let st = with3(c, F, |comp| {
+        // SAFETY: the live inner component (this function's contract).
+        let st = unsafe { f2::do_step::<M>(comp.inner, t, h, fmi2Boolean::from(no_set_prior)) };
+        if st < fmi3Error {
+            let mut reached = t + h;
+            // SAFETY: the live inner component after a successful step (stepComplete),
+            // where fmi2GetRealStatus(fmi2LastSuccessfulTime) is legal; `reached` is
+            // writable.
+            let s2 = unsafe { f2::get_real_status::<M>(comp.inner, 2, &mut reached) };
+            if s2 < fmi3Error {
+                comp.time = reached;
+            }
+        }
+        let ok_flags = flags();
         // SAFETY: as above.
-        let l = unsafe { put(last_successful_time, reached) };
-        if !(a && b && e && l) {
-            return comp.inst.fail(
+        let ok_last = unsafe { put(last_successful_time, comp.time) };
+        if !(ok_flags && ok_last) {
+            return comp.error(
                 F,
                 "eventHandlingNeeded, terminateSimulation, earlyReturn or lastSuccessfulTime is NULL",
             );
         }
         st
-    })
+    });
+    if st == fmi3Error && c.is_null() {
+        // no instance: the flags are still defined for the caller
+        flags();
+    }
+    st
 }
 
 /// Expands to every function of fmi3Functions.h for model `$m`: the Co-Simulation ones
@@ -1252,7 +1336,7 @@ macro_rules! export_fmu3 {
                 get_version()
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::set_debug_logging`, which this forwards to.
+            /// The contract of `fmi3_slave::ffi3::set_debug_logging`, which this forwards to.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SetDebugLogging(
                 c: fmi3Instance,
@@ -1264,7 +1348,7 @@ macro_rules! export_fmu3 {
                 unsafe { set_debug_logging::<M>(c, on, n, cats) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::instantiate_refused`.
+            /// The contract of `fmi3_slave::ffi3::instantiate_refused`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3InstantiateModelExchange(
                 _name: fmi3String,
@@ -1279,7 +1363,7 @@ macro_rules! export_fmu3 {
                 unsafe { instantiate_refused::<M>("fmi3InstantiateModelExchange", "ModelExchange", env, log) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::instantiate_co_simulation`.
+            /// The contract of `fmi3_slave::ffi3::instantiate_co_simulation`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
                 name: fmi3String,
@@ -1314,7 +1398,7 @@ macro_rules! export_fmu3 {
                 }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::instantiate_refused`.
+            /// The contract of `fmi3_slave::ffi3::instantiate_refused`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
                 _name: fmi3String,
@@ -1334,14 +1418,14 @@ macro_rules! export_fmu3 {
                 }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::free_instance`.
+            /// The contract of `fmi3_slave::ffi3::free_instance`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3FreeInstance(c: fmi3Instance) {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
                 unsafe { free_instance::<M>(c) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::enter_initialization_mode`.
+            /// The contract of `fmi3_slave::ffi3::enter_initialization_mode`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3EnterInitializationMode(
                 c: fmi3Instance,
@@ -1355,28 +1439,28 @@ macro_rules! export_fmu3 {
                 unsafe { enter_initialization_mode::<M>(c, tol_defined, tol, start, stop_defined, stop) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::exit_initialization_mode`.
+            /// The contract of `fmi3_slave::ffi3::exit_initialization_mode`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3ExitInitializationMode(c: fmi3Instance) -> fmi3Status {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
                 unsafe { exit_initialization_mode::<M>(c) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::terminate`.
+            /// The contract of `fmi3_slave::ffi3::terminate`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3Terminate(c: fmi3Instance) -> fmi3Status {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
                 unsafe { terminate::<M>(c) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::reset`.
+            /// The contract of `fmi3_slave::ffi3::reset`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3Reset(c: fmi3Instance) -> fmi3Status {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
                 unsafe { reset::<M>(c) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::get_float64`.
+            /// The contract of `fmi3_slave::ffi3::get_float64`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetFloat64(
                 c: fmi3Instance,
@@ -1389,7 +1473,7 @@ macro_rules! export_fmu3 {
                 unsafe { get_float64::<M>(c, vr, nvr, v, nv) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::get_int32`.
+            /// The contract of `fmi3_slave::ffi3::get_int32`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetInt32(
                 c: fmi3Instance,
@@ -1402,7 +1486,7 @@ macro_rules! export_fmu3 {
                 unsafe { get_int32::<M>(c, vr, nvr, v, nv) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::get_boolean`.
+            /// The contract of `fmi3_slave::ffi3::get_boolean`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetBoolean(
                 c: fmi3Instance,
@@ -1415,7 +1499,7 @@ macro_rules! export_fmu3 {
                 unsafe { get_boolean::<M>(c, vr, nvr, v, nv) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::get_string`.
+            /// The contract of `fmi3_slave::ffi3::get_string`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetString(
                 c: fmi3Instance,
@@ -1428,7 +1512,7 @@ macro_rules! export_fmu3 {
                 unsafe { get_string::<M>(c, vr, nvr, v, nv) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::set_float64`.
+            /// The contract of `fmi3_slave::ffi3::set_float64`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SetFloat64(
                 c: fmi3Instance,
@@ -1441,7 +1525,7 @@ macro_rules! export_fmu3 {
                 unsafe { set_float64::<M>(c, vr, nvr, v, nv) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::set_int32`.
+            /// The contract of `fmi3_slave::ffi3::set_int32`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SetInt32(
                 c: fmi3Instance,
@@ -1454,7 +1538,7 @@ macro_rules! export_fmu3 {
                 unsafe { set_int32::<M>(c, vr, nvr, v, nv) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::set_boolean`.
+            /// The contract of `fmi3_slave::ffi3::set_boolean`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SetBoolean(
                 c: fmi3Instance,
@@ -1467,7 +1551,7 @@ macro_rules! export_fmu3 {
                 unsafe { set_boolean::<M>(c, vr, nvr, v, nv) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::set_string`.
+            /// The contract of `fmi3_slave::ffi3::set_string`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SetString(
                 c: fmi3Instance,
@@ -1496,7 +1580,7 @@ macro_rules! export_fmu3 {
             $crate::__fmi3_no_variable!(M, set, fmi3SetInt64, "Int64", fmi3Int64);
             $crate::__fmi3_no_variable!(M, set, fmi3SetUInt64, "UInt64", fmi3UInt64);
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::no_variable_of_type`.
+            /// The contract of `fmi3_slave::ffi3::no_variable_of_type`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetBinary(
                 c: fmi3Instance,
@@ -1507,10 +1591,10 @@ macro_rules! export_fmu3 {
                 nv: usize,
             ) -> fmi3Status {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
-                unsafe { no_variable_of_type::<M>(c, "fmi3GetBinary", "Binary", vr, nvr, Some(nv)) }
+                unsafe { no_variable_of_type(c, "fmi3GetBinary", "Binary", vr, nvr, Some(nv)) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::no_variable_of_type`.
+            /// The contract of `fmi3_slave::ffi3::no_variable_of_type`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SetBinary(
                 c: fmi3Instance,
@@ -1521,10 +1605,10 @@ macro_rules! export_fmu3 {
                 nv: usize,
             ) -> fmi3Status {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
-                unsafe { no_variable_of_type::<M>(c, "fmi3SetBinary", "Binary", vr, nvr, Some(nv)) }
+                unsafe { no_variable_of_type(c, "fmi3SetBinary", "Binary", vr, nvr, Some(nv)) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::no_variable_of_type`.
+            /// The contract of `fmi3_slave::ffi3::no_variable_of_type`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetClock(
                 c: fmi3Instance,
@@ -1533,10 +1617,10 @@ macro_rules! export_fmu3 {
                 _v: *mut fmi3Clock,
             ) -> fmi3Status {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
-                unsafe { no_variable_of_type::<M>(c, "fmi3GetClock", "Clock", vr, nvr, None) }
+                unsafe { no_variable_of_type(c, "fmi3GetClock", "Clock", vr, nvr, None) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::no_variable_of_type`.
+            /// The contract of `fmi3_slave::ffi3::no_variable_of_type`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SetClock(
                 c: fmi3Instance,
@@ -1545,10 +1629,10 @@ macro_rules! export_fmu3 {
                 _v: *const fmi3Clock,
             ) -> fmi3Status {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
-                unsafe { no_variable_of_type::<M>(c, "fmi3SetClock", "Clock", vr, nvr, None) }
+                unsafe { no_variable_of_type(c, "fmi3SetClock", "Clock", vr, nvr, None) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::get_number_of_variable_dependencies`.
+            /// The contract of `fmi3_slave::ffi3::get_number_of_variable_dependencies`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
                 c: fmi3Instance,
@@ -1556,10 +1640,10 @@ macro_rules! export_fmu3 {
                 n: *mut usize,
             ) -> fmi3Status {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
-                unsafe { get_number_of_variable_dependencies::<M>(c, vr, n) }
+                unsafe { get_number_of_variable_dependencies(c, vr, n) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::get_variable_dependencies`.
+            /// The contract of `fmi3_slave::ffi3::get_variable_dependencies`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetVariableDependencies(
                 c: fmi3Instance,
@@ -1571,31 +1655,31 @@ macro_rules! export_fmu3 {
                 n: usize,
             ) -> fmi3Status {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
-                unsafe { get_variable_dependencies::<M>(c, vr, elem_dep, indep, elem_indep, kinds, n) }
+                unsafe { get_variable_dependencies(c, vr, elem_dep, indep, elem_indep, kinds, n) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::get_fmu_state`.
+            /// The contract of `fmi3_slave::ffi3::get_fmu_state`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetFMUState(c: fmi3Instance, s: *mut fmi3FMUState) -> fmi3Status {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
                 unsafe { get_fmu_state::<M>(c, s) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::set_fmu_state`.
+            /// The contract of `fmi3_slave::ffi3::set_fmu_state`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SetFMUState(c: fmi3Instance, s: fmi3FMUState) -> fmi3Status {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
                 unsafe { set_fmu_state::<M>(c, s) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::free_fmu_state`.
+            /// The contract of `fmi3_slave::ffi3::free_fmu_state`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3FreeFMUState(c: fmi3Instance, s: *mut fmi3FMUState) -> fmi3Status {
                 // SAFETY: the importer's arguments, unchanged (the callee's contract).
                 unsafe { free_fmu_state::<M>(c, s) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::serialized_fmu_state_size`.
+            /// The contract of `fmi3_slave::ffi3::serialized_fmu_state_size`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
                 c: fmi3Instance,
@@ -1606,7 +1690,7 @@ macro_rules! export_fmu3 {
                 unsafe { serialized_fmu_state_size::<M>(c, s, size) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::serialize_fmu_state`.
+            /// The contract of `fmi3_slave::ffi3::serialize_fmu_state`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3SerializeFMUState(
                 c: fmi3Instance,
@@ -1618,7 +1702,7 @@ macro_rules! export_fmu3 {
                 unsafe { serialize_fmu_state::<M>(c, s, buf, size) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::deserialize_fmu_state`.
+            /// The contract of `fmi3_slave::ffi3::deserialize_fmu_state`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3DeserializeFMUState(
                 c: fmi3Instance,
@@ -1630,7 +1714,7 @@ macro_rules! export_fmu3 {
                 unsafe { deserialize_fmu_state::<M>(c, buf, size, s) }
             }
             /// # Safety
-            /// The contract of `fmi2_slave::ffi3::do_step`.
+            /// The contract of `fmi3_slave::ffi3::do_step`.
             #[no_mangle]
             pub unsafe extern "C" fn fmi3DoStep(
                 c: fmi3Instance,
@@ -1730,7 +1814,7 @@ macro_rules! export_fmu3 {
 macro_rules! __fmi3_unsupported {
     ($m:ty, $name:ident, $why:expr, ($($arg:ident: $t:ty),*)) => {
         /// # Safety
-        /// The contract of `fmi2_slave::ffi3::unsupported`: `c` is NULL or a live instance.
+        /// The contract of `fmi3_slave::ffi3::unsupported`: `c` is NULL or a live instance.
         #[no_mangle]
         pub unsafe extern "C" fn $name(c: $crate::ffi3::fmi3Instance $(, $arg: $t)*) -> $crate::ffi3::fmi3Status {
             // SAFETY: the importer's instance, unchanged (the callee's contract).
@@ -1745,7 +1829,7 @@ macro_rules! __fmi3_unsupported {
 macro_rules! __fmi3_no_variable {
     ($m:ty, get, $name:ident, $ty:expr, $t:ty) => {
         /// # Safety
-        /// The contract of `fmi2_slave::ffi3::no_variable_of_type`.
+        /// The contract of `fmi3_slave::ffi3::no_variable_of_type`.
         #[no_mangle]
         pub unsafe extern "C" fn $name(
             c: $crate::ffi3::fmi3Instance,
@@ -1755,12 +1839,12 @@ macro_rules! __fmi3_no_variable {
             nv: usize,
         ) -> $crate::ffi3::fmi3Status {
             // SAFETY: the importer's arguments, unchanged (the callee's contract).
-            unsafe { $crate::ffi3::no_variable_of_type::<$m>(c, stringify!($name), $ty, vr, nvr, Some(nv)) }
+            unsafe { $crate::ffi3::no_variable_of_type(c, stringify!($name), $ty, vr, nvr, Some(nv)) }
         }
     };
     ($m:ty, set, $name:ident, $ty:expr, $t:ty) => {
         /// # Safety
-        /// The contract of `fmi2_slave::ffi3::no_variable_of_type`.
+        /// The contract of `fmi3_slave::ffi3::no_variable_of_type`.
         #[no_mangle]
         pub unsafe extern "C" fn $name(
             c: $crate::ffi3::fmi3Instance,
@@ -1770,7 +1854,7 @@ macro_rules! __fmi3_no_variable {
             nv: usize,
         ) -> $crate::ffi3::fmi3Status {
             // SAFETY: the importer's arguments, unchanged (the callee's contract).
-            unsafe { $crate::ffi3::no_variable_of_type::<$m>(c, stringify!($name), $ty, vr, nvr, Some(nv)) }
+            unsafe { $crate::ffi3::no_variable_of_type(c, stringify!($name), $ty, vr, nvr, Some(nv)) }
         }
     };
 }

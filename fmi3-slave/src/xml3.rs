@@ -1,6 +1,7 @@
-//! The FMI 3.0 modelDescription.xml, written from the same [`ModelDescription`] (variable
-//! table, capabilities, units, log categories, default experiment) as the FMI 2.0 one in
-//! [`crate::xml`]. The mapping (docs/fmi-notes.md#fmi-30):
+//! The FMI 3.0 modelDescription.xml, written from the same [`ModelDescription`] as the
+//! FMI 2.0 one: its variable table, and the header (name, description, version,
+//! capabilities, default experiment) read back from its FMI 2.0 modelDescription.xml,
+//! the one place `fmi2-slave` states them. The mapping (docs/fmi-notes.md#fmi-30):
 //!
 //! - Real → `<Float64>`, Integer → `<Int32>`, Boolean → `<Boolean>`, String → `<String>`
 //!   with its start as a `<Start value="…"/>` child; value references unchanged;
@@ -12,37 +13,46 @@
 //!   `<InitialUnknown>` for the outputs with initial approx/calculated and the calculated
 //!   parameters, without a dependency list.
 //!
-//! Written directly here while the `fmi3-model` crate (types, writer and validator of FMI
-//! 3.0 descriptions) is not on this branch; no `generationDateAndTime`, so the same source
-//! gives the same bytes.
+//! Written directly here (the `fmi3-model` crate, the FMI 3.0 types, writer and validator
+//! another branch builds, is the next home of the spelling); no `generationDateAndTime`,
+//! so the same source gives the same bytes.
 
 use std::fmt::Write as _;
 
 use fmi2_model::escape;
 
-use crate::variables::{Causality, Dependencies, Initial, Start, VarType, Variability, UNITS};
-use crate::{ModelDescription, LOG_CATEGORIES};
+use fmi2_slave::{
+    Causality, Dependencies, Initial, ModelDescription, Start, VarType, Variability, LOG_CATEGORIES, UNITS,
+};
 
-/// The FMI 3.0 modelDescription.xml.
-pub(crate) fn model_description_xml3(d: &ModelDescription) -> String {
+/// The value reference of the independent variable `time` in FMI 3.0: the first one after
+/// the table.
+pub fn time_vr(d: &ModelDescription) -> u32 {
+    u32::try_from(d.vars.len()).expect("a table of fewer than 2^32 variables")
+}
+
+/// The FMI 3.0 modelDescription.xml of `d`.
+pub fn model_description_xml3(d: &ModelDescription) -> String {
+    let md2 = fmi2_model::parse(&d.to_xml()).expect("fmi2-slave writes a well-formed modelDescription.xml");
+    let cs = md2.co_simulation.clone().unwrap_or_default();
     let mut x = String::new();
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let _ = write!(
         x,
         "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"{}\" instantiationToken=\"{}\" description=\"{}\" version=\"{}\" generationTool=\"fmi2-slave {}\" variableNamingConvention=\"flat\">\n",
-        escape(&d.info.model_name),
+        escape(&md2.model_name),
         escape(&d.guid),
-        escape(&d.info.description),
-        escape(d.info.version),
+        escape(md2.description.as_deref().unwrap_or("")),
+        escape(md2.version.as_deref().unwrap_or("")),
         env!("CARGO_PKG_VERSION"),
     );
     let _ = write!(
         x,
         "  <CoSimulation modelIdentifier=\"{}\" canBeInstantiatedOnlyOncePerProcess=\"{}\" canGetAndSetFMUState=\"{}\" canSerializeFMUState=\"{}\" canHandleVariableCommunicationStepSize=\"true\" maxOutputDerivativeOrder=\"0\" providesIntermediateUpdate=\"false\" mightReturnEarlyFromDoStep=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\"/>\n",
-        escape(d.info.model_identifier),
-        d.only_once_per_process,
-        d.can_get_and_set_state,
-        d.can_serialize_state,
+        escape(&cs.model_identifier),
+        cs.can_be_instantiated_only_once_per_process,
+        cs.can_get_and_set_fmu_state,
+        cs.can_serialize_fmu_state,
     );
     units(&mut x, d);
     x.push_str("  <LogCategories>\n");
@@ -55,14 +65,19 @@ pub(crate) fn model_description_xml3(d: &ModelDescription) -> String {
         );
     }
     x.push_str("  </LogCategories>\n");
-    if let Some((start, stop, step)) = d.default_experiment {
-        let _ = writeln!(
-            x,
-            "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
-            real(start),
-            real(stop),
-            real(step)
-        );
+    if let Some(e) = &md2.default_experiment {
+        x.push_str("  <DefaultExperiment");
+        for (name, v) in [
+            ("startTime", e.start_time),
+            ("stopTime", e.stop_time),
+            ("tolerance", e.tolerance),
+            ("stepSize", e.step_size),
+        ] {
+            if let Some(v) = v {
+                let _ = write!(x, " {name}=\"{}\"", real(v));
+            }
+        }
+        x.push_str("/>\n");
     }
     variables(&mut x, d);
     model_structure(&mut x, d);
@@ -105,7 +120,7 @@ fn units(x: &mut String, d: &ModelDescription) {
 }
 
 /// The FMI 3.0 element name of a variable of base type `ty`.
-pub(crate) fn element(ty: VarType) -> &'static str {
+fn element(ty: VarType) -> &'static str {
     crate::ffi3::fmi3_type_name(ty)
 }
 
@@ -114,7 +129,7 @@ fn variables(x: &mut String, d: &ModelDescription) {
     let _ = writeln!(
         x,
         "    <Float64 name=\"time\" valueReference=\"{}\" description=\"Simulation time\" causality=\"independent\" variability=\"continuous\" unit=\"s\"/>",
-        d.time_vr()
+        time_vr(d)
     );
     for (vr, v) in d.vars.vars().iter().enumerate() {
         let el = element(v.ty);
@@ -212,7 +227,7 @@ fn model_structure(x: &mut String, d: &ModelDescription) {
 
 /// The outputs with initial approx or calculated and the calculated parameters (FMI 3.0
 /// §2.4.8: the model has no continuous states), in value-reference order.
-pub(crate) fn initial_unknowns(d: &ModelDescription) -> Vec<usize> {
+fn initial_unknowns(d: &ModelDescription) -> Vec<usize> {
     d.vars
         .vars()
         .iter()

@@ -1,0 +1,136 @@
+//! FMI 3.0 `.fmu` archives: modelDescription.xml (FMI 3.0), `binaries/x86_64-linux/<id>.so`
+//! (the model's FMI 3.0 `cdylib`, `lib<id>_fmi3.so`, under the model identifier's name),
+//! documentation and resources, zipped with fixed timestamps like the FMI 2.0 archives of
+//! `fmi2_slave::package`, so that the same build gives the same bytes.
+
+use std::io::Write;
+use std::path::Path;
+
+use fmi2_model::escape;
+use fmi2_slave::package::FmuPackage;
+use fmi2_slave::Start;
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, DateTime, ZipWriter};
+
+use crate::ffi3::fmi3_type_name;
+
+/// The FMI 3.0 platform tuple of the binaries this build ships.
+pub const PLATFORM: &str = "x86_64-linux";
+
+/// documentation/index.html: the given prose, the interface and the variable table in FMI
+/// 3.0 terms.
+fn documentation_html(pkg: &FmuPackage) -> String {
+    let desc = pkg.desc;
+    let md2 =
+        fmi2_model::parse(&desc.to_xml()).expect("fmi2-slave writes a well-formed modelDescription.xml");
+    let id = md2
+        .co_simulation
+        .as_ref()
+        .map(|c| c.model_identifier.clone())
+        .unwrap_or_default();
+    let mut h = String::new();
+    h.push_str("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">");
+    h.push_str(&format!("<title>{}</title>", escape(&md2.model_name)));
+    h.push_str("<style>body{font-family:sans-serif;max-width:60em;margin:2em auto;line-height:1.45}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px;font-size:90%}code{background:#f4f4f4}</style>");
+    h.push_str("</head><body>\n");
+    h.push_str(&format!(
+        "<h1>{}</h1>\n<p>{}</p>\n",
+        escape(&md2.model_name),
+        escape(md2.description.as_deref().unwrap_or(""))
+    ));
+    h.push_str(&pkg.documentation);
+    h.push_str(&format!(
+        "\n<h2>Interface</h2>\n<p>FMI 3.0 Co-Simulation, model identifier <code>{}</code>, instantiation token <code>{}</code>. Inputs are held over a communication step; states are integrated with fixed-step RK4. The independent variable <code>time</code> has value reference {}.</p>\n",
+        escape(&id),
+        escape(&desc.guid),
+        crate::time_vr(desc)
+    ));
+    h.push_str("<table><tr><th>vr</th><th>name</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>\n");
+    for (vr, v) in desc.vars.vars().iter().enumerate() {
+        let start = match &v.start {
+            Some(Start::Real(x)) => format!("{x}"),
+            Some(Start::Integer(x)) => x.to_string(),
+            Some(Start::Boolean(x)) => x.to_string(),
+            Some(Start::String(x)) => format!("\"{x}\""),
+            _ => String::new(),
+        };
+        h.push_str(&format!(
+            "<tr><td>{vr}</td><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(&v.name),
+            v.causality.xml_name(),
+            v.variability.xml_name(),
+            fmi3_type_name(v.ty),
+            v.unit.unwrap_or(""),
+            escape(&start),
+            escape(&v.description)
+        ));
+    }
+    h.push_str("</table>\n</body></html>\n");
+    h
+}
+
+/// Writes the FMI 3.0 archive to `out`; `pkg.binary` is the FMI 3.0 `cdylib`.
+pub fn write_fmu3(pkg: &FmuPackage, out: &Path) -> Result<(), String> {
+    let binary = std::fs::read(pkg.binary).map_err(|e| {
+        format!(
+            "cannot read the FMI 3.0 FMU binary {}: {e}; build it first with `cargo build --release --workspace`",
+            pkg.binary.display()
+        )
+    })?;
+    let md2 = fmi2_model::parse(&pkg.desc.to_xml()).map_err(|e| format!("modelDescription.xml: {e}"))?;
+    let id = md2
+        .co_simulation
+        .as_ref()
+        .map(|c| c.model_identifier.clone())
+        .ok_or("the description has no Co-Simulation interface")?;
+    let dir = out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let mut builder = tempfile::Builder::new();
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let mut tmp = builder
+        .suffix(".fmu.partial")
+        .tempfile_in(dir)
+        .map_err(|e| format!("cannot create a temporary file in {}: {e}", dir.display()))?;
+    let tmp_path = tmp.path().to_owned();
+    let mut zip = ZipWriter::new(tmp.as_file_mut());
+    let opts = SimpleFileOptions::default()
+        .compression_method(CompressionMethod::Deflated)
+        .last_modified_time(DateTime::default())
+        .unix_permissions(0o644);
+    let bin_opts = opts.unix_permissions(0o755);
+    let mut entries: Vec<(String, Vec<u8>, SimpleFileOptions)> = vec![
+        (
+            "modelDescription.xml".into(),
+            crate::model_description_xml3(pkg.desc).into_bytes(),
+            opts,
+        ),
+        (format!("binaries/{PLATFORM}/{id}.so"), binary, bin_opts),
+        (
+            "documentation/index.html".into(),
+            documentation_html(pkg).into_bytes(),
+            opts,
+        ),
+    ];
+    for (name, data) in &pkg.resources {
+        entries.push((format!("resources/{name}"), data.clone(), opts));
+    }
+    let werr = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", tmp_path.display());
+    for (name, data, o) in entries {
+        zip.start_file(name, o).map_err(|e| werr(&e))?;
+        zip.write_all(&data).map_err(|e| werr(&e))?;
+    }
+    zip.finish().map_err(|e| werr(&e))?;
+    tmp.persist(out).map_err(|e| {
+        format!(
+            "cannot move {} to {}: {}",
+            tmp_path.display(),
+            out.display(),
+            e.error
+        )
+    })?;
+    Ok(())
+}
