@@ -85,9 +85,16 @@ pub fn model_description_xml3(d: &ModelDescription) -> String {
     x
 }
 
-/// An xs:double: Rust's shortest representation that reads back to the same bits.
+/// An xs:double: Rust's shortest representation that reads back to the same bits, and
+/// `INF` / `-INF` / `NaN` as XML Schema spells them (the FMI 2.0 writer does the same).
 fn real(v: f64) -> String {
-    format!("{v:?}")
+    if v.is_nan() {
+        "NaN".into()
+    } else if v.is_infinite() {
+        if v > 0.0 { "INF" } else { "-INF" }.into()
+    } else {
+        format!("{v:?}")
+    }
 }
 
 fn units(x: &mut String, d: &ModelDescription) {
