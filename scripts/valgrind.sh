@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Memory-safety check of the FMUs' C ABI: runs the test binaries of tests/abi (abi.rs, the
-# C-ABI suite, container.rs, the container FMU's own tests, and fuzz.rs, the call-sequence
-# fuzzer) under valgrind memcheck, for libuav.so, libugv.so, libnetwork.so and
+# C-ABI suite, container.rs, the container FMU's own tests, fuzz.rs, the call-sequence
+# fuzzer, and fmi3.rs, the FMI 3.0 exports libuav_fmi3.so, libugv_fmi3.so and
+# libnetwork_fmi3.so: about 10 s under memcheck) under valgrind memcheck, for libuav.so,
+# libugv.so, libnetwork.so and
 # libcontainer.so (the paper scenario exported with `orchestrator export-fmu`, whose
 # instances load fresh copies of the three inner FMUs at each initialization and unload them
 # when freed: a heap block that only an unloaded library's statics pointed to shows up as
@@ -54,6 +56,11 @@ for line in sys.stdin:
 )
 if [ ${#bins[@]} -eq 0 ]; then
   echo "valgrind.sh: no test executable of abi-tests found" >&2
+  exit 1
+fi
+# The FMI 3.0 exports must be among them (tests/abi/tests/fmi3.rs).
+if ! printf '%s\n' "${bins[@]}" | grep -q '/fmi3-[0-9a-f]*$'; then
+  echo "valgrind.sh: the FMI 3.0 test executable (tests/abi/tests/fmi3.rs) was not built" >&2
   exit 1
 fi
 
