@@ -1742,7 +1742,7 @@ macro_rules! export_fmu3 {
             $crate::__fmi3_unsupported!(M, fmi3EvaluateDiscreteStates, EVENT, ());
             $crate::__fmi3_unsupported!(
                 M, fmi3UpdateDiscreteStates, EVENT,
-                (_a: *mut fmi3Boolean, _b: *mut fmi3Boolean, _c: *mut fmi3Boolean, _d: *mut fmi3Boolean, _e: *mut fmi3Boolean, _f: *mut fmi3Float64)
+                (_a: *mut fmi3Boolean, _b: *mut fmi3Boolean, _c3: *mut fmi3Boolean, _d: *mut fmi3Boolean, _e: *mut fmi3Boolean, _f: *mut fmi3Float64)
             );
             $crate::__fmi3_unsupported!(
                 M, fmi3GetDirectionalDerivative, DERIV,
@@ -1764,7 +1764,7 @@ macro_rules! export_fmu3 {
             );
             $crate::__fmi3_unsupported!(
                 M, fmi3GetIntervalFraction, CLOCKS,
-                (_vr: *const fmi3ValueReference, _n: usize, _c: *mut fmi3UInt64, _r: *mut fmi3UInt64, _q: *mut fmi3IntervalQualifier)
+                (_vr: *const fmi3ValueReference, _n: usize, _counters: *mut fmi3UInt64, _r: *mut fmi3UInt64, _q: *mut fmi3IntervalQualifier)
             );
             $crate::__fmi3_unsupported!(
                 M, fmi3GetShiftDecimal, CLOCKS,
@@ -1772,7 +1772,7 @@ macro_rules! export_fmu3 {
             );
             $crate::__fmi3_unsupported!(
                 M, fmi3GetShiftFraction, CLOCKS,
-                (_vr: *const fmi3ValueReference, _n: usize, _c: *mut fmi3UInt64, _r: *mut fmi3UInt64)
+                (_vr: *const fmi3ValueReference, _n: usize, _counters: *mut fmi3UInt64, _r: *mut fmi3UInt64)
             );
             $crate::__fmi3_unsupported!(
                 M, fmi3SetIntervalDecimal, CLOCKS,
@@ -1780,7 +1780,7 @@ macro_rules! export_fmu3 {
             );
             $crate::__fmi3_unsupported!(
                 M, fmi3SetIntervalFraction, CLOCKS,
-                (_vr: *const fmi3ValueReference, _n: usize, _c: *const fmi3UInt64, _r: *const fmi3UInt64)
+                (_vr: *const fmi3ValueReference, _n: usize, _counters: *const fmi3UInt64, _r: *const fmi3UInt64)
             );
             $crate::__fmi3_unsupported!(
                 M, fmi3SetShiftDecimal, CLOCKS,
@@ -1788,7 +1788,7 @@ macro_rules! export_fmu3 {
             );
             $crate::__fmi3_unsupported!(
                 M, fmi3SetShiftFraction, CLOCKS,
-                (_vr: *const fmi3ValueReference, _n: usize, _c: *const fmi3UInt64, _r: *const fmi3UInt64)
+                (_vr: *const fmi3ValueReference, _n: usize, _counters: *const fmi3UInt64, _r: *const fmi3UInt64)
             );
             $crate::__fmi3_unsupported!(M, fmi3ActivateModelPartition, SE, (_clock: fmi3ValueReference, _t: fmi3Float64));
             $crate::__fmi3_unsupported!(M, fmi3EnterContinuousTimeMode, ME, ());
