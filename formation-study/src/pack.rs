@@ -30,21 +30,19 @@ pub struct PackedFmus {
 /// next to the running executable.
 pub const LIB_DIR_ENV: &str = "FORMATION_FMU_LIB_DIR";
 
-/// Every FMU shared library the workspace builds (`lib<name>.so`): the FMI 2.0 and FMI 3.0
-/// exports of the three models and the container. A folder counts as this build's only
-/// when it holds them all, so that a stale folder from before a library was added is not
-/// taken for a complete one.
-pub const LIBRARIES: &[&str] = &[
-    "uav",
-    "ugv",
-    "network",
-    "container",
-    "uav_fmi3",
-    "ugv_fmi3",
-    "network_fmi3",
-];
+/// The FMU shared libraries (`lib<name>.so`) packing needs for each FMI version: the
+/// three models' FMI 2.0 exports, or their FMI 3.0 exports. A folder is taken only when it
+/// holds every library of the version asked for, so that a folder from a build before the
+/// FMI 3.0 exports existed is not taken for one that can pack FMI 3.0 (a deployment that
+/// packs FMI 2.0 only still needs just the three FMI 2.0 libraries next to the binary).
+pub fn libraries(version: FmiVersion) -> &'static [&'static str] {
+    match version {
+        FmiVersion::V2 => &["uav", "ugv", "network"],
+        FmiVersion::V3 => &["uav_fmi3", "ugv_fmi3", "network_fmi3"],
+    }
+}
 
-/// The cargo packages of [`LIBRARIES`].
+/// The cargo packages of every FMU library the workspace builds (the container's too).
 const LIBRARY_PACKAGES: &[&str] = &[
     "fmu-uav-export",
     "fmu-ugv-export",
@@ -55,8 +53,14 @@ const LIBRARY_PACKAGES: &[&str] = &[
     "fmu-network-export3",
 ];
 
-/// Folder holding the FMU shared libraries of this build.
+/// Folder holding the FMI 2.0 FMU shared libraries of this build.
 pub fn library_dir() -> anyhow::Result<PathBuf> {
+    library_dir_for(FmiVersion::V2)
+}
+
+/// Folder holding the FMU shared libraries of this build for FMI `version`.
+pub fn library_dir_for(version: FmiVersion) -> anyhow::Result<PathBuf> {
+    let libs = libraries(version);
     let mut candidates = Vec::new();
     if let Some(dir) = std::env::var_os(LIB_DIR_ENV) {
         candidates.push(PathBuf::from(dir));
@@ -70,7 +74,7 @@ pub fn library_dir() -> anyhow::Result<PathBuf> {
             }
         }
     }
-    let complete = |dir: &Path| LIBRARIES.iter().all(|m| dir.join(format!("lib{m}.so")).is_file());
+    let complete = |dir: &Path| libs.iter().all(|m| dir.join(format!("lib{m}.so")).is_file());
     if let Some(dir) = candidates.iter().find(|d| complete(d)) {
         return Ok(dir.clone());
     }
@@ -79,7 +83,7 @@ pub fn library_dir() -> anyhow::Result<PathBuf> {
             return Ok(dir);
         }
     }
-    let names: Vec<String> = LIBRARIES.iter().map(|m| format!("lib{m}.so")).collect();
+    let names: Vec<String> = libs.iter().map(|m| format!("lib{m}.so")).collect();
     bail!(
         "the FMU libraries {} were not all found in {}; build them with `cargo build --release --workspace` (or set {LIB_DIR_ENV})",
         names.join(", "),
@@ -145,7 +149,7 @@ pub fn pack_builtin_version(
     network: &NetworkConfig,
     version: FmiVersion,
 ) -> anyhow::Result<PackedFmus> {
-    let lib = library_dir()?;
+    let lib = library_dir_for(version)?;
     std::fs::create_dir_all(out_dir)
         .with_context(|| format!("cannot create the output folder {}", out_dir.display()))?;
     let (uav_desc, _) = fmu_uav::describe();
