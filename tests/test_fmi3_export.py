@@ -85,3 +85,15 @@ def test_fmpy_simulates_fmi3_fmu_standalone(fmi3_fmus, model):
 @pytest.mark.parametrize("model", MODELS)
 def test_default_pack_is_still_fmi2(fmus, model):
     assert read_model_description(str(fmus[model])).fmiVersion == "2.0"
+
+
+def test_fmi3_network_for_another_graph_validates_and_carries_that_graph(orchestrator, tmp_path):
+    from conftest import SCENARIOS
+
+    sh([orchestrator, "pack", "--fmi-version", "3", "--scenario", SCENARIOS["second"], "--out", tmp_path])
+    path = tmp_path / "network.fmu"
+    assert validate_fmu(str(path)) == []
+    names = {v.name for v in read_model_description(str(path)).modelVariables}
+    # the second graph: agents 1..6, not the paper's 9
+    assert {"a6_xi_p_x", "w_5_6"} <= names and "a7_xi_p_x" not in names
+    simulate_fmu(str(path), stop_time=0.5)
