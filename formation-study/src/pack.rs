@@ -1,10 +1,21 @@
-//! Packaging of the project's own FMUs (uav.fmu, ugv.fmu, network.fmu) from this build:
-//! the model descriptions come from the same functions the binaries call at
-//! `fmi2Instantiate`, the binaries from the build folder next to this executable.
+//! Packaging of the project's own FMUs (uav.fmu, ugv.fmu, network.fmu) from this build, as
+//! FMI 2.0 or FMI 3.0 Co-Simulation FMUs: the model descriptions come from the same
+//! functions the binaries call at `fmi2Instantiate` / `fmi3InstantiateCoSimulation`, the
+//! binaries (`lib<m>.so`, `lib<m>_fmi3.so`) from the build folder next to this executable.
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use fmi2_slave::package::{write_fmu, FmuPackage};
+
+/// The FMI version of the packed archives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FmiVersion {
+    /// FMI 2.0: `lib<m>.so` under `binaries/linux64` (`fmi2_slave::package`).
+    V2,
+    /// FMI 3.0 Co-Simulation: `lib<m>_fmi3.so` under `binaries/x86_64-linux`
+    /// (`fmi3_slave::package3`).
+    V3,
+}
 pub use fmu_network::topology::NetworkConfig;
 
 /// Paths of the three packed FMUs.
@@ -19,8 +30,37 @@ pub struct PackedFmus {
 /// next to the running executable.
 pub const LIB_DIR_ENV: &str = "FORMATION_FMU_LIB_DIR";
 
-/// Folder holding the FMU shared libraries of this build.
+/// The FMU shared libraries (`lib<name>.so`) packing needs for each FMI version: the
+/// three models' FMI 2.0 exports, or their FMI 3.0 exports. A folder is taken only when it
+/// holds every library of the version asked for, so that a folder from a build before the
+/// FMI 3.0 exports existed is not taken for one that can pack FMI 3.0 (a deployment that
+/// packs FMI 2.0 only still needs just the three FMI 2.0 libraries next to the binary).
+pub fn libraries(version: FmiVersion) -> &'static [&'static str] {
+    match version {
+        FmiVersion::V2 => &["uav", "ugv", "network"],
+        FmiVersion::V3 => &["uav_fmi3", "ugv_fmi3", "network_fmi3"],
+    }
+}
+
+/// The cargo packages of every FMU library the workspace builds (the container's too).
+const LIBRARY_PACKAGES: &[&str] = &[
+    "fmu-uav-export",
+    "fmu-ugv-export",
+    "fmu-network-export",
+    "fmu-container-export",
+    "fmu-uav-export3",
+    "fmu-ugv-export3",
+    "fmu-network-export3",
+];
+
+/// Folder holding the FMI 2.0 FMU shared libraries of this build.
 pub fn library_dir() -> anyhow::Result<PathBuf> {
+    library_dir_for(FmiVersion::V2)
+}
+
+/// Folder holding the FMU shared libraries of this build for FMI `version`.
+pub fn library_dir_for(version: FmiVersion) -> anyhow::Result<PathBuf> {
+    let libs = libraries(version);
     let mut candidates = Vec::new();
     if let Some(dir) = std::env::var_os(LIB_DIR_ENV) {
         candidates.push(PathBuf::from(dir));
@@ -34,11 +74,7 @@ pub fn library_dir() -> anyhow::Result<PathBuf> {
             }
         }
     }
-    let complete = |dir: &Path| {
-        ["uav", "ugv", "network"]
-            .iter()
-            .all(|m| dir.join(format!("lib{m}.so")).is_file())
-    };
+    let complete = |dir: &Path| libs.iter().all(|m| dir.join(format!("lib{m}.so")).is_file());
     if let Some(dir) = candidates.iter().find(|d| complete(d)) {
         return Ok(dir.clone());
     }
@@ -47,8 +83,10 @@ pub fn library_dir() -> anyhow::Result<PathBuf> {
             return Ok(dir);
         }
     }
+    let names: Vec<String> = libs.iter().map(|m| format!("lib{m}.so")).collect();
     bail!(
-        "the FMU libraries libuav.so, libugv.so, libnetwork.so were not found in {}; build them with `cargo build --release --workspace` (or set {LIB_DIR_ENV})",
+        "the FMU libraries {} were not all found in {}; build them with `cargo build --release --workspace` (or set {LIB_DIR_ENV})",
+        names.join(", "),
         candidates.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
     )
 }
@@ -83,32 +121,35 @@ fn build_under_cargo() -> anyhow::Result<Option<PathBuf>> {
         "building the FMU libraries ({profile} profile) into {}",
         dir.display()
     );
+    let packages: Vec<&str> = LIBRARY_PACKAGES.iter().flat_map(|p| ["-p", p]).collect();
     let status = std::process::Command::new(cargo)
         .current_dir(&workspace)
         .args(["build", "--profile", &profile, "--target-dir"])
         .arg(&target_dir)
-        .args([
-            "-p",
-            "fmu-uav-export",
-            "-p",
-            "fmu-ugv-export",
-            "-p",
-            "fmu-network-export",
-            "-p",
-            "fmu-container-export",
-        ])
+        .args(&packages)
         .status()
         .context("running cargo to build the FMU libraries")?;
     if !status.success() {
-        bail!("`cargo build -p fmu-uav-export -p fmu-ugv-export -p fmu-network-export` failed ({status})");
+        bail!("`cargo build {}` failed ({status})", packages.join(" "));
     }
     *built = Some(dir.clone());
     Ok(Some(dir))
 }
 
-/// Writes `uav.fmu`, `ugv.fmu` and `network.fmu` (for `network`) into `out_dir`.
+/// Writes `uav.fmu`, `ugv.fmu` and `network.fmu` (for `network`) into `out_dir`, as FMI 2.0.
 pub fn pack_builtin(out_dir: &Path, network: &NetworkConfig) -> anyhow::Result<PackedFmus> {
-    let lib = library_dir()?;
+    pack_builtin_version(out_dir, network, FmiVersion::V2)
+}
+
+/// Writes `uav.fmu`, `ugv.fmu` and `network.fmu` (for `network`) into `out_dir` as FMUs of
+/// `version`: the same descriptions, documentation and resources either way; FMI 3.0 takes
+/// the `lib<m>_fmi3.so` binaries.
+pub fn pack_builtin_version(
+    out_dir: &Path,
+    network: &NetworkConfig,
+    version: FmiVersion,
+) -> anyhow::Result<PackedFmus> {
+    let lib = library_dir_for(version)?;
     std::fs::create_dir_all(out_dir)
         .with_context(|| format!("cannot create the output folder {}", out_dir.display()))?;
     let (uav_desc, _) = fmu_uav::describe();
@@ -128,14 +169,22 @@ pub fn pack_builtin(out_dir: &Path, network: &NetworkConfig) -> anyhow::Result<P
         ),
     ];
     for (desc, name, documentation, resources) in packs {
-        let binary = lib.join(format!("lib{name}.so"));
+        let binary = match version {
+            FmiVersion::V2 => lib.join(format!("lib{name}.so")),
+            FmiVersion::V3 => lib.join(format!("lib{name}_fmi3.so")),
+        };
         let pkg = FmuPackage {
             desc,
             binary: &binary,
             documentation,
             resources,
         };
-        write_fmu(&pkg, &out_dir.join(format!("{name}.fmu"))).map_err(anyhow::Error::msg)?;
+        let out = out_dir.join(format!("{name}.fmu"));
+        match version {
+            FmiVersion::V2 => write_fmu(&pkg, &out),
+            FmiVersion::V3 => fmi3_slave::package3::write_fmu3(&pkg, &out),
+        }
+        .map_err(anyhow::Error::msg)?;
     }
     Ok(PackedFmus {
         uav: out_dir.join("uav.fmu"),
