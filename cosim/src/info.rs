@@ -18,6 +18,9 @@ pub fn fmu_info(path: &Path) -> Result<String> {
 /// An FMU with problems is shown all the same, with every problem, its line and rule.
 pub fn fmu_info_with(path: &Path, validate: bool) -> Result<String> {
     let (md, names) = crate::fmu::inspect(path)?;
+    if let Some(md3) = crate::fmu::inspect_fmi3(path)? {
+        return Ok(fmi3_info(path, &md, &md3, &names, validate));
+    }
     let mut s = format_info(path, &md, &names);
     if md.co_simulation.is_none() {
         let _ = writeln!(s, "\nNot runnable: {}", crate::fmu::no_co_simulation(path, &md));
@@ -28,6 +31,105 @@ pub fn fmu_info_with(path: &Path, validate: bool) -> Result<String> {
         let _ = writeln!(s, "\nValidation: skipped (--no-validate)");
     }
     Ok(s)
+}
+
+/// [`fmu_info_with`] of an FMI 3.0 FMU: the model and capabilities as for FMI 2.0 (from
+/// the view of its description), its variables as FMI 3.0 declares them (base type with
+/// the array's shape, the structural parameters that size it), and the FMI 3.0 validation.
+fn fmi3_info(
+    path: &Path,
+    view: &ModelDescription,
+    md: &fmi3_model::ModelDescription,
+    files: &[String],
+    validate: bool,
+) -> String {
+    let mut s = String::new();
+    write_model(&mut s, path, view, files);
+    write_capabilities(&mut s, view);
+    let rows: Vec<[String; 9]> = md
+        .variables
+        .iter()
+        .map(|v| {
+            let ty = if v.is_array() {
+                let dims: Vec<String> = v
+                    .dimensions
+                    .iter()
+                    .map(|d| match (d.start, d.value_reference) {
+                        (Some(n), _) => n.to_string(),
+                        (None, Some(vr)) => {
+                            let p = md.variable_by_vr(vr);
+                            let name = p.map_or_else(|| format!("vr {vr}"), |p| p.name.clone());
+                            let n = p
+                                .and_then(|p| p.start.first())
+                                .and_then(fmi3_model::Value::as_u64)
+                                .map_or_else(|| "?".to_owned(), |n| n.to_string());
+                            format!("{name}={n}")
+                        }
+                        (None, None) => "?".to_owned(),
+                    })
+                    .collect();
+                format!("{}[{}]", v.ty, dims.join(","))
+            } else {
+                v.ty.to_string()
+            };
+            let fmt = |x: &fmi3_model::Value| match x {
+                fmi3_model::Value::String(t) => format!("{t:?}"),
+                fmi3_model::Value::Boolean(b) => b.to_string(),
+                fmi3_model::Value::Float(f) => f.to_string(),
+                fmi3_model::Value::Int(i) => i.to_string(),
+                fmi3_model::Value::UInt(u) => u.to_string(),
+                fmi3_model::Value::Binary(b) => format!("{} bytes", b.len()),
+            };
+            let range = match (&v.min, &v.max) {
+                (None, None) => String::new(),
+                (a, b) => format!(
+                    "{}..{}",
+                    a.as_ref().map(fmt).unwrap_or_default(),
+                    b.as_ref().map(fmt).unwrap_or_default()
+                ),
+            };
+            [
+                v.name.clone(),
+                v.vr.to_string(),
+                ty,
+                v.causality.to_string(),
+                v.variability.to_string(),
+                v.unit.clone().unwrap_or_default(),
+                v.start.iter().map(fmt).collect::<Vec<_>>().join(" "),
+                range,
+                v.description.clone().unwrap_or_default(),
+            ]
+        })
+        .collect();
+    write_table(&mut s, rows);
+    let _ = writeln!(
+        s,
+        "Array elements are named with 1-based indices in row-major order (`u[1]`, `A[1,2]`) in \
+         connections, start values and results."
+    );
+    if let Some(why) = crate::fmu::fmi3_refusal(path, md) {
+        let _ = writeln!(s, "\nNot runnable: {why}");
+    }
+    if !validate {
+        let _ = writeln!(s, "\nValidation: skipped (--no-validate)");
+        return s;
+    }
+    let problems = fmi3_model::validate(md);
+    if problems.is_empty() {
+        let _ = writeln!(s, "\nValidation: modelDescription.xml follows FMI 3.0");
+    } else {
+        let (errors, warnings): (Vec<_>, Vec<_>) =
+            problems.iter().cloned().partition(fmi2_model::Problem::is_error);
+        let _ = writeln!(
+            s,
+            "\nValidation: modelDescription.xml does not follow FMI 3.0 ({} errors, {} warnings; \
+             `run` and `simulate` refuse an FMU with errors unless given --no-validate):{}",
+            errors.len(),
+            warnings.len(),
+            crate::fmu::problem_list(&problems, usize::MAX)
+        );
+    }
+    s
 }
 
 /// What the validation found: every problem, with its line and rule, the errors (which
@@ -200,18 +302,6 @@ fn write_capabilities(s: &mut String, md: &ModelDescription) {
 
 /// The table of variables, one row each, columns as wide as their widest cell.
 fn write_variables(s: &mut String, md: &ModelDescription) {
-    let _ = writeln!(s, "\nVariables ({}):", md.variables.len());
-    let header = [
-        "name",
-        "vr",
-        "type",
-        "causality",
-        "variability",
-        "unit",
-        "start",
-        "min..max",
-        "description",
-    ];
     let rows: Vec<[String; 9]> = md
         .variables
         .iter()
@@ -237,6 +327,23 @@ fn write_variables(s: &mut String, md: &ModelDescription) {
             ]
         })
         .collect();
+    write_table(s, rows);
+}
+
+/// The table of variables from its rows, columns as wide as their widest cell.
+fn write_table(s: &mut String, rows: Vec<[String; 9]>) {
+    let _ = writeln!(s, "\nVariables ({}):", rows.len());
+    let header = [
+        "name",
+        "vr",
+        "type",
+        "causality",
+        "variability",
+        "unit",
+        "start",
+        "min..max",
+        "description",
+    ];
     let mut widths = header.map(str::len);
     for r in &rows {
         for (w, c) in widths.iter_mut().zip(r.iter()) {

@@ -132,6 +132,8 @@ pub(crate) mod call {
     pub(crate) const DO_STEP: u64 = 12;
     pub(crate) const TERMINATE: u64 = 13;
     pub(crate) const FREE_INSTANCE: u64 = 14;
+    /// Added to an id for a call of an FMI 3.0 instance.
+    pub(crate) const FMI3: u64 = 100;
 }
 
 // Word layout of the mapping. The head and the tail of the ring and each slot sit on
@@ -888,6 +890,12 @@ impl Drop for Supervisor<'_> {
 }
 
 fn call_name(id: u64) -> &'static str {
+    if id >= call::FMI3 {
+        // a call of an FMI 3.0 instance: its FMI 3.0 name
+        return CALLS
+            .get((id - call::FMI3) as usize)
+            .map_or("an FMI call", |n| crate::slave::fmi3_name(n));
+    }
     CALLS.get(id as usize).copied().unwrap_or("an FMI call")
 }
 

@@ -256,11 +256,20 @@ impl<S: Slave> Unit<S> {
                     Fmi2Error::Discard => Health::Discarded,
                     _ => Health::Broken,
                 };
+                if let Some(why) = self.inst.ended() {
+                    return Err(Failure {
+                        instance: self.name.clone(),
+                        call: self.inst.call_name(call),
+                        time,
+                        status: "terminateSimulation",
+                        detail: Some(why),
+                    });
+                }
                 Err(Failure {
                     instance: self.name.clone(),
-                    call,
+                    call: self.inst.call_name(call),
                     time,
-                    status: status_name(&e),
+                    status: self.inst.call_name(status_name(&e)),
                     detail: self.inst.failure_detail(&self.name),
                 })
             }
@@ -839,9 +848,14 @@ impl Master<FmuSlave> {
         for (i, (name, fi)) in instances.iter().enumerate() {
             let flight = flight.map(|f| f.flight(i));
             if let Some(f) = flight {
-                f.enter(crate::isolation::call::INSTANTIATE, Some(wiring.grid.t0));
+                let v3 = if fmus[*fi].is_fmi3() {
+                    crate::isolation::call::FMI3
+                } else {
+                    0
+                };
+                f.enter(crate::isolation::call::INSTANTIATE + v3, Some(wiring.grid.t0));
             }
-            let inst = fmus[*fi].instantiate(name, logging_on);
+            let inst = fmus[*fi].instantiate_any(name, logging_on);
             if let Some(f) = flight {
                 f.leave(None);
             }

@@ -300,8 +300,11 @@ fn the_logger_formats_its_arguments_as_printf_does() {
     );
 }
 
+/// An FMI 3.0 FMU is read as FMI 3.0 (no FMI 2.0 validation of it): `info` shows it, and
+/// without a binary for x86_64-linux `simulate` and `run` say which file is missing in the
+/// FMI 3.0 layout (the FMI 3.0 import itself is tested in fmi3_import.rs).
 #[test]
-fn an_fmi3_fmu_is_refused_saying_it_is_fmi3_and_what_is_supported() {
+fn an_fmi3_fmu_is_read_as_fmi3_and_one_without_its_binary_is_refused_naming_the_fmi3_path() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let xml = std::fs::read_to_string(Path::new(FIXTURES).join("fmi3/modelDescription.xml")).unwrap();
@@ -315,14 +318,12 @@ fn an_fmi3_fmu_is_refused_saying_it_is_fmi3_and_what_is_supported() {
     for args in [
         vec!["simulate", "fmi3.fmu"],
         vec!["run", "fmi3.toml", "--out", "out", "--no-plots"],
-        vec!["info", "fmi3.fmu"],
     ] {
         let (code, _, err) = run_cli(&args, d);
         assert_eq!(code, 2, "{args:?}: {err}");
         for needle in [
-            "fmi3.fmu is an FMI 3.0 FMU",
-            "line 5: fmiVersion=\"3.0\"",
-            "the orchestrator supports FMI 2.0 co-simulation FMUs only",
+            "fmi3.fmu has no binary for x86_64-linux: binaries/x86_64-linux/BouncingBall.so is missing",
+            "FMI 3.0 names the folder binaries/x86_64-linux",
         ] {
             assert!(err.contains(needle), "{args:?}: {needle:?} missing in {err}");
         }
@@ -331,6 +332,11 @@ fn an_fmi3_fmu_is_refused_saying_it_is_fmi3_and_what_is_supported() {
             "no FMI 2.0 validation of an FMI 3.0 file: {err}"
         );
     }
+    let (code, out, err) = run_cli(&["info", "fmi3.fmu"], d);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("FMI version:    3.0"), "{out}");
+    assert!(out.contains("Float64"), "FMI 3.0 types: {out}");
+    assert!(out.contains("Platforms:      none (no binaries)"), "{out}");
 }
 
 #[test]
@@ -353,7 +359,7 @@ fn a_model_exchange_only_fmu_is_refused_saying_what_it_is_and_what_is_supported(
     let what = [
         "me.fmu is a Model Exchange FMU",
         "has <ModelExchange> but no <CoSimulation> element",
-        "the orchestrator supports FMI 2.0 co-simulation FMUs only",
+        "the orchestrator supports FMI 2.0 and FMI 3.0 co-simulation FMUs",
     ];
     for args in [
         vec!["simulate", "me.fmu"],

@@ -435,6 +435,11 @@ impl FmuFile {
         if name.contains('\0') {
             return Err(input(format!("instance name {name:?} contains a NUL character")));
         }
+        if self.v3.is_some() {
+            return Err(input(format!(
+                "instance '{name}' of {shown}: an FMI 3.0 FMU is instantiated with instantiate_any"
+            )));
+        }
         take_fmu_errors(name); // forget what an earlier instance of that name said
         let id = self
             .desc

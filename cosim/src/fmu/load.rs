@@ -86,6 +86,9 @@ const REQUIRED_FUNCTIONS: [&str; 16] = [
 /// The platform folder of this build.
 const PLATFORM: &str = "linux64";
 
+/// The platform folder of this build in an FMI 3.0 FMU (FMI 3.0 §2.5.1.1: architecture-os).
+const PLATFORM3: &str = "x86_64-linux";
+
 /// What loading does with an FMU whose modelDescription.xml breaks FMI 2.0 (the problems
 /// [`fmi2_model::validate`] finds).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -181,6 +184,34 @@ impl Unpacked {
         unsafe { Fmi2Binding::from_library(lib) }.map_err(fmi::Error::from)
     }
 
+    /// Opens `binaries/x86_64-linux/<id>.so` through the `fmi` crate's FMI 3.0 binding, the
+    /// way [`Unpacked::binding`] opens an FMI 2.0 one.
+    pub(super) fn binding3(&self, id: &str) -> Result<fmi::fmi3::binding::Fmi3Binding, libloading::Error> {
+        let lib = self
+            .dir
+            .path()
+            .join("binaries")
+            .join(PLATFORM3)
+            .join(format!("{id}.so"));
+        use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
+        // SAFETY: as in `binding`: opening the library runs its initialisers, which is what
+        // importing an FMU means; the binding resolves the symbols of the FMI 3.0 headers.
+        let lib = {
+            let _loading = crate::isolation::spawn_guard();
+            unsafe { Library::open(Some(&lib), RTLD_NOW | RTLD_LOCAL) }?
+        };
+        // SAFETY: as above; the binding takes the library over.
+        unsafe { fmi::fmi3::binding::Fmi3Binding::from_library(lib) }
+    }
+
+    /// The resource path fmi3InstantiateCoSimulation gets: the native absolute path of the
+    /// unpacked `resources` folder with a trailing separator (FMI 3.0 §2.3.1).
+    pub(super) fn resource_path3(&self) -> String {
+        let resources = self.dir.path().join("resources");
+        let resources = std::path::absolute(&resources).unwrap_or(resources);
+        format!("{}/", resources.display())
+    }
+
     /// The resource location fmi2Instantiate gets: the `file:` URI of the unpacked
     /// `resources` folder (FMI 2.0 §2.1.6: an IETF RFC 3986 URI), percent-encoded.
     pub(super) fn canonical_resource_path_string(&self) -> String {
@@ -229,8 +260,11 @@ pub struct FmuFile {
     /// Python interpreter it started when it is unloaded, and an instance of another
     /// PythonFMU FMU freed after that would call into a finalized interpreter.
     /// `None` only while the file is dropped.
-    library: Option<Fmi2Binding>,
+    library: Option<Library>,
     pub(super) import: Unpacked,
+    /// An FMI 3.0 FMU's own description and the map from its view (`desc`) back to its
+    /// variables (`super::v3`); `None` for FMI 2.0.
+    pub(crate) v3: Option<super::v3::V3>,
     /// What the validation of modelDescription.xml found and did not refuse: the warnings,
     /// or with [`Validation::Warn`] every problem.
     problems: Vec<Problem>,
@@ -257,9 +291,26 @@ impl std::fmt::Debug for FmuFile {
     }
 }
 
+/// The library an [`FmuFile`] holds open.
+enum Library {
+    V2(#[allow(dead_code)] Fmi2Binding),
+    V3(#[allow(dead_code)] fmi::fmi3::binding::Fmi3Binding),
+}
+
 /// Reads and checks an FMU's modelDescription.xml and archive layout without unpacking or
-/// loading anything. Used by [`FmuFile::load`] and by `orchestrator info`.
+/// loading anything. Used by [`FmuFile::load`] and by `orchestrator info`. An FMI 3.0 FMU
+/// gives the FMI 2.0-shaped view of its description (`super::v3`).
 pub fn inspect(path: &Path) -> Result<(ModelDescription, Vec<String>)> {
+    inspect_any(path).map(|(md, names, _)| (md, names))
+}
+
+/// The FMI 3.0 description of the FMU at `path`, if it is one (for `orchestrator info`).
+pub fn inspect_fmi3(path: &Path) -> Result<Option<fmi3_model::ModelDescription>> {
+    inspect_any(path).map(|(_, _, v3)| v3.map(|v| v.md))
+}
+
+/// [`inspect`], with the FMI 3.0 description beside the view.
+pub(crate) fn inspect_any(path: &Path) -> Result<(ModelDescription, Vec<String>, Option<super::v3::V3>)> {
     let shown = path.display();
     let file = match std::fs::File::open(path) {
         Ok(f) => f,
@@ -298,6 +349,18 @@ pub fn inspect(path: &Path) -> Result<(ModelDescription, Vec<String>)> {
         })?;
         bytes
     };
+    if let Some(v) = std::str::from_utf8(&xml).ok().and_then(super::v3::sniff_version) {
+        if v.trim().starts_with("3.") {
+            let md3 = fmi3_model::parse_bytes(&xml).map_err(|e| {
+                input(format!(
+                    "{shown}: modelDescription.xml is malformed: {e}; fix the file (it must follow \
+                     the FMI 3.0 schema) or re-export the FMU"
+                ))
+            })?;
+            let (view, v3) = super::v3::view(path, md3)?;
+            return Ok((view, names, Some(v3)));
+        }
+    }
     // UTF-8, or ISO-8859-1 where the file declares it (fmpy reads that; a warning says
     // FMI 2.0 wants UTF-8)
     let desc = fmi2_model::parse_bytes(&xml).map_err(|e| {
@@ -314,11 +377,11 @@ pub fn inspect(path: &Path) -> Result<(ModelDescription, Vec<String>)> {
     })?;
     let xml = String::from_utf8_lossy(&xml);
     check_fmi_version(path, &xml, &desc)?;
-    Ok((desc, names))
+    Ok((desc, names, None))
 }
 
 /// What the orchestrator supports, for the messages about FMUs it cannot run.
-const SUPPORTED: &str = "the orchestrator supports FMI 2.0 co-simulation FMUs only";
+const SUPPORTED: &str = "the orchestrator supports FMI 2.0 and FMI 3.0 co-simulation FMUs";
 
 /// Refuses an FMU of another FMI version, saying which it is.
 fn check_fmi_version(path: &Path, xml: &str, desc: &ModelDescription) -> Result<()> {
@@ -341,7 +404,7 @@ fn check_fmi_version(path: &Path, xml: &str, desc: &ModelDescription) -> Result<
     }
     let major = version.split('.').next().unwrap_or(version);
     let what = match major {
-        "1" | "3" => format!("an FMI {major}.0 FMU"),
+        "1" => format!("an FMI {major}.0 FMU"),
         _ => "not an FMI 2.0 FMU".to_owned(),
     };
     Err(input(format!(
@@ -383,7 +446,10 @@ impl FmuFile {
     /// unpacking, then the library (it loads, and exports the FMI functions).
     pub fn load_with(path: &Path, validation: Validation) -> Result<FmuFile> {
         let shown = path.display();
-        let (desc, names) = inspect(path)?;
+        let (desc, names, v3) = inspect_any(path)?;
+        if let Some(v3) = v3 {
+            return Self::load3(path, desc, names, v3, validation);
+        }
         let Some(cs) = &desc.co_simulation else {
             return Err(input(no_co_simulation(path, &desc)));
         };
@@ -464,11 +530,135 @@ impl FmuFile {
         Ok(FmuFile {
             path: path.to_owned(),
             desc,
-            library: Some(library),
+            library: Some(Library::V2(library)),
             import,
+            v3: None,
             problems,
             missing_optional,
         })
+    }
+
+    /// [`FmuFile::load_with`] for an FMI 3.0 FMU: refused for what the orchestrator does
+    /// not run (`super::v3::refusal`), validated with [`fmi3_model::validate`], its binary
+    /// at `binaries/x86_64-linux/<modelIdentifier>.so` opened like an FMI 2.0 one.
+    fn load3(
+        path: &Path,
+        desc: ModelDescription,
+        names: Vec<String>,
+        v3: super::v3::V3,
+        validation: Validation,
+    ) -> Result<FmuFile> {
+        let shown = path.display();
+        if let Some(why) = super::v3::refusal(path, &v3.md) {
+            return Err(input(why));
+        }
+        let id = v3.md.co_simulation_identifier().unwrap_or_default().to_owned();
+        let lib = format!("binaries/{PLATFORM3}/{id}.so");
+        if !names.iter().any(|n| n == &lib) {
+            let mut found: Vec<&str> = names
+                .iter()
+                .filter(|n| n.starts_with("binaries/") && !n.ends_with('/'))
+                .map(String::as_str)
+                .collect();
+            found.sort_unstable();
+            let found = if found.is_empty() {
+                "it has no binaries at all (a source-only FMU needs compiling first)".to_string()
+            } else {
+                format!("it has: {}", found.join(", "))
+            };
+            return Err(input(format!(
+                "{shown} has no binary for {PLATFORM3}: {lib} is missing ({found}); FMI 3.0 \
+                 names the folder binaries/x86_64-linux and the file after the modelIdentifier \
+                 \"{id}\" of <CoSimulation>; re-export the FMU for Linux x86-64"
+            )));
+        }
+        let problems = fmi3_model::validate(&v3.md);
+        let problems = match validation {
+            Validation::Strict => {
+                let (errors, warnings): (Vec<Problem>, Vec<Problem>) =
+                    problems.into_iter().partition(Problem::is_error);
+                if !errors.is_empty() {
+                    return Err(input(format!(
+                        "{shown}: modelDescription.xml does not follow FMI 3.0 ({}):{}\nfix the \
+                         file or re-export the FMU; to run it anyway, give --no-validate",
+                        count_problems(errors.len()),
+                        problem_list(&errors, MAX_LISTED_PROBLEMS)
+                    )));
+                }
+                if !warnings.is_empty() {
+                    warn_once(
+                        path,
+                        &format!(
+                            "{shown}: modelDescription.xml breaks FMI 3.0 where fmpy still runs \
+                             it ({}); running it, but fix the file or tell its exporter:{}",
+                            count_warnings(warnings.len()),
+                            problem_list(&warnings, MAX_LISTED_PROBLEMS)
+                        ),
+                    );
+                }
+                warnings
+            }
+            Validation::Warn => {
+                if !problems.is_empty() {
+                    warn_once(
+                        path,
+                        &format!(
+                            "{shown}: modelDescription.xml does not follow FMI 3.0 ({}); running \
+                             it anyway, as --no-validate asks:{}",
+                            count_problems(problems.len()),
+                            problem_list(&problems, MAX_LISTED_PROBLEMS)
+                        ),
+                    );
+                }
+                problems
+            }
+        };
+        let import = Unpacked::new(path)?;
+        let binding = guarded(|| import.binding3(&id))
+            .map_err(|panic| input(format!("{shown}: loading {lib} failed: {panic}")))?
+            .map_err(|e| {
+                input(format!(
+                    "{shown}: {lib} cannot be loaded: the loader says \"{e}\"; check that it is \
+                     a shared library for Linux {} (`file {lib}` in the unpacked FMU) and that \
+                     the libraries it needs are installed (`ldd {lib}`); re-export the FMU for \
+                     this platform",
+                    std::env::consts::ARCH
+                ))
+            })?;
+        let missing = super::instance3::missing_functions(&binding);
+        let required: Vec<&str> = missing
+            .iter()
+            .copied()
+            .filter(|f| super::instance3::REQUIRED3.contains(f))
+            .collect();
+        if !required.is_empty() {
+            return Err(input(format!(
+                "{shown}: {lib} does not export the FMI 3.0 function(s) {}, which the \
+                 orchestrator calls (check with `nm -D --defined-only`); re-export the FMU",
+                required.join(", ")
+            )));
+        }
+        if !missing.is_empty() {
+            log::warn!(
+                "{shown}: {lib} does not export {}; the orchestrator does not call them, but \
+                 other tools may refuse such an FMU",
+                missing.join(", ")
+            );
+        }
+        Ok(FmuFile {
+            path: path.to_owned(),
+            desc,
+            library: Some(Library::V3(binding)),
+            import,
+            v3: Some(v3),
+            problems,
+            missing_optional: missing,
+        })
+    }
+
+    /// Whether the FMU is an FMI 3.0 one.
+    pub fn is_fmi3(&self) -> bool {
+        self.v3.is_some()
     }
 
     /// What the validation of modelDescription.xml found and loading let pass: the warnings

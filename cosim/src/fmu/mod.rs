@@ -14,8 +14,12 @@
 //! but the orchestrator's own callbacks, which handle what FMI 2.0 does not expect; see
 //! `callbacks`).
 //!
-//! An FMI 3.0 FMU and a Model Exchange FMU without `<CoSimulation>` are refused with an
-//! error that says what they are and what is supported (FMI 2.0 co-simulation).
+//! An FMI 3.0 Co-Simulation FMU is loaded next to FMI 2.0 ones (`v3`: its description,
+//! validated with [`fmi3_model::validate`], and the FMI 2.0-shaped view of it the rest of
+//! cosim reads; `instance3`: its instances, through the `fmi` crate's FMI 3.0 binding). A
+//! Model Exchange FMU without `<CoSimulation>`, and an FMI 3.0 FMU with clocks, Scheduled
+//! Execution only or needsExecutionTool, are refused with an error that says what they are
+//! and what is supported.
 //!
 //! Every FMU is validated on load ([`fmi2_model::validate`]: the FMI 2.0 schema and the
 //! rules of the standard's text, each problem with its line, rule and
@@ -36,12 +40,34 @@ mod cache;
 mod callbacks;
 mod capture;
 mod instance;
+mod instance3;
 mod load;
+mod v3;
 
 pub use cache::FmuCache;
 pub use capture::install_logger;
 pub(crate) use capture::{fmu_error_detail, guarded};
 pub use fmi::fmi2::instance::Common;
 pub use instance::FmuInstance;
+pub use instance3::Fmu3Instance;
+
+/// An instance of an FMI 2.0 or an FMI 3.0 FMU ([`FmuFile::instantiate_any`]).
+#[derive(Debug)]
+pub enum AnyInstance {
+    V2(FmuInstance),
+    V3(Fmu3Instance),
+}
+
+impl FmuFile {
+    /// Creates a co-simulation instance called `name` of the FMU, whichever its FMI version.
+    pub fn instantiate_any(&self, name: &str, logging_on: bool) -> anyhow::Result<AnyInstance> {
+        if self.v3.is_some() {
+            self.instantiate3(name, logging_on).map(AnyInstance::V3)
+        } else {
+            self.instantiate(name, logging_on).map(AnyInstance::V2)
+        }
+    }
+}
 pub(crate) use load::no_co_simulation;
-pub use load::{inspect, problem_list, FmuFile, Validation};
+pub use load::{inspect, inspect_fmi3, problem_list, FmuFile, Validation};
+pub(crate) use v3::refusal as fmi3_refusal;

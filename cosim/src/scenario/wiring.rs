@@ -53,22 +53,114 @@ impl Scenario {
         let mut connections = Vec::new();
         let mut fed: HashMap<(usize, usize), usize> = HashMap::new();
         for k in 0..self.connections.len() {
-            connections.push(self.resolve_connection(names, k, &mut fed)?);
+            connections.extend(self.resolve_connection(names, k, &mut fed)?);
         }
         Ok(connections)
     }
 
-    /// Connection `k`; `fed` maps each input fed so far to its connection.
+    /// Connection `k`, one per element for a connection of two whole arrays (FMI 3.0);
+    /// `fed` maps each input fed so far to its connection.
     fn resolve_connection(
         &self,
         names: &Names<'_>,
         k: usize,
         fed: &mut HashMap<(usize, usize), usize>,
+    ) -> Result<Vec<Connection>> {
+        let c = &self.connections[k];
+        let here = [Seg::Key("connections"), Seg::Index(k)];
+        let spec = parse_connection(c).unwrap_or_else(|| unreachable!("checked statically"));
+        let fi = names.instance(&spec.from_instance);
+        let ti = names.instance(&spec.to_instance);
+        let from_array = names.array(fi, &spec.from_variable);
+        let to_array = names.array(ti, &spec.to_variable);
+        if from_array.is_none() && to_array.is_none() {
+            return Ok(vec![self.resolve_scalar_connection(names, k, &spec, fed)?]);
+        }
+        let models = names.models;
+        let shape_of = |inst: usize, a: &Option<Vec<usize>>, var: &str| -> String {
+            match a {
+                Some(els) => {
+                    let ty = models[inst].variables[els[0]].ty;
+                    format!(
+                        "an array of {} {ty} (shape [{}])",
+                        els.len(),
+                        array_shape(models[inst], els).join(",")
+                    )
+                }
+                None => match names.variable(inst, var) {
+                    Ok(v) => format!("a scalar {}", models[inst].variables[v].ty),
+                    Err(_) => "not a variable".to_owned(),
+                },
+            }
+        };
+        let (from_shape, to_shape) = (
+            shape_of(fi, &from_array, &spec.from_variable),
+            shape_of(ti, &to_array, &spec.to_variable),
+        );
+        let mismatch = |what: &str, fix: &str| {
+            self.field_error(
+                &here,
+                format!(
+                    "connection {c:?}: {what}: `{}.{}` is {from_shape} but `{}.{}` is {to_shape}; \
+                     {fix}",
+                    spec.from_instance, spec.from_variable, spec.to_instance, spec.to_variable
+                ),
+            )
+        };
+        let (Some(fa), Some(ta)) = (&from_array, &to_array) else {
+            let (inst, var) = if from_array.is_some() {
+                (&spec.from_instance, &spec.from_variable)
+            } else {
+                (&spec.to_instance, &spec.to_variable)
+            };
+            return Err(mismatch(
+                "shape mismatch",
+                &format!(
+                    "connect a whole array to an array of the same shape, or one element to a \
+                     scalar (e.g. `{inst}.{var}[1]`; indices are 1-based)"
+                ),
+            ));
+        };
+        let (fshape, tshape) = (array_shape(models[fi], fa), array_shape(models[ti], ta));
+        if fshape != tshape {
+            return Err(mismatch(
+                "size mismatch",
+                "connect arrays of the same size and shape, or connect elements one by one \
+                 (`a.y[1] -> b.u[1]`; indices are 1-based)",
+            ));
+        }
+        let (fty, tty) = (models[fi].variables[fa[0]].ty, models[ti].variables[ta[0]].ty);
+        if !fty.connectable_to(tty) || fty == VarType::String || tty == VarType::String {
+            return Err(mismatch(
+                "type mismatch",
+                "connect arrays of the same type (Real to Real, Integer to Integer, Boolean to \
+                 Boolean; String arrays are not connected)",
+            ));
+        }
+        let mut out = Vec::with_capacity(fa.len());
+        for (&f, &t) in fa.iter().zip(ta) {
+            let element = ConnectionSpec {
+                from_instance: spec.from_instance.clone(),
+                from_variable: models[fi].variables[f].name.clone(),
+                to_instance: spec.to_instance.clone(),
+                to_variable: models[ti].variables[t].name.clone(),
+            };
+            out.push(self.resolve_scalar_connection(names, k, &element, fed)?);
+        }
+        Ok(out)
+    }
+
+    /// Connection `k` between the scalars (or array elements) of `spec`.
+    fn resolve_scalar_connection(
+        &self,
+        names: &Names<'_>,
+        k: usize,
+        spec: &ConnectionSpec,
+        fed: &mut HashMap<(usize, usize), usize>,
     ) -> Result<Connection> {
         let models = names.models;
         let c = &self.connections[k];
         let here = [Seg::Key("connections"), Seg::Index(k)];
-        let spec = parse_connection(c).unwrap_or_else(|| unreachable!("checked statically"));
         let fi = names.instance(&spec.from_instance);
         let ti = names.instance(&spec.to_instance);
         let fv = names
@@ -257,6 +349,35 @@ impl<'a> Names<'a> {
         self.index[name]
     }
 
+    /// The elements of array `var` of instance `inst`, in row-major order, when `var` is
+    /// not a variable but `var[…]` are: an FMI 3.0 array in the view of its description
+    /// (`crate::fmu`), or FMI 2.0 scalars named as the elements of an array.
+    fn array(&self, inst: usize, var: &str) -> Option<Vec<usize>> {
+        let md = self.models[inst];
+        if md.index_of(var).is_some() {
+            return None;
+        }
+        let prefix = format!("{var}[");
+        let els: Vec<usize> = md
+            .variables
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| {
+                v.name
+                    .strip_prefix(&prefix)
+                    .and_then(|r| r.strip_suffix(']'))
+                    .is_some_and(|idx| {
+                        !idx.is_empty()
+                            && idx
+                                .split(',')
+                                .all(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+                    })
+            })
+            .map(|(i, _)| i)
+            .collect();
+        (!els.is_empty()).then_some(els)
+    }
+
     /// The index of variable `var` of instance `inst`, or an error naming the near misses.
     fn variable(&self, inst: usize, var: &str) -> Result<usize, String> {
         let md = self.models[inst];
@@ -270,6 +391,25 @@ impl<'a> Names<'a> {
             )
         })
     }
+}
+
+/// The shape of an array from the indices in its elements' names (the largest index in
+/// each dimension).
+fn array_shape(md: &ModelDescription, elements: &[usize]) -> Vec<String> {
+    let mut shape: Vec<u64> = Vec::new();
+    for &e in elements {
+        let name = &md.variables[e].name;
+        let idx = name.rsplit_once('[').map_or("", |(_, r)| r.trim_end_matches(']'));
+        for (d, x) in idx.split(',').enumerate() {
+            let x: u64 = x.parse().unwrap_or(0);
+            if shape.len() <= d {
+                shape.push(x);
+            } else {
+                shape[d] = shape[d].max(x);
+            }
+        }
+    }
+    shape.iter().map(u64::to_string).collect()
 }
 
 /// A connection, resolved to (instance index, variable index) pairs.

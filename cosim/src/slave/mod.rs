@@ -13,6 +13,7 @@ pub use fmi::fmi2::{Fmi2Error, Fmi2Res};
 mod fmu;
 pub mod mock;
 
+pub(crate) use self::fmu::fmi3_name;
 pub use self::fmu::FmuSlave;
 
 /// The outcome of one call: `Ok(OK | Warning | Pending)` or `Err(Discard | Error | Fatal)`,
@@ -40,6 +41,16 @@ pub trait Slave: Send {
     /// What the simulator said about the call that just failed (an FMU's logged errors),
     /// for the failure's message; `instance` is its instance name.
     fn failure_detail(&mut self, instance: &str) -> Option<String>;
+    /// Why the simulator ended the simulation, if it did (an FMI 3.0 FMU whose fmi3DoStep
+    /// said terminateSimulation = true); asked when a call failed.
+    fn ended(&mut self) -> Option<String> {
+        None
+    }
+    /// The name of the simulator's function the master's call `fmi2` (an FMI 2.0 name)
+    /// made, for messages: an FMI 3.0 FMU's name for it.
+    fn call_name(&self, fmi2: &'static str) -> &'static str {
+        fmi2
+    }
     /// The simulator's whole state as bytes (an FMU's serialised FMU state); `Err(Error)`
     /// from one that cannot (the default).
     fn save_state(&mut self) -> Result<Vec<u8>, Fmi2Error> {
