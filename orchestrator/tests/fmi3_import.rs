@@ -187,10 +187,9 @@ fn refused(dir: &Path, connection: &str) -> String {
 fn an_array_connection_of_another_size_is_refused_naming_both_shapes_and_the_fix() {
     let dir = tempfile::tempdir().unwrap();
     // g2's u sized 4 through its structural parameter
-    let xml4 = GAIN3_XML.replace(
-        r#"variability="fixed" start="3"/>"#,
-        r#"variability="fixed" start="4"/>"#,
-    );
+    let xml4 = GAIN3_XML
+        .replace(r#"variability="fixed" start="3"/>"#, r#"variability="fixed" start="4"/>"#)
+        .replace(r#"causality="input" start="1 2 3">"#, r#"causality="input" start="1 2 3 4">"#);
     assert_ne!(xml4, GAIN3_XML);
     gain3_fmu(dir.path(), "gain4", &xml4);
     let sc = {
@@ -354,10 +353,11 @@ fn an_fmi3_fmu_that_needs_its_execution_tool_is_refused() {
 
 #[test]
 fn an_fmi3_description_with_errors_is_refused_with_line_and_rule() {
-    // an output that ModelStructure does not list
-    let e = simulate_error(|x| x.replace("    <Output valueReference=\"4\" dependencies=\"2\"/>\n", ""));
-    assert!(e.contains("modelDescription.xml does not follow FMI 3.0"), "{e}");
-    assert!(e.contains("line "), "{e}");
+    // two start values for an array of three
+    let e = simulate_error(|x| x.replace(r#"causality="input" start="1 2 3">"#, r#"causality="input" start="1 2">"#));
+    assert!(e.contains("modelDescription.xml does not follow FMI 3.0 (1 problem)"), "{e}");
+    assert!(e.contains("line 22: variable \"u\" is an array of 3 elements"), "{e}");
+    assert!(e.contains("[start-size]"), "{e}");
     assert!(e.contains("--no-validate"), "{e}");
 }
 
@@ -374,8 +374,8 @@ fn info_lists_an_fmi3_fmus_variables_with_their_array_shapes() {
             .unwrap_or_else(|| panic!("no row for {name} in {out}"))
             .to_owned()
     };
-    assert!(line("u").contains("Float64[3]"), "{}", line("u"));
-    assert!(line("u").contains("n=3"), "the structural parameter sizes u: {}", line("u"));
+    assert!(line("u").contains("Float64[n=3]"), "the structural parameter sizes u: {}", line("u"));
+    assert!(line("u").contains("1 2 3"), "the start values: {}", line("u"));
     assert!(line("y").contains("Float64[3]"), "{}", line("y"));
     assert!(line("s").contains("Float64 "), "{}", line("s"));
     assert!(line("n").contains("UInt64"), "{}", line("n"));
@@ -451,6 +451,8 @@ fn an_fmi3_fmu_runs_in_an_isolated_child_and_a_failure_there_names_the_fmi3_call
         Ok(o) => o.reason.unwrap_or_default(),
         Err(e) => format!("{e:#}"),
     };
-    assert!(text.contains("fmi3SetFloat64"), "{text}");
-    assert!(text.contains("value reference not settable"), "the FMU's own message: {text}");
+    assert!(
+        text.contains("instance 'gain3' returned fmi3Error from fmi3SetFloat64 at t = 0 s"),
+        "{text}"
+    );
 }
