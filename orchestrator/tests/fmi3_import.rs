@@ -20,7 +20,11 @@ const GAIN3_C: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/fmi3-
 fn gain3_so() -> PathBuf {
     static SO: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
     SO.get_or_init(|| {
-        let dir = tempfile::Builder::new().prefix("orchestrator-fmi3c-").tempdir().unwrap().keep();
+        let dir = tempfile::Builder::new()
+            .prefix("orchestrator-fmi3c-")
+            .tempdir()
+            .unwrap()
+            .keep();
         let out = dir.join("gain3.so");
         let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
         let mut child = {
@@ -86,7 +90,11 @@ fn simulate_of_the_fmi3_c_fmu_gives_the_analytic_values_with_array_elements_as_c
         assert!((r[0] - t).abs() < 1e-12);
         assert_eq!(&r[1..4], &[3.0, 15.0, 9.0], "y = k u with u = (1, 5, 3)");
         assert_eq!(r[4], 9.0, "s = sum u");
-        assert!((r[5] - (1.0 + 9.0 * t)).abs() < 1e-12, "x = x0 + s t at t={t}: {}", r[5]);
+        assert!(
+            (r[5] - (1.0 + 9.0 * t)).abs() < 1e-12,
+            "x = x0 + s t at t={t}: {}",
+            r[5]
+        );
         assert_eq!(r[6], k as f64, "count");
     }
 }
@@ -188,15 +196,24 @@ fn an_array_connection_of_another_size_is_refused_naming_both_shapes_and_the_fix
     let dir = tempfile::tempdir().unwrap();
     // g2's u sized 4 through its structural parameter
     let xml4 = GAIN3_XML
-        .replace(r#"variability="fixed" start="3"/>"#, r#"variability="fixed" start="4"/>"#)
-        .replace(r#"causality="input" start="1 2 3">"#, r#"causality="input" start="1 2 3 4">"#);
+        .replace(
+            r#"variability="fixed" start="3"/>"#,
+            r#"variability="fixed" start="4"/>"#,
+        )
+        .replace(
+            r#"causality="input" start="1 2 3">"#,
+            r#"causality="input" start="1 2 3 4">"#,
+        );
     assert_ne!(xml4, GAIN3_XML);
     gain3_fmu(dir.path(), "gain4", &xml4);
     let sc = {
         let base = mixed(dir.path(), r#""g1.y -> g2.u""#);
         let text = std::fs::read_to_string(dir.path().join("s.toml"))
             .unwrap()
-            .replace("gain3 = \"gain3.fmu\"", "gain3 = \"gain3.fmu\"\ngain4 = \"gain4.fmu\"")
+            .replace(
+                "gain3 = \"gain3.fmu\"",
+                "gain3 = \"gain3.fmu\"\ngain4 = \"gain4.fmu\"",
+            )
             .replace("name = \"g2\"\nfmu = \"gain3\"", "name = \"g2\"\nfmu = \"gain4\"");
         drop(base);
         scenario(dir.path(), &text)
@@ -291,10 +308,13 @@ fn simulate_error(edit: impl Fn(&str) -> String) -> String {
     let xml = edit(GAIN3_XML);
     assert_ne!(xml, GAIN3_XML);
     let path = gain3_fmu(dir.path(), "edited", &xml);
-    let e = simulate_fmu(&path, &SimulateOptions {
-        output: Some(dir.path().join("o.csv")),
-        ..Default::default()
-    })
+    let e = simulate_fmu(
+        &path,
+        &SimulateOptions {
+            output: Some(dir.path().join("o.csv")),
+            ..Default::default()
+        },
+    )
     .unwrap_err();
     format!("{e:#}")
 }
@@ -309,33 +329,56 @@ fn a_clock_variable_is_refused_naming_clocks() {
         )
     });
     assert!(e.contains("uses clocks (Clock variable \"tick\""), "{e}");
-    assert!(e.contains("clocks (FMI 3.0 synchronous clocks, clocked variables) are not supported"), "{e}");
+    assert!(
+        e.contains("clocks (FMI 3.0 synchronous clocks, clocked variables) are not supported"),
+        "{e}"
+    );
 }
 
 #[test]
 fn a_model_exchange_only_fmi3_fmu_is_refused_naming_model_exchange() {
     let e = simulate_error(|x| {
-        x.replace(r#"<CoSimulation
-    modelIdentifier="gain3""#, r#"<ModelExchange
-    modelIdentifier="gain3""#)
-            .replace(r#"canHandleVariableCommunicationStepSize="true"
-"#, "")
+        x.replace(
+            r#"<CoSimulation
+    modelIdentifier="gain3""#,
+            r#"<ModelExchange
+    modelIdentifier="gain3""#,
+        )
+        .replace(
+            r#"canHandleVariableCommunicationStepSize="true"
+"#,
+            "",
+        )
     });
     assert!(e.contains("is an FMI 3.0 Model Exchange FMU"), "{e}");
-    assert!(e.contains("Model Exchange (the importer brings the solver) is not supported"), "{e}");
+    assert!(
+        e.contains("Model Exchange (the importer brings the solver) is not supported"),
+        "{e}"
+    );
 }
 
 #[test]
 fn a_scheduled_execution_only_fmi3_fmu_is_refused_naming_scheduled_execution() {
     let e = simulate_error(|x| {
-        x.replace(r#"<CoSimulation
-    modelIdentifier="gain3""#, r#"<ScheduledExecution
-    modelIdentifier="gain3""#)
-            .replace(r#"canHandleVariableCommunicationStepSize="true"
-"#, "")
+        x.replace(
+            r#"<CoSimulation
+    modelIdentifier="gain3""#,
+            r#"<ScheduledExecution
+    modelIdentifier="gain3""#,
+        )
+        .replace(
+            r#"canHandleVariableCommunicationStepSize="true"
+"#,
+            "",
+        )
     });
     assert!(e.contains("is an FMI 3.0 Scheduled Execution FMU"), "{e}");
-    assert!(e.contains("Scheduled Execution (the importer activates model partitions by clocks) is not supported"), "{e}");
+    assert!(
+        e.contains(
+            "Scheduled Execution (the importer activates model partitions by clocks) is not supported"
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -354,9 +397,20 @@ fn an_fmi3_fmu_that_needs_its_execution_tool_is_refused() {
 #[test]
 fn an_fmi3_description_with_errors_is_refused_with_line_and_rule() {
     // two start values for an array of three
-    let e = simulate_error(|x| x.replace(r#"causality="input" start="1 2 3">"#, r#"causality="input" start="1 2">"#));
-    assert!(e.contains("modelDescription.xml does not follow FMI 3.0 (1 problem)"), "{e}");
-    assert!(e.contains("line 22: variable \"u\" is an array of 3 elements"), "{e}");
+    let e = simulate_error(|x| {
+        x.replace(
+            r#"causality="input" start="1 2 3">"#,
+            r#"causality="input" start="1 2">"#,
+        )
+    });
+    assert!(
+        e.contains("modelDescription.xml does not follow FMI 3.0 (1 problem)"),
+        "{e}"
+    );
+    assert!(
+        e.contains("line 22: variable \"u\" is an array of 3 elements"),
+        "{e}"
+    );
     assert!(e.contains("[start-size]"), "{e}");
     assert!(e.contains("--no-validate"), "{e}");
 }
@@ -374,12 +428,19 @@ fn info_lists_an_fmi3_fmus_variables_with_their_array_shapes() {
             .unwrap_or_else(|| panic!("no row for {name} in {out}"))
             .to_owned()
     };
-    assert!(line("u").contains("Float64[n=3]"), "the structural parameter sizes u: {}", line("u"));
+    assert!(
+        line("u").contains("Float64[n=3]"),
+        "the structural parameter sizes u: {}",
+        line("u")
+    );
     assert!(line("u").contains("1 2 3"), "the start values: {}", line("u"));
     assert!(line("y").contains("Float64[3]"), "{}", line("y"));
     assert!(line("s").contains("Float64 "), "{}", line("s"));
     assert!(line("n").contains("UInt64"), "{}", line("n"));
-    assert!(out.contains("Validation: modelDescription.xml follows FMI 3.0"), "{out}");
+    assert!(
+        out.contains("Validation: modelDescription.xml follows FMI 3.0"),
+        "{out}"
+    );
 }
 
 #[test]
@@ -401,7 +462,10 @@ fn terminate_simulation_from_fmi3_do_step_ends_the_run_with_the_reason_and_keeps
     assert!(reason.contains("terminateSimulation"), "{reason}");
     assert!(reason.contains("fmi3DoStep"), "{reason}");
     let (_, rows) = read_csv(&out);
-    assert!((rows.last().unwrap()[0] - 0.5).abs() < 1e-12, "rows up to t = 0.5 s");
+    assert!(
+        (rows.last().unwrap()[0] - 0.5).abs() < 1e-12,
+        "rows up to t = 0.5 s"
+    );
 }
 
 #[test]
@@ -411,9 +475,10 @@ fn an_fmi3_fmu_state_round_trips_through_serialization() {
     let path = gain3_fmu(dir.path(), "gain3", GAIN3_XML);
     let f = FmuFile::load(&path).unwrap();
     assert!(f.is_fmi3());
-    let AnyInstance::V3(mut a) = f.instantiate_any("a", false).unwrap() else {
+    let AnyInstance::V3(a) = f.instantiate_any("a", false).unwrap() else {
         panic!("an FMI 3.0 instance")
     };
+    let mut a = *a;
     let x_vr = f.desc().variable("x").unwrap().vr;
     a.enter_initialization_mode(0.0, 1.0).unwrap();
     a.exit_initialization_mode().unwrap();

@@ -227,10 +227,7 @@ impl Fmu3Instance {
     /// the reason).
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
         let (mut event, mut terminate, mut early, mut last) = (false, false, false, t);
-        let r = call!(self.fmi3DoStep(t, h, true, &mut event, &mut terminate, &mut early, &mut last));
-        if r.is_err() {
-            return r;
-        }
+        let r = call!(self.fmi3DoStep(t, h, true, &mut event, &mut terminate, &mut early, &mut last))?;
         if terminate {
             let said =
                 super::capture::fmu_error_detail(&self.name).map_or_else(String::new, |m| format!(": {m}"));
@@ -254,13 +251,13 @@ impl Fmu3Instance {
                 self.name
             );
         }
-        r
+        Ok(r)
     }
 
     /// The FMI 3.0 variables behind view references `vrs`: per base type, the distinct
     /// value references (in order of appearance), their total number of values, and for
     /// each requested reference (type group, position of its value in the group's buffer).
-    fn layout(&self, call: &str, vrs: &[u32]) -> Result<(Vec<Group>, Vec<(usize, usize)>), Fmi2Error> {
+    fn layout(&self, call: &str, vrs: &[u32]) -> Result<Layout, Fmi2Error> {
         let mut groups: Vec<Group> = Vec::new();
         let mut at = Vec::with_capacity(vrs.len());
         for &vr in vrs {
@@ -564,6 +561,10 @@ impl Fmu3Instance {
         r
     }
 }
+
+/// What a call reaches: its type groups, and for each value reference given (its group,
+/// the position of its value in the group's buffer).
+type Layout = (Vec<Group>, Vec<(usize, usize)>);
 
 /// The FMI 3.0 variables of one base type a call reaches.
 struct Group {

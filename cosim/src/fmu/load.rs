@@ -292,9 +292,11 @@ impl std::fmt::Debug for FmuFile {
 }
 
 /// The library an [`FmuFile`] holds open.
+// The FMI 2.0 binding stays inline as before; the FMI 3.0 one is boxed.
+#[allow(clippy::large_enum_variant)]
 enum Library {
     V2(#[allow(dead_code)] Fmi2Binding),
-    V3(#[allow(dead_code)] fmi::fmi3::binding::Fmi3Binding),
+    V3(#[allow(dead_code)] Box<fmi::fmi3::binding::Fmi3Binding>),
 }
 
 /// Reads and checks an FMU's modelDescription.xml and archive layout without unpacking or
@@ -648,7 +650,7 @@ impl FmuFile {
         Ok(FmuFile {
             path: path.to_owned(),
             desc,
-            library: Some(Library::V3(binding)),
+            library: Some(Library::V3(Box::new(binding))),
             import,
             v3: Some(v3),
             problems,

@@ -52,17 +52,21 @@ pub use instance::FmuInstance;
 pub use instance3::Fmu3Instance;
 
 /// An instance of an FMI 2.0 or an FMI 3.0 FMU ([`FmuFile::instantiate_any`]).
+// The FMI 2.0 instance stays inline, where the master reached it before FMI 3.0 came;
+// the FMI 3.0 one is boxed.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum AnyInstance {
     V2(FmuInstance),
-    V3(Fmu3Instance),
+    V3(Box<Fmu3Instance>),
 }
 
 impl FmuFile {
     /// Creates a co-simulation instance called `name` of the FMU, whichever its FMI version.
     pub fn instantiate_any(&self, name: &str, logging_on: bool) -> anyhow::Result<AnyInstance> {
         if self.v3.is_some() {
-            self.instantiate3(name, logging_on).map(AnyInstance::V3)
+            self.instantiate3(name, logging_on)
+                .map(|i| AnyInstance::V3(Box::new(i)))
         } else {
             self.instantiate(name, logging_on).map(AnyInstance::V2)
         }
