@@ -521,3 +521,58 @@ fn an_fmi3_fmu_runs_in_an_isolated_child_and_a_failure_there_names_the_fmi3_call
         "{text}"
     );
 }
+
+#[test]
+fn a_mixed_scenario_exported_to_ssp_and_imported_back_gives_the_same_results() {
+    use cosim::ssp::{export_ssp, import_ssp, ImportOptions};
+    let dir = tempfile::tempdir().unwrap();
+    let sc = mixed(dir.path(), r#""g1.y -> g2.u", "g2.y[3] -> lag.u""#);
+    let direct = run_scenario(
+        &sc,
+        &RunOptions {
+            out_dir: Some(dir.path().join("direct")),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let ssp = dir.path().join("mixed.ssp");
+    export_ssp(&sc, &ssp).unwrap();
+    // the whole-array connection is written element by element: SSD connectors are scalars
+    let ssd = {
+        use std::io::Read as _;
+        let mut a = zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap()).unwrap();
+        let mut s = String::new();
+        a.by_name("SystemStructure.ssd")
+            .unwrap()
+            .read_to_string(&mut s)
+            .unwrap();
+        s
+    };
+    for k in 1..=3 {
+        let c = format!(
+            r#"<ssd:Connection startElement="g1" startConnector="y[{k}]" endElement="g2" endConnector="u[{k}]"/>"#
+        );
+        assert!(ssd.contains(&c), "{c} not in {ssd}");
+    }
+    let back = import_ssp(
+        &ssp,
+        &ImportOptions {
+            extract_dir: dir.path().join("x"),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let again = run_scenario(
+        &back,
+        &RunOptions {
+            out_dir: Some(dir.path().join("again")),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(again.complete, "{:?}", again.reason);
+    assert_eq!(
+        std::fs::read(&direct.results_csv).unwrap(),
+        std::fs::read(&again.results_csv).unwrap()
+    );
+}

@@ -80,6 +80,9 @@ pub struct Fmu3Instance {
     elements: Arc<HashMap<u32, Element>>,
     /// Why the FMU ended the simulation (fmi3DoStep said terminateSimulation).
     ended: Option<String>,
+    /// Per numeric array variable with start values for all its elements: the values last
+    /// written (first the start values), for writing some of its elements.
+    shadow: HashMap<u32, Vec<f64>>,
 }
 
 impl std::fmt::Debug for Fmu3Instance {
@@ -122,6 +125,7 @@ impl Fmu3Instance {
         resources: &str,
         logging_on: bool,
         elements: Arc<HashMap<u32, Element>>,
+        shadow: HashMap<u32, Vec<f64>>,
     ) -> Result<Fmu3Instance, New3Error> {
         let c = |what: &str, s: &str| {
             CString::new(s)
@@ -166,6 +170,7 @@ impl Fmu3Instance {
             _env: env,
             elements,
             ended: None,
+            shadow,
         })
     }
 
@@ -362,10 +367,20 @@ impl Fmu3Instance {
         let mut worst = Fmi2Res::OK;
         for (gi, g) in groups.iter().enumerate() {
             let whole = at.iter().filter(|(x, _)| *x == gi).count() >= g.n;
-            let mut buf = if whole {
-                vec![0.0; g.n]
-            } else {
-                self.get_group(g)?.1
+            // the elements not written: the values last written (or the start values), else
+            // read from the FMU (FMI 3.0 allows no fmi3Get before Initialization Mode, and
+            // an input's value is what the importer wrote last)
+            let known: Option<Vec<f64>> = g
+                .vrs
+                .iter()
+                .map(|vr| self.shadow.get(vr).cloned())
+                .collect::<Option<Vec<Vec<f64>>>>()
+                .map(|v| v.concat())
+                .filter(|v| v.len() == g.n);
+            let mut buf = match (whole, known) {
+                (true, _) => vec![0.0; g.n],
+                (false, Some(k)) => k,
+                (false, None) => self.get_group(g)?.1,
             };
             for (&(x, i), &v) in at.iter().zip(values) {
                 if x == gi {
@@ -374,6 +389,12 @@ impl Fmu3Instance {
             }
             if matches!(self.set_group(call, g, &buf)?, Fmi2Res::Warning) {
                 worst = Fmi2Res::Warning;
+            }
+            for (k, &vr) in g.vrs.iter().enumerate() {
+                if let Some(s) = self.shadow.get_mut(&vr) {
+                    let end = g.offsets.get(k + 1).copied().unwrap_or(g.n);
+                    s.copy_from_slice(&buf[g.offsets[k]..end]);
+                }
             }
         }
         Ok(worst)
@@ -694,12 +715,14 @@ impl super::FmuFile {
         let resources = self.import.resource_path3();
         let token = v3.md.instantiation_token.clone();
         let elements = Arc::clone(&v3.elements);
-        let res = guarded(|| Fmu3Instance::new(binding, name, &token, &resources, logging_on, elements))
-            .map_err(|panic| {
-                input(format!(
-                    "instance '{name}' of {shown}: instantiation failed: {panic}"
-                ))
-            })?;
+        let shadow = v3.array_starts.clone();
+        let res =
+            guarded(|| Fmu3Instance::new(binding, name, &token, &resources, logging_on, elements, shadow))
+                .map_err(|panic| {
+                    input(format!(
+                        "instance '{name}' of {shown}: instantiation failed: {panic}"
+                    ))
+                })?;
         let said = fmu_error_detail(name);
         res.map_err(|e| match e {
             New3Error::Null => input(format!(

@@ -38,6 +38,8 @@ pub(crate) struct V3 {
     pub(crate) md: m3::ModelDescription,
     /// View value reference → where it is in the FMU.
     pub(crate) elements: std::sync::Arc<HashMap<u32, Element>>,
+    /// The start values of each numeric array variable that has one for every element.
+    pub(crate) array_starts: HashMap<u32, Vec<f64>>,
 }
 
 /// The `fmiVersion` attribute of the root element, read without parsing the file (to pick
@@ -207,6 +209,7 @@ pub(crate) fn view(path: &Path, md: m3::ModelDescription) -> Result<(fmi2_model:
     let mut elements: HashMap<u32, Element> = HashMap::new();
     // FMI 3.0 value reference → indices of its elements in the view
     let mut of_vr: HashMap<u32, Vec<usize>> = HashMap::new();
+    let mut array_starts: HashMap<u32, Vec<f64>> = HashMap::new();
     for v in &md.variables {
         let Some(ty) = view_type(v.ty) else { continue };
         let shape = md.shape(v).map_err(|e| {
@@ -233,6 +236,20 @@ pub(crate) fn view(path: &Path, md: m3::ModelDescription) -> Result<(fmi2_model:
                 s
             }
         };
+        if v.is_array() && ty != fmi2_model::VarType::String {
+            let numbers: Option<Vec<f64>> = start
+                .iter()
+                .map(|s| match s {
+                    Some(fmi2_model::Value::Real(x)) => Some(*x),
+                    Some(fmi2_model::Value::Integer(x)) => Some(f64::from(*x)),
+                    Some(fmi2_model::Value::Boolean(b)) => Some(f64::from(u8::from(*b))),
+                    _ => None,
+                })
+                .collect();
+            if let Some(n) = numbers {
+                array_starts.insert(v.vr, n);
+            }
+        }
         let base = fmi2_model::Variable {
             name: v.name.clone(),
             vr: v.vr,
@@ -352,6 +369,7 @@ pub(crate) fn view(path: &Path, md: m3::ModelDescription) -> Result<(fmi2_model:
         V3 {
             md,
             elements: std::sync::Arc::new(elements),
+            array_starts,
         },
     ))
 }

@@ -16,7 +16,7 @@ use super::{
     OMS_ANNOTATION_TYPE, SSD_ENTRY,
 };
 use crate::error::input;
-use crate::scenario::{parse_connection, FmuSource, Scenario, Wiring};
+use crate::scenario::{FmuSource, Scenario, Wiring};
 use fmi2_model::{Causality, ModelDescription, Value, VarType, Variable};
 
 /// What [`export_ssp`] wrote.
@@ -253,15 +253,17 @@ fn write_ssd(
                     })?;
                     if !sc.connections.is_empty() {
                         w.create_element("ssd:Connections").write_inner_content(|w| {
-                            for c in &sc.connections {
-                                let c =
-                                    parse_connection(c).unwrap_or_else(|| unreachable!("checked by resolve"));
+                            // the resolved connections: one per scenario connection, and
+                            // one per element for a connection of two whole FMI 3.0 arrays
+                            // (the SSD's connectors are the arrays' elements)
+                            for c in &wiring.connections {
+                                let ((fi, fv), (ti, tv)) = (c.from, c.to);
                                 w.create_element("ssd:Connection")
                                     .with_attributes([
-                                        ("startElement", c.from_instance.as_str()),
-                                        ("startConnector", c.from_variable.as_str()),
-                                        ("endElement", c.to_instance.as_str()),
-                                        ("endConnector", c.to_variable.as_str()),
+                                        ("startElement", sc.instances[fi].name.as_str()),
+                                        ("startConnector", models[fi].variables[fv].name.as_str()),
+                                        ("endElement", sc.instances[ti].name.as_str()),
+                                        ("endConnector", models[ti].variables[tv].name.as_str()),
                                     ])
                                     .write_empty()?;
                             }
