@@ -230,8 +230,10 @@ impl<S: Slave> Unit<S> {
                 self.warnings += 1;
                 if self.warnings <= MAX_WARNINGS_LOGGED {
                     log::warn!(
-                        "instance '{}': {call} at t = {time} s returned fmi2Warning{}",
+                        "instance '{}': {} at t = {time} s returned {}{}",
                         self.name,
+                        self.inst.call_name(call),
+                        self.inst.call_name("fmi2Warning"),
                         if self.warnings == MAX_WARNINGS_LOGGED {
                             " (further warnings of this instance are counted, not logged)"
                         } else {

@@ -393,6 +393,48 @@ mod tests {
     }
 
     #[test]
+    fn a_two_dimensional_array_becomes_one_view_variable_per_element_mapped_back_to_its_index() {
+        let xml = r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="{t}">
+  <CoSimulation modelIdentifier="m"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent"/>
+    <Float32 name="A" valueReference="5" causality="output" start="1 2 3 4 5 6">
+      <Dimension start="2"/><Dimension start="3"/>
+    </Float32>
+    <Int16 name="c" valueReference="6" causality="input" start="7"/>
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="5" dependencies="6"/>
+    <InitialUnknown valueReference="5"/>
+  </ModelStructure>
+</fmiModelDescription>"#;
+        let md = m3::parse(xml).unwrap();
+        let (view, v3) = view(Path::new("m.fmu"), md).unwrap();
+        let names: Vec<&str> = view.variables.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["time", "A[1,1]", "A[1,2]", "A[1,3]", "A[2,1]", "A[2,2]", "A[2,3]", "c"]
+        );
+        let a23 = view.variable("A[2,3]").unwrap();
+        assert_eq!(a23.ty, fmi2_model::VarType::Real);
+        assert_eq!(a23.start, Some(fmi2_model::Value::Real(6.0)));
+        // element value references beyond the FMU's largest, mapped back to (A, 5)
+        assert!(a23.vr > 6);
+        assert_eq!(
+            v3.elements[&a23.vr],
+            Element { vr: 5, index: 5, len: 6, ty: T3::Float32 }
+        );
+        // the scalar keeps its value reference; Int16 is an Integer of the view
+        let c = view.variable("c").unwrap();
+        assert_eq!((c.vr, c.ty), (6, fmi2_model::VarType::Integer));
+        // every element is an output depending on c
+        assert_eq!(view.outputs.len(), 6);
+        let ci = view.index_of("c").unwrap();
+        assert!(view.outputs.iter().all(|o| o.dependencies.as_deref() == Some(&[ci][..])));
+        assert_eq!(v3.array_starts[&5], [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    }
+
+    #[test]
     fn element_names_are_one_based_and_row_major() {
         assert_eq!(element_name("u", &[3], 0), "u[1]");
         assert_eq!(element_name("u", &[3], 2), "u[3]");

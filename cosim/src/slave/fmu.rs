@@ -279,6 +279,7 @@ pub(crate) fn fmi3_name(fmi2: &'static str) -> &'static str {
         "fmi2Terminate" => "fmi3Terminate",
         "fmi2FreeInstance" => "fmi3FreeInstance",
         "fmi2GetFMUstate" => "fmi3GetFMUState",
+        "fmi2Warning" => "fmi3Warning",
         "fmi2Discard" => "fmi3Discard",
         "fmi2Error" => "fmi3Error",
         "fmi2Fatal" => "fmi3Fatal",
