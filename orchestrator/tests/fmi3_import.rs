@@ -19,7 +19,12 @@ const GAIN3_C: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/fmi3-
 /// gain3.so, compiled once per test process.
 fn gain3_so() -> PathBuf {
     static SO: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
-    SO.get_or_init(|| {
+    SO.get_or_init(|| compile_gain3(&[])).clone()
+}
+
+/// gain3.c compiled with `defines`.
+fn compile_gain3(defines: &[&str]) -> PathBuf {
+    {
         let dir = tempfile::Builder::new()
             .prefix("orchestrator-fmi3c-")
             .tempdir()
@@ -33,25 +38,30 @@ fn gain3_so() -> PathBuf {
                 .args(["-shared", "-fPIC", "-O2", "-o"])
                 .arg(&out)
                 .arg(GAIN3_C)
+                .args(defines.iter().map(|d| format!("-D{d}")))
                 .spawn()
                 .unwrap_or_else(|e| panic!("cannot run the C compiler {cc:?} (install gcc): {e}"))
         };
         assert!(child.wait().unwrap().success(), "compiling {GAIN3_C} failed");
         out
-    })
-    .clone()
+    }
 }
 
 /// `<dir>/<name>.fmu`: gain3 with modelDescription.xml `xml`, its binary at
 /// binaries/x86_64-linux/gain3.so.
 fn gain3_fmu(dir: &Path, name: &str, xml: &str) -> PathBuf {
+    gain3_fmu_with(dir, name, xml, &gain3_so())
+}
+
+/// [`gain3_fmu`] with the binary `so`.
+fn gain3_fmu_with(dir: &Path, name: &str, xml: &str, so: &Path) -> PathBuf {
     let path = dir.join(format!("{name}.fmu"));
     let mut zip = zip::ZipWriter::new(std::fs::File::create(&path).unwrap());
     let opts = zip::write::SimpleFileOptions::default();
     zip.start_file("modelDescription.xml", opts).unwrap();
     zip.write_all(xml.as_bytes()).unwrap();
     zip.start_file("binaries/x86_64-linux/gain3.so", opts).unwrap();
-    zip.write_all(&std::fs::read(gain3_so()).unwrap()).unwrap();
+    zip.write_all(&std::fs::read(so).unwrap()).unwrap();
     zip.finish().unwrap();
     path
 }
@@ -575,4 +585,25 @@ fn a_mixed_scenario_exported_to_ssp_and_imported_back_gives_the_same_results() {
         std::fs::read(&direct.results_csv).unwrap(),
         std::fs::read(&again.results_csv).unwrap()
     );
+}
+
+#[test]
+fn an_fmi3_fmu_that_crashes_in_fmi3_do_step_ends_the_isolated_run_naming_the_call_not_the_master() {
+    let dir = tempfile::tempdir().unwrap();
+    let so = compile_gain3(&["CRASH_SEGV"]);
+    gain3_fmu_with(dir.path(), "gain3", GAIN3_XML, &so);
+    std::fs::write(
+        dir.path().join("s.toml"),
+        "[experiment]\nstart = 0.0\nstop = 1.0\nstep = 0.1\n[fmus]\ng = \"gain3.fmu\"\n\
+         [[instances]]\nname = \"g\"\nfmu = \"g\"\nstart = { stop_at = 0.5 }\n",
+    )
+    .unwrap();
+    let (code, _, err) = run_cli(&["run", "s.toml", "--out", "out", "--no-plots"], dir.path());
+    assert_ne!(code, 0, "{err}");
+    for needle in ["SIGSEGV", "fmi3DoStep", "'g'"] {
+        assert!(err.contains(needle), "{needle:?} missing in {err}");
+    }
+    // the rows before the crash are kept
+    let (_, rows) = read_csv(&dir.path().join("out/results.csv"));
+    assert!(rows.len() >= 5, "{} rows", rows.len());
 }
