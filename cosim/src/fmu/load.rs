@@ -353,6 +353,19 @@ pub(crate) fn inspect_any(path: &Path) -> Result<(ModelDescription, Vec<String>,
     };
     if let Some(v) = std::str::from_utf8(&xml).ok().and_then(super::v3::sniff_version) {
         if v.trim().starts_with("3.") {
+            let text = String::from_utf8_lossy(&xml);
+            if let Some(at) = text.find("<ScalarVariable") {
+                let line = 1 + text[..at].matches('\n').count();
+                let version_line = text
+                    .find("fmiVersion=")
+                    .map_or(1, |a| 1 + text[..a].matches('\n').count());
+                return Err(input(format!(
+                    "{shown}: modelDescription.xml says fmiVersion=\"{v}\" (line {version_line}) but \
+                     has FMI 2.0 <ScalarVariable> elements (line {line}); an FMI 2.0 FMU says \
+                     fmiVersion=\"2.0\", an FMI 3.0 one declares <Float64>, <Int32>, … variables: \
+                     fix fmiVersion or re-export the FMU"
+                )));
+            }
             let md3 = fmi3_model::parse_bytes(&xml).map_err(|e| {
                 input(format!(
                     "{shown}: modelDescription.xml is malformed: {e}; fix the file (it must follow \

@@ -422,7 +422,12 @@ mod tests {
         assert!(a23.vr > 6);
         assert_eq!(
             v3.elements[&a23.vr],
-            Element { vr: 5, index: 5, len: 6, ty: T3::Float32 }
+            Element {
+                vr: 5,
+                index: 5,
+                len: 6,
+                ty: T3::Float32
+            }
         );
         // the scalar keeps its value reference; Int16 is an Integer of the view
         let c = view.variable("c").unwrap();
@@ -430,7 +435,10 @@ mod tests {
         // every element is an output depending on c
         assert_eq!(view.outputs.len(), 6);
         let ci = view.index_of("c").unwrap();
-        assert!(view.outputs.iter().all(|o| o.dependencies.as_deref() == Some(&[ci][..])));
+        assert!(view
+            .outputs
+            .iter()
+            .all(|o| o.dependencies.as_deref() == Some(&[ci][..])));
         assert_eq!(v3.array_starts[&5], [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
     }
 
