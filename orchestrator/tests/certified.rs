@@ -85,7 +85,7 @@ fn raised_to_the_declared_errors_a_law_2_agent_runs_where_the_papers_rho_inf_is_
     let mut t = toml::Value::try_from(&cfg).unwrap();
     for f in t["faults"].as_array_mut().unwrap() {
         let f = f.as_table_mut().unwrap();
-        f.retain(|k, _| matches!(k.as_ref(), "link" | "start" | "end"));
+        f.retain(|k, _| matches!(k, "link" | "start" | "end"));
         f.insert("kind".into(), "noise".into());
         f.insert("sigma".into(), 0.3.into());
     }
@@ -116,7 +116,7 @@ fn raised_to_the_declared_errors_a_law_2_agent_runs_where_the_papers_rho_inf_is_
     run_short(&sc).unwrap();
     // A law-0 agent is left alone, and a second pass changes nothing.
     let ugv9 = sc.instances.iter().find(|i| i.name == "ugv9").unwrap();
-    assert!(ugv9.start.get("rho_inf").is_none());
+    assert!(!ugv9.start.contains_key("rho_inf"));
     assert!(formation_study::study::raise_certified_rho_inf(&mut sc).is_empty());
 }
 
