@@ -48,10 +48,13 @@ DELIBERATE = {
         "nowhere, and the orchestrator builds its Gauss-Seidel order on the dependencies",
 }
 # Refused (by both) before the validation, with a message that says what the FMU is instead
-# of a rule: not FMI 2.0, not co-simulation.
+# of a rule (not co-simulation; an FMI 2.0 body under fmiVersion="3.0"), and the phrase of it
+# that tells the user so.
 REFUSED_BEFORE_VALIDATION = {
-    "a_description_without_co_simulation_or_model_exchange_is_a_missing_element",
-    "another_fmi_version_is_an_attribute_value_problem",
+    "a_description_without_co_simulation_or_model_exchange_is_a_missing_element":
+        "FMI 2.0 co-simulation",
+    "another_fmi_version_is_an_attribute_value_problem":
+        "has FMI 2.0 <ScalarVariable> elements",
 }
 # Where the line fmpy names is not the line of the mistake, and why.
 OTHER_LINE = {
@@ -139,7 +142,7 @@ def test_broken_description_verdict_matches_fmpy(orchestrator, store_so, tmp_pat
     code, err = ours(orchestrator, fmu, tmp_path)
     assert f"{fmu.name}" in err, err
     if name in REFUSED_BEFORE_VALIDATION:
-        assert refused_by_fmpy and code == 2 and "FMI 2.0 co-simulation" in err, (refused_by_fmpy, err)
+        assert refused_by_fmpy and code == 2 and REFUSED_BEFORE_VALIDATION[name] in err, (refused_by_fmpy, err)
         return
     assert f"[{rule}]" in err, f"{name}: our message names the rule {rule}:\n{err}"
     if name in DELIBERATE:
