@@ -1,4 +1,4 @@
-//! The FMI 3.0 modelDescription.xml, written from the same [`ModelDescription`] as the
+//! The FMI 3.0 modelDescription.xml, built from the same [`ModelDescription`] as the
 //! FMI 2.0 one: its variable table, and the header (name, description, version,
 //! capabilities, default experiment) read back from its FMI 2.0 modelDescription.xml,
 //! the one place `fmi2-slave` states them. The mapping (docs/fmi-notes.md#fmi-30):
@@ -7,23 +7,19 @@
 //!   with its start as a `<Start value="…"/>` child; value references unchanged;
 //! - `instantiationToken` is the FMI 2.0 GUID, which `fmi3InstantiateCoSimulation` checks;
 //! - the independent variable `time` (FMI 3.0 requires one) is a `<Float64>` with
-//!   causality `independent` and value reference [`ModelDescription::time_vr`];
+//!   causality `independent` and value reference [`time_vr`];
 //! - `<Output>` for each output with the FMI 2.0 dependencies (value references in FMI
 //!   3.0, indices in FMI 2.0: with value reference = index they are the same numbers),
 //!   `<InitialUnknown>` for the outputs with initial approx/calculated and the calculated
-//!   parameters, without a dependency list.
+//!   parameters ([`fmi3_model::ModelDescription::expected_initial_unknowns`]), without a
+//!   dependency list.
 //!
-//! Written directly here (the `fmi3-model` crate, the FMI 3.0 types, writer and validator
-//! another branch builds, is the next home of the spelling); no `generationDateAndTime`,
-//! so the same source gives the same bytes.
+//! Like `fmi2-slave`'s `xml` module with `fmi2-model`: this module says what an FMU of this
+//! layer declares, in `fmi3-model`'s types; `fmi3_model::write`, the counterpart of the
+//! parser the FMI 3.0 importer reads with, says how that is spelled in XML. No
+//! `generationDateAndTime`, so the same source gives the same bytes.
 
-use std::fmt::Write as _;
-
-use fmi2_model::escape;
-
-use fmi2_slave::{
-    Causality, Dependencies, Initial, ModelDescription, Start, VarType, Variability, LOG_CATEGORIES, UNITS,
-};
+use fmi2_slave::{Dependencies, ModelDescription, Start, VarType, LOG_CATEGORIES, UNITS};
 
 /// The value reference of the independent variable `time` in FMI 3.0: the first one after
 /// the table.
@@ -33,222 +29,163 @@ pub fn time_vr(d: &ModelDescription) -> u32 {
 
 /// The FMI 3.0 modelDescription.xml of `d`.
 pub fn model_description_xml3(d: &ModelDescription) -> String {
+    fmi3_model::write(&model3(d))
+}
+
+/// The FMI 3.0 description of `d` in fmi3-model's terms.
+pub(crate) fn model3(d: &ModelDescription) -> fmi3_model::ModelDescription {
     let md2 = fmi2_model::parse(&d.to_xml()).expect("fmi2-slave writes a well-formed modelDescription.xml");
     let cs = md2.co_simulation.clone().unwrap_or_default();
-    let mut x = String::new();
-    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    let _ = writeln!(
-        x,
-        "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"{}\" instantiationToken=\"{}\" description=\"{}\" version=\"{}\" generationTool=\"fmi2-slave {}\" variableNamingConvention=\"flat\">",
-        escape(&md2.model_name),
-        escape(&d.guid),
-        escape(md2.description.as_deref().unwrap_or("")),
-        escape(md2.version.as_deref().unwrap_or("")),
-        env!("CARGO_PKG_VERSION"),
-    );
-    let _ = writeln!(
-        x,
-        "  <CoSimulation modelIdentifier=\"{}\" canBeInstantiatedOnlyOncePerProcess=\"{}\" canGetAndSetFMUState=\"{}\" canSerializeFMUState=\"{}\" canHandleVariableCommunicationStepSize=\"true\" maxOutputDerivativeOrder=\"0\" providesIntermediateUpdate=\"false\" mightReturnEarlyFromDoStep=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\"/>",
-        escape(&cs.model_identifier),
-        cs.can_be_instantiated_only_once_per_process,
-        cs.can_get_and_set_fmu_state,
-        cs.can_serialize_fmu_state,
-    );
-    units(&mut x, d);
-    x.push_str("  <LogCategories>\n");
-    for (name, description) in LOG_CATEGORIES {
-        let _ = writeln!(
-            x,
-            "    <Category name=\"{}\" description=\"{}\"/>",
-            escape(*name),
-            escape(*description)
-        );
-    }
-    x.push_str("  </LogCategories>\n");
-    if let Some(e) = &md2.default_experiment {
-        x.push_str("  <DefaultExperiment");
-        for (name, v) in [
-            ("startTime", e.start_time),
-            ("stopTime", e.stop_time),
-            ("tolerance", e.tolerance),
-            ("stepSize", e.step_size),
-        ] {
-            if let Some(v) = v {
-                let _ = write!(x, " {name}=\"{}\"", real(v));
-            }
-        }
-        x.push_str("/>\n");
-    }
-    variables(&mut x, d);
-    model_structure(&mut x, d);
-    x.push_str("</fmiModelDescription>\n");
-    x
+    // Not a struct literal: the description keeps a private part (what a parser read), so
+    // it is built field by field.
+    let mut md = fmi3_model::ModelDescription::default();
+    md.fmi_version = "3.0".into();
+    md.model_name = md2.model_name.clone();
+    md.instantiation_token = d.guid.clone();
+    md.description = Some(md2.description.clone().unwrap_or_default());
+    md.version = Some(md2.version.clone().unwrap_or_default());
+    md.generation_tool = Some(format!("fmi2-slave {}", env!("CARGO_PKG_VERSION")));
+    md.variable_naming_convention = Some(fmi3_model::NamingConvention::Flat);
+    md.co_simulation = Some(fmi3_model::CoSimulation {
+        model_identifier: cs.model_identifier.clone(),
+        can_be_instantiated_only_once_per_process: cs.can_be_instantiated_only_once_per_process,
+        can_get_and_set_fmu_state: cs.can_get_and_set_fmu_state,
+        can_serialize_fmu_state: cs.can_serialize_fmu_state,
+        can_handle_variable_communication_step_size: true,
+        max_output_derivative_order: 0,
+        provides_intermediate_update: false,
+        might_return_early_from_do_step: false,
+        can_return_early_after_intermediate_update: false,
+        has_event_mode: false,
+        ..Default::default()
+    });
+    md.units = units(d);
+    md.log_categories = LOG_CATEGORIES
+        .iter()
+        .map(|(name, description)| fmi3_model::LogCategory {
+            name: (*name).into(),
+            description: Some((*description).into()),
+            line: 0,
+        })
+        .collect();
+    md.default_experiment = md2.default_experiment.clone();
+    md.variables = variables(d);
+    md.model_structure.outputs = d
+        .vars
+        .vars()
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == fmi2_slave::Causality::Output)
+        .map(|(i, v)| fmi3_model::Unknown {
+            vr: vr(i),
+            dependencies: match &v.dependencies {
+                Dependencies::All => None,
+                Dependencies::None => Some(Vec::new()),
+                Dependencies::Inputs(list) => Some(list.iter().map(|&j| vr(j)).collect()),
+            },
+            ..Default::default()
+        })
+        .collect();
+    // The initial values of the initial unknowns depend on the parameters, so no dependency
+    // list is claimed.
+    md.model_structure.initial_unknowns = md
+        .expected_initial_unknowns()
+        .into_iter()
+        .map(fmi3_model::Unknown::new)
+        .collect();
+    md
 }
 
-/// An xs:double: Rust's shortest representation that reads back to the same bits, and
-/// `INF` / `-INF` / `NaN` as XML Schema spells them (the FMI 2.0 writer does the same).
-fn real(v: f64) -> String {
-    if v.is_nan() {
-        "NaN".into()
-    } else if v.is_infinite() {
-        if v > 0.0 { "INF" } else { "-INF" }.into()
-    } else {
-        format!("{v:?}")
-    }
+/// The value reference of the variable at index `i` of the table (they are the same).
+fn vr(i: usize) -> u32 {
+    u32::try_from(i).expect("a table of fewer than 2^32 variables")
 }
 
-fn units(x: &mut String, d: &ModelDescription) {
+/// The units the variables and `time` use, sorted, with their SI base units from [`UNITS`].
+fn units(d: &ModelDescription) -> Vec<fmi3_model::Unit> {
     let mut used: Vec<&str> = d.vars.vars().iter().filter_map(|v| v.unit).collect();
     used.push("s"); // the unit of `time`
     used.sort_unstable();
     used.dedup();
-    const BASE: [&str; 8] = ["kg", "m", "s", "A", "K", "mol", "cd", "rad"];
-    x.push_str("  <UnitDefinitions>\n");
-    for u in used {
-        match UNITS.iter().find(|(n, _, _)| *n == u) {
-            Some((_, exponents, factor)) => {
-                let _ = write!(x, "    <Unit name=\"{}\">\n      <BaseUnit", escape(u));
-                for (n, e) in BASE.iter().zip(exponents) {
-                    if *e != 0 {
-                        let _ = write!(x, " {n}=\"{e}\"");
-                    }
-                }
-                if *factor != 1.0 {
-                    let _ = write!(x, " factor=\"{}\"", real(*factor));
-                }
-                x.push_str("/>\n    </Unit>\n");
-            }
-            None => {
-                let _ = writeln!(x, "    <Unit name=\"{}\"/>", escape(u));
-            }
-        }
-    }
-    x.push_str("  </UnitDefinitions>\n");
-}
-
-/// The FMI 3.0 element name of a variable of base type `ty`.
-fn element(ty: VarType) -> &'static str {
-    crate::ffi3::fmi3_type_name(ty)
-}
-
-fn variables(x: &mut String, d: &ModelDescription) {
-    x.push_str("  <ModelVariables>\n");
-    let _ = writeln!(
-        x,
-        "    <Float64 name=\"time\" valueReference=\"{}\" description=\"Simulation time\" causality=\"independent\" variability=\"continuous\" unit=\"s\"/>",
-        time_vr(d)
-    );
-    for (vr, v) in d.vars.vars().iter().enumerate() {
-        let el = element(v.ty);
-        let _ = write!(
-            x,
-            "    <{el} name=\"{}\" valueReference=\"{vr}\"",
-            escape(&v.name)
-        );
-        if !v.description.is_empty() {
-            let _ = write!(x, " description=\"{}\"", escape(&v.description));
-        }
-        let _ = write!(
-            x,
-            " causality=\"{}\" variability=\"{}\"",
-            v.causality.xml_name(),
-            v.variability.xml_name()
-        );
-        if let Some(i) = v.initial {
-            let _ = write!(x, " initial=\"{}\"", i.xml_name());
-        }
-        if v.ty == VarType::Real {
-            if let Some(u) = v.unit {
-                let _ = write!(x, " unit=\"{}\"", escape(u));
-            }
-        }
-        match v.ty {
-            VarType::Real => {
-                if let Some(m) = v.min {
-                    let _ = write!(x, " min=\"{}\"", real(m));
-                }
-                if let Some(m) = v.max {
-                    let _ = write!(x, " max=\"{}\"", real(m));
-                }
-            }
-            VarType::Integer | VarType::Enumeration => {
-                if let Some(m) = v.min {
-                    let _ = write!(x, " min=\"{}\"", m as i64);
-                }
-                if let Some(m) = v.max {
-                    let _ = write!(x, " max=\"{}\"", m as i64);
-                }
-            }
-            VarType::Boolean | VarType::String => {}
-        }
-        match &v.start {
-            Some(Start::Real(s)) => {
-                let _ = write!(x, " start=\"{}\"", real(*s));
-            }
-            Some(Start::Integer(s)) => {
-                let _ = write!(x, " start=\"{s}\"");
-            }
-            Some(Start::Boolean(s)) => {
-                let _ = write!(x, " start=\"{s}\"");
-            }
-            Some(Start::String(s)) => {
-                let _ = write!(x, ">\n      <Start value=\"{}\"/>\n    </{el}>\n", escape(s));
-                continue;
-            }
-            _ => {}
-        }
-        x.push_str("/>\n");
-    }
-    x.push_str("  </ModelVariables>\n");
-}
-
-fn model_structure(x: &mut String, d: &ModelDescription) {
-    let vars = d.vars.vars();
-    x.push_str("  <ModelStructure>\n");
-    for (vr, v) in vars.iter().enumerate() {
-        if v.causality != Causality::Output {
-            continue;
-        }
-        match &v.dependencies {
-            Dependencies::All => {
-                let _ = writeln!(x, "    <Output valueReference=\"{vr}\"/>");
-            }
-            Dependencies::None => {
-                let _ = writeln!(x, "    <Output valueReference=\"{vr}\" dependencies=\"\"/>");
-            }
-            Dependencies::Inputs(list) => {
-                let deps: Vec<String> = list.iter().map(|i| i.to_string()).collect();
-                let _ = writeln!(
-                    x,
-                    "    <Output valueReference=\"{vr}\" dependencies=\"{}\"/>",
-                    deps.join(" ")
-                );
-            }
-        }
-    }
-    for vr in initial_unknowns(d) {
-        let _ = writeln!(x, "    <InitialUnknown valueReference=\"{vr}\"/>");
-    }
-    x.push_str("  </ModelStructure>\n");
-}
-
-/// The outputs with initial approx or calculated and the calculated parameters (FMI 3.0
-/// §2.4.8: the model has no continuous states), in value-reference order.
-fn initial_unknowns(d: &ModelDescription) -> Vec<usize> {
-    d.vars
-        .vars()
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| {
-            let initial = v.initial.or(match (v.causality, v.variability) {
-                (Causality::Output, Variability::Constant) => Some(Initial::Exact),
-                (Causality::Output, _) | (Causality::CalculatedParameter, _) => Some(Initial::Calculated),
-                _ => None,
-            });
-            (v.causality == Causality::Output
-                && matches!(initial, Some(Initial::Approx | Initial::Calculated)))
-                || v.causality == Causality::CalculatedParameter
+    used.into_iter()
+        .map(|u| fmi3_model::Unit {
+            name: u.into(),
+            base_unit: UNITS
+                .iter()
+                .find(|(n, _, _)| *n == u)
+                .map(|(_, exponents, factor)| fmi3_model::BaseUnit {
+                    exponents: *exponents,
+                    factor: *factor,
+                    offset: 0.0,
+                }),
+            ..Default::default()
         })
-        .map(|(i, _)| i)
         .collect()
+}
+
+/// The FMI 3.0 base type of a variable of FMI 2.0 type `ty` (the element name
+/// [`crate::ffi3::fmi3_type_name`] gives).
+fn base_type(ty: VarType) -> fmi3_model::VarType {
+    match ty {
+        VarType::Real => fmi3_model::VarType::Float64,
+        VarType::Integer | VarType::Enumeration => fmi3_model::VarType::Int32,
+        VarType::Boolean => fmi3_model::VarType::Boolean,
+        VarType::String => fmi3_model::VarType::String,
+    }
+}
+
+/// `time`, then the table's variables with their value references unchanged.
+fn variables(d: &ModelDescription) -> Vec<fmi3_model::Variable> {
+    use fmi3_model::{Causality as C, Initial as I, Value, Variability as V};
+    let time = fmi3_model::Variable {
+        description: Some("Simulation time".into()),
+        causality: C::Independent,
+        variability: V::Continuous,
+        unit: Some("s".into()),
+        ..fmi3_model::Variable::new("time", time_vr(d), fmi3_model::VarType::Float64)
+    };
+    let table = d.vars.vars().iter().enumerate().map(|(i, v)| {
+        let ty = base_type(v.ty);
+        debug_assert_eq!(ty.xml_name(), crate::ffi3::fmi3_type_name(v.ty));
+        let bound = |x: f64| match v.ty {
+            VarType::Real => Some(Value::Float(x)),
+            VarType::Integer | VarType::Enumeration => Some(Value::Int(x as i64)),
+            VarType::Boolean | VarType::String => None,
+        };
+        fmi3_model::Variable {
+            description: Some(v.description.clone()).filter(|s| !s.is_empty()),
+            causality: match v.causality {
+                fmi2_slave::Causality::Parameter => C::Parameter,
+                fmi2_slave::Causality::CalculatedParameter => C::CalculatedParameter,
+                fmi2_slave::Causality::Input => C::Input,
+                fmi2_slave::Causality::Output => C::Output,
+                fmi2_slave::Causality::Local => C::Local,
+                fmi2_slave::Causality::Independent => C::Independent,
+            },
+            variability: match v.variability {
+                fmi2_slave::Variability::Constant => V::Constant,
+                fmi2_slave::Variability::Fixed => V::Fixed,
+                fmi2_slave::Variability::Tunable => V::Tunable,
+                fmi2_slave::Variability::Discrete => V::Discrete,
+                fmi2_slave::Variability::Continuous => V::Continuous,
+            },
+            initial: v.initial.map(|i| match i {
+                fmi2_slave::Initial::Exact => I::Exact,
+                fmi2_slave::Initial::Approx => I::Approx,
+                fmi2_slave::Initial::Calculated => I::Calculated,
+            }),
+            unit: v.unit.filter(|_| v.ty == VarType::Real).map(str::to_owned),
+            min: v.min.and_then(bound),
+            max: v.max.and_then(bound),
+            start: match &v.start {
+                Some(Start::Real(x)) => vec![Value::Float(*x)],
+                Some(Start::Integer(x)) => vec![Value::Int(i64::from(*x))],
+                Some(Start::Boolean(x)) => vec![Value::Boolean(*x)],
+                Some(Start::String(x)) => vec![Value::String(x.clone())],
+                None => Vec::new(),
+            },
+            ..fmi3_model::Variable::new(v.name.clone(), vr(i), ty)
+        }
+    });
+    std::iter::once(time).chain(table).collect()
 }
