@@ -17,6 +17,7 @@ use fmi2_model::{Causality, ModelDescription};
 use fmu_network::topology::NetworkConfig;
 
 use crate::metrics::{AgentRef, CutOff, FaultSource, FaultWindowSpec, MetricsInfo, DEFAULT_TOLERANCE_M};
+use crate::pack::FmiVersion;
 
 /// The paper's study, embedded in the binary (docs/model.md#scenario).
 pub const PAPER_TOML: &str = include_str!("../../scenarios/paper.toml");
@@ -25,6 +26,31 @@ pub const PAPER_TOML: &str = include_str!("../../scenarios/paper.toml");
 const NETWORK: &str = "network";
 /// The study's table of metric settings.
 const METRICS: &str = "metrics";
+/// The study's table of how the builtin FMUs are packed (`fmi_version`).
+const BUILTIN: &str = "builtin";
+
+/// `[builtin]`: how the study's `builtin:uav|ugv|network` FMUs are packed. Without the
+/// table they are FMI 2.0, and the effective scenario.toml has no `[builtin]` either: the
+/// table is written back as read, only when the scenario (or `run --fmi-version`) sets it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct BuiltinConfig {
+    /// 2 (FMI 2.0, the default) or 3 (FMI 3.0 Co-Simulation).
+    #[serde(default = "default_fmi_version")]
+    pub(crate) fmi_version: i64,
+}
+
+fn default_fmi_version() -> i64 {
+    2
+}
+
+impl Default for BuiltinConfig {
+    fn default() -> Self {
+        BuiltinConfig {
+            fmi_version: default_fmi_version(),
+        }
+    }
+}
 
 /// `[metrics]`: settings of the study's metrics (docs/model.md#fault-metrics). A scenario
 /// without the table gets the defaults, and its effective scenario.toml has no `[metrics]`
@@ -49,7 +75,7 @@ impl Default for MetricsConfig {
     }
 }
 
-/// The study's resolver: `[network]`, `[metrics]` and `builtin:uav|ugv|network`.
+/// The study's resolver: `[network]`, `[metrics]`, `[builtin]` and `builtin:uav|ugv|network`.
 #[derive(Debug, Default)]
 pub struct Study;
 
@@ -61,7 +87,7 @@ pub fn resolver() -> ResolverHandle {
 
 impl Resolver for Study {
     fn tables(&self) -> &[&'static str] {
-        &[NETWORK, METRICS, crate::container::CONTAINER]
+        &[NETWORK, METRICS, BUILTIN, crate::container::CONTAINER]
     }
 
     fn builtins(&self) -> &[&'static str] {
@@ -94,11 +120,24 @@ impl Resolver for Study {
                 ));
             }
         }
+        if sc.extensions.contains_key(BUILTIN) {
+            let v = typed_builtin(sc)?.fmi_version;
+            if version_of(v).is_none() {
+                return Err(sc.field_error(
+                    &[Seg::Key(BUILTIN), Seg::Key("fmi_version")],
+                    format!(
+                        "{v} is not an FMI version the builtin FMUs are packed as: give \
+                         fmi_version = 2 (FMI 2.0, the default) or fmi_version = 3 (FMI 3.0 \
+                         Co-Simulation), or delete the key for the default"
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 
     fn pack(&self, sc: &Scenario, dir: &Path) -> Result<BTreeMap<String, PathBuf>> {
-        let p = crate::pack::pack_builtin(dir, &network_config(sc))?;
+        let p = crate::pack::pack_builtin_version(dir, &network_config(sc), fmi_version(sc))?;
         Ok(BTreeMap::from([
             ("uav".to_owned(), p.uav),
             ("ugv".to_owned(), p.ugv),
@@ -163,6 +202,58 @@ fn typed_metrics(sc: &Scenario) -> Result<MetricsConfig> {
     typed_table(sc, METRICS, MetricsConfig::default, |text| {
         toml::from_str::<Tables>(text).err()
     })
+}
+
+/// `[builtin]` as its type (the defaults without the table).
+fn typed_builtin(sc: &Scenario) -> Result<BuiltinConfig> {
+    #[derive(serde::Deserialize)]
+    struct Tables {
+        #[allow(dead_code)]
+        builtin: Option<BuiltinConfig>,
+    }
+    typed_table(sc, BUILTIN, BuiltinConfig::default, |text| {
+        toml::from_str::<Tables>(text).err()
+    })
+}
+
+/// The FMI version `fmi_version = v` names, if any.
+fn version_of(v: i64) -> Option<FmiVersion> {
+    match v {
+        2 => Some(FmiVersion::V2),
+        3 => Some(FmiVersion::V3),
+        _ => None,
+    }
+}
+
+/// The FMI version the scenario's builtin FMUs are packed as: `[builtin] fmi_version`,
+/// default FMI 2.0 (a table [`Resolver::check`] refused never gets here).
+pub fn fmi_version(sc: &Scenario) -> FmiVersion {
+    typed_builtin(sc)
+        .ok()
+        .and_then(|b| version_of(b.fmi_version))
+        .unwrap_or(FmiVersion::V2)
+}
+
+/// Sets the FMI version of the builtin FMUs (`orchestrator run --fmi-version`): writes
+/// `[builtin] fmi_version`, except FMI 2.0 on a scenario without `[builtin]`, which stays
+/// without it (2 is the default), so that its effective scenario is the one it had.
+pub fn set_fmi_version(sc: &mut Scenario, version: FmiVersion) {
+    if version == FmiVersion::V2 && !sc.extensions.contains_key(BUILTIN) {
+        return;
+    }
+    let cfg = BuiltinConfig {
+        fmi_version: match version {
+            FmiVersion::V2 => 2,
+            FmiVersion::V3 => 3,
+        },
+    };
+    let value = toml::Value::try_from(cfg).expect("a [builtin] table is TOML");
+    sc.extensions.insert(BUILTIN.to_owned(), value);
+}
+
+/// Whether the scenario uses one of the study's builtin FMUs.
+pub fn uses_builtins(sc: &Scenario) -> bool {
+    sc.resolver.builtins().iter().any(|b| sc.uses_builtin(b))
 }
 
 /// The scenario's metric settings: `[metrics]`, default [`MetricsConfig::default`] (a
@@ -1252,6 +1343,47 @@ mod tests {
                     && e.contains("recovery_tolerance_m = 0.01"),
                 "{bad}: {e}"
             );
+        }
+    }
+
+    #[test]
+    fn the_builtin_fmus_are_fmi_2_unless_the_scenario_says_3() {
+        let mut sc = paper().unwrap();
+        assert_eq!(fmi_version(&sc), FmiVersion::V2);
+        set_fmi_version(&mut sc, FmiVersion::V2);
+        sc.resolver.clone().effective(&mut sc);
+        assert!(!sc.to_toml_string().unwrap().contains("[builtin]"));
+        let mut sc = read("[builtin]\nfmi_version = 3\n").unwrap();
+        assert_eq!(fmi_version(&sc), FmiVersion::V3);
+        sc.resolver.clone().effective(&mut sc);
+        let text = sc.to_toml_string().unwrap();
+        assert!(text.contains("[builtin]\nfmi_version = 3"), "{text}");
+        let mut sc = paper().unwrap();
+        set_fmi_version(&mut sc, FmiVersion::V3);
+        assert_eq!(fmi_version(&sc), FmiVersion::V3);
+    }
+
+    #[test]
+    fn an_fmi_version_other_than_2_or_3_is_refused_with_the_field_and_the_allowed_values() {
+        for bad in ["4", "1", "0", "-3"] {
+            let extra = format!("[builtin]\nfmi_version = {bad}\n");
+            let e = format!("{:#}", read(&extra).unwrap_err());
+            let line = line_of(&extra, "fmi_version");
+            assert!(
+                e.contains(&format!("scenarios/x.toml, line {line}"))
+                    && e.contains("builtin.fmi_version")
+                    && e.contains("fmi_version = 2")
+                    && e.contains("fmi_version = 3"),
+                "{bad}: {e}"
+            );
+        }
+        for (extra, key) in [
+            ("[builtin]\nfmi_version = \"3\"\n", "fmi_version"),
+            ("[builtin]\nfmi = 3\n", "fmi"),
+        ] {
+            let e = format!("{:#}", read(extra).unwrap_err());
+            let line = line_of(extra, key);
+            assert!(e.contains(&format!("line {line}")), "{extra}: {e}");
         }
     }
 

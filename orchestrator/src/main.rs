@@ -245,6 +245,10 @@ struct RunArgs {
     /// timeout (default 60; 0: no limit).
     #[arg(long, value_name = "SECONDS", value_parser = parse_timeout)]
     call_timeout: Option<std::time::Duration>,
+    /// FMI version the builtin FMUs are packed as: 2 (FMI 2.0) or 3 (FMI 3.0
+    /// Co-Simulation); overrides the scenario's [builtin] fmi_version (default 2).
+    #[arg(long, value_parser = ["2", "3"])]
+    fmi_version: Option<String>,
 }
 
 /// `orchestrator campaign`: the local run, `--list`, a worker (`--serve`) or `--collect`.
@@ -621,9 +625,24 @@ fn run(args: RunArgs, quiet: bool) -> Result<()> {
         no_validate,
         isolation,
         call_timeout,
+        fmi_version,
         ..
     } = args;
     let mut sc = study::load_for_run(scenario.as_deref(), out.as_deref(), step, stop)?;
+    if let Some(v) = fmi_version {
+        if !study::uses_builtins(&sc) {
+            return Err(input(format!(
+                "--fmi-version {v} chooses the FMI version of the builtin FMUs \
+                 (builtin:uav|ugv|network), and this scenario uses none; its FMU files run \
+                 as the version they are: drop --fmi-version"
+            )));
+        }
+        let version = match v.as_str() {
+            "3" => formation_study::pack::FmiVersion::V3,
+            _ => formation_study::pack::FmiVersion::V2,
+        };
+        study::set_fmi_version(&mut sc, version);
+    }
     if let Some(a) = algorithm {
         sc.experiment.algorithm = a;
     }

@@ -1,0 +1,174 @@
+//! The study through its FMI 3.0 FMUs: `orchestrator run --fmi-version 3` packs
+//! builtin:uav|ugv|network as FMI 3.0 Co-Simulation FMUs into `<out>/fmus/`, and the paper
+//! run and scenarios/link-loss.toml give the FMI 2.0 run's results (to 1e-12; the FMI 3.0
+//! layer wraps the same model instance, so they are expected bit for bit) and the same
+//! metrics and claims; the effective scenario records the version (`[builtin] fmi_version`).
+//!
+//! These tests run the real FMUs: `cargo build --workspace` (same profile) first.
+
+mod common;
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use common::run_cli;
+use formation_study::pack::FmiVersion;
+use formation_study::study;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// `orchestrator run [scenario] --out <dir> [extra]`, asserting exit code 0.
+fn run(scenario: Option<&Path>, dir: &Path, extra: &[&str]) {
+    let mut args = vec!["-q".to_owned(), "run".to_owned()];
+    if let Some(s) = scenario {
+        args.push(s.display().to_string());
+    }
+    args.extend(["--no-plots", "--out"].map(str::to_owned));
+    args.push(dir.display().to_string());
+    args.extend(extra.iter().map(|s| (*s).to_owned()));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (code, stdout, stderr) = run_cli(&args, &repo());
+    assert_eq!(code, 0, "{args:?}\nstdout:\n{stdout}\nstderr:\n{stderr}");
+}
+
+/// The largest absolute difference between two results.csv files of the same columns and
+/// rows, and whether they are the same bytes.
+fn max_difference(a: &Path, b: &Path) -> (f64, bool) {
+    let (ha, ra) = common::read_csv(a);
+    let (hb, rb) = common::read_csv(b);
+    assert_eq!(ha, hb, "the columns differ");
+    assert_eq!(ra.len(), rb.len(), "the number of rows differs");
+    let mut max = 0.0f64;
+    for (x, y) in ra.iter().zip(&rb) {
+        for (u, v) in x.iter().zip(y) {
+            let d = (u - v).abs();
+            assert!(!d.is_nan(), "a NaN in one run only: {u} vs {v}");
+            max = max.max(d);
+        }
+    }
+    (max, std::fs::read(a).unwrap() == std::fs::read(b).unwrap())
+}
+
+fn metrics(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("metrics.json")).unwrap();
+    common::without_wall_time(serde_json::from_str(&text).unwrap())
+}
+
+/// The `fmiVersion` of a packed FMU's modelDescription.xml, and whether it holds a binary
+/// under `platform`.
+fn fmi_version_of(fmu: &Path, platform: &str) -> (String, bool) {
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+    let has_binary = zip
+        .file_names()
+        .any(|n| n.starts_with(&format!("binaries/{platform}/")) && n.ends_with(".so"));
+    let mut xml = String::new();
+    zip.by_name("modelDescription.xml")
+        .unwrap()
+        .read_to_string(&mut xml)
+        .unwrap();
+    let v = xml
+        .split("fmiVersion=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .unwrap()
+        .to_owned();
+    (v, has_binary)
+}
+
+/// Runs `scenario` as FMI 2.0 and as FMI 3.0 and checks that the FMI 3.0 run packed FMI 3.0
+/// FMUs, recorded the version, and gave the FMI 2.0 run's results and metrics. Returns the
+/// metrics of the FMI 3.0 run.
+fn fmi3_equals_fmi2(name: &str, scenario: Option<&Path>) -> serde_json::Value {
+    let dir = tempfile::tempdir().unwrap();
+    let (d2, d3) = (dir.path().join("fmi2"), dir.path().join("fmi3"));
+    run(scenario, &d2, &[]);
+    run(scenario, &d3, &["--fmi-version", "3"]);
+
+    for m in ["uav", "ugv", "network"] {
+        let fmu = d3.join("fmus").join(format!("{m}.fmu"));
+        assert_eq!(
+            fmi_version_of(&fmu, "x86_64-linux"),
+            ("3.0".to_owned(), true),
+            "{name}: {m}.fmu"
+        );
+        let fmu = d2.join("fmus").join(format!("{m}.fmu"));
+        assert_eq!(
+            fmi_version_of(&fmu, "linux64"),
+            ("2.0".to_owned(), true),
+            "{name}: {m}.fmu"
+        );
+    }
+
+    let (max, identical) = max_difference(&d2.join("results.csv"), &d3.join("results.csv"));
+    eprintln!("{name}: FMI 3.0 vs FMI 2.0 results.csv: max |difference| {max:e}, bit-identical: {identical}");
+    assert!(
+        max <= 1e-12,
+        "{name}: the FMI 3.0 run differs from the FMI 2.0 run by {max:e}"
+    );
+
+    let m3 = metrics(&d3);
+    assert_eq!(
+        metrics(&d2),
+        m3,
+        "{name}: metrics.json differs between FMI 2.0 and FMI 3.0"
+    );
+
+    // The effective scenario says FMI 3.0 (and reruns as FMI 3.0); the FMI 2.0 one has no
+    // [builtin] table, as before the key existed.
+    let eff3 = std::fs::read_to_string(d3.join("scenario.toml")).unwrap();
+    assert!(eff3.contains("[builtin]\nfmi_version = 3\n"), "{name}:\n{eff3}");
+    let sc = study::scenario_from_file(&d3.join("scenario.toml")).unwrap();
+    assert_eq!(study::fmi_version(&sc), FmiVersion::V3);
+    let eff2 = std::fs::read_to_string(d2.join("scenario.toml")).unwrap();
+    assert!(!eff2.contains("[builtin]"), "{name}:\n{eff2}");
+    m3
+}
+
+#[test]
+fn the_paper_run_through_the_fmi3_fmus_equals_the_fmi2_run_and_passes_all_claims() {
+    let m = fmi3_equals_fmi2("paper", None);
+    assert_eq!(m["claims_pass"], true, "{m:#}");
+    let claims = m["claims"].as_array().unwrap();
+    assert!(!claims.is_empty(), "{m:#}");
+}
+
+/// scenarios/link-loss.toml is a stress test that loses some of the paper's claims under
+/// FMI 2.0 already (docs/faults.md): FMI 3.0 gives the same verdict on every claim.
+#[test]
+fn link_loss_through_the_fmi3_fmus_equals_the_fmi2_run_claim_for_claim() {
+    let m = fmi3_equals_fmi2("link-loss", Some(&repo().join("scenarios/link-loss.toml")));
+    assert!(m["claims"].as_array().is_some_and(|c| !c.is_empty()), "{m:#}");
+}
+
+#[test]
+fn a_scenario_that_says_fmi_version_3_packs_fmi3_and_one_that_says_4_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let paper = std::fs::read_to_string(repo().join("scenarios/paper.toml")).unwrap();
+    let bad = dir.path().join("v4.toml");
+    std::fs::write(&bad, format!("{paper}\n[builtin]\nfmi_version = 4\n")).unwrap();
+    let (code, _, stderr) = run_cli(&["-q", "run", bad.to_str().unwrap(), "--no-plots"], dir.path());
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("builtin.fmi_version")
+            && stderr.contains("fmi_version = 2")
+            && stderr.contains("fmi_version = 3"),
+        "{stderr}"
+    );
+
+    // The key alone, without --fmi-version: a 0.1 s run is enough to see what was packed.
+    let good = dir.path().join("v3.toml");
+    std::fs::write(&good, format!("{paper}\n[builtin]\nfmi_version = 3\n")).unwrap();
+    let out = dir.path().join("v3");
+    run(Some(&good), &out, &["--stop", "0.101"]);
+    let fmu = out.join("fmus/network.fmu");
+    assert_eq!(fmi_version_of(&fmu, "x86_64-linux"), ("3.0".to_owned(), true));
+    // --fmi-version overrides the scenario's key.
+    let out = dir.path().join("v2");
+    run(Some(&good), &out, &["--stop", "0.101", "--fmi-version", "2"]);
+    let fmu = out.join("fmus/network.fmu");
+    assert_eq!(fmi_version_of(&fmu, "linux64"), ("2.0".to_owned(), true));
+    let eff = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
+    assert!(eff.contains("[builtin]\nfmi_version = 2\n"), "{eff}");
+}
