@@ -22,9 +22,9 @@
 #
 # The container is slow under memcheck: each initialization imports the SSP and loads and
 # instantiates ten inner FMUs (some 40 ms natively, 1 to 2 s under valgrind), so its fuzzer
-# runs 3 sequences here (some 40 s; 500 for the agents take less) and container.rs about
-# 100 s. Installs valgrind when it is missing (Debian/Ubuntu, as root or with sudo). Takes
-# about six minutes on two cores, four of them for the container.
+# runs 3 sequences here (some 40 s; 500 for the agents take less), container.rs about
+# 70 s, and abi.rs leaves it to those two. Installs valgrind when it is missing
+# (Debian/Ubuntu, as root or with sudo). Takes about three minutes on two cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -66,8 +66,8 @@ fi
 
 export FUZZ_SEQUENCES="${VALGRIND_FUZZ_SEQUENCES:-500}"
 export FUZZ_CONTAINER_SEQUENCES="${VALGRIND_FUZZ_CONTAINER_SEQUENCES:-3}"
-# abi.rs's damaged-state test widens its hang limit and flips fewer bytes of the
-# container's state under memcheck.
+# Under memcheck abi.rs runs on the three models (the container has container.rs and its
+# fuzzer sequences here) and its damaged-state test widens its hang limit.
 export ABI_UNDER_VALGRIND=1
 start=$(date +%s)
 status=0

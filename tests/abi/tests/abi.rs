@@ -38,7 +38,7 @@ fn all_34_fmi2_functions_resolve_and_version_is_2_0_on_platform_default() {
     );
     assert_eq!(SYMBOLS.iter().collect::<BTreeSet<_>>().len(), 34);
     let dir = lib_dir().unwrap_or_else(|e| panic!("{e}"));
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let path = dir.join(kind.file_name());
         // SAFETY: as in `Api::load`.
         let lib = unsafe { libloading::Library::new(&path) }.expect("the library loads");
@@ -66,7 +66,7 @@ fn all_34_fmi2_functions_resolve_and_version_is_2_0_on_platform_default() {
 
 #[test]
 fn null_component_is_rejected_by_every_function_and_free_of_null_is_a_no_op() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let a = kind.api();
         let n: fmi2Component = ptr::null_mut();
         let vr = [0 as fmi2ValueReference];
@@ -195,7 +195,7 @@ fn null_component_is_rejected_by_every_function_and_free_of_null_is_a_no_op() {
 
 #[test]
 fn instantiate_returns_null_and_logs_why_for_bad_arguments() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let fail = |o: Opts, needles: &[&str]| {
             let log = match Inst::try_new(kind, &o) {
                 Ok(_) => panic!("{kind:?}: fmi2Instantiate with {o:?} must return NULL"),
@@ -339,7 +339,7 @@ fn network_resource_uri_is_percent_decoded_in_both_file_forms() {
 
 #[test]
 fn calls_in_the_wrong_state_return_error_and_log_the_function() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let i = Inst::new(kind);
         assert_eq!(i.step(T0, H), fmi2Error, "{kind:?}: DoStep before initialization");
         i.assert_logged(&["fmi2DoStep", "illegal call"]);
@@ -397,7 +397,7 @@ fn calls_in_the_wrong_state_return_error_and_log_the_function() {
 
 #[test]
 fn after_an_error_getters_work_steps_fail_and_reset_recovers() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let fresh = Inst::initialized(kind);
         let fresh_run = fresh.run(0, 5, 0.3);
 
@@ -478,7 +478,7 @@ fn unknown_and_mistyped_value_references_are_errors() {
 
 #[test]
 fn zero_length_calls_accept_null_arrays_and_nonzero_lengths_reject_them() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let i = Inst::initialized(kind);
         let a = i.api;
         let n = ptr::null_mut::<c_void>();
@@ -578,7 +578,7 @@ fn non_finite_values_for_an_input_are_rejected_and_leave_it_unchanged() {
 
 #[test]
 fn outputs_and_fixed_parameters_cannot_be_set_after_initialization() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let i = Inst::initialized(kind);
         let out = kind.some_output();
         let before = i.real(out);
@@ -637,7 +637,7 @@ fn outputs_and_fixed_parameters_cannot_be_set_after_initialization() {
 
 #[test]
 fn do_step_rejects_bad_sizes_mismatched_points_and_steps_past_the_stop_time() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let cases: [(&str, f64, f64, &str); 7] = [
             ("h = 0", T0, 0.0, "communicationStepSize"),
             ("h < 0", T0, -H, "communicationStepSize"),
@@ -691,7 +691,7 @@ fn do_step_rejects_bad_sizes_mismatched_points_and_steps_past_the_stop_time() {
 
 #[test]
 fn debug_logging_rejects_unknown_categories_and_honours_known_ones() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let i = Inst::initialized(kind);
         assert_eq!(i.set_debug_logging(true, &["logNoSuchThing"]), fmi2Error);
         i.assert_logged(&[
@@ -727,7 +727,7 @@ fn debug_logging_rejects_unknown_categories_and_honours_known_ones() {
 
 #[test]
 fn logger_gets_percent_s_format_even_for_messages_with_percent_signs() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let i = Inst::initialized(kind);
         let evil = "log%s%n%x%d%%";
         assert_eq!(i.set_debug_logging(true, &[evil]), fmi2Error);
@@ -841,7 +841,7 @@ const N_AFTER: usize = 60;
 
 #[test]
 fn fmu_state_get_set_replays_bit_identical_outputs() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let i = Inst::initialized(kind);
         i.run(0, K1, 0.6);
         let mut s: fmi2FMUstate = ptr::null_mut();
@@ -881,7 +881,7 @@ fn fmu_state_get_set_replays_bit_identical_outputs() {
 
 #[test]
 fn serialized_fmu_state_replays_in_the_same_and_in_a_fresh_instance() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let i = Inst::initialized(kind);
         i.run(0, K1, 1.1);
         let mut s: fmi2FMUstate = ptr::null_mut();
@@ -1135,7 +1135,7 @@ fn fmu_state_round_trips_keep_the_certified_laws_outage_and_its_reconnection_res
 
 #[test]
 fn corrupted_truncated_or_foreign_serialized_states_are_rejected() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let i = Inst::initialized(kind);
         i.run(0, 5, 0.2);
         let mut s: fmi2FMUstate = ptr::null_mut();
@@ -1192,7 +1192,7 @@ fn corrupted_truncated_or_foreign_serialized_states_are_rejected() {
 
 #[test]
 fn bogus_fmu_state_pointers_are_rejected() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let mut dummy = [0u64; 64];
         let bogus: Vec<fmi2FMUstate> = vec![
             ptr::null_mut(),
@@ -1242,6 +1242,17 @@ fn under_valgrind() -> bool {
     std::env::var_os("ABI_UNDER_VALGRIND").is_some_and(|v| v == "1")
 }
 
+/// The FMUs the tests here run on: all four, but the three models only under valgrind.sh,
+/// which checks the container under memcheck with container.rs and the fuzzer already, and
+/// where the container's ten inner FMUs make each of these tests some 50 times slower.
+fn every_kind() -> Vec<Kind> {
+    if under_valgrind() {
+        Kind::ALL.to_vec()
+    } else {
+        Kind::EVERY.to_vec()
+    }
+}
+
 /// One kind's damaged-state run; the (DeSerialize, DoStep) statuses and their counts.
 fn damaged_states(kind: Kind) -> BTreeMap<(fmi2Status, fmi2Status), usize> {
     let i = Inst::initialized(kind);
@@ -1250,13 +1261,8 @@ fn damaged_states(kind: Kind) -> BTreeMap<(fmi2Status, fmi2Status), usize> {
     assert_eq!(i.get_state(&mut s), fmi2OK);
     let bytes = i.serialize(s);
     let header = 8 + 4 + kind.desc().guid.len();
-    // the container rebuilds its inner master (30 ms, 1 to 2 s under memcheck) after a
-    // refused state: fewer tries, fewest under valgrind.sh
-    let tries = match kind {
-        Kind::Container if under_valgrind() => 6,
-        Kind::Container => 40,
-        _ => 200,
-    };
+    // the container rebuilds its inner master (30 ms) after a refused state: fewer tries
+    let tries = if kind == Kind::Container { 40 } else { 200 };
     let every = ((bytes.len() - header) / tries).max(1);
     let mut outcomes = BTreeMap::new();
     let mut j = Inst::initialized(kind);
@@ -1309,7 +1315,7 @@ fn damaged_but_decodable_serialized_states_never_crash_or_hang() {
     // every call must return a status (no abort, no crash) within a minute per FMU (ten
     // under valgrind.sh, whose memcheck runs the same calls some 50 times slower).
     let limit = std::time::Duration::from_secs(if under_valgrind() { 600 } else { 60 });
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             let _ = tx.send(damaged_states(kind));
@@ -1326,7 +1332,7 @@ fn damaged_but_decodable_serialized_states_never_crash_or_hang() {
 
 #[test]
 fn reset_restores_start_values_and_the_initial_outputs() {
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let fresh = Inst::initialized(kind);
         let initial = fresh.bits(&kind.reals());
 
@@ -1441,7 +1447,7 @@ fn ugv_wheel_torques_never_exceed_0_1_n_m_over_5_s() {
 #[test]
 fn model_description_names_refs_and_structure_are_consistent() {
     use fmi2_model::Value;
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let desc = kind.desc();
         let md = fmi2_model::parse(&desc.to_xml()).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
         let table = desc.vars.vars();
@@ -1574,7 +1580,7 @@ fn declared_dependencies_match_the_observed_feedthrough() {
     // step. An output may move only if it declares that input; the network's xi and L^T w
     // outputs must move for every input they declare, and the agents (dependencies="")
     // must not move at all.
-    for kind in Kind::EVERY {
+    for kind in every_kind() {
         let desc = kind.desc();
         let table = desc.vars.vars();
         let i = Inst::initialized(kind);
