@@ -345,21 +345,27 @@ fn a_clock_variable_is_refused_naming_clocks() {
     );
 }
 
+/// gain3's description with its CoSimulation element turned into `element` (without the
+/// co-simulation-only attribute), so that the FMU declares that interface only.
+fn only_interface(x: &str, element: &str) -> String {
+    x.replace(
+        r#"<CoSimulation
+    modelIdentifier="gain3""#,
+        &format!(
+            r#"<{element}
+    modelIdentifier="gain3""#
+        ),
+    )
+    .replace(
+        r#"canHandleVariableCommunicationStepSize="true"
+"#,
+        "",
+    )
+}
+
 #[test]
 fn a_model_exchange_only_fmi3_fmu_is_refused_naming_model_exchange() {
-    let e = simulate_error(|x| {
-        x.replace(
-            r#"<CoSimulation
-    modelIdentifier="gain3""#,
-            r#"<ModelExchange
-    modelIdentifier="gain3""#,
-        )
-        .replace(
-            r#"canHandleVariableCommunicationStepSize="true"
-"#,
-            "",
-        )
-    });
+    let e = simulate_error(|x| only_interface(x, "ModelExchange"));
     assert!(e.contains("is an FMI 3.0 Model Exchange FMU"), "{e}");
     assert!(
         e.contains("Model Exchange (the importer brings the solver) is not supported"),
@@ -369,19 +375,7 @@ fn a_model_exchange_only_fmi3_fmu_is_refused_naming_model_exchange() {
 
 #[test]
 fn a_scheduled_execution_only_fmi3_fmu_is_refused_naming_scheduled_execution() {
-    let e = simulate_error(|x| {
-        x.replace(
-            r#"<CoSimulation
-    modelIdentifier="gain3""#,
-            r#"<ScheduledExecution
-    modelIdentifier="gain3""#,
-        )
-        .replace(
-            r#"canHandleVariableCommunicationStepSize="true"
-"#,
-            "",
-        )
-    });
+    let e = simulate_error(|x| only_interface(x, "ScheduledExecution"));
     assert!(e.contains("is an FMI 3.0 Scheduled Execution FMU"), "{e}");
     assert!(
         e.contains(
