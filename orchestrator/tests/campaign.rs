@@ -459,3 +459,50 @@ levels = [1.5, 2.0, 2.5]
     assert_eq!(after_third, after_first);
     assert!(unpacked().is_empty(), "the worker removes its folders at its end");
 }
+
+/// A campaign whose base scenario packs its builtin FMUs as FMI 3.0 (`[builtin]
+/// fmi_version = 3`) runs them (the workers pack each version asked for) and, the models
+/// being the same code behind either ABI, gives every metric of the FMI 2.0 campaign to
+/// the bit; only the case ids differ, as the scenarios do.
+#[test]
+fn a_campaign_over_fmi3_builtin_fmus_gives_the_metrics_of_the_fmi2_campaign() {
+    let dir = tempfile::tempdir().unwrap();
+    let paper =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/paper.toml"))
+            .unwrap();
+    write(dir.path(), "base2.toml", &paper);
+    write(
+        dir.path(),
+        "base3.toml",
+        &format!("{paper}\n[builtin]\nfmi_version = 3\n"),
+    );
+    let mut csv = Vec::new();
+    for v in ["2", "3"] {
+        let file = write(
+            dir.path(),
+            &format!("c{v}.toml"),
+            &format!(
+                "base = \"base{v}.toml\"\n\n[experiment]\nstop = 0.5\n\n[design]\nkind = \"factorial\"\n\n\
+                 [[factor]]\nname = \"k1\"\nstart = \"uav*.k1\"\nlevels = [1.5, 2.5]\n"
+            ),
+        );
+        csv.push(run_campaign(&file, &dir.path().join(format!("out{v}")), "2", &[]));
+    }
+    // Every column but the id (the second) is the same.
+    let without_id = |text: &str| -> Vec<String> {
+        text.lines()
+            .map(|l| {
+                let mut f: Vec<&str> = l.split(',').collect();
+                f.remove(1);
+                f.join(",")
+            })
+            .collect()
+    };
+    assert_eq!(csv[0].lines().count(), 3, "{}", csv[0]);
+    assert_eq!(without_id(&csv[0]), without_id(&csv[1]));
+    assert_ne!(
+        csv[0], csv[1],
+        "the FMI 3.0 cases are other scenarios, with other ids"
+    );
+    assert!(csv[1].contains(",true,"), "the cases completed:\n{}", csv[1]);
+}

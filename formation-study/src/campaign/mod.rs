@@ -53,20 +53,6 @@ impl Campaign {
     pub fn load(path: &Path) -> Result<Campaign> {
         let spec = spec::read(path)?;
         let start = apply::start(&spec)?;
-        if let apply::Start::Fixed(base) = &start {
-            // A worker packs the builtin FMUs itself, as FMI 2.0 (runner.rs): a base that
-            // asks for FMI 3.0 would silently run FMI 2.0.
-            if crate::study::fmi_version(base) != crate::pack::FmiVersion::V2 {
-                return Err(spec.error(
-                    spec.base_line,
-                    "base",
-                    "the base scenario's [builtin] fmi_version = 3 is not supported by \
-                     campaigns yet (their workers pack the builtin FMUs as FMI 2.0): delete \
-                     the [builtin] table of the base scenario, or run each case with \
-                     `orchestrator run --fmi-version 3`",
-                ));
-            }
-        }
         let points = design::points(&spec);
         let mut c = Campaign {
             spec,

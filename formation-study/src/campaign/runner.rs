@@ -20,6 +20,7 @@ use fmu_network::topology::NetworkConfig;
 use serde::{Deserialize, Serialize};
 
 use super::{apply, case_dir, Campaign};
+use crate::pack::FmiVersion;
 
 /// Top-level numbers of metrics.json that depend on the host or the bookkeeping, not on
 /// the case: left out of rows so that campaign.csv is the same on every machine.
@@ -252,14 +253,17 @@ pub(crate) struct Worker<'a> {
     keep_results: bool,
     /// The call timeout of the cases that run their FMUs in a child process.
     call_timeout: Option<std::time::Duration>,
-    /// The FMU files this worker packs: uav.fmu and ugv.fmu once, network.fmu per graph.
+    /// The FMU files this worker packs: uav.fmu and ugv.fmu once per FMI version,
+    /// network.fmu per graph and version.
     fmus: tempfile::TempDir,
     /// The FMU files loaded (checked, unpacked into folders of their own, parsed, their
     /// libraries open) once for all the worker's cases.
     loaded: std::sync::Arc<cosim::fmu::FmuCache>,
-    agents: Option<(PathBuf, PathBuf)>,
-    /// (hash of the network, its packed FMU), most recent last.
-    networks: VecDeque<(String, PathBuf)>,
+    /// (FMI version, its uav.fmu and ugv.fmu): a campaign may compare versions (a factor
+    /// on `builtin.fmi_version`), so each version is packed when a case first asks for it.
+    agents: Vec<(FmiVersion, (PathBuf, PathBuf))>,
+    /// (FMI version, hash of the network, its packed FMU), most recent last.
+    networks: VecDeque<(FmiVersion, String, PathBuf)>,
     ids: HashMap<String, usize>,
     next_id: usize,
 }
@@ -285,7 +289,7 @@ impl<'a> Worker<'a> {
             call_timeout,
             fmus: tempfile::Builder::new().prefix("campaign-fmus-").tempdir()?,
             loaded: Default::default(),
-            agents: None,
+            agents: Vec::new(),
             networks: VecDeque::new(),
             ids: HashMap::new(),
             next_id: 0,
@@ -311,31 +315,43 @@ impl<'a> Worker<'a> {
         Ok(None)
     }
 
-    fn agent_fmus(&mut self) -> Result<(PathBuf, PathBuf)> {
-        if let Some(a) = &self.agents {
+    fn agent_fmus(&mut self, version: FmiVersion) -> Result<(PathBuf, PathBuf)> {
+        if let Some((_, a)) = self.agents.iter().find(|(v, _)| *v == version) {
             return Ok(a.clone());
         }
-        let dir = self.fmus.path().join("agents");
-        let p = crate::pack::pack_builtin(&dir, &NetworkConfig::paper())?;
-        self.agents = Some((p.uav.clone(), p.ugv.clone()));
+        let dir = self
+            .fmus
+            .path()
+            .join(format!("agents-fmi{}", version_number(version)));
+        let p = crate::pack::pack_builtin_version(&dir, &NetworkConfig::paper(), version)?;
+        self.agents.push((version, (p.uav.clone(), p.ugv.clone())));
         // The paper's network came with them.
         self.networks
-            .push_back((network_key(&NetworkConfig::paper()), p.network));
+            .push_back((version, network_key(&NetworkConfig::paper()), p.network));
         Ok((p.uav, p.ugv))
     }
 
-    fn network_fmu(&mut self, cfg: &NetworkConfig) -> Result<PathBuf> {
+    fn network_fmu(&mut self, cfg: &NetworkConfig, version: FmiVersion) -> Result<PathBuf> {
         let key = network_key(cfg);
-        if let Some(k) = self.networks.iter().position(|(h, _)| *h == key) {
+        if let Some(k) = self
+            .networks
+            .iter()
+            .position(|(v, h, _)| *v == version && *h == key)
+        {
             let entry = self.networks.remove(k).expect("present");
-            let path = entry.1.clone();
+            let path = entry.2.clone();
             self.networks.push_back(entry);
             return Ok(path);
         }
-        let dir = self.fmus.path().join(format!("net-{key}"));
+        let dir = self
+            .fmus
+            .path()
+            .join(format!("net-fmi{}-{key}", version_number(version)));
         let path = dir.join("network.fmu");
         let (desc, _) = fmu_network::describe(cfg).map_err(|e| anyhow::anyhow!("network graph: {e}"))?;
-        let binary = crate::pack::library_dir()?.join("libnetwork.so");
+        // `libraries` lists uav, ugv, network in that order for either version.
+        let library = crate::pack::libraries(version)[2];
+        let binary = crate::pack::library_dir_for(version)?.join(format!("lib{library}.so"));
         let pkg = fmi2_slave::package::FmuPackage {
             desc: &desc,
             binary: &binary,
@@ -345,10 +361,14 @@ impl<'a> Worker<'a> {
                 cfg.to_toml_string().into_bytes(),
             )],
         };
-        fmi2_slave::package::write_fmu(&pkg, &path).map_err(anyhow::Error::msg)?;
-        self.networks.push_back((key, path.clone()));
+        match version {
+            FmiVersion::V2 => fmi2_slave::package::write_fmu(&pkg, &path),
+            FmiVersion::V3 => fmi3_slave::package3::write_fmu3(&pkg, &path),
+        }
+        .map_err(anyhow::Error::msg)?;
+        self.networks.push_back((version, key, path.clone()));
         while self.networks.len() > NETWORKS_KEPT {
-            if let Some((_, old)) = self.networks.pop_front() {
+            if let Some((_, _, old)) = self.networks.pop_front() {
                 // only the network's own file: the first one sits beside uav.fmu and ugv.fmu
                 self.loaded.forget(&old);
                 let _ = std::fs::remove_file(&old);
@@ -363,21 +383,22 @@ impl<'a> Worker<'a> {
     fn runnable(&mut self, sc: &Scenario) -> Result<Scenario> {
         let mut run = sc.clone();
         let network = crate::study::network_config(sc);
+        let version = crate::study::fmi_version(sc);
         let keys: Vec<String> = run.fmus.keys().cloned().collect();
         for key in keys {
             let v = run.fmus[&key].trim().to_owned();
             let path = match v.strip_prefix("builtin:") {
-                Some("uav") => self.agent_fmus()?.0,
-                Some("ugv") => self.agent_fmus()?.1,
+                Some("uav") => self.agent_fmus(version)?.0,
+                Some("ugv") => self.agent_fmus(version)?.1,
                 Some("network") => {
-                    self.agent_fmus()?;
+                    self.agent_fmus(version)?;
                     // One network.fmu for every seed of a graph: the FMU's parameter `seed`
                     // overrides its resources' (fmu-network, effective_config), so a seed
                     // campaign packs once instead of once per case. A start value the
                     // scenario gives itself wins, as it would over the packed seed.
                     let mut shape = network.clone();
                     shape.seed = SHAPE_SEED;
-                    let path = self.network_fmu(&shape)?;
+                    let path = self.network_fmu(&shape, version)?;
                     for inst in run.instances.iter_mut().filter(|i| i.fmu == key) {
                         inst.start
                             .entry("seed".to_owned())
@@ -474,6 +495,14 @@ impl<'a> Worker<'a> {
     }
 }
 
+/// The number in the FMU folders' names.
+fn version_number(v: FmiVersion) -> u8 {
+    match v {
+        FmiVersion::V2 => 2,
+        FmiVersion::V3 => 3,
+    }
+}
+
 fn network_key(cfg: &NetworkConfig) -> String {
     apply::case_id(&cfg.to_toml_string())
 }
@@ -541,5 +570,41 @@ mod tests {
         assert_eq!(k["fault2_recovery_time_to_tolerance_s"], None);
         assert_eq!(k["fault2_recovery_time_s"], Some(5.3));
         assert_eq!(k["fault_observer_clamp_points"], Some(5.0));
+    }
+
+    /// The FMI version of the FMU file at `path`, as `orchestrator info` reads it.
+    fn fmi_version_of(path: &Path) -> String {
+        let info = cosim::info::fmu_info_with(path, false).unwrap();
+        let line = info
+            .lines()
+            .find(|l| l.starts_with("FMI version:"))
+            .expect("a version line");
+        line["FMI version:".len()..].trim().to_owned()
+    }
+
+    #[test]
+    fn a_worker_runs_each_case_on_the_builtin_fmus_of_its_fmi_version() {
+        let dir = tempfile::tempdir().unwrap();
+        let base3 = format!("{}\n[builtin]\nfmi_version = 3\n", crate::study::PAPER_TOML);
+        std::fs::write(dir.path().join("base2.toml"), crate::study::PAPER_TOML).unwrap();
+        std::fs::write(dir.path().join("base3.toml"), base3).unwrap();
+        for (v, expected) in [("2", "2.0"), ("3", "3.0")] {
+            let file = dir.path().join(format!("c{v}.toml"));
+            std::fs::write(
+                &file,
+                format!("base = \"base{v}.toml\"\n\n[experiment]\nstop = 0.01\n\n[design]\nkind = \"factorial\"\n"),
+            )
+            .unwrap();
+            let c = Campaign::load(&file).unwrap();
+            let mut w = Worker::new(&c, &dir.path().join(format!("out{v}")), false, None).unwrap();
+            let run = w.runnable(&c.scenario(0).unwrap()).unwrap();
+            for key in ["uav", "ugv", "network"] {
+                assert_eq!(
+                    fmi_version_of(Path::new(&run.fmus[key])),
+                    expected,
+                    "{key}.fmu of base{v}.toml"
+                );
+            }
+        }
     }
 }
