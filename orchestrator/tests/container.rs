@@ -184,6 +184,60 @@ fn the_law_parameter_reaches_every_agent_and_threads_change_nothing() {
     assert_ne!(law0.1, law1.1, "law = 1 is not the paper's law");
 }
 
+/// The fmiVersion of each FMU inside a container's resources/system.ssp.
+fn inner_fmi_versions(container: &Path) -> Vec<(String, String)> {
+    let read = |z: &mut zip::ZipArchive<std::io::Cursor<Vec<u8>>>, name: &str| -> Vec<u8> {
+        let mut b = Vec::new();
+        std::io::Read::read_to_end(&mut z.by_name(name).unwrap(), &mut b).unwrap();
+        b
+    };
+    let mut outer = zip::ZipArchive::new(std::io::Cursor::new(std::fs::read(container).unwrap())).unwrap();
+    let mut ssp =
+        zip::ZipArchive::new(std::io::Cursor::new(read(&mut outer, "resources/system.ssp"))).unwrap();
+    let names: Vec<String> = ssp
+        .file_names()
+        .filter(|n| n.ends_with(".fmu"))
+        .map(String::from)
+        .collect();
+    let mut out = Vec::new();
+    for n in names {
+        let mut fmu = zip::ZipArchive::new(std::io::Cursor::new(read(&mut ssp, &n))).unwrap();
+        let xml = String::from_utf8(read(&mut fmu, "modelDescription.xml")).unwrap();
+        let at = xml.find("fmiVersion=\"").unwrap() + "fmiVersion=\"".len();
+        out.push((n, xml[at..at + 3].to_owned()));
+    }
+    out.sort();
+    out
+}
+
+/// `[builtin] fmi_version = 3` puts the FMI 3.0 builtin FMUs inside the container (the
+/// inner master imports them like any FMI 3.0 FMU), and the container's outputs are the
+/// FMI 2.0 container's to the bit.
+#[test]
+fn a_container_of_fmi3_builtin_fmus_gives_the_outputs_of_the_fmi2_container() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc2 = formation_study::study::paper().unwrap();
+    let mut sc3 = sc2.clone();
+    sc3.extensions.insert(
+        "builtin".into(),
+        toml::Value::Table(toml::toml! { fmi_version = 3 }),
+    );
+    let fmu2 = export(&sc2, dir.path(), "formation2");
+    let fmu3 = export(&sc3, dir.path(), "formation3");
+    let versions = |v: &str| -> Vec<(String, String)> {
+        ["network", "uav", "ugv"]
+            .iter()
+            .map(|m| (format!("resources/{m}.fmu"), v.to_owned()))
+            .collect()
+    };
+    assert_eq!(inner_fmi_versions(&fmu2), versions("2.0"));
+    assert_eq!(inner_fmi_versions(&fmu3), versions("3.0"));
+    let c2 = simulate(&fmu2, dir.path(), "c2", 1.001, &[("law", StartValue::Int(1))]).unwrap();
+    let c3 = simulate(&fmu3, dir.path(), "c3", 1.001, &[("law", StartValue::Int(1))]).unwrap();
+    assert_eq!(c2.1.len(), 101);
+    assert_eq!(c2, c3, "the same bits through the FMI 3.0 inner FMUs");
+}
+
 /// A scenario of two C FMUs (a first-order lag feeding another).
 fn lag_pair(dir: &Path, extra: &str) -> Scenario {
     build_fmu(dir, "lag", &Variant::default());
