@@ -33,6 +33,8 @@ mod types;
 mod validate;
 mod write;
 pub mod xml;
+mod xml_enum;
+pub mod xml_out;
 mod xs;
 
 #[cfg(test)]

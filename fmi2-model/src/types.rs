@@ -7,61 +7,7 @@ use std::fmt;
 
 use crate::validate::Problem;
 
-/// An enumeration written as an attribute value in modelDescription.xml: its variants, their
-/// discriminants and their XML names are declared once, here.
-///
-/// The discriminants are explicit because the exporter hashes them into its GUID
-/// (`fmi2_slave::VarTable::guid`): renumbering a variant would change every GUID.
-macro_rules! xml_enum {
-    ($(#[$meta:meta])* $name:ident { $($(#[$vmeta:meta])* $variant:ident = $n:literal => $xml:literal,)* }) => {
-        $(#[$meta])*
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-        pub enum $name {
-            $($(#[$vmeta])* $variant = $n,)*
-        }
-
-        impl $name {
-            /// Every variant, in declaration order.
-            // Not every enumeration needs its list.
-            #[allow(dead_code)]
-            pub(crate) const ALL: &'static [$name] = &[$($name::$variant),*];
-
-            /// The XML names, in the order of [`Self::ALL`] (the schema's enumeration).
-            // VarType's names are element names, which the schema table spells out.
-            #[allow(dead_code)]
-            pub(crate) const XML_NAMES: &'static [&'static str] = &[$($xml),*];
-
-            /// The name in modelDescription.xml.
-            pub const fn xml_name(self) -> &'static str {
-                match self {
-                    $($name::$variant => $xml,)*
-                }
-            }
-
-            /// The same as [`Self::xml_name`]; the importer's spelling.
-            pub const fn name(self) -> &'static str {
-                self.xml_name()
-            }
-
-            /// The variant written `s` in modelDescription.xml (exactly: the schema's
-            /// enumerations are case-sensitive and not trimmed).
-            pub(crate) fn from_xml(s: &str) -> Option<Self> {
-                match s {
-                    $($xml => Some($name::$variant),)*
-                    _ => None,
-                }
-            }
-        }
-
-        impl fmt::Display for $name {
-            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str(self.xml_name())
-            }
-        }
-    };
-}
-
-xml_enum! {
+crate::xml_enum! {
     /// Base type of a variable: the name of its type element.
     VarType {
         Real = 0 => "Real",
@@ -84,7 +30,7 @@ impl VarType {
     }
 }
 
-xml_enum! {
+crate::xml_enum! {
     /// FMI 2.0 causality.
     Causality {
         Parameter = 0 => "parameter",
@@ -96,7 +42,7 @@ xml_enum! {
     }
 }
 
-xml_enum! {
+crate::xml_enum! {
     /// FMI 2.0 variability.
     Variability {
         Constant = 0 => "constant",
@@ -107,7 +53,7 @@ xml_enum! {
     }
 }
 
-xml_enum! {
+crate::xml_enum! {
     /// FMI 2.0 `initial` attribute.
     Initial {
         Exact = 0 => "exact",

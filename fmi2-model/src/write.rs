@@ -10,54 +10,11 @@
 //! `dependenciesKind`, `quantity`, `nominal` and the other attributes the model does not
 //! keep.
 
-use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
-use quick_xml::Writer;
-
 use crate::types::{
     BaseUnit, ModelDescription, OutputDependency, SimpleType, Value, VarType, VariableSource,
 };
+use crate::xml_out::{boolean, push, Attrs, XmlWriter};
 use crate::xs::format_xs_double;
-
-/// Attributes of one element, in the order they are written.
-type Attrs<'a> = Vec<(&'a str, String)>;
-
-struct Xml(Writer<Vec<u8>>);
-
-impl Xml {
-    fn event(&mut self, ev: Event<'_>) {
-        self.0.write_event(ev).expect("writing to a Vec cannot fail");
-    }
-
-    fn element(&mut self, name: &str, attrs: &[(&str, String)], empty: bool) {
-        let mut e = BytesStart::new(name);
-        for (k, v) in attrs {
-            e.push_attribute((*k, v.as_str()));
-        }
-        self.event(if empty { Event::Empty(e) } else { Event::Start(e) });
-    }
-
-    fn open(&mut self, name: &str, attrs: &[(&str, String)]) {
-        self.element(name, attrs, false);
-    }
-
-    fn empty(&mut self, name: &str, attrs: &[(&str, String)]) {
-        self.element(name, attrs, true);
-    }
-
-    fn close(&mut self, name: &str) {
-        self.event(Event::End(BytesEnd::new(name)));
-    }
-}
-
-fn push<'a>(attrs: &mut Attrs<'a>, name: &'a str, value: Option<String>) {
-    if let Some(v) = value {
-        attrs.push((name, v));
-    }
-}
-
-fn boolean(b: bool) -> String {
-    if b { "true" } else { "false" }.to_owned()
-}
 
 /// A bound of an Integer or Enumeration is an xs:int, of a Real an xs:double.
 fn bound(ty: VarType, x: f64) -> String {
@@ -70,8 +27,7 @@ fn bound(ty: VarType, x: f64) -> String {
 
 /// The complete modelDescription.xml.
 pub fn write(md: &ModelDescription) -> String {
-    let mut w = Xml(Writer::new_with_indent(Vec::new(), b' ', 2));
-    w.event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)));
+    let mut w = XmlWriter::new();
     let mut root: Attrs = vec![
         ("fmiVersion", md.fmi_version.clone()),
         ("modelName", md.model_name.clone()),
@@ -130,12 +86,10 @@ pub fn write(md: &ModelDescription) -> String {
     }
     w.close("ModelStructure");
     w.close("fmiModelDescription");
-    let mut out = String::from_utf8(w.0.into_inner()).expect("quick-xml writes UTF-8");
-    out.push('\n');
-    out
+    w.finish()
 }
 
-fn interfaces(w: &mut Xml, md: &ModelDescription) {
+fn interfaces(w: &mut XmlWriter, md: &ModelDescription) {
     if let Some(id) = &md.model_exchange {
         w.empty("ModelExchange", &[("modelIdentifier", id.clone())]);
     }
@@ -174,7 +128,7 @@ fn interfaces(w: &mut Xml, md: &ModelDescription) {
     }
 }
 
-fn unit_definitions(w: &mut Xml, md: &ModelDescription) {
+fn unit_definitions(w: &mut XmlWriter, md: &ModelDescription) {
     if md.units.is_empty() {
         return;
     }
@@ -220,7 +174,7 @@ fn unit_definitions(w: &mut Xml, md: &ModelDescription) {
     w.close("UnitDefinitions");
 }
 
-fn type_definitions(w: &mut Xml, types: &[SimpleType]) {
+fn type_definitions(w: &mut XmlWriter, types: &[SimpleType]) {
     if types.is_empty() {
         return;
     }
@@ -260,7 +214,7 @@ fn type_definitions(w: &mut Xml, types: &[SimpleType]) {
     w.close("TypeDefinitions");
 }
 
-fn model_variables(w: &mut Xml, md: &ModelDescription) {
+fn model_variables(w: &mut XmlWriter, md: &ModelDescription) {
     w.open("ModelVariables", &[]);
     for (i, v) in md.variables.iter().enumerate() {
         let assumed;
@@ -313,7 +267,7 @@ fn model_variables(w: &mut Xml, md: &ModelDescription) {
 }
 
 /// One ModelStructure list, left out when empty (the schema wants at least one entry).
-fn unknowns(w: &mut Xml, name: &str, list: &[OutputDependency]) {
+fn unknowns(w: &mut XmlWriter, name: &str, list: &[OutputDependency]) {
     if list.is_empty() {
         return;
     }

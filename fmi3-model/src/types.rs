@@ -14,47 +14,9 @@ pub use fmi2_model::{BaseUnit, DefaultExperiment, LogCategory};
 
 use crate::validate::Problem;
 
-/// An enumeration written as an attribute value or element name in modelDescription.xml:
-/// its variants and their XML names are declared once, here.
-macro_rules! xml_enum {
-    ($(#[$meta:meta])* $name:ident { $($(#[$vmeta:meta])* $variant:ident => $xml:literal,)* }) => {
-        $(#[$meta])*
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-        pub enum $name {
-            $($(#[$vmeta])* $variant,)*
-        }
-
-        impl $name {
-            /// Every variant, in declaration order.
-            pub const ALL: &'static [$name] = &[$($name::$variant),*];
-
-            /// The name in modelDescription.xml.
-            pub const fn xml_name(self) -> &'static str {
-                match self {
-                    $($name::$variant => $xml,)*
-                }
-            }
-
-            /// The variant written `s` in modelDescription.xml (exactly: the schema's
-            /// enumerations are case-sensitive and not trimmed).
-            pub fn from_xml(s: &str) -> Option<Self> {
-                match s {
-                    $($xml => Some($name::$variant),)*
-                    _ => None,
-                }
-            }
-        }
-
-        impl fmt::Display for $name {
-            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str(self.xml_name())
-            }
-        }
-    };
-}
-
-xml_enum! {
+fmi2_model::xml_enum! {
     /// Base type of a variable: the name of its element in ModelVariables.
+    #[derive(Default)]
     VarType {
         Float32 => "Float32",
         #[default]
@@ -153,8 +115,9 @@ impl VarType {
     }
 }
 
-xml_enum! {
+fmi2_model::xml_enum! {
     /// FMI 3.0 causality (absent means local).
+    #[derive(Default)]
     Causality {
         StructuralParameter => "structuralParameter",
         Parameter => "parameter",
@@ -167,8 +130,9 @@ xml_enum! {
     }
 }
 
-xml_enum! {
+fmi2_model::xml_enum! {
     /// FMI 3.0 variability.
+    #[derive(Default)]
     Variability {
         Constant => "constant",
         Fixed => "fixed",
@@ -193,8 +157,9 @@ impl Variability {
     }
 }
 
-xml_enum! {
+fmi2_model::xml_enum! {
     /// FMI 3.0 `initial` attribute.
+    #[derive(Default)]
     Initial {
         Exact => "exact",
         Approx => "approx",
@@ -203,8 +168,9 @@ xml_enum! {
     }
 }
 
-xml_enum! {
+fmi2_model::xml_enum! {
     /// An entry of `dependenciesKind` in ModelStructure.
+    #[derive(Default)]
     DependencyKind {
         Independent => "independent",
         Constant => "constant",
@@ -216,8 +182,9 @@ xml_enum! {
     }
 }
 
-xml_enum! {
+fmi2_model::xml_enum! {
     /// `intervalVariability` of a Clock.
+    #[derive(Default)]
     IntervalVariability {
         #[default]
         Constant => "constant",
@@ -229,8 +196,9 @@ xml_enum! {
     }
 }
 
-xml_enum! {
+fmi2_model::xml_enum! {
     /// `variableNamingConvention` of the root element (absent means flat).
+    #[derive(Default)]
     NamingConvention {
         #[default]
         Flat => "flat",

@@ -9,71 +9,14 @@
 //! a reader sees at a glance what the FMU does not support. Parsing the output gives the
 //! description back (`tests::write`).
 
-use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
-use quick_xml::Writer;
-
-use fmi2_model::format_xs_double;
+use fmi2_model::xml_out::{boolean, push, push_bool, push_display, push_double, Attrs, XmlWriter};
 
 use crate::types::{BaseUnit, ClockAttributes, ModelDescription, TypeDefinition, Unknown, VarType, Variable};
 use crate::xs::{format_list, format_value};
 
-/// Attributes of one element, in the order they are written.
-type Attrs<'a> = Vec<(&'a str, String)>;
-
-struct Xml(Writer<Vec<u8>>);
-
-impl Xml {
-    fn event(&mut self, ev: Event<'_>) {
-        self.0.write_event(ev).expect("writing to a Vec cannot fail");
-    }
-
-    fn element(&mut self, name: &str, attrs: &[(&str, String)], empty: bool) {
-        let mut e = BytesStart::new(name);
-        for (k, v) in attrs {
-            e.push_attribute((*k, v.as_str()));
-        }
-        self.event(if empty { Event::Empty(e) } else { Event::Start(e) });
-    }
-
-    fn open(&mut self, name: &str, attrs: &[(&str, String)]) {
-        self.element(name, attrs, false);
-    }
-
-    fn empty(&mut self, name: &str, attrs: &[(&str, String)]) {
-        self.element(name, attrs, true);
-    }
-
-    fn close(&mut self, name: &str) {
-        self.event(Event::End(BytesEnd::new(name)));
-    }
-}
-
-fn push<'a>(attrs: &mut Attrs<'a>, name: &'a str, value: Option<String>) {
-    if let Some(v) = value {
-        attrs.push((name, v));
-    }
-}
-
-fn boolean(b: bool) -> String {
-    if b { "true" } else { "false" }.to_owned()
-}
-
-fn push_bool<'a>(attrs: &mut Attrs<'a>, name: &'a str, value: Option<bool>) {
-    push(attrs, name, value.map(boolean));
-}
-
-fn push_double<'a>(attrs: &mut Attrs<'a>, name: &'a str, value: Option<f64>) {
-    push(attrs, name, value.map(format_xs_double));
-}
-
-fn push_display<'a, T: ToString>(attrs: &mut Attrs<'a>, name: &'a str, value: Option<T>) {
-    push(attrs, name, value.map(|v| v.to_string()));
-}
-
 /// The complete modelDescription.xml.
 pub fn write(md: &ModelDescription) -> String {
-    let mut w = Xml(Writer::new_with_indent(Vec::new(), b' ', 2));
-    w.event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)));
+    let mut w = XmlWriter::new();
     let mut root: Attrs = vec![
         ("fmiVersion", md.fmi_version.clone()),
         ("modelName", md.model_name.clone()),
@@ -152,9 +95,7 @@ pub fn write(md: &ModelDescription) -> String {
         w.close("ModelStructure");
     }
     w.close("fmiModelDescription");
-    let mut out = String::from_utf8(w.0.into_inner()).expect("quick-xml writes UTF-8");
-    out.push('\n');
-    out
+    w.finish()
 }
 
 /// Items separated by single spaces.
@@ -198,7 +139,7 @@ fn common<'a>(
     ]
 }
 
-fn interfaces(w: &mut Xml, md: &ModelDescription) {
+fn interfaces(w: &mut XmlWriter, md: &ModelDescription) {
     if let Some(me) = &md.model_exchange {
         let mut a = common(
             &me.model_identifier,
@@ -278,7 +219,7 @@ fn interfaces(w: &mut Xml, md: &ModelDescription) {
     }
 }
 
-fn unit_definitions(w: &mut Xml, md: &ModelDescription) {
+fn unit_definitions(w: &mut XmlWriter, md: &ModelDescription) {
     if md.units.is_empty() {
         return;
     }
@@ -326,7 +267,7 @@ fn clock_attributes<'a>(a: &mut Attrs<'a>, c: &ClockAttributes) {
     push_display(a, "shiftCounter", c.shift_counter);
 }
 
-fn type_definitions(w: &mut Xml, types: &[TypeDefinition]) {
+fn type_definitions(w: &mut XmlWriter, types: &[TypeDefinition]) {
     if types.is_empty() {
         return;
     }
@@ -374,7 +315,7 @@ fn type_definitions(w: &mut Xml, types: &[TypeDefinition]) {
     w.close("TypeDefinitions");
 }
 
-fn variable(w: &mut Xml, v: &Variable) {
+fn variable(w: &mut XmlWriter, v: &Variable) {
     let ty = v.ty;
     let mut a = vec![("name", v.name.clone()), ("valueReference", v.vr.to_string())];
     push(&mut a, "description", v.description.clone());
