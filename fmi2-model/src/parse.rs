@@ -14,19 +14,23 @@ use crate::types::{
     VariableSource,
 };
 use crate::validate::{rule_severity, Problem};
-use crate::xml::{self, Element};
+use crate::xml::{self, View};
 use crate::xs::{parse_value, parse_xs_boolean, parse_xs_double, parse_xs_int, parse_xs_unsigned_int};
 
 /// Parses modelDescription.xml. Fails only on XML that is not well-formed or whose root is
 /// not `<fmiModelDescription>` (errors read "line N: what is wrong"); everything else that
 /// is wrong is kept for [`crate::validate`].
 pub fn parse(xml: &str) -> Result<ModelDescription, String> {
-    let root = &xml::read(xml)?;
-    if root.qname != schema::ROOT {
+    xml::read_view(xml, |root| parse_root(xml, root))?
+}
+
+/// [`parse`] of the root element.
+fn parse_root(xml: &str, root: View<'_>) -> Result<ModelDescription, String> {
+    if root.qname() != schema::ROOT {
         return Err(format!(
             "line {}: the root element is <{}>, expected <{}>",
-            root.line,
-            root.qname,
+            root.line(),
+            root.qname(),
             schema::ROOT
         ));
     }
@@ -103,20 +107,20 @@ pub fn parse_bytes(bytes: &[u8]) -> Result<ModelDescription, String> {
     }
 }
 
-fn owned(e: &Element, name: &str) -> Option<String> {
+fn owned(e: View<'_>, name: &str) -> Option<String> {
     e.attr(name).map(str::to_owned)
 }
 
-fn double(e: &Element, name: &str) -> Option<f64> {
+fn double(e: View<'_>, name: &str) -> Option<f64> {
     e.attr(name).and_then(parse_xs_double)
 }
 
-fn boolean(e: &Element, name: &str) -> bool {
+fn boolean(e: View<'_>, name: &str) -> bool {
     e.attr(name).and_then(parse_xs_boolean).unwrap_or(false)
 }
 
 /// Phase 1: the attributes of `<fmiModelDescription>`.
-fn root_attributes(root: &Element, md: &mut ModelDescription) {
+fn root_attributes(root: View<'_>, md: &mut ModelDescription) {
     md.fmi_version = owned(root, "fmiVersion").unwrap_or_default();
     md.model_name = owned(root, "modelName").unwrap_or_default();
     md.guid = owned(root, "guid").unwrap_or_default();
@@ -134,7 +138,7 @@ fn root_attributes(root: &Element, md: &mut ModelDescription) {
 }
 
 /// Phase 2: `<ModelExchange>` and `<CoSimulation>`.
-fn interfaces(root: &Element, md: &mut ModelDescription) {
+fn interfaces(root: View<'_>, md: &mut ModelDescription) {
     md.model_exchange = root
         .child("ModelExchange")
         .map(|e| owned(e, "modelIdentifier").unwrap_or_default());
@@ -158,7 +162,7 @@ fn interfaces(root: &Element, md: &mut ModelDescription) {
 
 /// Phase 3: `<UnitDefinitions>` (a unit without a name cannot be referred to, and is left
 /// out).
-fn unit_definitions(root: &Element) -> Vec<Unit> {
+fn unit_definitions(root: View<'_>) -> Vec<Unit> {
     let Some(defs) = root.child("UnitDefinitions") else {
         return Vec::new();
     };
@@ -182,22 +186,21 @@ fn unit_definitions(root: &Element) -> Vec<Unit> {
                         })
                     })
                     .collect(),
-                line: u.line,
+                line: u.line(),
             })
         })
         .collect()
 }
 
 /// The element inside a `SimpleType` or `ScalarVariable` that gives its base type.
-fn type_elements(e: &Element) -> impl Iterator<Item = (VarType, &Element)> {
-    e.children
-        .iter()
-        .filter_map(|c| VarType::from_xml(&c.qname).map(|t| (t, c)))
+fn type_elements(e: View<'_>) -> impl Iterator<Item = (VarType, View<'_>)> {
+    e.children()
+        .filter_map(|c| VarType::from_xml(c.qname()).map(|t| (t, c)))
 }
 
 /// A `min` or `max` attribute: xs:double on Real, xs:int on Integer and Enumeration, absent
 /// on the others. `Err` when present but unreadable.
-fn bound(ty: VarType, e: &Element, name: &str) -> Result<Option<f64>, ()> {
+fn bound(ty: VarType, e: View<'_>, name: &str) -> Result<Option<f64>, ()> {
     let Some(s) = e.attr(name) else {
         return Ok(None);
     };
@@ -210,7 +213,7 @@ fn bound(ty: VarType, e: &Element, name: &str) -> Result<Option<f64>, ()> {
 }
 
 /// Phase 4: `<TypeDefinitions>`.
-fn type_definitions(root: &Element) -> Vec<SimpleType> {
+fn type_definitions(root: View<'_>) -> Vec<SimpleType> {
     let Some(defs) = root.child("TypeDefinitions") else {
         return Vec::new();
     };
@@ -245,14 +248,14 @@ fn type_definitions(root: &Element) -> Vec<SimpleType> {
                             .collect()
                     })
                     .unwrap_or_default(),
-                line: t.line,
+                line: t.line(),
             })
         })
         .collect()
 }
 
 /// Phase 5: `<LogCategories>`.
-fn log_categories(root: &Element) -> Vec<LogCategory> {
+fn log_categories(root: View<'_>) -> Vec<LogCategory> {
     let Some(cats) = root.child("LogCategories") else {
         return Vec::new();
     };
@@ -261,14 +264,14 @@ fn log_categories(root: &Element) -> Vec<LogCategory> {
             Some(LogCategory {
                 name: owned(c, "name")?,
                 description: owned(c, "description"),
-                line: c.line,
+                line: c.line(),
             })
         })
         .collect()
 }
 
 /// Phase 6: `<DefaultExperiment>`.
-fn default_experiment(e: &Element) -> DefaultExperiment {
+fn default_experiment(e: View<'_>) -> DefaultExperiment {
     DefaultExperiment {
         start_time: double(e, "startTime"),
         stop_time: double(e, "stopTime"),
@@ -279,7 +282,7 @@ fn default_experiment(e: &Element) -> DefaultExperiment {
 
 /// Phase 7: `<ModelVariables>`. Every `ScalarVariable` is kept, even one that cannot be
 /// read, because ModelStructure refers to variables by position.
-fn model_variables(root: &Element, types: &[SimpleType]) -> (Vec<Variable>, Vec<VariableSource>) {
+fn model_variables(root: View<'_>, types: &[SimpleType]) -> (Vec<Variable>, Vec<VariableSource>) {
     let Some(vars) = root.child("ModelVariables") else {
         return (Vec::new(), Vec::new());
     };
@@ -290,7 +293,7 @@ fn model_variables(root: &Element, types: &[SimpleType]) -> (Vec<Variable>, Vec<
 
 /// Attribute `name` read with `f`: `None` when absent; when present but unreadable, `None`
 /// and `*readable` cleared (the default then stands in, and the schema check says why).
-fn attr_as<T>(e: &Element, name: &str, f: impl Fn(&str) -> Option<T>, readable: &mut bool) -> Option<T> {
+fn attr_as<T>(e: View<'_>, name: &str, f: impl Fn(&str) -> Option<T>, readable: &mut bool) -> Option<T> {
     let v = f(e.attr(name)?);
     if v.is_none() {
         *readable = false;
@@ -298,7 +301,7 @@ fn attr_as<T>(e: &Element, name: &str, f: impl Fn(&str) -> Option<T>, readable: 
     v
 }
 
-fn scalar_variable(sv: &Element, types: &[SimpleType]) -> (Variable, VariableSource) {
+fn scalar_variable(sv: View<'_>, types: &[SimpleType]) -> (Variable, VariableSource) {
     let mut readable = true;
     let name = owned(sv, "name");
     let vr = attr_as(sv, "valueReference", parse_xs_unsigned_int, &mut readable);
@@ -308,7 +311,7 @@ fn scalar_variable(sv: &Element, types: &[SimpleType]) -> (Variable, VariableSou
     let causality = attr_as(sv, "causality", Causality::from_xml, &mut readable);
     let variability = attr_as(sv, "variability", Variability::from_xml, &mut readable);
     let initial = attr_as(sv, "initial", Initial::from_xml, &mut readable);
-    let elements: Vec<(VarType, &Element)> = type_elements(sv).collect();
+    let elements: Vec<(VarType, View<'_>)> = type_elements(sv).collect();
     if elements.len() != 1 {
         readable = false;
     }
@@ -329,7 +332,7 @@ fn scalar_variable(sv: &Element, types: &[SimpleType]) -> (Variable, VariableSou
         max: None,
         description: owned(sv, "description"),
         declared_type: None,
-        line: sv.line,
+        line: sv.line(),
     };
     let mut src = VariableSource {
         readable: true,
@@ -378,14 +381,14 @@ fn scalar_variable(sv: &Element, types: &[SimpleType]) -> (Variable, VariableSou
 /// far as their indices name variables, as 0-based indices (for importers). A
 /// `dependencies` list that cannot be read entirely is taken as absent: "may depend on
 /// every known" is the safe reading for an importer.
-fn model_structure(root: &Element, md: &mut ModelDescription) {
+fn model_structure(root: View<'_>, md: &mut ModelDescription) {
     let Some(ms) = root.child("ModelStructure") else {
         return;
     };
     let n = md.variables.len();
     let lists = ["Outputs", "Derivatives", "InitialUnknowns"].map(|name| ms.child(name));
     md.source.outputs_element = lists[0].is_some();
-    let [outputs, derivatives, initial_unknowns] = lists.map(|l| unknowns(l));
+    let [outputs, derivatives, initial_unknowns] = lists.map(unknowns);
     md.outputs = resolved(&outputs, n);
     md.derivatives = resolved(&derivatives, n);
     md.initial_unknowns = resolved(&initial_unknowns, n);
@@ -394,7 +397,7 @@ fn model_structure(root: &Element, md: &mut ModelDescription) {
     md.source.initial_unknowns = initial_unknowns;
 }
 
-fn unknowns(list: Option<&Element>) -> Vec<RawUnknown> {
+fn unknowns(list: Option<View<'_>>) -> Vec<RawUnknown> {
     let Some(list) = list else {
         return Vec::new();
     };
@@ -413,7 +416,7 @@ fn unknowns(list: Option<&Element>) -> Vec<RawUnknown> {
                 dependencies,
                 kinds,
                 readable,
-                line: u.line,
+                line: u.line(),
             }
         })
         .collect()

@@ -11,7 +11,7 @@ use std::collections::HashSet;
 
 use crate::types::{Causality, Initial, Variability};
 use crate::validate::Problem;
-use crate::xml::Element;
+use crate::xml::View;
 use crate::xs;
 
 /// What an attribute value must be.
@@ -511,7 +511,7 @@ static FMI_MODEL_DESCRIPTION: Spec = Spec {
 pub(crate) const ROOT: &str = "fmiModelDescription";
 
 /// Every way the document of root element `root` departs from the FMI 2.0 schema, in document order.
-pub(crate) fn check(root: &Element) -> Vec<Problem> {
+pub(crate) fn check(root: View<'_>) -> Vec<Problem> {
     let mut out = Vec::new();
     check_element(root, root, &FMI_MODEL_DESCRIPTION, None, &mut out);
     out.sort_by_key(|p| p.line);
@@ -519,18 +519,18 @@ pub(crate) fn check(root: &Element) -> Vec<Problem> {
 }
 
 /// How an element is named in messages: with its `name` attribute when it has one.
-fn label(e: &Element) -> String {
+fn label(e: View<'_>) -> String {
     match e.attr("name") {
-        Some(n) => format!("<{} name={n:?}>", e.qname),
-        None => format!("<{}>", e.qname),
+        Some(n) => format!("<{} name={n:?}>", e.qname()),
+        None => format!("<{}>", e.qname()),
     }
 }
 
 /// An element in context: an element without a name of its own is named with its parent
 /// (`<Real> in <ScalarVariable name="u">`).
-fn label_in(e: &Element, parent: Option<&str>) -> String {
+fn label_in(e: View<'_>, parent: Option<&str>) -> String {
     match (e.attr("name"), parent) {
-        (None, Some(p)) => format!("<{}> in {p}", e.qname),
+        (None, Some(p)) => format!("<{}> in {p}", e.qname()),
         _ => label(e),
     }
 }
@@ -541,7 +541,7 @@ fn is_xml_infrastructure(attr: &str) -> bool {
     attr.starts_with("xsi:")
 }
 
-fn check_element(root: &Element, e: &Element, spec: &Spec, parent: Option<&str>, out: &mut Vec<Problem>) {
+fn check_element(root: View<'_>, e: View<'_>, spec: &Spec, parent: Option<&str>, out: &mut Vec<Problem>) {
     let problem = |line: usize, rule: &'static str, message: String| Problem {
         line: Some(line),
         rule,
@@ -550,8 +550,8 @@ fn check_element(root: &Element, e: &Element, spec: &Spec, parent: Option<&str>,
         severity: crate::validate::Severity::Error,
     };
     let here = label_in(e, parent);
-    for a in &e.attrs {
-        if is_xml_infrastructure(&a.qname) {
+    for a in e.attrs() {
+        if is_xml_infrastructure(a.qname) {
             continue;
         }
         match spec.attrs.iter().find(|s| s.name == a.qname) {
@@ -573,7 +573,7 @@ fn check_element(root: &Element, e: &Element, spec: &Spec, parent: Option<&str>,
                 ));
             }
             Some(s) => {
-                if let Some(why) = s.ty.mismatch(&a.value) {
+                if let Some(why) = s.ty.mismatch(a.value) {
                     out.push(problem(
                         a.line,
                         "attribute-value",
@@ -586,7 +586,7 @@ fn check_element(root: &Element, e: &Element, spec: &Spec, parent: Option<&str>,
     for s in spec.attrs.iter().filter(|s| s.required) {
         if e.attr(s.name).is_none() {
             out.push(problem(
-                e.line,
+                e.line(),
                 "missing-attribute",
                 format!(
                     "{here} has no {} attribute, which FMI 2.0 requires; add it",
@@ -600,7 +600,7 @@ fn check_element(root: &Element, e: &Element, spec: &Spec, parent: Option<&str>,
         Content::Empty => &[][..],
         Content::Sequence(slots) => slots,
     };
-    if let Some(t) = e.text_line {
+    if let Some(t) = e.text().1 {
         out.push(problem(
             t,
             "unexpected-text",
@@ -608,15 +608,15 @@ fn check_element(root: &Element, e: &Element, spec: &Spec, parent: Option<&str>,
         ));
     }
     // the children of the root need no "in <fmiModelDescription>"
-    let context = (!std::ptr::eq(e, root)).then(|| label(e));
+    let context = (!e.same_as(root)).then(|| label(e));
     check_children(root, e, &here, context.as_deref(), slots, out);
 }
 
 /// The children of `e` (named `here` in messages, `context` in those of its children)
 /// against its content model `slots`.
 fn check_children(
-    root: &Element,
-    e: &Element,
+    root: View<'_>,
+    e: View<'_>,
     here: &str,
     context: Option<&str>,
     slots: &[Slot],
@@ -638,12 +638,11 @@ fn check_children(
     };
     // Slot of each child, None for an element that has no place here at all.
     let placed: Vec<Option<usize>> = e
-        .children
-        .iter()
+        .children()
         .map(|c| {
             slots
                 .iter()
-                .position(|s| s.choice.iter().any(|sp| sp.name == c.qname))
+                .position(|s| s.choice.iter().any(|sp| sp.name == c.qname()))
         })
         .collect();
     // The children in order are the longest run that never goes back in the sequence; the
@@ -652,7 +651,7 @@ fn check_children(
     let in_order = longest_non_decreasing(&placed);
     let mut counts = vec![0usize; slots.len()];
     let mut seen: Vec<HashSet<&str>> = vec![HashSet::new(); slots.len()];
-    for (k, c) in e.children.iter().enumerate() {
+    for (k, c) in e.children().enumerate() {
         let Some(slot) = placed[k] else {
             let allowed = if slots.is_empty() {
                 format!("{here} has no child elements")
@@ -660,39 +659,39 @@ fn check_children(
                 format!("inside {here} FMI 2.0 allows, in this order: {}", order())
             };
             out.push(problem(
-                c.line,
+                c.line(),
                 "unknown-element",
                 format!(
                     "<{}> is not an element FMI 2.0 allows here ({allowed}); remove it",
-                    c.qname
+                    c.qname()
                 ),
             ));
             continue;
         };
         if !in_order[k] {
             out.push(problem(
-                c.line,
+                c.line(),
                 "element-order",
                 format!(
                     "<{}> is out of order inside {here}: FMI 2.0 wants the order {}; move it",
-                    c.qname,
+                    c.qname(),
                     order()
                 ),
             ));
         }
         counts[slot] += 1;
         let s = &slots[slot];
-        let repeated = s.once_each && !seen[slot].insert(c.qname.as_str());
+        let repeated = s.once_each && !seen[slot].insert(c.qname());
         if counts[slot] > s.max || repeated {
             // only single slots and the once-each slot have a limit
             let limit = if s.once_each || s.choice.len() == 1 {
-                format!("one <{}>", c.qname)
+                format!("one <{}>", c.qname())
             } else {
                 let names: Vec<String> = s.choice.iter().map(|c| format!("<{}>", c.name)).collect();
                 format!("one of {}", names.join(", "))
             };
             out.push(problem(
-                c.line,
+                c.line(),
                 "element-count",
                 format!(
                     "{} is one more than {here} may have (it has at most {limit}); remove it",
@@ -703,7 +702,7 @@ fn check_children(
         let spec = s
             .choice
             .iter()
-            .find(|sp| sp.name == c.qname)
+            .find(|sp| sp.name == c.qname())
             .expect("placed in the slot that lists it");
         check_element(root, c, spec, context, out);
     }
@@ -718,7 +717,7 @@ fn check_children(
                     names.join(", ")
                 )
             };
-            out.push(problem(e.line, "missing-element", message));
+            out.push(problem(e.line(), "missing-element", message));
         }
     }
 }

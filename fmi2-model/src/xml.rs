@@ -3,8 +3,11 @@
 //!
 //! roxmltree does the reading: well-formedness, namespaces, entities, attribute-value
 //! normalisation (XML 1.0 §3.3.3) and the exact position of every element and attribute.
-//! This module keeps an owned copy with 1-based lines, so that a reader can hold the tree
-//! after the text is gone and name lines in its messages without the document.
+//! Two ways to hold what it read, with 1-based lines: [`read_view`] lends a [`View`] of the
+//! document to a reader that is done with it before the text goes (modelDescription.xml:
+//! no copy, which matters for a network FMU of 10 000 agents, whose owned tree was the run's
+//! peak memory); [`read`] returns an owned [`Element`] tree that outlives the text (the SSP
+//! files, which the importer keeps).
 //!
 //! Only XML that is not well-formed fails here: everything else is for the reader to judge,
 //! so that one run reports every problem of a file.
@@ -105,6 +108,136 @@ pub fn read(xml: &str) -> Result<Element, String> {
     Ok(element(xml, &lines, doc.root_element()))
 }
 
+/// Reads `xml` and hands a [`View`] of its root element to `reader`; fails as [`read`] does.
+pub fn read_view<R>(xml: &str, reader: impl FnOnce(View<'_>) -> R) -> Result<R, String> {
+    let lines = Lines::of(xml);
+    let options = ParsingOptions {
+        allow_dtd: true,
+        ..ParsingOptions::default()
+    };
+    let doc = Document::parse_with_options(xml, options).map_err(|e| malformed(xml, &lines, &e))?;
+    Ok(reader(View {
+        xml,
+        lines: &lines,
+        node: doc.root_element(),
+    }))
+}
+
+/// One element of a document [`read_view`] lends: what an [`Element`] holds, read from the
+/// document when asked.
+#[derive(Clone, Copy)]
+pub struct View<'a> {
+    xml: &'a str,
+    lines: &'a Lines,
+    node: Node<'a, 'a>,
+}
+
+/// One attribute of a [`View`], its value unescaped and normalised.
+#[derive(Clone, Copy, Debug)]
+pub struct AttrView<'a> {
+    /// Name as written, with its prefix.
+    pub qname: &'a str,
+    /// Local name.
+    pub name: &'a str,
+    /// Namespace URI (`None`: an unqualified attribute).
+    pub ns: Option<&'a str>,
+    pub value: &'a str,
+    /// 1-based line of its name.
+    pub line: usize,
+}
+
+impl<'a> View<'a> {
+    fn of(&self, node: Node<'a, 'a>) -> View<'a> {
+        View { node, ..*self }
+    }
+
+    /// Name as written, with its prefix (what messages show).
+    pub fn qname(&self) -> &'a str {
+        let rest = &self.xml[self.node.range().start + 1..];
+        let end = rest
+            .find(|c: char| c.is_whitespace() || c == '/' || c == '>')
+            .unwrap_or(rest.len());
+        &rest[..end]
+    }
+
+    /// Whether `self` and `other` are the same element of the document.
+    pub fn same_as(&self, other: View<'_>) -> bool {
+        self.node.range() == other.node.range()
+    }
+
+    /// Local name.
+    pub fn name(&self) -> &'a str {
+        self.node.tag_name().name()
+    }
+
+    /// Namespace URI (`None`: no namespace).
+    pub fn ns(&self) -> Option<&'a str> {
+        self.node.tag_name().namespace()
+    }
+
+    /// 1-based line of its `<`.
+    pub fn line(&self) -> usize {
+        self.lines.at(self.node.range().start)
+    }
+
+    /// Its attributes in document order; namespace declarations are not among them.
+    pub fn attrs(&self) -> impl Iterator<Item = AttrView<'a>> + 'a {
+        let (xml, lines) = (self.xml, self.lines);
+        self.node.attributes().map(move |a| AttrView {
+            qname: &xml[a.range_qname()],
+            name: a.name(),
+            ns: a.namespace(),
+            value: a.value(),
+            line: lines.at(a.range_qname().start),
+        })
+    }
+
+    /// Value of the unqualified attribute `name`.
+    pub fn attr(&self, name: &str) -> Option<&'a str> {
+        self.node
+            .attributes()
+            .find(|a| a.namespace().is_none() && a.name() == name)
+            .map(|a| a.value())
+    }
+
+    /// The child elements, in document order.
+    pub fn children(&self) -> impl Iterator<Item = View<'a>> + 'a {
+        let this = *self;
+        self.node
+            .children()
+            .filter(|c| c.is_element())
+            .map(move |c| this.of(c))
+    }
+
+    /// The children whose name as written is `qname`.
+    pub fn children_named(&self, qname: &'a str) -> impl Iterator<Item = View<'a>> + 'a {
+        self.children().filter(move |c| c.qname() == qname)
+    }
+
+    /// The first child whose name as written is `qname`.
+    pub fn child(&self, qname: &str) -> Option<View<'a>> {
+        self.children().find(|c| c.qname() == qname)
+    }
+
+    /// The text and CDATA directly inside it, concatenated, and the line of the first of it
+    /// that is not white space.
+    pub fn text(&self) -> (String, Option<usize>) {
+        let mut text = String::new();
+        let mut line = None;
+        for child in self.node.children() {
+            if let Some(t) = child.text().filter(|_| child.is_text()) {
+                text.push_str(t);
+                if line.is_none() && !t.trim().is_empty() {
+                    let range = child.range();
+                    let blank = self.xml[range.clone()].len() - self.xml[range.clone()].trim_start().len();
+                    line = Some(self.lines.at(range.start + blank));
+                }
+            }
+        }
+        (text, line)
+    }
+}
+
 /// 1-based lines of byte offsets.
 struct Lines(Vec<usize>);
 
@@ -119,44 +252,32 @@ impl Lines {
 }
 
 fn element(xml: &str, lines: &Lines, node: Node<'_, '_>) -> Element {
-    let start = node.range().start;
-    let qname: String = xml[start + 1..]
-        .chars()
-        .take_while(|c| !c.is_whitespace() && *c != '/' && *c != '>')
-        .collect();
-    let attrs = node
-        .attributes()
-        .map(|a| Attr {
-            qname: xml[a.range_qname()].to_string(),
-            name: a.name().to_string(),
-            ns: a.namespace().map(str::to_string),
-            value: a.value().to_string(),
-            line: lines.at(a.range_qname().start),
-        })
-        .collect();
-    let mut e = Element {
-        qname,
-        name: node.tag_name().name().to_string(),
-        ns: node.tag_name().namespace().map(str::to_string),
-        line: lines.at(start),
-        attrs,
-        children: Vec::new(),
-        text: String::new(),
-        text_line: None,
-    };
-    for child in node.children() {
-        if child.is_element() {
-            e.children.push(element(xml, lines, child));
-        } else if let Some(text) = child.text().filter(|_| child.is_text()) {
-            e.text.push_str(text);
-            if e.text_line.is_none() && !text.trim().is_empty() {
-                let range = child.range();
-                let blank = xml[range.clone()].len() - xml[range.clone()].trim_start().len();
-                e.text_line = Some(lines.at(range.start + blank));
-            }
+    Element::from(View { xml, lines, node })
+}
+
+impl From<View<'_>> for Element {
+    fn from(v: View<'_>) -> Element {
+        let (text, text_line) = v.text();
+        Element {
+            qname: v.qname().to_owned(),
+            name: v.name().to_owned(),
+            ns: v.ns().map(str::to_owned),
+            line: v.line(),
+            attrs: v
+                .attrs()
+                .map(|a| Attr {
+                    qname: a.qname.to_owned(),
+                    name: a.name.to_owned(),
+                    ns: a.ns.map(str::to_owned),
+                    value: a.value.to_owned(),
+                    line: a.line,
+                })
+                .collect(),
+            children: v.children().map(Element::from).collect(),
+            text,
+            text_line,
         }
     }
-    e
 }
 
 /// The message of a reading error, with the line where it was found.
