@@ -1,5 +1,6 @@
-//! `.fmu` archives: modelDescription.xml, `binaries/linux64/<id>.so`, documentation and
-//! resources, zipped with fixed timestamps so that the same build gives the same bytes.
+//! `.fmu` archives: modelDescription.xml, `binaries/linux64/<id>.so` (and binaries of other
+//! platforms built elsewhere, [`write_fmu_with_binaries`]), documentation and resources,
+//! zipped with fixed timestamps so that the same build gives the same bytes.
 
 use std::io::Write;
 use std::path::Path;
@@ -11,6 +12,49 @@ use zip::{CompressionMethod, DateTime, ZipWriter};
 
 use crate::variables::Start;
 use crate::ModelDescription;
+
+/// The FMI 2.0 platform folder of the binary this build ships.
+pub const PLATFORM: &str = "linux64";
+
+/// The 34 functions an FMI 2.0 Co-Simulation binary exports (fmi2Functions.h without the
+/// Model Exchange ones), in the header's order: what a binary of another platform must
+/// export before it goes into an archive (`formation_study::pack::platforms`).
+pub const FMI2_FUNCTIONS: [&str; 34] = [
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
 
 /// What goes into one archive.
 pub struct FmuPackage<'a> {
@@ -67,6 +111,18 @@ pub(crate) fn documentation_html(desc: &ModelDescription, body_html: &str) -> St
 
 /// Writes the archive to `out`.
 pub fn write_fmu(pkg: &FmuPackage, out: &Path) -> Result<(), String> {
+    write_fmu_with_binaries(pkg, &[], out)
+}
+
+/// [`write_fmu`] with binaries of other platforms: each `(entry, bytes)` goes in as
+/// `entry` (`binaries/<platform>/<id>.<ext>`, checked by the caller) right after the
+/// native binary and in the order given, so that an archive without them has the bytes
+/// [`write_fmu`] always wrote.
+pub fn write_fmu_with_binaries(
+    pkg: &FmuPackage,
+    extra: &[(String, Vec<u8>)],
+    out: &Path,
+) -> Result<(), String> {
     let binary = std::fs::read(pkg.binary).map_err(|e| {
         format!(
             "cannot read the FMU binary {}: {e}; build it first with `cargo build --release --workspace`",
@@ -94,13 +150,14 @@ pub fn write_fmu(pkg: &FmuPackage, out: &Path) -> Result<(), String> {
             pkg.desc.to_xml().into_bytes(),
             opts,
         ),
-        (format!("binaries/linux64/{id}.so"), binary, bin_opts),
-        (
-            "documentation/index.html".into(),
-            documentation_html(pkg.desc, &pkg.documentation).into_bytes(),
-            opts,
-        ),
+        (format!("binaries/{PLATFORM}/{id}.so"), binary, bin_opts),
     ];
+    extra_binaries(&mut entries, extra, bin_opts)?;
+    entries.push((
+        "documentation/index.html".into(),
+        documentation_html(pkg.desc, &pkg.documentation).into_bytes(),
+        opts,
+    ));
     for (name, data) in &pkg.resources {
         entries.push((format!("resources/{name}"), data.clone(), opts));
     }
@@ -119,6 +176,25 @@ pub fn write_fmu(pkg: &FmuPackage, out: &Path) -> Result<(), String> {
             e.error
         )
     })?;
+    Ok(())
+}
+
+/// Appends the binaries of other platforms to `entries`; an entry outside `binaries/` or
+/// one already there (the native binary, a platform given twice) is a caller's bug that
+/// would make an archive with two files of one name, which unzip tools treat differently.
+pub fn extra_binaries<O: Copy>(
+    entries: &mut Vec<(String, Vec<u8>, O)>,
+    extra: &[(String, Vec<u8>)],
+    opts: O,
+) -> Result<(), String> {
+    for (name, data) in extra {
+        if !name.starts_with("binaries/") || entries.iter().any(|(n, _, _)| n == name) {
+            return Err(format!(
+                "cannot add {name} to the archive: binaries go under binaries/<platform>/, once each"
+            ));
+        }
+        entries.push((name.clone(), data.clone(), opts));
+    }
     Ok(())
 }
 

@@ -1,5 +1,6 @@
 //! FMI 3.0 `.fmu` archives: modelDescription.xml (FMI 3.0), `binaries/x86_64-linux/<id>.so`
-//! (the model's FMI 3.0 `cdylib`, `lib<id>_fmi3.so`, under the model identifier's name),
+//! (the model's FMI 3.0 `cdylib`, `lib<id>_fmi3.so`, under the model identifier's name; and
+//! binaries of other platforms built elsewhere, [`write_fmu3_with_binaries`]),
 //! documentation and resources, zipped with fixed timestamps like the FMI 2.0 archives of
 //! `fmi2_slave::package`, so that the same build gives the same bytes.
 
@@ -16,6 +17,88 @@ use crate::ffi3::fmi3_type_name;
 
 /// The FMI 3.0 platform tuple of the binaries this build ships.
 pub const PLATFORM: &str = "x86_64-linux";
+
+/// Every function of fmi3Functions.h, as `crate::export_fmu3!` exports them: what a binary
+/// of another platform must export before it goes into an archive
+/// (`formation_study::pack::platforms`; its unit test checks this list against the
+/// exports of this build's `libuav_fmi3.so`).
+pub const FMI3_FUNCTIONS: [&str; 75] = [
+    "fmi3GetVersion",
+    "fmi3SetDebugLogging",
+    "fmi3InstantiateModelExchange",
+    "fmi3InstantiateCoSimulation",
+    "fmi3InstantiateScheduledExecution",
+    "fmi3FreeInstance",
+    "fmi3EnterInitializationMode",
+    "fmi3ExitInitializationMode",
+    "fmi3EnterEventMode",
+    "fmi3Terminate",
+    "fmi3Reset",
+    "fmi3GetFloat32",
+    "fmi3GetFloat64",
+    "fmi3GetInt8",
+    "fmi3GetUInt8",
+    "fmi3GetInt16",
+    "fmi3GetUInt16",
+    "fmi3GetInt32",
+    "fmi3GetUInt32",
+    "fmi3GetInt64",
+    "fmi3GetUInt64",
+    "fmi3GetBoolean",
+    "fmi3GetString",
+    "fmi3GetBinary",
+    "fmi3GetClock",
+    "fmi3SetFloat32",
+    "fmi3SetFloat64",
+    "fmi3SetInt8",
+    "fmi3SetUInt8",
+    "fmi3SetInt16",
+    "fmi3SetUInt16",
+    "fmi3SetInt32",
+    "fmi3SetUInt32",
+    "fmi3SetInt64",
+    "fmi3SetUInt64",
+    "fmi3SetBoolean",
+    "fmi3SetString",
+    "fmi3SetBinary",
+    "fmi3SetClock",
+    "fmi3GetNumberOfVariableDependencies",
+    "fmi3GetVariableDependencies",
+    "fmi3GetFMUState",
+    "fmi3SetFMUState",
+    "fmi3FreeFMUState",
+    "fmi3SerializedFMUStateSize",
+    "fmi3SerializeFMUState",
+    "fmi3DeserializeFMUState",
+    "fmi3GetDirectionalDerivative",
+    "fmi3GetAdjointDerivative",
+    "fmi3EnterConfigurationMode",
+    "fmi3ExitConfigurationMode",
+    "fmi3GetIntervalDecimal",
+    "fmi3GetIntervalFraction",
+    "fmi3GetShiftDecimal",
+    "fmi3GetShiftFraction",
+    "fmi3SetIntervalDecimal",
+    "fmi3SetIntervalFraction",
+    "fmi3SetShiftDecimal",
+    "fmi3SetShiftFraction",
+    "fmi3EvaluateDiscreteStates",
+    "fmi3UpdateDiscreteStates",
+    "fmi3EnterContinuousTimeMode",
+    "fmi3CompletedIntegratorStep",
+    "fmi3SetTime",
+    "fmi3SetContinuousStates",
+    "fmi3GetContinuousStateDerivatives",
+    "fmi3GetEventIndicators",
+    "fmi3GetContinuousStates",
+    "fmi3GetNominalsOfContinuousStates",
+    "fmi3GetNumberOfEventIndicators",
+    "fmi3GetNumberOfContinuousStates",
+    "fmi3EnterStepMode",
+    "fmi3GetOutputDerivatives",
+    "fmi3DoStep",
+    "fmi3ActivateModelPartition",
+];
 
 /// documentation/index.html: the given prose, the interface and the variable table in FMI
 /// 3.0 terms.
@@ -71,6 +154,16 @@ fn documentation_html(pkg: &FmuPackage) -> String {
 
 /// Writes the FMI 3.0 archive to `out`; `pkg.binary` is the FMI 3.0 `cdylib`.
 pub fn write_fmu3(pkg: &FmuPackage, out: &Path) -> Result<(), String> {
+    write_fmu3_with_binaries(pkg, &[], out)
+}
+
+/// [`write_fmu3`] with binaries of other platforms, `(binaries/<tuple>/<id>.<ext>, bytes)`,
+/// right after the native one (see `fmi2_slave::package::write_fmu_with_binaries`).
+pub fn write_fmu3_with_binaries(
+    pkg: &FmuPackage,
+    extra: &[(String, Vec<u8>)],
+    out: &Path,
+) -> Result<(), String> {
     let binary = std::fs::read(pkg.binary).map_err(|e| {
         format!(
             "cannot read the FMI 3.0 FMU binary {}: {e}; build it first with `cargo build --release --workspace`",
@@ -109,12 +202,13 @@ pub fn write_fmu3(pkg: &FmuPackage, out: &Path) -> Result<(), String> {
             opts,
         ),
         (format!("binaries/{PLATFORM}/{id}.so"), binary, bin_opts),
-        (
-            "documentation/index.html".into(),
-            documentation_html(pkg).into_bytes(),
-            opts,
-        ),
     ];
+    fmi2_slave::package::extra_binaries(&mut entries, extra, bin_opts)?;
+    entries.push((
+        "documentation/index.html".into(),
+        documentation_html(pkg).into_bytes(),
+        opts,
+    ));
     for (name, data) in &pkg.resources {
         entries.push((format!("resources/{name}"), data.clone(), opts));
     }

@@ -5,7 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
-use fmi2_slave::package::{write_fmu, FmuPackage};
+use fmi2_slave::package::{write_fmu_with_binaries, FmuPackage};
+
+pub mod platforms;
 
 /// The FMI version of the packed archives.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,6 +54,15 @@ const LIBRARY_PACKAGES: &[&str] = &[
     "fmu-ugv-export3",
     "fmu-network-export3",
 ];
+
+/// The cargo package whose cdylib is the library `crate_lib` (`uav_fmi3` ->
+/// `fmu-uav-export3`), for the build command in an error.
+fn package_of(crate_lib: &str) -> String {
+    match crate_lib.strip_suffix("_fmi3") {
+        Some(m) => format!("fmu-{m}-export3"),
+        None => format!("fmu-{crate_lib}-export"),
+    }
+}
 
 /// Folder holding the FMI 2.0 FMU shared libraries of this build.
 pub fn library_dir() -> anyhow::Result<PathBuf> {
@@ -149,6 +160,19 @@ pub fn pack_builtin_version(
     network: &NetworkConfig,
     version: FmiVersion,
 ) -> anyhow::Result<PackedFmus> {
+    pack_builtin_with(out_dir, network, version, &[])
+}
+
+/// [`pack_builtin_version`] with the binaries of other platforms of `add` (from
+/// [`platforms::parse_add_binaries`]) in each archive next to the native one. Every
+/// binary is found and checked before any archive is written, so that a refusal leaves
+/// no FMU of a half-merged set behind.
+pub fn pack_builtin_with(
+    out_dir: &Path,
+    network: &NetworkConfig,
+    version: FmiVersion,
+    add: &[platforms::AddBinaries],
+) -> anyhow::Result<PackedFmus> {
     let lib = library_dir_for(version)?;
     std::fs::create_dir_all(out_dir)
         .with_context(|| format!("cannot create the output folder {}", out_dir.display()))?;
@@ -168,7 +192,31 @@ pub fn pack_builtin_version(
             )],
         ),
     ];
-    for (desc, name, documentation, resources) in packs {
+    let mut extras = Vec::new();
+    for ((desc, name, _, _), crate_lib) in packs.iter().zip(libraries(version)) {
+        if add.is_empty() {
+            extras.push(Vec::new());
+            continue;
+        }
+        let fmu = format!("{name}.fmu");
+        let package = package_of(crate_lib);
+        // the identifier the archive's binaries are named by, as the writers read it
+        let id = fmi2_model::parse(&desc.to_xml())
+            .ok()
+            .and_then(|md| md.co_simulation.map(|c| c.model_identifier))
+            .with_context(|| format!("{fmu}: the description has no Co-Simulation model identifier"))?;
+        extras.push(platforms::collect(
+            version,
+            add,
+            &platforms::FmuBinary {
+                fmu: &fmu,
+                id: &id,
+                crate_lib,
+                package: &package,
+            },
+        )?);
+    }
+    for ((desc, name, documentation, resources), extra) in packs.into_iter().zip(extras) {
         let binary = match version {
             FmiVersion::V2 => lib.join(format!("lib{name}.so")),
             FmiVersion::V3 => lib.join(format!("lib{name}_fmi3.so")),
@@ -181,8 +229,8 @@ pub fn pack_builtin_version(
         };
         let out = out_dir.join(format!("{name}.fmu"));
         match version {
-            FmiVersion::V2 => write_fmu(&pkg, &out),
-            FmiVersion::V3 => fmi3_slave::package3::write_fmu3(&pkg, &out),
+            FmiVersion::V2 => write_fmu_with_binaries(&pkg, &extra, &out),
+            FmiVersion::V3 => fmi3_slave::package3::write_fmu3_with_binaries(&pkg, &extra, &out),
         }
         .map_err(anyhow::Error::msg)?;
     }

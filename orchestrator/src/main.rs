@@ -165,6 +165,12 @@ enum Command {
         /// Co-Simulation, binaries/x86_64-linux).
         #[arg(long, default_value = "2", value_parser = ["2", "3"])]
         fmi_version: String,
+        /// Also put the binaries of PLATFORM, built elsewhere, into each FMU: DIR holds
+        /// cargo's output (libuav.so, uav.dll, libuav_fmi3.dylib, ...) or the FMU's names
+        /// (uav.dll, ...). PLATFORM: FMI 2.0 win64, win32, linux32, darwin64, darwin32;
+        /// FMI 3.0 a tuple such as x86_64-windows, aarch64-linux, aarch64-darwin. Repeatable.
+        #[arg(long = "add-binaries", value_name = "PLATFORM=DIR")]
+        add_binaries: Vec<String>,
     },
     /// Run a campaign: the cases of a design over a base scenario, on local worker
     /// processes; writes DIR/campaign.csv, summary.md, summary.html and cases/<id>/.
@@ -492,12 +498,14 @@ fn dispatch(cli: Cli) -> Result<()> {
             out,
             scenario,
             fmi_version,
+            add_binaries,
         } => {
             let version = match fmi_version.as_str() {
                 "3" => formation_study::pack::FmiVersion::V3,
                 _ => formation_study::pack::FmiVersion::V2,
             };
-            pack(&out, scenario.as_deref(), version, quiet)
+            let add = formation_study::pack::platforms::parse_add_binaries(version, &add_binaries)?;
+            pack(&out, scenario.as_deref(), version, &add, quiet)
         }
         Command::ExportSsp { scenario, out } => export_ssp(scenario.as_deref(), out, quiet),
         Command::ExportFmu { scenario, out } => export_fmu(scenario.as_deref(), out, quiet),
@@ -848,6 +856,7 @@ fn pack(
     out: &std::path::Path,
     scenario: Option<&std::path::Path>,
     version: formation_study::pack::FmiVersion,
+    add: &[formation_study::pack::platforms::AddBinaries],
     quiet: bool,
 ) -> Result<()> {
     let net = match scenario {
@@ -860,7 +869,7 @@ fn pack(
             out.display()
         ))
     })?;
-    let p = formation_study::pack::pack_builtin_version(out, &net, version)?;
+    let p = formation_study::pack::pack_builtin_with(out, &net, version, add)?;
     if !quiet {
         println!(
             "{}\n{}\n{}",
