@@ -333,8 +333,8 @@ pub fn parse_add_binaries(version: FmiVersion, specs: &[String]) -> anyhow::Resu
     Ok(out)
 }
 
-/// The functions a binary of `version` must export.
-fn functions(version: FmiVersion) -> &'static [&'static str] {
+/// The functions a binary of `version` must export (the tests build binaries from it).
+pub fn functions(version: FmiVersion) -> &'static [&'static str] {
     match version {
         FmiVersion::V2 => &fmi2_slave::package::FMI2_FUNCTIONS,
         FmiVersion::V3 => &fmi3_slave::package3::FMI3_FUNCTIONS,
@@ -457,9 +457,8 @@ pub(crate) fn collect(
             .collect();
         let target = p.os.rust_target(p.archs[0]);
         let build = format!(
-            "`cargo build --release -p {} --target {target}` on or for {} gives it as target/{target}/release/{}",
+            "`cargo build --release -p {} --target {target}` writes it to target/{target}/release/{}",
             fmu.package,
-            p.expected(),
             file_name(&tried[0])
         );
         let Some(path) = tried.iter().find(|t| t.is_file()) else {
