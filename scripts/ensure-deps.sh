@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # System packages the build needs: libclang for the `fmi` crate's bindgen, a C compiler
 # for the test FMU written in C, and the tests need: headless Chromium for the web pages'
-# browser test (tests/test_browser.py). Installs them only when missing (Debian/Ubuntu, as
+# browser test (tests/test_browser.py), the aarch64 and i686 Linux cross compilers for the
+# second-platform builds `pack --add-binaries` merges (orchestrator/tests/pack_platforms.rs,
+# tests/test_platforms.py; measured 2026-12-24: 34 s of apt-get update and install with the
+# downloads, 20 s from apt's cache). Installs them only when missing (Debian/Ubuntu, as
 # root or with sudo).
 set -euo pipefail
 need=()
@@ -18,6 +21,8 @@ else
   have_libclang || need+=(libclang-dev)
 fi
 command -v cc >/dev/null 2>&1 || need+=(gcc)
+command -v aarch64-linux-gnu-gcc >/dev/null 2>&1 || need+=(gcc-aarch64-linux-gnu)
+command -v i686-linux-gnu-gcc >/dev/null 2>&1 || need+=(gcc-i686-linux-gnu)
 command -v python3 >/dev/null 2>&1 || need+=(python3 python3-venv)
 # Debian's package is `chromium` (Ubuntu's is a snap wrapper: install it by hand there).
 command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || need+=(chromium)
