@@ -537,6 +537,34 @@ mod tests {
         assert_eq!(exported.len(), fmi3_slave::package3::FMI3_FUNCTIONS.len());
     }
 
+    /// Likewise for FMI 2.0: this build's libuav.so passes as linux64 and exports exactly
+    /// the 34 functions of FMI2_FUNCTIONS.
+    #[test]
+    fn the_fmi2_function_list_is_exactly_what_export_fmu_exports() {
+        let dir = crate::pack::library_dir_for(FmiVersion::V2).unwrap();
+        let data = std::fs::read(dir.join("libuav.so")).unwrap();
+        let native = Platform::of(FmiVersion::V2, "linux64").unwrap();
+        assert_eq!(binary_problem(FmiVersion::V2, &native, &data), None);
+        let file = object::File::parse(&*data).unwrap();
+        let mut exported: Vec<String> = file
+            .exports()
+            .unwrap()
+            .flatten()
+            .filter_map(|e| match e.name() {
+                object::read::NameOrOrdinal::Name(n) => Some(String::from_utf8_lossy(n).into_owned()),
+                _ => None,
+            })
+            .filter(|n| n.starts_with("fmi2"))
+            .collect();
+        exported.sort();
+        let mut listed: Vec<String> = fmi2_slave::package::FMI2_FUNCTIONS
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        listed.sort();
+        assert_eq!(exported, listed);
+    }
+
     #[test]
     fn every_library_has_a_cargo_package() {
         for lib in crate::pack::libraries(FmiVersion::V2)
