@@ -161,10 +161,10 @@ enum Command {
         /// Take the network from this scenario's [network] (default: the paper's).
         #[arg(long)]
         scenario: Option<PathBuf>,
-        /// FMI version of the archives: 2 (FMI 2.0, the default) or 3 (FMI 3.0
-        /// Co-Simulation, binaries/x86_64-linux).
-        #[arg(long, default_value = "2", value_parser = ["2", "3"])]
-        fmi_version: String,
+        /// FMI version of the archives: 2 (FMI 2.0) or 3 (FMI 3.0 Co-Simulation,
+        /// binaries/x86_64-linux); default: the --scenario's [builtin] fmi_version, else 2.
+        #[arg(long, value_parser = ["2", "3"])]
+        fmi_version: Option<String>,
         /// Also put the binaries of PLATFORM, built elsewhere, into each FMU: DIR holds
         /// cargo's output (libuav.so, uav.dll, libuav_fmi3.dylib, ...) or the FMU's names
         /// (uav.dll, ...). PLATFORM: FMI 2.0 win64, win32, linux32, darwin64, darwin32;
@@ -500,12 +500,17 @@ fn dispatch(cli: Cli) -> Result<()> {
             fmi_version,
             add_binaries,
         } => {
-            let version = match fmi_version.as_str() {
-                "3" => formation_study::pack::FmiVersion::V3,
-                _ => formation_study::pack::FmiVersion::V2,
+            let sc = scenario.as_deref().map(study::scenario_from_file).transpose()?;
+            let version = match fmi_version.as_deref() {
+                Some("3") => formation_study::pack::FmiVersion::V3,
+                Some(_) => formation_study::pack::FmiVersion::V2,
+                // the version the scenario runs its builtin FMUs as
+                None => sc
+                    .as_ref()
+                    .map_or(formation_study::pack::FmiVersion::V2, study::fmi_version),
             };
             let add = formation_study::pack::platforms::parse_add_binaries(version, &add_binaries)?;
-            pack(&out, scenario.as_deref(), version, &add, quiet)
+            pack(&out, sc.as_ref(), version, &add, quiet)
         }
         Command::ExportSsp { scenario, out } => export_ssp(scenario.as_deref(), out, quiet),
         Command::ExportFmu { scenario, out } => export_fmu(scenario.as_deref(), out, quiet),
@@ -854,13 +859,13 @@ fn write_generated(kind: ScenarioKind, quiet: bool) -> Result<()> {
 /// `pack`: the project's FMUs from this build.
 fn pack(
     out: &std::path::Path,
-    scenario: Option<&std::path::Path>,
+    scenario: Option<&cosim::Scenario>,
     version: formation_study::pack::FmiVersion,
     add: &[formation_study::pack::platforms::AddBinaries],
     quiet: bool,
 ) -> Result<()> {
     let net = match scenario {
-        Some(p) => study::network_config(&study::scenario_from_file(p)?),
+        Some(sc) => study::network_config(sc),
         None => fmu_network_paper(),
     };
     std::fs::create_dir_all(out).map_err(|e| {

@@ -172,3 +172,53 @@ fn a_scenario_that_says_fmi_version_3_packs_fmi3_and_one_that_says_4_is_refused(
     let eff = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
     assert!(eff.contains("[builtin]\nfmi_version = 2\n"), "{eff}");
 }
+
+/// The fmiVersion of the modelDescription.xml in the FMU at `path`.
+fn fmi_version_in(path: &Path) -> String {
+    let mut z = zip::ZipArchive::new(std::fs::File::open(path).unwrap()).unwrap();
+    let mut xml = String::new();
+    z.by_name("modelDescription.xml")
+        .unwrap()
+        .read_to_string(&mut xml)
+        .unwrap();
+    let at = xml.find("fmiVersion=\"").unwrap() + "fmiVersion=\"".len();
+    xml[at..at + 3].to_owned()
+}
+
+/// `pack --scenario FILE` packs the FMI version the scenario runs its builtin FMUs as
+/// (`[builtin] fmi_version`), and `--fmi-version` overrides it.
+#[test]
+fn pack_with_a_scenario_packs_its_fmi_version_unless_the_flag_says_otherwise() {
+    let dir = tempfile::tempdir().unwrap();
+    let paper = std::fs::read_to_string(repo().join("scenarios/paper.toml")).unwrap();
+    let file = dir.path().join("paper3.toml");
+    std::fs::write(&file, format!("{paper}\n[builtin]\nfmi_version = 3\n")).unwrap();
+    for (extra, expected) in [(None, "3.0"), (Some("2"), "2.0"), (Some("3"), "3.0")] {
+        let out = dir.path().join(format!("fmus-{}", extra.unwrap_or("default")));
+        let mut args = vec![
+            "-q",
+            "pack",
+            "--scenario",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if let Some(v) = extra {
+            args.extend(["--fmi-version", v]);
+        }
+        let (code, _, stderr) = run_cli(&args, &repo());
+        assert_eq!(code, 0, "{stderr}");
+        for m in ["uav", "ugv", "network"] {
+            assert_eq!(
+                fmi_version_in(&out.join(format!("{m}.fmu"))),
+                expected,
+                "{m}.fmu with {extra:?}"
+            );
+        }
+    }
+    // Without a scenario the default stays FMI 2.0.
+    let out = dir.path().join("fmus-paper");
+    let (code, _, stderr) = run_cli(&["-q", "pack", "--out", out.to_str().unwrap()], &repo());
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(fmi_version_in(&out.join("uav.fmu")), "2.0");
+}
