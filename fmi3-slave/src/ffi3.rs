@@ -1260,7 +1260,9 @@ unsafe fn put<T>(p: *mut T, x: T) -> bool {
 /// `fmi3DoStep`: one communication step. The four outputs are written on every return:
 /// no event handling is ever needed, the FMU never asks to terminate and never returns
 /// early, and `lastSuccessfulTime` is the time the instance reached (`t + h` after a
-/// successful step, the unchanged time after a refused one).
+/// successful step, the unchanged time after a refused one). A NULL output pointer is
+/// refused (the non-NULL ones written) before the step reaches the model, which stays as
+/// it was.
 ///
 /// # Safety
 /// `c` is NULL or a live instance of `M` used by no other call meanwhile; each output
@@ -1279,14 +1281,29 @@ pub unsafe fn do_step<M: Model>(
     const F: &str = "fmi3DoStep";
     let flags = || {
         // SAFETY: each pointer is NULL or writable (this function's contract).
-        let a = unsafe { put(event_handling_needed, false) };
+        unsafe { put(event_handling_needed, false) };
         // SAFETY: as above.
-        let b = unsafe { put(terminate_simulation, false) };
+        unsafe { put(terminate_simulation, false) };
         // SAFETY: as above.
-        let e = unsafe { put(early_return, false) };
-        a && b && e
+        unsafe { put(early_return, false) };
     };
+    let any_null = event_handling_needed.is_null()
+        || terminate_simulation.is_null()
+        || early_return.is_null()
+        || last_successful_time.is_null();
     let st = with3(c, F, |comp| {
+        if any_null {
+            // Refused before the model sees the step: an fmi3Error after a step that was
+            // taken (or refused by the model, leaving it in its error state) would change
+            // the instance behind a call that reports failure.
+            flags();
+            // SAFETY: NULL or writable (this function's contract).
+            unsafe { put(last_successful_time, comp.time) };
+            return comp.error(
+                F,
+                "eventHandlingNeeded, terminateSimulation, earlyReturn or lastSuccessfulTime is NULL",
+            );
+        }
         // SAFETY: the live inner component (this function's contract).
         let st = unsafe { f2::do_step::<M>(comp.inner, t, h, fmi2Boolean::from(no_set_prior)) };
         if st < fmi3Error {
@@ -1299,15 +1316,9 @@ pub unsafe fn do_step<M: Model>(
                 comp.time = reached;
             }
         }
-        let ok_flags = flags();
-        // SAFETY: as above.
-        let ok_last = unsafe { put(last_successful_time, comp.time) };
-        if !(ok_flags && ok_last) {
-            return comp.error(
-                F,
-                "eventHandlingNeeded, terminateSimulation, earlyReturn or lastSuccessfulTime is NULL",
-            );
-        }
+        flags();
+        // SAFETY: not NULL (checked above) and writable (this function's contract).
+        unsafe { put(last_successful_time, comp.time) };
         st
     });
     if st == fmi3Error && c.is_null() {

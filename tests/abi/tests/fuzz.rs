@@ -52,17 +52,20 @@
 //! * `FUZZ_ONLY` — run just this sequence number (with `--nocapture`, its trace is printed).
 
 mod common;
+#[macro_use]
+#[path = "common/fuzzing.rs"]
+mod fuzzing;
 
 use std::ffi::{c_char, CString};
 use std::ptr;
-use std::time::Instant;
 
 use common::*;
 use fmi2_slave::ffi::{
     fmi2Boolean, fmi2Byte, fmi2Component, fmi2Discard, fmi2Error, fmi2FMUstate, fmi2Fatal, fmi2Integer,
     fmi2OK, fmi2Real, fmi2Status, fmi2String, fmi2ValueReference,
 };
-use fmi2_slave::{Causality, Start, VarType, Variable};
+use fmi2_slave::VarType;
+use fuzzing::*;
 
 /// Sequences per FMU when `FUZZ_SEQUENCES` is not set.
 const DEFAULT_SEQUENCES: u64 = 10_000;
@@ -76,124 +79,9 @@ const MAX_SLOTS: usize = 4;
 const MAX_STATES: usize = 6;
 const NAMES: [&str; 8] = ["fz0", "fz1", "fz2", "fz3", "fz4", "fz5", "fz6", "fz7"];
 const TWIN_NAMES: [&str; 8] = ["tw0", "tw1", "tw2", "tw3", "tw4", "tw5", "tw6", "tw7"];
-const CATEGORIES: [&str; 5] = [
-    "logEvents",
-    "logStatusWarning",
-    "logStatusError",
-    "logStatusFatal",
-    "logCalls",
-];
-
-// ---------------------------------------------------------------------------------------
-// Configuration and the generator.
-
-fn env_u64(name: &str) -> Option<u64> {
-    let v = std::env::var(name).ok()?;
-    let t = v.trim().replace('_', "");
-    let parsed = match t.strip_prefix("0x") {
-        Some(hex) => u64::from_str_radix(hex, 16),
-        None => t.parse(),
-    };
-    Some(parsed.unwrap_or_else(|_| panic!("{name}={v:?} is not a number")))
-}
-
-/// splitmix64: tiny, fast, and good enough to drive a fuzzer deterministically.
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Rng {
-        let mut r = Rng(seed);
-        r.next_u64();
-        r
-    }
-
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    fn chance(&mut self, p: f64) -> bool {
-        self.unit() < p
-    }
-
-    fn pick<T: Copy>(&mut self, xs: &[T]) -> T {
-        xs[self.below(xs.len())]
-    }
-}
-
-// ---------------------------------------------------------------------------------------
-// What the fuzzer knows about an FMU.
-
-struct Vars {
-    kind: Kind,
-    n: u32,
-    reals: Vec<fmi2ValueReference>,
-    inputs: Vec<fmi2ValueReference>,
-    outputs: Vec<fmi2ValueReference>,
-    /// Real parameters, without `max_internal_step` (see [`Vars::max_step`]).
-    params: Vec<fmi2ValueReference>,
-    /// `max_internal_step` is only set to values that keep every step cheap.
-    max_step: Option<fmi2ValueReference>,
-    ints: Vec<fmi2ValueReference>,
-    bools: Vec<fmi2ValueReference>,
-    strings: Vec<fmi2ValueReference>,
-}
-
-impl Vars {
-    fn new(kind: Kind) -> Vars {
-        let max_step = kind.desc().vars.find("max_internal_step").map(|v| v as u32);
-        let params = kind.vrs_where(|v| v.ty == VarType::Real && v.causality == Causality::Parameter);
-        Vars {
-            kind,
-            n: kind.desc().vars.len() as u32,
-            reals: kind.reals(),
-            inputs: kind.inputs(),
-            outputs: kind.outputs(),
-            params: params.into_iter().filter(|v| Some(*v) != max_step).collect(),
-            max_step,
-            ints: kind.vrs_where(|v| v.ty == VarType::Integer),
-            bools: kind.vrs_where(|v| v.ty == VarType::Boolean),
-            strings: kind.vrs_where(|v| v.ty == VarType::String),
-        }
-    }
-
-    fn var(&self, vr: fmi2ValueReference) -> Option<&'static Variable> {
-        self.kind.desc().vars.get(vr as usize)
-    }
-
-    fn of_type(&self, ty: VarType) -> &[fmi2ValueReference] {
-        match ty {
-            VarType::Real => &self.reals,
-            // the export layer has no Enumeration variables (VarTable::push refuses them)
-            VarType::Integer | VarType::Enumeration => &self.ints,
-            VarType::Boolean => &self.bools,
-            VarType::String => &self.strings,
-        }
-    }
-}
 
 // ---------------------------------------------------------------------------------------
 // The shadow state machine.
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Fsm {
-    Instantiated,
-    Init,
-    Step,
-    Terminated,
-    Error,
-}
 
 #[derive(Clone, Copy, Debug)]
 struct Shadow {
@@ -224,23 +112,6 @@ impl Shadow {
     }
 }
 
-/// The tolerance of the layer for matching a communication point (instance.rs).
-fn tol(t: f64) -> f64 {
-    1e-9 * t.abs().max(1.0)
-}
-
-fn settable(v: &Variable, fsm: Fsm) -> bool {
-    match fsm {
-        Fsm::Instantiated | Fsm::Init => v.settable_before_init(),
-        Fsm::Step => v.settable_after_init(),
-        _ => false,
-    }
-}
-
-fn in_range(v: &Variable, x: f64) -> bool {
-    !(v.min.is_some_and(|m| x < m) || v.max.is_some_and(|m| x > m))
-}
-
 // ---------------------------------------------------------------------------------------
 // One sequence.
 
@@ -266,15 +137,6 @@ struct Blob {
     snap: Shadow,
 }
 
-#[derive(Default, Clone, Copy)]
-struct Stats {
-    sequences: u64,
-    calls: u64,
-    illegal: u64,
-    legal_errors: u64,
-    compared: u64,
-}
-
 struct Seq<'a> {
     vars: &'a Vars,
     rng: Rng,
@@ -288,22 +150,6 @@ struct Seq<'a> {
     next_name: usize,
     trace: Option<Vec<String>>,
     stats: Stats,
-}
-
-macro_rules! ensure {
-    ($cond:expr, $($arg:tt)*) => {
-        if !$cond {
-            return Err(format!($($arg)*));
-        }
-    };
-}
-
-macro_rules! trace {
-    ($s:expr, $($arg:tt)*) => {
-        if let Some(t) = $s.trace.as_mut() {
-            t.push(format!($($arg)*));
-        }
-    };
 }
 
 /// The entries logged since the last drain, checking the `"%s"` format of each.
@@ -329,22 +175,6 @@ fn check_status(func: &str, st: fmi2Status) -> Result<(), String> {
         "{func} returned fmi2Fatal: the layer caught a panic"
     );
     Ok(())
-}
-
-fn nullable<T>(v: &[T], null: bool) -> *const T {
-    if null {
-        ptr::null()
-    } else {
-        v.as_ptr()
-    }
-}
-
-fn nullable_mut<T>(v: &mut [T], null: bool) -> *mut T {
-    if null {
-        ptr::null_mut()
-    } else {
-        v.as_mut_ptr()
-    }
 }
 
 /// Arguments of one getter or setter call.
@@ -457,61 +287,19 @@ impl<'a> Seq<'a> {
     // --- argument generators --------------------------------------------------------------
 
     fn time_point(&mut self, time: f64) -> f64 {
-        match self.rng.below(40) {
-            0 => time + 0.5,
-            1 => time - H,
-            2 => f64::NAN,
-            3 => f64::INFINITY,
-            4 => -time - 1.0,
-            5 => time + 0.4 * tol(time),
-            6 => time + 3.0 * tol(time),
-            _ => time,
-        }
+        time_point(&mut self.rng, time)
     }
 
     fn step_size(&mut self) -> f64 {
-        match self.rng.below(40) {
-            0 => 0.0,
-            1 => -H,
-            2 => f64::NAN,
-            3 => f64::INFINITY,
-            4 => f64::NEG_INFINITY,
-            5 => 1e5,
-            6 => 1e9,
-            7 => 1e300,
-            8 => f64::MAX,
-            9 => 5e-324,
-            10 => 2.0 * H,
-            11 => 5.0 * H,
-            12 => 0.01,
-            13 => 0.1,
-            _ => H,
-        }
+        step_size(&mut self.rng)
     }
 
     fn count(&mut self) -> usize {
-        match self.rng.below(20) {
-            0 => 0,
-            1 => 40,
-            2..=4 => 1,
-            _ => 1 + self.rng.below(5),
-        }
+        count(&mut self.rng)
     }
 
-    /// Value references: mostly from `pool`, some of another type, unknown or huge.
     fn vrs(&mut self, pool: &[fmi2ValueReference], n: usize, ty: VarType) -> Vec<fmi2ValueReference> {
-        let n_vars = self.vars.n;
-        (0..n)
-            .map(|_| match self.rng.below(40) {
-                0 => n_vars,
-                1 => u32::MAX,
-                2 => 1_000_000,
-                3 | 4 => self.rng.below(n_vars as usize) as u32,
-                5 if ty != VarType::Real => self.rng.pick(&self.vars.reals.clone()),
-                _ if pool.is_empty() => self.rng.below(n_vars as usize) as u32,
-                _ => pool[self.rng.below(pool.len())],
-            })
-            .collect()
+        vrs(&mut self.rng, self.vars, pool, n, ty)
     }
 
     fn access(&mut self, pool: &[fmi2ValueReference], ty: VarType) -> Access {
@@ -524,55 +312,11 @@ impl<'a> Seq<'a> {
     }
 
     fn real_value(&mut self, vr: fmi2ValueReference) -> f64 {
-        let v = self.vars.var(vr);
-        if Some(vr) == self.vars.max_step {
-            return self.rng.pick(&[1e-3, 1e-3, 2e-3, 1e9, 0.0, -1.0, f64::NAN]);
-        }
-        let start = match v.and_then(|v| v.start.as_ref()) {
-            Some(Start::Real(x)) => *x,
-            _ => 0.0,
-        };
-        let min = v.and_then(|v| v.min);
-        let max = v.and_then(|v| v.max);
-        // The actuator fault window: mostly edges inside the few steps a sequence makes, so
-        // that faults switch on and off while it runs; sometimes a non-finite or far edge.
-        if v.is_some_and(|v| v.name.starts_with("act_fault_")) {
-            return self.rng.pick(&[
-                T0,
-                T0 + 3.0 * H,
-                T0 + 10.0 * H,
-                T0 + 40.0 * H,
-                -1.0,
-                1e300,
-                f64::NAN,
-                f64::INFINITY,
-            ]);
-        }
-        match self.rng.below(40) {
-            0 => f64::NAN,
-            1 => f64::INFINITY,
-            2 => f64::NEG_INFINITY,
-            3 => min.map_or(-1e300, |m| m - 1.0),
-            4 => max.filter(|m| m.is_finite()).map_or(1e300, |m| m + 1.0),
-            5 => min.unwrap_or(0.0),
-            6 => -start,
-            7..=19 if v.is_some_and(|v| v.causality == Causality::Parameter) => {
-                start * (0.5 + 1.5 * self.rng.unit())
-            }
-            _ => (self.rng.unit() - 0.5) * self.rng.pick(&[0.02, 0.2, 2.0, 20.0]),
-        }
+        real_value(&mut self.rng, self.vars, vr)
     }
 
     fn string_value(&mut self) -> &'static str {
-        self.rng.pick(&[
-            "observer",
-            "observer",
-            "leader",
-            "observer_naive",
-            "bogus",
-            "",
-            "%s%n%x",
-        ])
+        string_value(&mut self.rng)
     }
 
     /// A pointer that is not a live state of `si` (or, by chance of address reuse, is).
@@ -940,9 +684,7 @@ impl<'a> Seq<'a> {
                                 if p.is_null() {
                                     u64::MAX
                                 } else {
-                                    c_text(*p).bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-                                        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
-                                    })
+                                    text_hash(&c_text(*p))
                                 }
                             })
                             .collect();
@@ -1694,11 +1436,6 @@ impl<'a> Seq<'a> {
     }
 }
 
-fn sequence_seed(base: u64, kind: Kind, k: u64) -> u64 {
-    let mut r = Rng::new(base ^ (kind as u64 + 1).wrapping_mul(0xa076_1d64_78bd_642f));
-    r.next_u64() ^ k.wrapping_mul(0xe703_7ed1_a0b4_28db)
-}
-
 /// Sequences for `kind`: `FUZZ_SEQUENCES`; for the container, whose instances import the
 /// scenario's SSP and build an inner master of ten FMUs at each initialization (some 40 ms,
 /// and 50 ms more to free), `FUZZ_CONTAINER_SEQUENCES` or a 200th of that.
@@ -1710,64 +1447,42 @@ fn sequences(kind: Kind) -> u64 {
     }
 }
 
+impl Sequence for Seq<'_> {
+    fn run(&mut self) -> Result<(), String> {
+        Seq::run(self)
+    }
+
+    fn take_trace(&mut self) -> Option<Vec<String>> {
+        self.trace.take()
+    }
+
+    fn stats(&self) -> Stats {
+        self.stats
+    }
+}
+
 fn fuzz(kind: Kind) {
-    let sequences = sequences(kind);
-    let seed = env_u64("FUZZ_SEED").unwrap_or(DEFAULT_SEED);
-    let only = env_u64("FUZZ_ONLY");
     let vars = Vars::new(kind);
     let res = Resources::paper();
     let uri = match kind {
         Kind::Container => container_fmu().uri(),
         _ => res.uri(),
     };
-    let started = Instant::now();
-    let mut stats = Stats::default();
-    let range = match only {
-        Some(k) => k..k + 1,
-        None => 0..sequences,
+    let c = Campaign {
+        binary: "fuzz",
+        test: format!("fuzz_{}", kind.identifier()),
+        kind,
+        sequences: sequences(kind),
+        seed: env_u64("FUZZ_SEED").unwrap_or(DEFAULT_SEED),
+        only: env_u64("FUZZ_ONLY"),
     };
-    for k in range {
-        let s = sequence_seed(seed, kind, k);
-        let mut seq = Seq::new(&vars, s, &uri, only.is_some());
-        let r = seq.run();
-        if let Some(t) = &seq.trace {
-            eprintln!("{kind:?} sequence {k}:\n  {}", t.join("\n  "));
-        }
-        if let Err(e) = r {
-            drop(seq);
-            // Run it again with a trace (the generator is deterministic).
-            let mut again = Seq::new(&vars, s, &uri, true);
-            let _ = again.run();
-            let trace = again.trace.take().unwrap_or_default();
-            drop(again);
-            panic!(
-                "{kind:?}: sequence {k} failed: {e}\nreproduce with FUZZ_SEED={seed:#x} FUZZ_ONLY={k} cargo test \
-                 --release -p abi-tests --test fuzz fuzz_{} -- --nocapture\ntrace ({} calls):\n  {}",
-                kind.identifier(),
-                trace.len(),
-                trace.join("\n  ")
-            );
-        }
-        let st = seq.stats;
-        stats.sequences += st.sequences;
-        stats.calls += st.calls;
-        stats.illegal += st.illegal;
-        stats.legal_errors += st.legal_errors;
-        stats.compared += st.compared;
-    }
-    eprintln!(
-        "fuzz {}: {} sequences (seed {seed:#x}), {} calls ({} illegal, {} legal calls that failed in the model, \
-         {} comparisons with the clean twin) in {:.2} s",
-        kind.identifier(),
-        stats.sequences,
-        stats.calls,
-        stats.illegal,
-        stats.legal_errors,
-        stats.compared,
-        started.elapsed().as_secs_f64()
+    let stats = run_campaign(
+        &c,
+        |k| sequence_seed(c.seed, kind, k, 0),
+        |s, trace| Seq::new(&vars, s, &uri, trace),
     );
     assert!(
-        only.is_some() || (stats.illegal > 0 && stats.compared > 0 && stats.legal_errors > 0),
+        c.only.is_some() || (stats.illegal > 0 && stats.compared > 0 && stats.legal_errors > 0),
         "the fuzzer must reach illegal calls, comparisons and failing legal calls"
     );
 }
@@ -1803,8 +1518,14 @@ fn the_generator_is_deterministic_and_spreads() {
         (0..4).map(|_| r.next_u64()).collect()
     };
     assert_eq!(a, b);
-    assert_ne!(sequence_seed(1, Kind::Uav, 0), sequence_seed(1, Kind::Ugv, 0));
-    assert_ne!(sequence_seed(1, Kind::Uav, 0), sequence_seed(1, Kind::Uav, 1));
+    assert_ne!(
+        sequence_seed(1, Kind::Uav, 0, 0),
+        sequence_seed(1, Kind::Ugv, 0, 0)
+    );
+    assert_ne!(
+        sequence_seed(1, Kind::Uav, 0, 0),
+        sequence_seed(1, Kind::Uav, 1, 0)
+    );
     let mut r = Rng::new(7);
     let mut hits = [0usize; 10];
     for _ in 0..10_000 {

@@ -99,6 +99,63 @@ pub type FnDeps = unsafe extern "C" fn(
     usize,
 ) -> fmi3Status;
 pub type FnSetTime = unsafe extern "C" fn(fmi3Instance, f64) -> fmi3Status;
+pub type FnSetDebugLogging =
+    unsafe extern "C" fn(fmi3Instance, fmi3Boolean, usize, *const fmi3String) -> fmi3Status;
+pub type FnGetBinary = unsafe extern "C" fn(
+    fmi3Instance,
+    *const fmi3ValueReference,
+    usize,
+    *mut usize,
+    *mut *const u8,
+    usize,
+) -> fmi3Status;
+pub type FnSetBinary = unsafe extern "C" fn(
+    fmi3Instance,
+    *const fmi3ValueReference,
+    usize,
+    *const usize,
+    *const *const u8,
+    usize,
+) -> fmi3Status;
+pub type FnGetClock =
+    unsafe extern "C" fn(fmi3Instance, *const fmi3ValueReference, usize, *mut u8) -> fmi3Status;
+pub type FnSetClock =
+    unsafe extern "C" fn(fmi3Instance, *const fmi3ValueReference, usize, *const u8) -> fmi3Status;
+pub type FnUpdateDiscreteStates = unsafe extern "C" fn(
+    fmi3Instance,
+    *mut fmi3Boolean,
+    *mut fmi3Boolean,
+    *mut fmi3Boolean,
+    *mut fmi3Boolean,
+    *mut fmi3Boolean,
+    *mut f64,
+) -> fmi3Status;
+pub type FnDerivative = unsafe extern "C" fn(
+    fmi3Instance,
+    *const fmi3ValueReference,
+    usize,
+    *const fmi3ValueReference,
+    usize,
+    *const f64,
+    usize,
+    *mut f64,
+    usize,
+) -> fmi3Status;
+pub type FnOutputDerivatives = unsafe extern "C" fn(
+    fmi3Instance,
+    *const fmi3ValueReference,
+    usize,
+    *const i32,
+    *mut f64,
+    usize,
+) -> fmi3Status;
+pub type FnIntervalDecimal =
+    unsafe extern "C" fn(fmi3Instance, *const fmi3ValueReference, usize, *mut f64, *mut c_int) -> fmi3Status;
+pub type FnActivateModelPartition = unsafe extern "C" fn(fmi3Instance, fmi3ValueReference, f64) -> fmi3Status;
+pub type FnCompletedIntegratorStep =
+    unsafe extern "C" fn(fmi3Instance, fmi3Boolean, *mut fmi3Boolean, *mut fmi3Boolean) -> fmi3Status;
+pub type FnStates = unsafe extern "C" fn(fmi3Instance, *mut f64, usize) -> fmi3Status;
+pub type FnCount = unsafe extern "C" fn(fmi3Instance, *mut usize) -> fmi3Status;
 
 /// Every function of fmi3Functions.h (FMI 3.0), in the header's order.
 pub const FMI3_SYMBOLS: &[&str] = &[
@@ -234,6 +291,7 @@ fmi3_api! {
     fmi3SetInt32: FnSet<i32>,
     fmi3SetInt8: FnSet<i8>,
     fmi3SetBoolean: FnSet<u8>,
+    fmi3SetString: FnSet<fmi3String>,
     fmi3GetFMUState: FnGetState,
     fmi3SetFMUState: FnSetState,
     fmi3FreeFMUState: FnGetState,
@@ -245,6 +303,25 @@ fmi3_api! {
     fmi3GetVariableDependencies: FnDeps,
     fmi3SetTime: FnSetTime,
     fmi3EvaluateDiscreteStates: FnInstance,
+    fmi3SetDebugLogging: FnSetDebugLogging,
+    fmi3SetFloat32: FnSet<f32>,
+    fmi3GetInt64: FnGet<i64>,
+    fmi3SetUInt16: FnSet<u16>,
+    fmi3GetBinary: FnGetBinary,
+    fmi3SetBinary: FnSetBinary,
+    fmi3GetClock: FnGetClock,
+    fmi3SetClock: FnSetClock,
+    fmi3ExitConfigurationMode: FnInstance,
+    fmi3EnterContinuousTimeMode: FnInstance,
+    fmi3UpdateDiscreteStates: FnUpdateDiscreteStates,
+    fmi3GetDirectionalDerivative: FnDerivative,
+    fmi3GetAdjointDerivative: FnDerivative,
+    fmi3GetOutputDerivatives: FnOutputDerivatives,
+    fmi3GetIntervalDecimal: FnIntervalDecimal,
+    fmi3ActivateModelPartition: FnActivateModelPartition,
+    fmi3CompletedIntegratorStep: FnCompletedIntegratorStep,
+    fmi3GetContinuousStates: FnStates,
+    fmi3GetNumberOfContinuousStates: FnCount,
 }
 
 /// `lib<id>_fmi3.so`.
@@ -323,11 +400,17 @@ pub extern "C" fn logger3(
 pub struct Opts3 {
     pub name: Option<&'static str>,
     pub token: Option<String>,
+    /// A NULL `instantiationToken` (wins over `token`).
+    pub null_token: bool,
     /// None: the kind's default (a resources folder for the network, NULL otherwise).
     pub resource_path: Option<Option<String>>,
     pub logger: bool,
     pub logging_on: bool,
     pub event_mode_used: bool,
+    pub visible: bool,
+    pub early_return_allowed: bool,
+    /// `requiredIntermediateVariables`: the array (None: NULL) and `nRequiredIntermediateVariables`.
+    pub required: (Option<Vec<fmi3ValueReference>>, usize),
 }
 
 impl Default for Opts3 {
@@ -335,10 +418,14 @@ impl Default for Opts3 {
         Opts3 {
             name: Some("inst3"),
             token: None,
+            null_token: false,
             resource_path: None,
             logger: true,
             logging_on: true,
             event_mode_used: false,
+            visible: false,
+            early_return_allowed: false,
+            required: (None, 0),
         }
     }
 }
@@ -378,19 +465,20 @@ impl Inst3 {
         let path = path.map(|p| cstring(&p));
         let name = o.name.map(cstring);
         let token = cstring(o.token.as_deref().unwrap_or(&kind.desc().guid));
-        // SAFETY: NULL or NUL-terminated strings that outlive the call; the sink outlives
-        // the instance.
+        // SAFETY: NULL or NUL-terminated strings that outlive the call; the required
+        // variables are NULL or hold the count passed (the FMU does not read them); the sink
+        // outlives the instance.
         let c = unsafe {
             (api.fmi3InstantiateCoSimulation)(
                 name.as_ref().map_or(ptr::null(), |n| n.as_ptr()),
-                token.as_ptr(),
+                if o.null_token { ptr::null() } else { token.as_ptr() },
                 path.as_ref().map_or(ptr::null(), |p| p.as_ptr()),
-                false,
+                o.visible,
                 o.logging_on,
                 o.event_mode_used,
-                false,
-                ptr::null(),
-                0,
+                o.early_return_allowed,
+                o.required.0.as_ref().map_or(ptr::null(), |r| r.as_ptr()),
+                o.required.1,
                 &*sink as *const Sink3 as fmi3InstanceEnvironment,
                 o.logger.then_some(logger3 as LogMessage),
                 ptr::null(),
