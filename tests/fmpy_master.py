@@ -1,4 +1,4 @@
-"""A co-simulation master on fmpy's FMU2Slave, written to be read.
+"""A co-simulation master on fmpy's FMU2Slave and FMU3Slave, written to be read.
 
 It runs a scenario file of the orchestrator (the same TOML, parsed with tomllib) with the
 same two master algorithms, and writes a results CSV with the same header, so that the two
@@ -7,7 +7,13 @@ can be compared value by value:
     python tests/fmpy_master.py scenarios/paper.toml --fmus out/fmus --out py.csv [--algorithm jacobi]
 
 `--fmus DIR` says where `builtin:<name>` FMUs are (`orchestrator pack --out DIR` writes them;
-for a scenario with a [network] table, `orchestrator pack --scenario FILE --out DIR`).
+for a scenario with a [network] table, `orchestrator pack --scenario FILE --out DIR`; with
+`--fmi-version 3` it writes the FMI 3.0 ones). Each FMU is driven through the interface its
+modelDescription.xml declares (`fmiVersion`): FMI 2.0 through FMU2Slave (setupExperiment,
+enterInitializationMode, getReal/setReal, doStep); FMI 3.0 through FMU3Slave
+(enterInitializationMode(startTime=, stopTime=), getFloat64/setFloat64, doStep, whose
+terminateSimulation and earlyReturn must stay false: these FMUs never end a step early). The
+algorithm, the order of calls and the values passed are the same for both.
 
 The algorithms, with t_k = start + k*step:
 * gauss-seidel: at t_k, for each instance in the order (feedthrough instances first, then
@@ -29,6 +35,43 @@ from pathlib import Path
 
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
+
+
+class Slave:
+    """One instance, whatever its FMI version: initialize, get_real, set_real, step."""
+
+    def __init__(self, md, unzipdir, name):
+        self.fmi3 = md.fmiVersion.startswith("3.")
+        cls = FMU3Slave if self.fmi3 else FMU2Slave
+        self.s = cls(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
+                     instanceName=name)
+        self.s.instantiate()
+        s = self.s
+        if self.fmi3:
+            self.get_real, self.set_real = s.getFloat64, s.setFloat64
+            self.setters = {"Float64": s.setFloat64, "Int32": s.setInt32, "Boolean": s.setBoolean,
+                            "String": s.setString}
+        else:
+            self.get_real, self.set_real = s.getReal, s.setReal
+            self.setters = {"Real": s.setReal, "Integer": s.setInteger, "Boolean": s.setBoolean,
+                            "String": s.setString}
+
+    def enter_initialization(self, t0, stop):
+        if self.fmi3:
+            self.s.enterInitializationMode(startTime=t0, stopTime=stop)
+        else:
+            self.s.setupExperiment(startTime=t0, stopTime=stop)
+            self.s.enterInitializationMode()
+
+    def step(self, t, h):
+        if self.fmi3:
+            _, terminate, early_return, _ = self.s.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            if terminate or early_return:
+                raise RuntimeError(f"{self.s.instanceName}: doStep({t}, {h}) returned terminateSimulation = "
+                                   f"{terminate}, earlyReturn = {early_return}")
+        else:
+            self.s.doStep(currentCommunicationPoint=t, communicationStepSize=h)
 
 
 def run(scenario_path, fmu_dir, out_csv, algorithm=None):
@@ -49,15 +92,13 @@ def run(scenario_path, fmu_dir, out_csv, algorithm=None):
     for spec in sc["instances"]:
         md, unzipdir = fmus[spec["fmu"]]
         name = spec["name"]
-        s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        s.instantiate()
-        s.setupExperiment(startTime=t0, stopTime=stop)
-        s.enterInitializationMode()
+        s = Slave(md, unzipdir, name)
+        s.enter_initialization(t0, stop)
         byname = {v.name: v for v in md.modelVariables}
         for var, value in spec.get("start", {}).items():
             v = byname[var]
-            {"Real": s.setReal, "Integer": s.setInteger, "Boolean": s.setBoolean, "String": s.setString}[v.type]([v.valueReference], [value])
-        s.exitInitializationMode()
+            s.setters[v.type]([v.valueReference], [value])
+        s.s.exitInitializationMode()
         inst[name] = s
         vrs[name] = {v.name: v.valueReference for v in md.modelVariables}
         outputs[name] = [v.name for v in md.modelVariables if v.causality == "output"]
@@ -79,11 +120,11 @@ def run(scenario_path, fmu_dir, out_csv, algorithm=None):
 
     def publish(n):
         if pub[n]:
-            value.update(zip(((n, vr) for vr in pub[n]), inst[n].getReal(pub[n])))
+            value.update(zip(((n, vr) for vr in pub[n]), inst[n].get_real(pub[n])))
 
     def feed(n):
         if sub[n]:
-            inst[n].setReal([vr for vr, _ in sub[n]], [value[src] for _, src in sub[n]])
+            inst[n].set_real([vr for vr, _ in sub[n]], [value[src] for _, src in sub[n]])
 
     # A row holds the values on the wire, so every recorded variable is published too.
     columns = rec_cfg.get("variables") or [f"{n}.{v}" for n in names for v in outputs[n]]
@@ -118,15 +159,15 @@ def run(scenario_path, fmu_dir, out_csv, algorithm=None):
             for n in order:
                 if algorithm == "gauss-seidel":
                     feed(n)
-                inst[n].doStep(currentCommunicationPoint=t, communicationStepSize=h)
+                inst[n].step(t, h)
                 if algorithm == "gauss-seidel" and n not in feedthrough:
                     publish(n)
             if algorithm == "jacobi":
                 for n in order:
                     publish(n)
     for s in inst.values():
-        s.terminate()
-        s.freeInstance()
+        s.s.terminate()
+        s.s.freeInstance()
     for _, unzipdir in fmus.values():
         shutil.rmtree(unzipdir, ignore_errors=True)
 
