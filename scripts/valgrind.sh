@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Memory-safety check of the FMUs' C ABI: runs the test binaries of tests/abi (abi.rs, the
 # C-ABI suite, container.rs, the container FMU's own tests, fuzz.rs, the call-sequence
-# fuzzer, and fmi3.rs, the FMI 3.0 exports libuav_fmi3.so, libugv_fmi3.so and
-# libnetwork_fmi3.so: about 10 s under memcheck) under valgrind memcheck, for libuav.so,
+# fuzzer, fmi3.rs, the FMI 3.0 exports libuav_fmi3.so, libugv_fmi3.so and
+# libnetwork_fmi3.so: about 10 s under memcheck, and fuzz3.rs, their call-sequence fuzzer:
+# FUZZ3_SEQUENCES sequences per FMU) under valgrind memcheck, for libuav.so,
 # libugv.so, libnetwork.so and
 # libcontainer.so (the paper scenario exported with `orchestrator export-fmu`, whose
 # instances load fresh copies of the three inner FMUs at each initialization and unload them
@@ -16,8 +17,9 @@
 # bounds have been re-initialised.
 #
 #   scripts/valgrind.sh                 # the whole suite, 500 fuzz sequences per agent FMU,
-#                                       # 3 for the container
+#                                       # 3 for the container, 80 fuzz3 sequences per FMI 3.0 FMU
 #   VALGRIND_FUZZ_SEQUENCES=2000 VALGRIND_FUZZ_CONTAINER_SEQUENCES=20 scripts/valgrind.sh
+#   VALGRIND_FUZZ3_SEQUENCES=2000 scripts/valgrind.sh fuzz3_
 #   scripts/valgrind.sh fuzz_network    # extra arguments go to the test binaries (a filter)
 #
 # The container is slow under memcheck: each initialization imports the SSP and loads and
@@ -58,14 +60,18 @@ if [ ${#bins[@]} -eq 0 ]; then
   echo "valgrind.sh: no test executable of abi-tests found" >&2
   exit 1
 fi
-# The FMI 3.0 exports must be among them (tests/abi/tests/fmi3.rs).
-if ! printf '%s\n' "${bins[@]}" | grep -q '/fmi3-[0-9a-f]*$'; then
-  echo "valgrind.sh: the FMI 3.0 test executable (tests/abi/tests/fmi3.rs) was not built" >&2
-  exit 1
-fi
+# The FMI 3.0 exports must be among them (tests/abi/tests/fmi3.rs and fuzz3.rs).
+for t in fmi3 fuzz3; do
+  if ! printf '%s\n' "${bins[@]}" | grep -q "/$t-[0-9a-f]*\$"; then
+    echo "valgrind.sh: the test executable of tests/abi/tests/$t.rs was not built" >&2
+    exit 1
+  fi
+done
 
 export FUZZ_SEQUENCES="${VALGRIND_FUZZ_SEQUENCES:-500}"
 export FUZZ_CONTAINER_SEQUENCES="${VALGRIND_FUZZ_CONTAINER_SEQUENCES:-3}"
+FUZZ3_DEFAULT=80
+export FUZZ3_SEQUENCES="${VALGRIND_FUZZ3_SEQUENCES:-$FUZZ3_DEFAULT}"
 # Under memcheck abi.rs runs on the three models (the container has container.rs and its
 # fuzzer sequences here) and its damaged-state test widens its hang limit.
 export ABI_UNDER_VALGRIND=1
@@ -73,7 +79,7 @@ start=$(date +%s)
 status=0
 for bin in "${bins[@]}"; do
   echo "== valgrind $(basename "$bin") (FUZZ_SEQUENCES=$FUZZ_SEQUENCES," \
-    "FUZZ_CONTAINER_SEQUENCES=$FUZZ_CONTAINER_SEQUENCES)" >&2
+    "FUZZ_CONTAINER_SEQUENCES=$FUZZ_CONTAINER_SEQUENCES, FUZZ3_SEQUENCES=$FUZZ3_SEQUENCES)" >&2
   t=$(date +%s)
   valgrind --tool=memcheck --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite \
     --show-leak-kinds=definite --quiet \

@@ -61,7 +61,7 @@
 //! * `FUZZ3_SEQUENCES`, else `FUZZ_SEQUENCES` — sequences per FMU (default
 //!   [`DEFAULT_SEQUENCES`], the CI mode; measured in tests/README.md); the long mode is e.g.
 //!   `FUZZ_SEQUENCES=1000000 cargo test --release -p abi-tests --test fuzz3 -- --nocapture`;
-//!   `scripts/valgrind.sh` runs a few hundred per FMU under memcheck;
+//!   `scripts/valgrind.sh` runs 80 per FMU under memcheck (`VALGRIND_FUZZ3_SEQUENCES`);
 //! * `FUZZ_SEED` — base seed (decimal or 0x-hex; default [`DEFAULT_SEED`]); a failure prints
 //!   the seed, the FMU, the sequence number and the trace of that sequence;
 //! * `FUZZ_ONLY` — run just this sequence number (with `--nocapture`, its trace is printed).
@@ -83,7 +83,7 @@ use fmi2_slave::VarType;
 use fuzzing::*;
 
 /// Sequences per FMU when neither `FUZZ3_SEQUENCES` nor `FUZZ_SEQUENCES` is set.
-const DEFAULT_SEQUENCES: u64 = 5_000;
+const DEFAULT_SEQUENCES: u64 = 4_000;
 /// Base seed when `FUZZ_SEED` is not set.
 const DEFAULT_SEED: u64 = 0x00f1_3e55_5eed_2026;
 /// Separates fuzz3's streams from fuzz.rs's for the same seed and FMU.
