@@ -26,7 +26,8 @@
 # instantiates ten inner FMUs (some 40 ms natively, 1 to 2 s under valgrind), so its fuzzer
 # runs 3 sequences here (some 40 s; 500 for the agents take less), container.rs about
 # 70 s, and abi.rs leaves it to those two. Installs valgrind when it is missing
-# (Debian/Ubuntu, as root or with sudo). Takes about three minutes on two cores.
+# (Debian/Ubuntu, as root or with sudo). Takes about four minutes on two cores (measured: 234 s
+# under memcheck, of which fuzz3 19 s), after the build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 

@@ -1449,7 +1449,7 @@ impl<'a> Seq<'a> {
             return self.op_serialize(si);
         }
         let b = self.rng.below(self.blobs.len());
-        let mode = self.rng.below(14);
+        let mode = self.rng.below(15);
         let target = self.rng.below(3);
         let slot = &self.slots[si];
         let existing = match target {
@@ -1494,6 +1494,13 @@ impl<'a> Seq<'a> {
             7 => {
                 bytes.truncate(10);
                 Some(Refusal::Layer)
+            }
+            8 => {
+                // the layer's header intact, garbage after it
+                for x in &mut bytes[16..] {
+                    *x = self.rng.next_u64() as u8;
+                }
+                Some(Refusal::Model)
             }
             _ => None,
         };
