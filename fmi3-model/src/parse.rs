@@ -11,7 +11,7 @@
 //! schema allows them and not kept: neither the exporter nor the importer of this project
 //! reads them, so a file read and written again loses them.
 
-use fmi2_model::xml::{self, Element};
+use fmi2_model::xml::{self, View};
 use fmi2_model::{parse_xs_boolean, parse_xs_double};
 
 use crate::types::{
@@ -129,11 +129,16 @@ fn variable_attributes(ty: VarType) -> Vec<&'static str> {
 /// whose root is not `<fmiModelDescription>` (errors read "line N: what is wrong");
 /// everything else that is wrong is kept for [`crate::validate`].
 pub fn parse(xml: &str) -> Result<ModelDescription, String> {
-    let root = &xml::read(xml)?;
-    if root.qname != ROOT {
+    xml::read_view(xml, parse_root)?
+}
+
+/// [`parse`] of the root element.
+fn parse_root(root: View<'_>) -> Result<ModelDescription, String> {
+    if root.qname() != ROOT {
         return Err(format!(
             "line {}: the root element is <{}>, expected <{ROOT}>",
-            root.line, root.qname
+            root.line(),
+            root.qname()
         ));
     }
     let mut r = Reader::default();
@@ -165,21 +170,21 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
     );
     if root.child("ModelVariables").is_none() {
         r.problem(
-            root.line,
+            root.line(),
             "missing-element",
             "<fmiModelDescription> has no <ModelVariables>; the schema requires it, even when empty".into(),
         );
     }
     if root.child("ModelStructure").is_none() {
         r.problem(
-            root.line,
+            root.line(),
             "missing-element",
             "<fmiModelDescription> has no <ModelStructure>; the schema requires it, even when empty".into(),
         );
     }
     md.source.read = true;
-    md.source.root_line = root.line;
-    md.source.variables_line = root.child("ModelVariables").map_or(0, |e| e.line);
+    md.source.root_line = root.line();
+    md.source.variables_line = root.child("ModelVariables").map_or(0, |e| e.line());
     md.source.problems = r.problems;
     Ok(md)
 }
@@ -216,26 +221,25 @@ impl Reader {
     }
 
     /// An attribute's value and line.
-    fn raw<'e>(e: &'e Element, name: &str) -> Option<(&'e str, usize)> {
-        e.attrs
-            .iter()
+    fn raw<'e>(e: View<'e>, name: &str) -> Option<(&'e str, usize)> {
+        e.attrs()
             .find(|a| a.ns.is_none() && a.name == name)
-            .map(|a| (a.value.as_str(), a.line))
+            .map(|a| (a.value, a.line))
     }
 
-    fn string(&mut self, e: &Element, name: &str) -> Option<String> {
+    fn string(&mut self, e: View<'_>, name: &str) -> Option<String> {
         e.attr(name).map(str::to_owned)
     }
 
     /// A required attribute; a missing one is a problem and reads as "".
-    fn required(&mut self, e: &Element, name: &str) -> String {
+    fn required(&mut self, e: View<'_>, name: &str) -> String {
         match e.attr(name) {
             Some(v) => v.to_owned(),
             None => {
                 self.problem(
-                    e.line,
+                    e.line(),
                     "missing-attribute",
-                    format!("<{}> has no {name} attribute, which FMI 3.0 requires", e.qname),
+                    format!("<{}> has no {name} attribute, which FMI 3.0 requires", e.qname()),
                 );
                 String::new()
             }
@@ -246,7 +250,7 @@ impl Reader {
     /// `what`) and reads as absent.
     fn typed<T>(
         &mut self,
-        e: &Element,
+        e: View<'_>,
         name: &str,
         what: &str,
         read: impl Fn(&str) -> Option<T>,
@@ -257,39 +261,39 @@ impl Reader {
             self.problem(
                 line,
                 "attribute-value",
-                format!("<{}> {name}={value:?} is not {what}", e.qname),
+                format!("<{}> {name}={value:?} is not {what}", e.qname()),
             );
         }
         parsed
     }
 
-    fn boolean(&mut self, e: &Element, name: &str) -> Option<bool> {
+    fn boolean(&mut self, e: View<'_>, name: &str) -> Option<bool> {
         self.typed(e, name, "a boolean (true or false)", parse_xs_boolean)
     }
 
-    fn flag(&mut self, e: &Element, name: &str) -> bool {
+    fn flag(&mut self, e: View<'_>, name: &str) -> bool {
         self.boolean(e, name).unwrap_or(false)
     }
 
-    fn double(&mut self, e: &Element, name: &str) -> Option<f64> {
+    fn double(&mut self, e: View<'_>, name: &str) -> Option<f64> {
         self.typed(e, name, "a number (xs:double)", parse_xs_double)
     }
 
-    fn uint32(&mut self, e: &Element, name: &str) -> Option<u32> {
+    fn uint32(&mut self, e: View<'_>, name: &str) -> Option<u32> {
         self.typed(e, name, "an unsigned 32-bit integer", |s| s.trim().parse().ok())
     }
 
-    fn uint64(&mut self, e: &Element, name: &str) -> Option<u64> {
+    fn uint64(&mut self, e: View<'_>, name: &str) -> Option<u64> {
         self.typed(e, name, "an unsigned 64-bit integer", |s| s.trim().parse().ok())
     }
 
-    fn int32(&mut self, e: &Element, name: &str) -> Option<i32> {
+    fn int32(&mut self, e: View<'_>, name: &str) -> Option<i32> {
         self.typed(e, name, "a 32-bit integer", |s| s.trim().parse().ok())
     }
 
     fn one_of<T: Copy + std::fmt::Display>(
         &mut self,
-        e: &Element,
+        e: View<'_>,
         name: &str,
         all: &[T],
         from: impl Fn(&str) -> Option<T>,
@@ -299,7 +303,7 @@ impl Reader {
     }
 
     /// A list of value references (`clocks`, `dependencies`).
-    fn vr_list(&mut self, e: &Element, name: &str) -> Option<Vec<u32>> {
+    fn vr_list(&mut self, e: View<'_>, name: &str) -> Option<Vec<u32>> {
         self.typed(
             e,
             name,
@@ -309,12 +313,12 @@ impl Reader {
     }
 
     /// A value of type `ty` (`min`, `max`).
-    fn value(&mut self, e: &Element, name: &str, ty: VarType) -> Option<Value> {
+    fn value(&mut self, e: View<'_>, name: &str, ty: VarType) -> Option<Value> {
         let (value, line) = Self::raw(e, name)?;
         match parse_value(ty, value) {
             Ok(v) => Some(v),
             Err(why) => {
-                self.problem(line, "attribute-value", format!("<{}> {name}: {why}", e.qname));
+                self.problem(line, "attribute-value", format!("<{}> {name}: {why}", e.qname()));
                 None
             }
         }
@@ -322,10 +326,10 @@ impl Reader {
 
     /// Every unqualified attribute of `e` whose name is not in `known` is a problem (a typo
     /// would otherwise leave the attribute at its default without a word).
-    fn unknown_attributes(&mut self, e: &Element, known: &[&str]) {
-        for a in e.attrs.iter().filter(|a| a.ns.is_none()) {
-            if !known.contains(&a.name.as_str()) {
-                let hint = fmi2_model::hint::did_you_mean(&a.name, known.iter().copied())
+    fn unknown_attributes(&mut self, e: View<'_>, known: &[&str]) {
+        for a in e.attrs().filter(|a| a.ns.is_none()) {
+            if !known.contains(&a.name) {
+                let hint = fmi2_model::hint::did_you_mean(a.name, known.iter().copied())
                     .map(|s| format!("; did you mean {s}?"))
                     .unwrap_or_default();
                 self.problem(
@@ -333,7 +337,8 @@ impl Reader {
                     "unknown-attribute",
                     format!(
                         "<{}> has an attribute {} that FMI 3.0 does not define for it{hint}",
-                        e.qname, a.name
+                        e.qname(),
+                        a.name
                     ),
                 );
             }
@@ -341,31 +346,31 @@ impl Reader {
     }
 
     /// Every child whose name is not in `known` is a problem.
-    fn unknown_children(&mut self, e: &Element, known: &[&str]) {
-        for c in &e.children {
-            if !known.contains(&c.qname.as_str()) {
-                self.unknown_element(&e.qname, c, known);
+    fn unknown_children(&mut self, e: View<'_>, known: &[&str]) {
+        for c in e.children() {
+            if !known.contains(&c.qname()) {
+                self.unknown_element(e.qname(), c, known);
             }
         }
     }
 
     /// `c`, inside `parent`, is none of the elements `known` that FMI 3.0 allows there.
-    fn unknown_element(&mut self, parent: &str, c: &Element, known: &[&str]) {
-        let hint = fmi2_model::hint::did_you_mean(&c.qname, known.iter().copied())
+    fn unknown_element(&mut self, parent: &str, c: View<'_>, known: &[&str]) {
+        let hint = fmi2_model::hint::did_you_mean(c.qname(), known.iter().copied())
             .map(|s| format!("; did you mean <{s}>?"))
             .unwrap_or_default();
         self.problem(
-            c.line,
+            c.line(),
             "unknown-element",
             format!(
                 "<{}> is not an element FMI 3.0 allows inside <{parent}>{hint}",
-                c.qname
+                c.qname()
             ),
         );
     }
 
     /// Phase 1: the attributes of `<fmiModelDescription>`.
-    fn root_attributes(&mut self, root: &Element, md: &mut ModelDescription) {
+    fn root_attributes(&mut self, root: View<'_>, md: &mut ModelDescription) {
         self.unknown_attributes(root, ROOT_ATTRIBUTES);
         // an absent fmiVersion or instantiationToken is the `fmi-version` or
         // `instantiation-token` rule's, which also judges their values
@@ -397,7 +402,7 @@ impl Reader {
     }
 
     /// Phase 2: `<ModelExchange>`, `<CoSimulation>` and `<ScheduledExecution>`.
-    fn interfaces(&mut self, root: &Element, md: &mut ModelDescription) {
+    fn interfaces(&mut self, root: View<'_>, md: &mut ModelDescription) {
         for (name, own) in [
             ("ModelExchange", ME_ATTRIBUTES),
             ("CoSimulation", CS_ATTRIBUTES),
@@ -419,7 +424,7 @@ impl Reader {
             provides_per_element_dependencies: self.flag(e, "providesPerElementDependencies"),
             needs_completed_integrator_step: self.flag(e, "needsCompletedIntegratorStep"),
             provides_evaluate_discrete_states: self.flag(e, "providesEvaluateDiscreteStates"),
-            line: e.line,
+            line: e.line(),
         });
         md.co_simulation = root.child("CoSimulation").map(|e| CoSimulation {
             model_identifier: self.required(e, "modelIdentifier"),
@@ -442,7 +447,7 @@ impl Reader {
             can_return_early_after_intermediate_update: self.flag(e, "canReturnEarlyAfterIntermediateUpdate"),
             has_event_mode: self.flag(e, "hasEventMode"),
             provides_evaluate_discrete_states: self.flag(e, "providesEvaluateDiscreteStates"),
-            line: e.line,
+            line: e.line(),
         });
         md.scheduled_execution = root.child("ScheduledExecution").map(|e| ScheduledExecution {
             model_identifier: self.required(e, "modelIdentifier"),
@@ -453,12 +458,12 @@ impl Reader {
             provides_directional_derivatives: self.flag(e, "providesDirectionalDerivatives"),
             provides_adjoint_derivatives: self.flag(e, "providesAdjointDerivatives"),
             provides_per_element_dependencies: self.flag(e, "providesPerElementDependencies"),
-            line: e.line,
+            line: e.line(),
         });
     }
 
     /// Phase 3: `<UnitDefinitions>`.
-    fn unit_definitions(&mut self, root: &Element) -> Vec<Unit> {
+    fn unit_definitions(&mut self, root: View<'_>) -> Vec<Unit> {
         let Some(defs) = root.child("UnitDefinitions") else {
             return Vec::new();
         };
@@ -503,14 +508,14 @@ impl Reader {
                 name,
                 base_unit,
                 display_units,
-                line: u.line,
+                line: u.line(),
             });
         }
         units
     }
 
     /// The attributes of a Clock variable or ClockType.
-    fn clock_attributes(&mut self, e: &Element) -> ClockAttributes {
+    fn clock_attributes(&mut self, e: View<'_>) -> ClockAttributes {
         ClockAttributes {
             can_be_deactivated: self.boolean(e, "canBeDeactivated"),
             priority: self.uint32(e, "priority"),
@@ -530,15 +535,15 @@ impl Reader {
     }
 
     /// Phase 4: `<TypeDefinitions>`.
-    fn type_definitions(&mut self, root: &Element) -> Vec<TypeDefinition> {
+    fn type_definitions(&mut self, root: View<'_>) -> Vec<TypeDefinition> {
         let Some(defs) = root.child("TypeDefinitions") else {
             return Vec::new();
         };
         let mut out = Vec::new();
-        for e in &defs.children {
-            let Some(ty) = VarType::from_type_definition_name(&e.qname) else {
+        for e in defs.children() {
+            let Some(ty) = VarType::from_type_definition_name(e.qname()) else {
                 let known: Vec<&str> = VarType::ALL.iter().map(|t| t.type_definition_name()).collect();
-                self.unknown_element(&defs.qname, e, &known);
+                self.unknown_element(defs.qname(), e, &known);
                 continue;
             };
             let mut known = vec!["name", "description"];
@@ -548,7 +553,7 @@ impl Reader {
                 name: self.required(e, "name"),
                 ty,
                 description: self.string(e, "description"),
-                line: e.line,
+                line: e.line(),
                 ..Default::default()
             };
             if ty.has_bounds() {
@@ -597,7 +602,7 @@ impl Reader {
     }
 
     /// Phase 5: `<LogCategories>`.
-    fn log_categories(&mut self, root: &Element) -> Vec<LogCategory> {
+    fn log_categories(&mut self, root: View<'_>) -> Vec<LogCategory> {
         let Some(cats) = root.child("LogCategories") else {
             return Vec::new();
         };
@@ -608,14 +613,14 @@ impl Reader {
             out.push(LogCategory {
                 name: self.required(c, "name"),
                 description: self.string(c, "description"),
-                line: c.line,
+                line: c.line(),
             });
         }
         out
     }
 
     /// Phase 6: `<DefaultExperiment>`.
-    fn default_experiment(&mut self, e: &Element) -> DefaultExperiment {
+    fn default_experiment(&mut self, e: View<'_>) -> DefaultExperiment {
         self.unknown_attributes(e, &["startTime", "stopTime", "tolerance", "stepSize"]);
         DefaultExperiment {
             start_time: self.double(e, "startTime"),
@@ -626,16 +631,16 @@ impl Reader {
     }
 
     /// Phase 7: `<ModelVariables>`, each variable with what the parser saw of it.
-    fn model_variables(&mut self, root: &Element) -> (Vec<Variable>, Vec<VariableSource>) {
+    fn model_variables(&mut self, root: View<'_>) -> (Vec<Variable>, Vec<VariableSource>) {
         let Some(vars) = root.child("ModelVariables") else {
             return (Vec::new(), Vec::new());
         };
         let mut out = Vec::new();
         let mut sources = Vec::new();
-        for e in &vars.children {
-            let Some(ty) = VarType::from_xml(&e.qname) else {
+        for e in vars.children() {
+            let Some(ty) = VarType::from_xml(e.qname()) else {
                 let known: Vec<&str> = VarType::ALL.iter().map(|t| t.xml_name()).collect();
-                self.unknown_element(&vars.qname, e, &known);
+                self.unknown_element(vars.qname(), e, &known);
                 continue;
             };
             let before = self.problems.len();
@@ -650,7 +655,7 @@ impl Reader {
     }
 
     /// One variable; also whether a start value was written.
-    fn variable(&mut self, e: &Element, ty: VarType) -> (Variable, bool) {
+    fn variable(&mut self, e: View<'_>, ty: VarType) -> (Variable, bool) {
         self.unknown_attributes(e, &variable_attributes(ty));
         let mut v = Variable {
             name: self.required(e, "name"),
@@ -663,7 +668,7 @@ impl Reader {
             },
             ty,
             description: self.string(e, "description"),
-            line: e.line,
+            line: e.line(),
             ..Default::default()
         };
         v.causality = self
@@ -710,7 +715,7 @@ impl Reader {
                 let value = self.string(s, "value").unwrap_or_default();
                 match parse_value(ty, &value) {
                     Ok(x) => v.start.push(x),
-                    Err(why) => self.problem(s.line, "attribute-value", format!("<Start> value: {why}")),
+                    Err(why) => self.problem(s.line(), "attribute-value", format!("<Start> value: {why}")),
                 }
             }
         } else if let Some((value, line)) = Self::raw(e, "start") {
@@ -724,7 +729,9 @@ impl Reader {
             } else {
                 match parse_start_list(ty, value) {
                     Ok(list) => v.start = list,
-                    Err(why) => self.problem(line, "attribute-value", format!("<{}> start: {why}", e.qname)),
+                    Err(why) => {
+                        self.problem(line, "attribute-value", format!("<{}> start: {why}", e.qname()))
+                    }
                 }
             }
         }
@@ -733,7 +740,7 @@ impl Reader {
             v.dimensions.push(Dimension {
                 start: self.uint64(d, "start"),
                 value_reference: self.uint32(d, "valueReference"),
-                line: d.line,
+                line: d.line(),
             });
         }
         for a in e.children_named("Alias") {
@@ -742,7 +749,7 @@ impl Reader {
                 name: self.required(a, "name"),
                 description: self.string(a, "description"),
                 display_unit: self.string(a, "displayUnit"),
-                line: a.line,
+                line: a.line(),
             });
         }
         let known: &[&str] = if ty.start_as_elements() {
@@ -758,7 +765,7 @@ impl Reader {
     }
 
     /// Phase 8: `<ModelStructure>`.
-    fn model_structure(&mut self, root: &Element) -> ModelStructure {
+    fn model_structure(&mut self, root: View<'_>) -> ModelStructure {
         let mut ms = ModelStructure::default();
         let Some(e) = root.child("ModelStructure") else {
             return ms;
@@ -773,8 +780,8 @@ impl Reader {
                 "EventIndicator",
             ],
         );
-        for c in &e.children {
-            let list = match c.qname.as_str() {
+        for c in e.children() {
+            let list = match c.qname() {
                 "Output" => &mut ms.outputs,
                 "ContinuousStateDerivative" => &mut ms.continuous_state_derivatives,
                 "ClockedState" => &mut ms.clocked_states,
@@ -802,7 +809,7 @@ impl Reader {
                     vr,
                     dependencies,
                     dependencies_kind,
-                    line: c.line,
+                    line: c.line(),
                 });
             }
         }
