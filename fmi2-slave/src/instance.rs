@@ -80,48 +80,22 @@ struct VarMeta {
     max: f64,
 }
 
-/// Settable in `Instantiated` and `InitializationMode`.
-const SET_BEFORE_INIT: u8 = 1;
-/// Settable in `StepComplete`.
-const SET_AFTER_INIT: u8 = 2;
-
-/// A queued log message.
-#[derive(Clone, Debug)]
-pub(crate) struct LogMessage {
-    pub(crate) status: Status,
-    pub(crate) category: &'static str,
-    pub(crate) message: String,
-}
-
-/// One instance of model `M`.
-pub(crate) struct Instance<M: Model> {
-    desc: Arc<ModelDescription>,
-    st: Arc<M::Static>,
-    fresh_model: M,
-    cur: Snapshot<M>,
-    logging_on: bool,
-    categories: Vec<bool>,
-    log: Vec<LogMessage>,
-    ctx: Ctx,
+/// What the instances of one description check their calls against, derived from it once
+/// and shared (by the description's [`ModelDescription::layout`]): per variable 24 bytes,
+/// which a swarm of 10 000 agent instances would otherwise hold 10 000 times.
+#[derive(Debug)]
+pub(crate) struct Layout {
+    meta: Vec<VarMeta>,
     /// Value references of the Real outputs, checked for finiteness after every step, as
     /// runs of consecutive references (outputs are declared together: one or two runs).
     real_outputs: Vec<std::ops::Range<usize>>,
-    meta: Vec<VarMeta>,
     /// Some output depends on an input (ModelStructure), or a tunable parameter exists: a
     /// value set while stepping can make the outputs stale.
     feedthrough: bool,
 }
 
-/// Tolerance for matching a communication point against the instance's time: the
-/// project's one time tolerance, relative to that time.
-fn time_tolerance(t: f64) -> f64 {
-    fmi2_model::time::TOLERANCE * t.abs().max(1.0)
-}
-
-impl<M: Model> Instance<M> {
-    /// A new instance in the `Instantiated` state.
-    pub(crate) fn new(model: M, st: Arc<M::Static>, desc: Arc<ModelDescription>, logging_on: bool) -> Self {
-        let values = desc.vars.start_values();
+impl Layout {
+    pub(crate) fn of(desc: &ModelDescription) -> Layout {
         let mut real_outputs: Vec<std::ops::Range<usize>> = Vec::new();
         for (i, v) in desc.vars.vars().iter().enumerate() {
             if v.ty == VarType::Real && v.causality == Causality::Output {
@@ -154,6 +128,51 @@ impl<M: Model> Instance<M> {
                 max: v.max.unwrap_or(f64::INFINITY),
             })
             .collect();
+        Layout {
+            meta,
+            real_outputs,
+            feedthrough,
+        }
+    }
+}
+
+/// Settable in `Instantiated` and `InitializationMode`.
+const SET_BEFORE_INIT: u8 = 1;
+/// Settable in `StepComplete`.
+const SET_AFTER_INIT: u8 = 2;
+
+/// A queued log message.
+#[derive(Clone, Debug)]
+pub(crate) struct LogMessage {
+    pub(crate) status: Status,
+    pub(crate) category: &'static str,
+    pub(crate) message: String,
+}
+
+/// One instance of model `M`.
+pub(crate) struct Instance<M: Model> {
+    desc: Arc<ModelDescription>,
+    st: Arc<M::Static>,
+    fresh_model: M,
+    cur: Snapshot<M>,
+    logging_on: bool,
+    categories: Vec<bool>,
+    log: Vec<LogMessage>,
+    ctx: Ctx,
+    layout: Arc<Layout>,
+}
+
+/// Tolerance for matching a communication point against the instance's time: the
+/// project's one time tolerance, relative to that time.
+fn time_tolerance(t: f64) -> f64 {
+    fmi2_model::time::TOLERANCE * t.abs().max(1.0)
+}
+
+impl<M: Model> Instance<M> {
+    /// A new instance in the `Instantiated` state.
+    pub(crate) fn new(model: M, st: Arc<M::Static>, desc: Arc<ModelDescription>, logging_on: bool) -> Self {
+        let values = desc.vars.start_values();
+        let layout = desc.layout();
         Self {
             fresh_model: model.clone(),
             cur: Snapshot {
@@ -172,9 +191,7 @@ impl<M: Model> Instance<M> {
             categories: vec![true; LOG_CATEGORIES.len()],
             log: Vec::new(),
             ctx: Ctx::default(),
-            real_outputs,
-            meta,
-            feedthrough,
+            layout,
         }
     }
 
@@ -433,7 +450,7 @@ impl<M: Model> Instance<M> {
     #[inline]
     fn non_finite_output(&self) -> Option<&str> {
         let real = &self.cur.values.real;
-        let any = self.real_outputs.iter().fold(false, |acc, r| {
+        let any = self.layout.real_outputs.iter().fold(false, |acc, r| {
             acc | real[r.clone()].iter().fold(false, |a, x| a | !x.is_finite())
         });
         if !any {
@@ -446,7 +463,7 @@ impl<M: Model> Instance<M> {
     #[inline(never)]
     fn first_non_finite_output(&self) -> Option<&str> {
         let real = &self.cur.values.real;
-        let i = self.real_outputs.iter().find_map(|r| {
+        let i = self.layout.real_outputs.iter().find_map(|r| {
             real[r.clone()]
                 .iter()
                 .position(|x| !x.is_finite())
@@ -516,7 +533,7 @@ impl<M: Model> Instance<M> {
     #[inline]
     fn check_vr(&mut self, func: &str, vr: u32, ty: VarType) -> Result<usize, Status> {
         let i = vr as usize;
-        match self.meta.get(i) {
+        match self.layout.meta.get(i) {
             Some(m) if m.ty == ty => Ok(i),
             _ => Err(self.bad_vr(func, vr, ty)),
         }
@@ -567,7 +584,7 @@ impl<M: Model> Instance<M> {
 
     #[inline]
     fn check_settable(&mut self, func: &str, i: usize) -> Result<(), Status> {
-        if self.meta[i].settable & self.settable_bit() != 0 {
+        if self.layout.meta[i].settable & self.settable_bit() != 0 {
             Ok(())
         } else {
             Err(self.not_settable(func, i))
@@ -659,7 +676,7 @@ impl<M: Model> Instance<M> {
         // else takes the slow path, which names the problem.
         let bit = self.settable_bit();
         for (vr, x) in vrs.iter().zip(vals) {
-            let ok = match self.meta.get(*vr as usize) {
+            let ok = match self.layout.meta.get(*vr as usize) {
                 Some(m) => m.ty == VarType::Real && m.settable & bit != 0 && *x >= m.min && *x <= m.max,
                 None => false,
             };
@@ -679,7 +696,7 @@ impl<M: Model> Instance<M> {
     /// outputs depend on no input and which has no tunable parameter.
     #[inline]
     fn inputs_changed(&mut self) {
-        if self.feedthrough || self.cur.state != FsmState::StepComplete {
+        if self.layout.feedthrough || self.cur.state != FsmState::StepComplete {
             self.cur.dirty = true;
         }
     }

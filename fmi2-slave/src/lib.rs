@@ -66,6 +66,19 @@ pub struct ModelDescription {
     /// `canBeInstantiatedOnlyOncePerProcess` (false unless
     /// [`ModelDescription::only_once_per_process`]).
     pub(crate) only_once_per_process: bool,
+    /// What the instances check their calls against ([`ModelDescription::layout`]).
+    layout: LayoutCell,
+}
+
+/// The cell of [`ModelDescription::layout`]. A clone starts empty: the clone's table may
+/// be changed before its first instance, and its layout is then derived from the change.
+#[derive(Debug, Default)]
+struct LayoutCell(std::sync::OnceLock<Arc<instance::Layout>>);
+
+impl Clone for LayoutCell {
+    fn clone(&self) -> Self {
+        LayoutCell::default()
+    }
 }
 
 impl ModelDescription {
@@ -79,7 +92,17 @@ impl ModelDescription {
             can_get_and_set_state: true,
             can_serialize_state: true,
             only_once_per_process: false,
+            layout: LayoutCell::default(),
         }
+    }
+
+    /// The checks' view of the table, built at the first instantiation and shared by every
+    /// instance of this description (the table does not change once instances exist).
+    pub(crate) fn layout(&self) -> Arc<instance::Layout> {
+        self.layout
+            .0
+            .get_or_init(|| Arc::new(instance::Layout::of(self)))
+            .clone()
     }
 
     /// The description declaring `canBeInstantiatedOnlyOncePerProcess`: a container of an
