@@ -240,14 +240,87 @@ pub struct Figures {
     pub figures: BTreeMap<String, f64>,
 }
 
-/// The figures the baseline holds: instructions per agent-step, each of which must not grow
-/// by more than [`TOLERANCE`].
-pub const CHECKED: [&str; 4] = [
+/// The figures the baseline holds, each of which must not grow by more than [`TOLERANCE`]:
+/// instructions per agent-step, and the heap bytes per agent of a swarm ([`add_memory`]).
+pub const CHECKED: [&str; 5] = [
     "paper_fmu_per_agent_step",
     "paper_inprocess_per_agent_step",
     "swarm_9_per_agent_step",
     "swarm_90_per_agent_step",
+    MEMORY_FIGURE,
 ];
+
+/// The memory figure: what one more agent adds to the peak heap of a swarm's run.
+pub const MEMORY_FIGURE: &str = "swarm_peak_heap_bytes_per_agent";
+
+/// The two swarm sizes of [`MEMORY_FIGURE`]: the difference of their peaks cancels what
+/// every run holds whatever its size (the packed agent FMUs, the master's own tables).
+pub const MEMORY_SWARMS: (usize, usize) = (200, 400);
+
+/// The peak heap of `harness work swarm AGENTS 1` (the whole process: parsing, packing,
+/// loading, instantiating, one step) under valgrind's massif, bytes asked for plus the
+/// allocator's overhead. Deterministic to some hundred bytes: the same allocations in the
+/// same order on any machine load, unlike the RSS that `bench` reports.
+pub fn measure_peak_heap(harness: &Path, agents: usize) -> Result<u64> {
+    let dir = tempfile::tempdir()?;
+    let out = dir.path().join("massif.out");
+    let work = Work::Swarm(agents);
+    let o = Command::new("valgrind")
+        .env("RUST_BACKTRACE", "0")
+        .env_remove("RUST_LIB_BACKTRACE")
+        .arg("--tool=massif")
+        .arg(format!("--massif-out-file={}", out.display()))
+        .arg(harness)
+        .args(work.args(1))
+        .arg("--dir")
+        .arg(dir.path())
+        .output()
+        .context("cannot start valgrind: install it (scripts/ensure-deps.sh does)")?;
+    if !o.status.success() {
+        bail!(
+            "{} {:?} under massif failed: {}",
+            harness.display(),
+            work.args(1),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let text = std::fs::read_to_string(&out).with_context(|| format!("reading {}", out.display()))?;
+    peak_heap(&text).with_context(|| format!("{}: no heap snapshot", out.display()))
+}
+
+/// The largest `mem_heap_B + mem_heap_extra_B` of a massif output.
+fn peak_heap(text: &str) -> Option<u64> {
+    let mut peak = None;
+    let mut heap = None;
+    for line in text.lines() {
+        if let Some(v) = line.strip_prefix("mem_heap_B=") {
+            heap = v.trim().parse::<u64>().ok();
+        } else if let Some(v) = line.strip_prefix("mem_heap_extra_B=") {
+            if let (Some(h), Ok(x)) = (heap.take(), v.trim().parse::<u64>()) {
+                peak = peak.max(Some(h + x));
+            }
+        }
+    }
+    peak
+}
+
+/// Measures [`MEMORY_FIGURE`] (and the two peaks it comes from) into `f`.
+pub fn add_memory(harness: &Path, f: &mut Figures) -> Result<()> {
+    let (small, large) = MEMORY_SWARMS;
+    let (a, b) = (
+        measure_peak_heap(harness, small)?,
+        measure_peak_heap(harness, large)?,
+    );
+    f.figures
+        .insert(format!("swarm_{small}_peak_heap_bytes"), a as f64);
+    f.figures
+        .insert(format!("swarm_{large}_peak_heap_bytes"), b as f64);
+    f.figures.insert(
+        MEMORY_FIGURE.into(),
+        (b as f64 - a as f64) / (large - small) as f64,
+    );
+    Ok(())
+}
 
 /// The works the baseline check measures (the 900-agent swarm is for the report only: its
 /// start-up alone takes a minute under callgrind).
@@ -442,7 +515,7 @@ impl Comparison {
         self.now.map(|n| n / self.baseline - 1.0)
     }
 
-    /// More than [`TOLERANCE`] more instructions, or the figure is missing.
+    /// More than [`TOLERANCE`] more instructions (or bytes), or the figure is missing.
     pub fn regressed(&self) -> bool {
         self.change().is_none_or(|c| c > TOLERANCE)
     }
@@ -499,7 +572,7 @@ pub fn check(baseline: &Baseline, now: &Figures, toolchain: &str) -> Result<Stri
             String::new()
         };
         return Err(anyhow!(
-            "more than {:.0} % more instructions per agent-step than perf/baseline.json:\n{table}{note}",
+            "more than {:.0} % more instructions per agent-step (or heap bytes per agent) than perf/baseline.json:\n{table}{note}",
             100.0 * TOLERANCE
         ));
     }
@@ -570,6 +643,15 @@ mod tests {
     fn growth_within_two_percent_and_any_improvement_pass() {
         assert!(check(&baseline(), &now(1.019), "t").is_ok());
         assert!(check(&baseline(), &now(0.7), "t").is_ok());
+    }
+
+    #[test]
+    fn the_peak_heap_is_the_largest_snapshot_with_the_allocators_overhead() {
+        let text = "snapshot=0\nmem_heap_B=100\nmem_heap_extra_B=8\nmem_stacks_B=0\n\
+                    snapshot=1\nmem_heap_B=300\nmem_heap_extra_B=20\nmem_stacks_B=0\n\
+                    snapshot=2\nmem_heap_B=310\nmem_heap_extra_B=5\nmem_stacks_B=0\n";
+        assert_eq!(peak_heap(text), Some(320));
+        assert_eq!(peak_heap("desc: --tool=massif\n"), None);
     }
 
     #[test]

@@ -181,7 +181,11 @@ fn main() -> Result<()> {
                 works.retain(|w| names.contains(&w.name().as_str()));
             }
             let measured = perf::measure_all(&harness, &works)?;
-            let figures = perf::figures(&measured);
+            let mut figures = perf::figures(&measured);
+            let only_some = args.iter().any(|a| a == "--only");
+            if !only_some {
+                perf::add_memory(&harness, &mut figures)?;
+            }
             if args.iter().any(|a| a == "--write-baseline") {
                 let b = perf::Baseline {
                     toolchain: perf::toolchain(),
@@ -204,7 +208,9 @@ fn main() -> Result<()> {
         Some("check") => {
             let baseline = perf::read_baseline(&perf::baseline_path())?;
             let measured = perf::measure_all(&harness, &perf::checked_works())?;
-            let t = perf::check(&baseline, &perf::figures(&measured), &perf::toolchain())?;
+            let mut figures = perf::figures(&measured);
+            perf::add_memory(&harness, &mut figures)?;
+            let t = perf::check(&baseline, &figures, &perf::toolchain())?;
             print!("{t}");
             Ok(())
         }

@@ -1,7 +1,8 @@
-//! The instruction counts per agent-step stay within 2 % of perf/baseline.json (callgrind,
-//! deterministic: the same build counts the same instructions on any machine load). About
-//! half a minute: two callgrind runs each of the paper scenario through the FMUs and
-//! in-process and of the full runs of 9- and 90-agent swarms.
+//! The instruction counts per agent-step and the peak heap bytes per agent stay within 2 % of
+//! perf/baseline.json (callgrind and massif, deterministic: the same build counts the same
+//! instructions and allocates the same bytes on any machine load). About half a minute: two
+//! callgrind runs each of the paper scenario through the FMUs and in-process and of the full
+//! runs of 9- and 90-agent swarms, and massif runs of 200- and 400-agent swarms.
 
 use std::path::Path;
 use std::process::Command;
@@ -14,7 +15,7 @@ fn valgrind_present() -> bool {
 }
 
 #[test]
-fn instructions_per_agent_step_stay_within_two_percent_of_the_baseline() {
+fn instructions_per_agent_step_and_heap_per_agent_stay_within_two_percent_of_the_baseline() {
     if !valgrind_present() {
         // scripts/valgrind.sh installs it (scripts/test.sh runs that after this suite).
         eprintln!("skipped: no valgrind; install it (apt-get install valgrind) to check the counts");
@@ -23,7 +24,8 @@ fn instructions_per_agent_step_stay_within_two_percent_of_the_baseline() {
     let harness = Path::new(env!("CARGO_BIN_EXE_perf-harness"));
     let baseline = perf::read_baseline(&perf::baseline_path()).unwrap();
     let measured = perf::measure_all(harness, &perf::checked_works()).unwrap();
-    let figures = perf::figures(&measured);
+    let mut figures = perf::figures(&measured);
+    perf::add_memory(harness, &mut figures).unwrap();
     match perf::check(&baseline, &figures, &perf::toolchain()) {
         Ok(table) => eprintln!("{table}"),
         Err(e) => panic!(
