@@ -10,7 +10,7 @@
 //!
 //! A crate of its own rather than modules of `fmi2-slave`: any change to `fmi2-slave`,
 //! even an unused method, changes the code rustc generates for the FMI 2.0 binaries, which
-//! must stay byte-identical (docs/fmi-notes.md#fmi-30).
+//! adding FMI 3.0 was not to change (docs/fmi-notes.md#fmi-30).
 #![deny(unsafe_code)]
 
 #[allow(unsafe_code)]
