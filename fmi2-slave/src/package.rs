@@ -129,6 +129,29 @@ pub fn write_fmu_with_binaries(
             pkg.binary.display()
         )
     })?;
+    let id = pkg.desc.info.model_identifier;
+    write_archive(
+        out,
+        pkg.desc.to_xml(),
+        (format!("binaries/{PLATFORM}/{id}.so"), binary),
+        extra,
+        documentation_html(pkg.desc, &pkg.documentation),
+        &pkg.resources,
+    )
+}
+
+/// Writes an FMU archive to `out`, the layout of both FMI versions: modelDescription.xml,
+/// the native binary `(entry, bytes)`, the binaries of other platforms ([`extra_binaries`]),
+/// documentation/index.html and `resources/<name>`; deflated, with fixed timestamps, so the
+/// same content gives the same bytes. Only a complete archive reaches `out`.
+pub fn write_archive(
+    out: &Path,
+    model_description: String,
+    native: (String, Vec<u8>),
+    extra: &[(String, Vec<u8>)],
+    documentation: String,
+    resources: &[(String, Vec<u8>)],
+) -> Result<(), String> {
     let dir = out
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
@@ -143,22 +166,21 @@ pub fn write_fmu_with_binaries(
         .last_modified_time(DateTime::default())
         .unix_permissions(0o644);
     let bin_opts = opts.unix_permissions(0o755);
-    let id = pkg.desc.info.model_identifier;
     let mut entries: Vec<(String, Vec<u8>, SimpleFileOptions)> = vec![
         (
             "modelDescription.xml".into(),
-            pkg.desc.to_xml().into_bytes(),
+            model_description.into_bytes(),
             opts,
         ),
-        (format!("binaries/{PLATFORM}/{id}.so"), binary, bin_opts),
+        (native.0, native.1, bin_opts),
     ];
     extra_binaries(&mut entries, extra, bin_opts)?;
     entries.push((
         "documentation/index.html".into(),
-        documentation_html(pkg.desc, &pkg.documentation).into_bytes(),
+        documentation.into_bytes(),
         opts,
     ));
-    for (name, data) in &pkg.resources {
+    for (name, data) in resources {
         entries.push((format!("resources/{name}"), data.clone(), opts));
     }
     let werr = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", tmp_path.display());

@@ -4,14 +4,11 @@
 //! documentation and resources, zipped with fixed timestamps like the FMI 2.0 archives of
 //! `fmi2_slave::package`, so that the same build gives the same bytes.
 
-use std::io::Write;
 use std::path::Path;
 
 use fmi2_model::escape;
 use fmi2_slave::package::FmuPackage;
 use fmi2_slave::Start;
-use zip::write::SimpleFileOptions;
-use zip::{CompressionMethod, DateTime, ZipWriter};
 
 use crate::ffi3::fmi3_type_name;
 
@@ -176,55 +173,12 @@ pub fn write_fmu3_with_binaries(
         .as_ref()
         .map(|c| c.model_identifier.clone())
         .ok_or("the description has no Co-Simulation interface")?;
-    let dir = out
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let mut builder = tempfile::Builder::new();
-    #[cfg(unix)]
-    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-    let mut tmp = builder
-        .suffix(".fmu.partial")
-        .tempfile_in(dir)
-        .map_err(|e| format!("cannot create a temporary file in {}: {e}", dir.display()))?;
-    let tmp_path = tmp.path().to_owned();
-    let mut zip = ZipWriter::new(tmp.as_file_mut());
-    let opts = SimpleFileOptions::default()
-        .compression_method(CompressionMethod::Deflated)
-        .last_modified_time(DateTime::default())
-        .unix_permissions(0o644);
-    let bin_opts = opts.unix_permissions(0o755);
-    let mut entries: Vec<(String, Vec<u8>, SimpleFileOptions)> = vec![
-        (
-            "modelDescription.xml".into(),
-            crate::model_description_xml3(pkg.desc).into_bytes(),
-            opts,
-        ),
-        (format!("binaries/{PLATFORM}/{id}.so"), binary, bin_opts),
-    ];
-    fmi2_slave::package::extra_binaries(&mut entries, extra, bin_opts)?;
-    entries.push((
-        "documentation/index.html".into(),
-        documentation_html(pkg).into_bytes(),
-        opts,
-    ));
-    for (name, data) in &pkg.resources {
-        entries.push((format!("resources/{name}"), data.clone(), opts));
-    }
-    let werr = |e: &dyn std::fmt::Display| format!("cannot write {}: {e}", tmp_path.display());
-    for (name, data, o) in entries {
-        zip.start_file(name, o).map_err(|e| werr(&e))?;
-        zip.write_all(&data).map_err(|e| werr(&e))?;
-    }
-    zip.finish().map_err(|e| werr(&e))?;
-    tmp.persist(out).map_err(|e| {
-        format!(
-            "cannot move {} to {}: {}",
-            tmp_path.display(),
-            out.display(),
-            e.error
-        )
-    })?;
-    Ok(())
+    fmi2_slave::package::write_archive(
+        out,
+        crate::model_description_xml3(pkg.desc),
+        (format!("binaries/{PLATFORM}/{id}.so"), binary),
+        extra,
+        documentation_html(pkg),
+        &pkg.resources,
+    )
 }
