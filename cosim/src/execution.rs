@@ -675,15 +675,18 @@ pub(crate) fn step_loop<S: Slave, O: Observer>(
                         return Ok(());
                     }
                     let t = grid.t(k);
+                    let recorded = k.is_multiple_of(grid.record_every);
                     // The observer sees the row of t_k while the instances step to t_k+1 (on the
                     // pool, beside them). The step is complete once it succeeded: a failing step
                     // ends results.csv before its start time.
-                    let stepped = master.step_with(k, |row| observers.observe(t, row));
+                    let stepped = master.step_with(k, |row| {
+                        observers.observe(t, row);
+                        observers.prepare(k, t, row, recorded);
+                    });
                     stepped.map_err(|f| f.to_string())?;
                     steps_done = k + 1;
                     observed_any = true;
                     t_end = t;
-                    let recorded = k.is_multiple_of(grid.record_every);
                     if let Err(e) = observers.step_complete(k, t, master.row(), recorded, false) {
                         let msg = format!("{e:#}");
                         observer_error = Some(e);

@@ -22,10 +22,11 @@
 //!
 //! # Parallel stages
 //! Consecutive instances without feedthrough that read nothing another of them writes form
-//! a stage (`Stage::Many`): each pool thread steps a fixed block of them (`Partition`,
-//! rebalanced by measured time), the row is taken and observed beside them, and each
-//! thread publishes its block once the row is taken. Results do not depend on the number
-//! of threads.
+//! a stage (`Stage::Many`): each pool thread steps a block of them (`Partition`,
+//! rebalanced by measured time; a thread done early takes chunks from the end of another's
+//! block), the row is taken and observed beside them, and each thread publishes its block
+//! once the row is taken and the block is stepped (`parallel`). Results do not depend on the
+//! number of threads.
 //!
 //! # Algorithms (t_k = t0 + k·h, computed by multiplication)
 //! Setup: every instance is instantiated (co-simulation), `fmi2SetupExperiment(t0, stop)`,
@@ -57,6 +58,8 @@
 //! [`Master::shutdown`] then terminates every instance that can still be terminated;
 //! dropping the master frees all of them.
 
+mod parallel;
+
 use std::ffi::CString;
 
 use std::sync::Arc;
@@ -66,6 +69,7 @@ use crate::plan::{self, Group, Plan, UnitPlan};
 use crate::scenario::{Algorithm, Grid, Wiring};
 use crate::slave::{Fmi2Error, Fmi2Res, FmuSlave, Slave, Status};
 use fmi2_model::{Causality, ModelDescription, Value, VarType};
+use parallel::{advance_masked, KeepAwake, Partition, MIN_UNITS_PER_THREAD};
 
 /// An FMU call that did not succeed.
 #[derive(Clone, Debug)]
@@ -539,186 +543,6 @@ impl From<plan::Stage> for Stage {
                 part: Partition::default(),
             },
         }
-    }
-}
-
-/// Fewest instances per worker thread for which a stage is stepped on the pool: waking the
-/// workers costs a few microseconds a step, about one agent's `fmi2DoStep`, so the paper's
-/// nine agents are stepped faster on one thread.
-const MIN_UNITS_PER_THREAD: usize = 8;
-
-/// Contiguous blocks of the units, one per worker thread, kept from step to step so that an
-/// instance stays in the caches of the core that steps it, and moved by the measured time
-/// of each block so that the threads finish together. (Work stealing moved instances
-/// between cores at every step: each of their steps then took 15–30 % longer on two cores.)
-/// Which thread steps an instance changes nothing in the results.
-#[derive(Clone, Debug, Default)]
-struct Partition {
-    /// `bounds[k]..bounds[k + 1]`: the units of thread k.
-    bounds: Vec<usize>,
-}
-
-impl Partition {
-    /// Equal numbers of selected units per thread, unless already laid out for these.
-    fn ensure(&mut self, n: usize, mask: Option<&[bool]>, threads: usize) {
-        if self.bounds.len() == threads + 1 && self.bounds[threads] == n {
-            return;
-        }
-        let selected: Vec<usize> = (0..n).filter(|&i| mask.is_none_or(|m| m[i])).collect();
-        self.bounds = (0..=threads)
-            .map(|k| match selected.len() * k / threads {
-                0 => 0,
-                j if j == selected.len() => n,
-                j => selected[j],
-            })
-            .collect();
-    }
-
-    /// Moves each boundary by half the imbalance of the two blocks beside it, estimated from
-    /// their seconds per selected unit.
-    fn rebalance(&mut self, seconds: &[f64], mask: Option<&[bool]>) {
-        let count = |a: usize, b: usize| (a..b).filter(|&i| mask.is_none_or(|m| m[i])).count().max(1);
-        for k in 0..seconds.len().saturating_sub(1) {
-            let (n0, n1) = (
-                count(self.bounds[k], self.bounds[k + 1]),
-                count(self.bounds[k + 1], self.bounds[k + 2]),
-            );
-            let per_unit = seconds[k] / n0 as f64 + seconds[k + 1] / n1 as f64;
-            if per_unit.is_nan() || per_unit <= 0.0 {
-                continue;
-            }
-            let shift = (0.5 * (seconds[k] - seconds[k + 1]) / per_unit).round();
-            let limit = (n0.min(n1) / 4) as f64;
-            let shift = shift.clamp(-limit, limit) as isize;
-            let b = self.bounds[k + 1] as isize - shift;
-            self.bounds[k + 1] =
-                b.clamp(self.bounds[k] as isize + 1, self.bounds[k + 2] as isize - 1) as usize;
-        }
-    }
-}
-
-/// Advances the units selected by `mask` (`count` of them: set inputs from the store, step,
-/// read outputs into their own buffers) on the pool, each thread its block of `part`, or
-/// here when there is no pool or too little work for it; each records its outcome in
-/// `step_result`. `beside` runs at the same time on the pool (it may only read the store):
-/// the master takes and hands out the row while the instances step. With `publish`, each
-/// thread then copies its block's outputs into the store, once `beside` has taken the row
-/// (the slots it reads are the ones published); this is only right when no selected unit
-/// reads what another writes (a Gauss–Seidel stage). Returns whether it published.
-#[allow(clippy::too_many_arguments)]
-fn advance_masked<S: Slave>(
-    pool: &Option<std::sync::Arc<rayon::ThreadPool>>,
-    part: &mut Partition,
-    units: &mut [Unit<S>],
-    store: &Store,
-    mask: Option<&[bool]>,
-    count: usize,
-    t: f64,
-    h: f64,
-    t_next: f64,
-    full: bool,
-    publish: bool,
-    beside: impl FnOnce() + Send,
-) -> bool {
-    let step = |i: usize, u: &mut Unit<S>| {
-        if mask.is_none_or(|m| m[i]) {
-            u.step_result = u.advance(store, t, h, t_next, full).err();
-        }
-    };
-    match pool {
-        Some(p) if count >= MIN_UNITS_PER_THREAD * p.current_num_threads() => {
-            use std::sync::atomic::{AtomicBool, Ordering};
-            let threads = p.current_num_threads();
-            part.ensure(units.len(), mask, threads);
-            let mut blocks = Vec::with_capacity(threads);
-            let mut rest = units;
-            for k in 0..threads {
-                let (block, tail) = rest.split_at_mut(part.bounds[k + 1] - part.bounds[k]);
-                blocks.push(std::sync::Mutex::new(block));
-                rest = tail;
-            }
-            let beside = std::sync::Mutex::new(Some(beside));
-            let row_taken = AtomicBool::new(false);
-            let bounds = &part.bounds;
-            let seconds = p.broadcast(|ctx| {
-                let k = ctx.index();
-                let start = std::time::Instant::now();
-                // The last block holds the UGVs, which step faster than UAVs; the partition
-                // adapts to whichever thread this lands on anyway.
-                if k + 1 == threads {
-                    // Set even if `beside` panics, so that no thread waits forever for it.
-                    struct Taken<'a>(&'a AtomicBool);
-                    impl Drop for Taken<'_> {
-                        fn drop(&mut self) {
-                            self.0.store(true, Ordering::Release);
-                        }
-                    }
-                    let _taken = Taken(&row_taken);
-                    if let Some(f) = beside.lock().unwrap_or_else(|e| e.into_inner()).take() {
-                        f();
-                    }
-                }
-                let mut block = blocks[k].lock().unwrap_or_else(|e| e.into_inner());
-                for (j, u) in block.iter_mut().enumerate() {
-                    step(bounds[k] + j, u);
-                }
-                if publish {
-                    // `beside` takes ~5 % of a block's time: this rarely waits.
-                    while !row_taken.load(Ordering::Acquire) {
-                        std::thread::yield_now();
-                    }
-                    for (j, u) in block.iter().enumerate() {
-                        if mask.is_none_or(|m| m[bounds[k] + j]) && u.step_result.is_none() {
-                            u.publish(store);
-                        }
-                    }
-                }
-                start.elapsed().as_secs_f64()
-            });
-            part.rebalance(&seconds, mask);
-            publish
-        }
-        _ => {
-            beside();
-            for (i, u) in units.iter_mut().enumerate() {
-                step(i, u);
-            }
-            false
-        }
-    }
-}
-
-/// A job that keeps one worker of the pool spinning until released (or dropped). A worker
-/// that went to sleep between two parallel stages costs tens of microseconds to wake on a
-/// virtual machine (its vCPU is halted); spawned before a step's serial stages, this job
-/// wakes a worker while the serial work runs, and the parallel stage then starts on a
-/// thread that is awake.
-struct KeepAwake(std::sync::Arc<std::sync::atomic::AtomicBool>);
-
-impl KeepAwake {
-    fn spawn(pool: &rayon::ThreadPool) -> KeepAwake {
-        use std::sync::atomic::{AtomicBool, Ordering};
-        let done = std::sync::Arc::new(AtomicBool::new(false));
-        let flag = std::sync::Arc::clone(&done);
-        pool.spawn(move || {
-            // Bounded, should the parallel stage never come (the guard releases on every path).
-            let start = std::time::Instant::now();
-            while !flag.load(Ordering::Acquire) && start.elapsed() < std::time::Duration::from_millis(20) {
-                std::hint::spin_loop();
-            }
-        });
-        KeepAwake(done)
-    }
-
-    /// Lets the spinning job return: the parallel stage is next.
-    fn release(&self) {
-        self.0.store(true, std::sync::atomic::Ordering::Release);
-    }
-}
-
-impl Drop for KeepAwake {
-    fn drop(&mut self) {
-        self.release();
     }
 }
 

@@ -24,6 +24,13 @@ pub trait Observer: Send {
     /// The row of t_k.
     fn observe(&mut self, _t: f64, _row: &[f64]) {}
 
+    /// Right after [`Observer::observe`], still beside the step from t_k: work for
+    /// [`Observer::step_complete`] that may be done before the step is known to succeed,
+    /// so that it is off the step's serial path (the recorder formats the row here and
+    /// writes it only once the step succeeded). `recorded`: the row holds every column and
+    /// will be recorded.
+    fn prepare(&mut self, _k: u64, _t: f64, _row: &[f64], _recorded: bool) {}
+
     /// The step from t_k succeeded (`last`: t_k is the final point of the run, after the
     /// stop time was reached or an interrupt). `recorded`: the row holds every column.
     /// An error stops the run at this point.
@@ -55,6 +62,11 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
         self.1.observe(t, row);
     }
 
+    fn prepare(&mut self, k: u64, t: f64, row: &[f64], recorded: bool) {
+        self.0.prepare(k, t, row, recorded);
+        self.1.prepare(k, t, row, recorded);
+    }
+
     fn step_complete(&mut self, k: u64, t: f64, row: &[f64], recorded: bool, last: bool) -> Result<()> {
         self.0.step_complete(k, t, row, recorded, last)?;
         self.1.step_complete(k, t, row, recorded, last)
@@ -75,6 +87,10 @@ impl Observer for Box<dyn Observer> {
         (**self).observe(t, row);
     }
 
+    fn prepare(&mut self, k: u64, t: f64, row: &[f64], recorded: bool) {
+        (**self).prepare(k, t, row, recorded);
+    }
+
     fn step_complete(&mut self, k: u64, t: f64, row: &[f64], recorded: bool, last: bool) -> Result<()> {
         (**self).step_complete(k, t, row, recorded, last)
     }
@@ -93,6 +109,12 @@ impl<T: Observer> Observer for Option<T> {
     fn observe(&mut self, t: f64, row: &[f64]) {
         if let Some(o) = self {
             o.observe(t, row);
+        }
+    }
+
+    fn prepare(&mut self, k: u64, t: f64, row: &[f64], recorded: bool) {
+        if let Some(o) = self {
+            o.prepare(k, t, row, recorded);
         }
     }
 

@@ -18,6 +18,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 
+use crate::observer::Observer;
+
 const BATCH_BYTES: usize = 64 * 1024;
 const BATCH_TIME: Duration = Duration::from_millis(500);
 
@@ -37,6 +39,26 @@ fn write_f64(buf: &mut Vec<u8>, v: f64) {
     }
 }
 
+/// Appends `time,<values>\n` (the `projection`'s columns of `row`, or all) to `buf`.
+fn format_row(buf: &mut Vec<u8>, projection: Option<&[usize]>, t: f64, row: &[f64]) {
+    write_f64(buf, t);
+    match projection {
+        None => {
+            for &v in row {
+                buf.push(b',');
+                write_f64(buf, v);
+            }
+        }
+        Some(p) => {
+            for &i in p {
+                buf.push(b',');
+                write_f64(buf, row[i]);
+            }
+        }
+    }
+    buf.push(b'\n');
+}
+
 /// A CSV results file being written.
 pub struct CsvRecorder {
     file: File,
@@ -44,6 +66,9 @@ pub struct CsvRecorder {
     buf: Vec<u8>,
     /// Row indices of the columns written (None: the whole row).
     projection: Option<Vec<usize>>,
+    /// A row formatted ahead of its step's success ([`Observer::prepare`]), and its step.
+    pending: Vec<u8>,
+    pending_k: Option<u64>,
     rows: u64,
     last_write: Instant,
     /// Bytes of the file that hold the header and complete rows.
@@ -82,6 +107,8 @@ impl CsvRecorder {
             path: path.to_owned(),
             buf: Vec::with_capacity(BATCH_BYTES * 2),
             projection,
+            pending: Vec::new(),
+            pending_k: None,
             rows: 0,
             last_write: Instant::now(),
             committed: header.len() as u64,
@@ -90,22 +117,12 @@ impl CsvRecorder {
 
     /// Appends the row of time `t`.
     pub(crate) fn write_row(&mut self, t: f64, row: &[f64]) -> Result<()> {
-        write_f64(&mut self.buf, t);
-        match &self.projection {
-            None => {
-                for &v in row {
-                    self.buf.push(b',');
-                    write_f64(&mut self.buf, v);
-                }
-            }
-            Some(p) => {
-                for &i in p {
-                    self.buf.push(b',');
-                    write_f64(&mut self.buf, row[i]);
-                }
-            }
-        }
-        self.buf.push(b'\n');
+        format_row(&mut self.buf, self.projection.as_deref(), t, row);
+        self.commit_row()
+    }
+
+    /// Counts the row just appended to the buffer and writes the buffer when a batch is due.
+    fn commit_row(&mut self) -> Result<()> {
         self.rows += 1;
         if self.buf.len() >= BATCH_BYTES || self.last_write.elapsed() >= BATCH_TIME {
             self.flush()?;
@@ -157,14 +174,29 @@ impl Drop for CsvRecorder {
     }
 }
 
-/// The recorder writes the recorded rows once the step from their time succeeded, and the
-/// final row.
-impl crate::observer::Observer for CsvRecorder {
-    fn step_complete(&mut self, _k: u64, t: f64, row: &[f64], recorded: bool, _last: bool) -> Result<()> {
+/// The recorder formats a recorded row beside its step, and writes it once the step from
+/// its time succeeded; the final row is formatted and written at once.
+impl Observer for CsvRecorder {
+    fn prepare(&mut self, k: u64, t: f64, row: &[f64], recorded: bool) {
         if recorded {
-            self.write_row(t, row)?;
+            self.pending.clear();
+            format_row(&mut self.pending, self.projection.as_deref(), t, row);
+            self.pending_k = Some(k);
         }
-        Ok(())
+    }
+
+    fn step_complete(&mut self, k: u64, t: f64, row: &[f64], recorded: bool, _last: bool) -> Result<()> {
+        if !recorded {
+            return Ok(());
+        }
+        // The row observed beside the step is the row of t_k (the master changes it only in
+        // the next step), so the text prepared then is the text of `row`.
+        if self.pending_k.take() == Some(k) {
+            self.buf.extend_from_slice(&self.pending);
+            self.commit_row()
+        } else {
+            self.write_row(t, row)
+        }
     }
 }
 

@@ -13,7 +13,8 @@
 //! * swarms (default 9, 90 and 900 agents, 5 s simulated, at most `swarm_agent_steps`
 //!   agent-steps each), each run in a child process so that its peak memory is its own:
 //!   start-up and stepping wall time, ns per agent-step, real-time factor, peak RSS; the
-//!   largest swarm on one thread against all threads, and against the smallest.
+//!   largest swarm on one thread against all threads, and against the smallest on one
+//!   thread (like with like: the ns per agent-step of one core).
 //!
 //! Every ratio is the median of paired ratios with its 95 % interval, taken until the
 //! interval is within ±tolerance or the repetition budget is spent ([`stats`]); the verdict
@@ -593,7 +594,7 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
             .transpose()?;
         let two = opts.threads > 1;
         // Sides: 0 the largest on one thread, then the largest on all threads, then the
-        // smallest (on all threads: too small to be split, it runs on one).
+        // smallest on one thread: the scale figure compares like with like.
         let mut specs = Vec::new();
         let mut names = Vec::new();
         let agents = largest.0 + largest.1;
@@ -614,9 +615,8 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
             names.push((
                 "scale_largest_over_smallest".to_string(),
                 format!(
-                    "ns per agent-step: swarm of {agents} on one thread / swarm of {} on {}",
+                    "ns per agent-step: swarm of {agents} / swarm of {}, both on one thread",
                     smallest.0 + smallest.1,
-                    opts.threads
                 ),
             ));
             n_sides += 1;
@@ -628,7 +628,7 @@ pub fn run(opts: &BenchOptions, progress: &mut dyn FnMut(&str)) -> Result<BenchR
                 _ => small
                     .as_mut()
                     .expect("the smallest swarm's side")
-                    .run(opts.threads, progress),
+                    .run(1, progress),
             }
         };
         if specs.is_empty() {

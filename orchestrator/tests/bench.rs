@@ -34,7 +34,8 @@ fn bench_json_reports_the_paper_ratios_and_one_and_two_threads_for_the_largest_s
         .iter()
         .map(|s| (s["agents"].as_u64().unwrap(), s["threads"].as_u64().unwrap()))
         .collect();
-    assert_eq!(rows, vec![(9, 2), (40, 1), (40, 2)]);
+    // The smallest swarm on one thread, like the largest it is compared with.
+    assert_eq!(rows, vec![(9, 1), (40, 1), (40, 2)]);
     // Every ratio carries its interval, pairs and verdict; one pair is no 95 % interval, so
     // no verdict can be given.
     let figures = j["figures"].as_array().unwrap();

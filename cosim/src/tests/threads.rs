@@ -8,6 +8,12 @@ const AGENTS: usize = 24;
 /// A leader (y = sin t), a feedthrough mean of the agents, and `AGENTS` agents following
 /// the leader and the mean at their own rates; order: mean, leader, agents.
 fn swarm() -> System {
+    swarm_pausing(|_, _| false)
+}
+
+/// [`swarm`], whose agent `i` sleeps a while in its step from t_k when `pause(i, k)`: work
+/// that the partition of the last steps cannot foresee.
+fn swarm_pausing(pause: fn(usize, u64) -> bool) -> System {
     let mut s = System::new();
     s.grid.n_steps = 40;
     s.grid.stop = s.grid.t(40);
@@ -39,7 +45,10 @@ fn swarm() -> System {
     for i in 0..AGENTS {
         let rate = 1.0 + i as f64 / 7.0;
         let a = s.add(&format!("a{i}"), agent.clone(), false, |m| {
-            m.start_real(2, i as f64).step(move |v, _, h| {
+            m.start_real(2, i as f64).step(move |v, t, h| {
+                if pause(i, (t / h).round() as u64) {
+                    std::thread::sleep(std::time::Duration::from_micros(300));
+                }
                 let x = v.real(2);
                 v.set_real(2, x + h * rate * (v.real(0) + 0.5 * v.real(1) - x));
             })
@@ -87,6 +96,36 @@ fn the_number_of_threads_does_not_change_a_single_bit_of_the_rows() {
                 bits(&one.completed),
                 "{algorithm}, {threads} threads"
             );
+        }
+    }
+}
+
+#[test]
+fn with_uneven_steps_each_instance_steps_once_per_step_and_the_rows_stay_bit_identical() {
+    // The first agents (the first thread's block) pause at steps that change from step to
+    // step, so that the other thread finishes first and takes chunks of their block.
+    let pause: fn(usize, u64) -> bool = |i, k| i < AGENTS / 2 && (i as u64 + k) % 3 == 0;
+    let (_, one) = {
+        let mut master = swarm().master(Algorithm::GaussSeidel, (0..AGENTS + 2).collect(), 1);
+        let (stepped, rows) = run(&mut master);
+        assert_eq!(stepped.reason, None);
+        ((), rows)
+    };
+    for threads in [2, 3] {
+        let s = swarm_pausing(pause);
+        let journal = s.journal.clone();
+        let mut master = s.master(Algorithm::GaussSeidel, (0..AGENTS + 2).collect(), threads);
+        let (stepped, rows) = run(&mut master);
+        assert_eq!(stepped.reason, None, "{threads} threads");
+        assert_eq!(bits(&rows.observed), bits(&one.observed), "{threads} threads");
+        assert_eq!(bits(&rows.completed), bits(&one.completed), "{threads} threads");
+        for i in 0..AGENTS {
+            let steps = journal
+                .calls_of(&format!("a{i}"))
+                .into_iter()
+                .filter(|c| *c == "fmi2DoStep")
+                .count();
+            assert_eq!(steps, 40, "a{i}, {threads} threads");
         }
     }
 }
