@@ -54,6 +54,9 @@ pub struct RunOptions {
     /// An isolated run kills its child when one FMI call takes longer than this; `None`:
     /// [`crate::isolation::DEFAULT_CALL_TIMEOUT`], zero: no limit.
     pub call_timeout: Option<std::time::Duration>,
+    /// Sum the stepping's wall time by kind of stage ([`RunOutcome::stage_times`]; runs in
+    /// this process only).
+    pub time_stages: bool,
 }
 
 /// One worker thread per core.
@@ -93,6 +96,9 @@ pub struct RunOutcome {
     pub warnings: Vec<(String, u32)>,
     /// The scenario's variable checks (`[[checks]]` with `variable`), in scenario order.
     pub checks: Vec<CheckResult>,
+    /// The stepping's wall time by kind of stage, with [`RunOptions::time_stages`] when the
+    /// master ran in this process.
+    pub stage_times: Option<crate::master::StageTimes>,
 }
 
 /// What a plain run writes to `metrics.json`: the run itself, no study.
@@ -403,6 +409,9 @@ pub fn run_scenario_with<O: Observer>(
         )?
     } else {
         let mut master = Master::new(spec).map_err(|e| instantiation_error(sc, e))?;
+        if opts.time_stages {
+            master.time_stages();
+        }
         anyhow::ensure!(
             master.columns() == &layout.names[..],
             "internal error: the observer's column names differ from the master's"
@@ -447,6 +456,7 @@ pub fn run_scenario_with<O: Observer>(
         instances: sc.instances.iter().map(|i| i.name.clone()).collect(),
         warnings,
         checks: checks.results(),
+        stage_times: stepped.stage_times,
     };
     Ok((outcome, observer))
 }
@@ -549,6 +559,7 @@ fn isolated_steps<O: Observer>(
         wall_time_s: streamed.wall_time_s,
         // the stepping began about when the instances were ready
         started: began,
+        stage_times: None,
     };
     Ok((stepped, streamed.warnings, observers))
 }
@@ -626,6 +637,7 @@ pub(crate) struct Stepped {
     pub(crate) wall_time_s: f64,
     /// When initialization began.
     pub(crate) started: Instant,
+    pub(crate) stage_times: Option<crate::master::StageTimes>,
 }
 
 /// Initializes the master and steps it to the stop time, an interrupt or a failure, on a
@@ -725,6 +737,7 @@ pub(crate) fn step_loop<S: Slave, O: Observer>(
         observed_any,
         wall_time_s,
         started,
+        stage_times: master.stage_times(),
     }
 }
 

@@ -483,6 +483,8 @@ pub struct Master<S: Slave = FmuSlave> {
     all_snap_rest: Vec<(usize, usize)>,
     /// Jacobi's blocks of units per thread.
     jacobi_part: Partition,
+    /// Wall time per kind of stage, when asked for ([`Master::time_stages`]).
+    stage_times: Option<StageTimes>,
     store: Store,
     row: Vec<f64>,
     columns: Vec<String>,
@@ -542,6 +544,33 @@ impl From<plan::Stage> for Stage {
                 snap_rest,
                 part: Partition::default(),
             },
+        }
+    }
+}
+
+/// Where a run's steps spent their wall time: in stages of one instance, which nothing runs
+/// beside (the serial part that bounds what more threads can gain), and in parallel stages
+/// (their instances stepped on the pool, or one after the other without one). The rest of a
+/// step is the master's own: taking the row, the observers' work after the step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTimes {
+    pub serial_s: f64,
+    pub parallel_s: f64,
+}
+
+/// Adds the wall time from its start to its drop (also on an early return) to a sum.
+struct StageClock<'a>(Option<(&'a mut f64, std::time::Instant)>);
+
+impl<'a> StageClock<'a> {
+    fn start(sum: Option<&'a mut f64>) -> Self {
+        StageClock(sum.map(|s| (s, std::time::Instant::now())))
+    }
+}
+
+impl Drop for StageClock<'_> {
+    fn drop(&mut self) {
+        if let Some((sum, t0)) = self.0.take() {
+            *sum += t0.elapsed().as_secs_f64();
         }
     }
 }
@@ -803,6 +832,7 @@ impl<S: Slave> Master<S> {
             all_snap,
             all_snap_rest,
             jacobi_part: Partition::default(),
+            stage_times: None,
             store: Store::new(store_len),
             row: vec![0.0; columns.len()],
             columns: columns.into_iter().map(|c| c.name).collect(),
@@ -828,6 +858,17 @@ impl<S: Slave> Master<S> {
     }
 
     /// Where to run the stepping loop: see [`PoolHandle::run`].
+    /// From now on, sums the wall time of the stages by kind ([`Master::stage_times`]). Two
+    /// clock reads per stage and step: off unless asked for.
+    pub fn time_stages(&mut self) {
+        self.stage_times.get_or_insert_with(StageTimes::default);
+    }
+
+    /// The stages' wall time so far, if [`Master::time_stages`] was called.
+    pub fn stage_times(&self) -> Option<StageTimes> {
+        self.stage_times
+    }
+
     pub fn pool_handle(&self) -> PoolHandle {
         PoolHandle(self.pool.clone())
     }
@@ -947,6 +988,7 @@ impl<S: Slave> Master<S> {
             all_snap,
             all_snap_rest,
             jacobi_part,
+            stage_times,
             ..
         } = self;
         // A feedthrough instance is read at t_k for the row of t_k.
@@ -968,6 +1010,10 @@ impl<S: Slave> Master<S> {
                     _ => None,
                 };
                 for (si, stage) in stages.iter_mut().enumerate() {
+                    let _clock = StageClock::start(stage_times.as_mut().map(|s| match stage {
+                        Stage::One(_) => &mut s.serial_s,
+                        Stage::Many { .. } => &mut s.parallel_s,
+                    }));
                     match stage {
                         Stage::One(i) => {
                             let u = &mut units[*i];
@@ -1062,6 +1108,7 @@ impl<S: Slave> Master<S> {
                 let row_ref: &mut Vec<f64> = row;
                 let store_ref: &Store = store;
                 let f = observe.take();
+                let _clock = StageClock::start(stage_times.as_mut().map(|s| &mut s.parallel_s));
                 advance_masked(
                     pool,
                     jacobi_part,

@@ -111,6 +111,13 @@ pub struct SwarmResult {
     pub startup_s: f64,
     #[serde(default)]
     pub steps: u64,
+    /// Of `wall_s`: the stages of one instance (the network's; nothing runs beside them,
+    /// so they bound what more threads gain) and the parallel stages (the agents').
+    /// (`None`: the run's master was not in the bench's child process.)
+    #[serde(default)]
+    pub serial_s: Option<f64>,
+    #[serde(default)]
+    pub parallel_s: Option<f64>,
 }
 
 impl SwarmResult {
@@ -122,6 +129,9 @@ impl SwarmResult {
         m.peak_rss_mb = runs.iter().map(|r| r.peak_rss_mb).fold(0.0, f64::max);
         m.wall_all_s = runs.iter().map(|r| r.wall_s).collect();
         m.startup_s = median(&runs.iter().map(|r| r.startup_s).collect::<Vec<_>>());
+        let median_of = |x: Vec<Option<f64>>| x.into_iter().collect::<Option<Vec<f64>>>().map(|v| median(&v));
+        m.serial_s = median_of(runs.iter().map(|r| r.serial_s).collect());
+        m.parallel_s = median_of(runs.iter().map(|r| r.parallel_s).collect());
         m
     }
 }
@@ -302,6 +312,7 @@ pub fn child_run(scenario: &Path, out: &Path, threads: usize) -> Result<SwarmRes
         &RunOptions {
             out_dir: Some(out.to_path_buf()),
             threads: Some(threads),
+            time_stages: true,
             ..Default::default()
         },
     )?;
@@ -320,6 +331,8 @@ pub fn child_run(scenario: &Path, out: &Path, threads: usize) -> Result<SwarmRes
         wall_all_s: vec![o.wall_time_s],
         startup_s: parse_s + o.startup_s,
         steps: o.steps,
+        serial_s: o.stage_times.map(|t| t.serial_s),
+        parallel_s: o.stage_times.map(|t| t.parallel_s),
     })
 }
 
@@ -713,15 +726,17 @@ impl BenchReport {
             Some(p) => s.push_str(&format!("  fmpy master (Python, records too)    {p:8.3} s\n")),
             None => s.push_str("  fmpy master: skipped (no .venv with fmpy; run scripts/test.sh once)\n"),
         }
-        s.push_str("swarms (1 ms steps):\n  agents threads  steps  start-up [s]  stepping [s]  ns/agent-step   RTF   peak RSS [MB]  max |xi/rho|\n");
+        s.push_str("swarms (1 ms steps):\n  agents threads  steps  start-up [s]  stepping [s]  (serial / parallel stages)  ns/agent-step   RTF   peak RSS [MB]  max |xi/rho|\n");
         for r in &self.swarm {
             s.push_str(&format!(
-                "  {:6} {:7} {:6} {:12.3} {:13.3} {:14.0} {:7.2} {:13.1}  {}\n",
+                "  {:6} {:7} {:6} {:12.3} {:13.3}  ({:>7} / {:>7}) {:14.0} {:7.2} {:13.1}  {}\n",
                 r.agents,
                 r.threads,
                 r.steps,
                 r.startup_s,
                 r.wall_s,
+                r.serial_s.map_or("n/a".into(), |x| format!("{x:.3}")),
+                r.parallel_s.map_or("n/a".into(), |x| format!("{x:.3}")),
                 r.ns_per_agent_step,
                 r.real_time_factor,
                 r.peak_rss_mb,

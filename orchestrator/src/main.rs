@@ -683,6 +683,7 @@ fn run(args: RunArgs, quiet: bool) -> Result<()> {
         fmu_cache: None,
         isolation,
         call_timeout,
+        time_stages: false,
     };
     let study = formation_study::StudyOptions {
         stop_on_claim_failure,

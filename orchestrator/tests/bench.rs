@@ -72,5 +72,12 @@ fn bench_json_reports_the_paper_ratios_and_one_and_two_threads_for_the_largest_s
             assert!(s[key].as_f64().unwrap() > 0.0, "{key} in {s}");
         }
         assert!(s["observer_max_ratio"].as_f64().unwrap() < 1.0);
+        // The stages' wall time is part of the stepping's.
+        let (serial, parallel, wall) = (
+            s["serial_s"].as_f64().unwrap(),
+            s["parallel_s"].as_f64().unwrap(),
+            s["wall_s"].as_f64().unwrap(),
+        );
+        assert!(serial > 0.0 && parallel > 0.0 && serial + parallel <= wall, "{s}");
     }
 }

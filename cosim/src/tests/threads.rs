@@ -104,7 +104,7 @@ fn the_number_of_threads_does_not_change_a_single_bit_of_the_rows() {
 fn with_uneven_steps_each_instance_steps_once_per_step_and_the_rows_stay_bit_identical() {
     // The first agents (the first thread's block) pause at steps that change from step to
     // step, so that the other thread finishes first and takes chunks of their block.
-    let pause: fn(usize, u64) -> bool = |i, k| i < AGENTS / 2 && (i as u64 + k) % 3 == 0;
+    let pause: fn(usize, u64) -> bool = |i, k| i < AGENTS / 2 && (i as u64 + k).is_multiple_of(3);
     let (_, one) = {
         let mut master = swarm().master(Algorithm::GaussSeidel, (0..AGENTS + 2).collect(), 1);
         let (stepped, rows) = run(&mut master);

@@ -457,6 +457,7 @@ impl<'a> Worker<'a> {
                 cosim::Isolation::Never
             },
             call_timeout: self.call_timeout,
+            time_stages: false,
         };
         let mut row = Row {
             index,
