@@ -177,13 +177,14 @@ pub struct FaultSchedule {
 impl FaultSchedule {
     /// Fails if a fault names a link that is not in the graph.
     pub fn new(cfg: &NetworkConfig) -> Result<Self, String> {
+        let links = cfg.link_lookup();
         let entries = cfg
             .faults
             .iter()
             .enumerate()
             .map(|(k, f)| {
-                let idx = cfg
-                    .link_index(&f.link)
+                let idx = links
+                    .get(&f.link)
                     .ok_or_else(|| format!("faults[{k}]: the {} is not in the graph", f.link))?;
                 Ok((k as u64 + 1, f.clone(), idx))
             })
@@ -272,11 +273,12 @@ impl ValuePlan {
     /// The plan for `cfg` (fault links must exist: a validated configuration).
     pub fn new(cfg: &NetworkConfig) -> Self {
         let mut plan = ValuePlan::default();
+        let links = cfg.link_lookup();
         for (e, f) in cfg.faults.iter().enumerate() {
             if !f.kind.acts_on_values() {
                 continue;
             }
-            let Some(link) = cfg.link_index(&f.link) else {
+            let Some(link) = links.get(&f.link) else {
                 continue;
             };
             let pos = match plan.links.iter().position(|vl| vl.link == link) {

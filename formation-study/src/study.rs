@@ -517,8 +517,13 @@ fn actuator_fault_windows(
     tolerance: f64,
 ) -> Vec<FaultWindowSpec> {
     let mut out = Vec::new();
+    // By name, not a search per agent: that was quadratic in the swarm (20 s at 100 000).
+    let mut index: HashMap<&str, usize> = HashMap::with_capacity(sc.instances.len());
+    for (k, i) in sc.instances.iter().enumerate() {
+        index.entry(i.name.as_str()).or_insert(k);
+    }
     for a in agents {
-        let Some(k) = sc.instances.iter().position(|i| i.name == a.instance) else {
+        let Some(&k) = index.get(a.instance.as_str()) else {
             continue;
         };
         let value = |var: &str| start_value(sc, models, k, var);

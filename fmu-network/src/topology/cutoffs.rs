@@ -103,7 +103,8 @@ impl NetworkConfig {
     /// flowing. The fault windows cut time into stretches; consecutive stretches with the
     /// same broken links are merged, in time order. Invalid configurations give an empty list.
     pub fn leader_cutoffs(&self) -> Vec<LeaderCutoff> {
-        if !self.graph_errors().is_empty() || self.faults.iter().any(|f| self.link_index(&f.link).is_none()) {
+        let links = self.link_lookup();
+        if !self.graph_errors().is_empty() || self.faults.iter().any(|f| links.get(&f.link).is_none()) {
             return Vec::new();
         }
         let breaks = |f: &FaultSpec| match f.kind {
@@ -128,7 +129,7 @@ impl NetworkConfig {
             let mut factor = vec![None::<f64>; self.edges.len() + self.pins.len()];
             let mut lost = vec![false; self.edges.len() + self.pins.len()];
             for f in self.faults.iter().filter(|f| f.start <= a && b <= f.end) {
-                let slot = match self.link_index(&f.link) {
+                let slot = match links.get(&f.link) {
                     Some(LinkIndex::Edge(e)) => e,
                     Some(LinkIndex::Pin(p)) => self.edges.len() + p,
                     None => continue,

@@ -1,5 +1,7 @@
 //! The `[network]` types, as the crate and the files name them.
 
+use std::collections::HashMap;
+
 use serde::{Deserialize, Serialize};
 
 use super::file_form::{FaultRepr, LinkRepr};
@@ -342,6 +344,24 @@ pub(crate) enum LinkIndex {
     Pin(usize),
 }
 
+/// The links of a configuration by their ends, for finding many faults' links: one
+/// [`NetworkConfig::link_index`] per fault searches the edges, which is quadratic in a
+/// swarm (15 000 faults × 150 000 edges at 100 000 agents).
+pub(crate) struct LinkLookup {
+    edges: HashMap<(usize, usize), usize>,
+    pins: HashMap<usize, usize>,
+}
+
+impl LinkLookup {
+    /// What [`NetworkConfig::link_index`] gives (the first of duplicate links too).
+    pub(crate) fn get(&self, link: &LinkRef) -> Option<LinkIndex> {
+        match *link {
+            LinkRef::Edge { from, to } => self.edges.get(&(from, to)).map(|&k| LinkIndex::Edge(k)),
+            LinkRef::Pin { agent } => self.pins.get(&agent).map(|&k| LinkIndex::Pin(k)),
+        }
+    }
+}
+
 impl NetworkConfig {
     /// Parses a TOML network description and [validates](Self::validate) it.
     /// Syntax errors name the offending field and its line.
@@ -376,6 +396,19 @@ impl NetworkConfig {
             LinkRef::Edge { from, to } => self.edge_index(from, to).map(LinkIndex::Edge),
             LinkRef::Pin { agent } => self.pin_index(agent).map(LinkIndex::Pin),
         }
+    }
+
+    /// Every link by its ends ([`LinkLookup`]).
+    pub(crate) fn link_lookup(&self) -> LinkLookup {
+        let mut edges = HashMap::with_capacity(self.edges.len());
+        for (k, e) in self.edges.iter().enumerate() {
+            edges.entry((e.from, e.to)).or_insert(k);
+        }
+        let mut pins = HashMap::with_capacity(self.pins.len());
+        for (k, p) in self.pins.iter().enumerate() {
+            pins.entry(p.agent).or_insert(k);
+        }
+        LinkLookup { edges, pins }
     }
 
     /// Agents (global ids, ascending) that have dimension `dim`.

@@ -295,6 +295,7 @@ impl NetworkConfig {
 
     fn fault_errors(&self) -> Vec<String> {
         let mut errs = Vec::new();
+        let links = self.link_lookup();
         for (k, f) in self.faults.iter().enumerate() {
             let what = format!("faults[{k}] ({} on the {})", f.kind.name(), f.link);
             if f.start.is_nan() || f.end.is_nan() || f.start >= f.end {
@@ -312,7 +313,7 @@ impl NetworkConfig {
             for (_, e) in f.parameter_errors() {
                 errs.push(format!("{what}: {e}"));
             }
-            if self.link_index(&f.link).is_none() {
+            if links.get(&f.link).is_none() {
                 let fix = match f.link {
                     LinkRef::Edge { from, to } => {
                         format!("no such edge; add [[edges]] from = {from}, to = {to} or fix the link")
