@@ -124,12 +124,7 @@ pub(crate) fn adapt_builtins(sc: &Scenario) -> Result<Option<Scenario>> {
 /// The scenario with each variable `var` of instance `k` that `renamed(k, var)` names
 /// otherwise renamed: in the connections, start values, recorded variables and checks.
 fn rename(sc: &Scenario, renamed: impl Fn(usize, &str) -> Option<String>) -> Option<Scenario> {
-    let by_name: std::collections::HashMap<&str, usize> = sc
-        .instances
-        .iter()
-        .enumerate()
-        .map(|(k, i)| (i.name.as_str(), k))
-        .collect();
+    let by_name = sc.instance_indices();
     let index = |inst: &str| by_name.get(inst).copied();
     let rename = |k: usize, var: &str| renamed(k, var);
     let reference = |r: &str| -> Option<String> {

@@ -518,10 +518,7 @@ fn actuator_fault_windows(
 ) -> Vec<FaultWindowSpec> {
     let mut out = Vec::new();
     // By name, not a search per agent: that was quadratic in the swarm (20 s at 100 000).
-    let mut index: HashMap<&str, usize> = HashMap::with_capacity(sc.instances.len());
-    for (k, i) in sc.instances.iter().enumerate() {
-        index.entry(i.name.as_str()).or_insert(k);
-    }
+    let index = sc.instance_indices();
     for a in agents {
         let Some(&k) = index.get(a.instance.as_str()) else {
             continue;

@@ -45,19 +45,16 @@ impl Partition {
 
     /// Selected units of block `k`.
     fn count(&self, k: usize, mask: Option<&[bool]>) -> usize {
-        (self.bounds[k]..self.bounds[k + 1])
-            .filter(|&i| mask.is_none_or(|m| m[i]))
-            .count()
+        selected_in(self.bounds[k], self.bounds[k + 1], mask)
     }
 
     /// Moves each boundary by half the imbalance of the two blocks beside it, estimated from
     /// their seconds per selected unit.
     fn rebalance(&mut self, seconds: &[f64], mask: Option<&[bool]>) {
-        let count = |a: usize, b: usize| (a..b).filter(|&i| mask.is_none_or(|m| m[i])).count().max(1);
         for k in 0..seconds.len().saturating_sub(1) {
             let (n0, n1) = (
-                count(self.bounds[k], self.bounds[k + 1]),
-                count(self.bounds[k + 1], self.bounds[k + 2]),
+                selected_in(self.bounds[k], self.bounds[k + 1], mask).max(1),
+                selected_in(self.bounds[k + 1], self.bounds[k + 2], mask).max(1),
             );
             let per_unit = seconds[k] / n0 as f64 + seconds[k + 1] / n1 as f64;
             if per_unit.is_nan() || per_unit <= 0.0 {
@@ -70,6 +67,21 @@ impl Partition {
             self.bounds[k + 1] =
                 b.clamp(self.bounds[k] as isize + 1, self.bounds[k + 2] as isize - 1) as usize;
         }
+    }
+}
+
+/// Selected units among `a..b`.
+fn selected_in(a: usize, b: usize, mask: Option<&[bool]>) -> usize {
+    (a..b).filter(|&i| mask.is_none_or(|m| m[i])).count()
+}
+
+/// Runs its closure when dropped, also while a panic unwinds: the signals other threads
+/// wait for are given on every path.
+struct OnDrop<F: FnMut()>(F);
+
+impl<F: FnMut()> Drop for OnDrop<F> {
+    fn drop(&mut self) {
+        (self.0)();
     }
 }
 
@@ -120,6 +132,14 @@ pub(super) fn advance_masked<S: Slave>(
     beside: impl FnOnce() + Send,
 ) -> bool {
     let selected = |i: usize| mask.is_none_or(|m| m[i]);
+    // Steps unit `i` if selected; returns whether it did.
+    let step = |i: usize, u: &mut Unit<S>| {
+        let go = selected(i);
+        if go {
+            u.step_result = u.advance(store, t, h, t_next, full).err();
+        }
+        go
+    };
     match pool {
         Some(p) if count >= MIN_UNITS_PER_THREAD * p.current_num_threads() => {
             let threads = p.current_num_threads();
@@ -148,23 +168,17 @@ pub(super) fn advance_masked<S: Slave>(
             // Steps chunk `c` of block `k`; returns the selected units it stepped.
             let run_chunk = |k: usize, c: usize| -> usize {
                 // Counted even if a step panics, so that no owner waits forever to publish.
-                struct Done<'a>(&'a AtomicUsize);
-                impl Drop for Done<'_> {
-                    fn drop(&mut self) {
-                        self.0.fetch_add(1, Ordering::Release);
-                    }
-                }
-                let _done = Done(&done[k]);
+                let _done = OnDrop(|| {
+                    done[k].fetch_add(1, Ordering::Release);
+                });
                 let mut guard = chunks[c].lock().unwrap_or_else(|e| e.into_inner());
                 let (start, block) = &mut *guard;
-                let mut n = 0;
-                for (j, u) in block.iter_mut().enumerate() {
-                    if selected(*start + j) {
-                        u.step_result = u.advance(store, t, h, t_next, full).err();
-                        n += 1;
-                    }
-                }
-                n
+                let start = *start;
+                block
+                    .iter_mut()
+                    .enumerate()
+                    .map(|(j, u)| usize::from(step(start + j, u)))
+                    .sum()
             };
             // Claims and steps block `k`'s chunks until none is left; returns the units stepped.
             let drain = |k: usize| -> usize {
@@ -186,13 +200,7 @@ pub(super) fn advance_masked<S: Slave>(
                 // adapts to whichever thread this lands on anyway.
                 if k + 1 == threads {
                     // Set even if `beside` panics, so that no thread waits forever for it.
-                    struct Taken<'a>(&'a AtomicBool);
-                    impl Drop for Taken<'_> {
-                        fn drop(&mut self) {
-                            self.0.store(true, Ordering::Release);
-                        }
-                    }
-                    let _taken = Taken(&row_taken);
+                    let _taken = OnDrop(|| row_taken.store(true, Ordering::Release));
                     if let Some(f) = beside.lock().unwrap_or_else(|e| e.into_inner()).take() {
                         f();
                     }
@@ -248,9 +256,7 @@ pub(super) fn advance_masked<S: Slave>(
         _ => {
             beside();
             for (i, u) in units.iter_mut().enumerate() {
-                if selected(i) {
-                    u.step_result = u.advance(store, t, h, t_next, full).err();
-                }
+                step(i, u);
             }
             false
         }

@@ -93,6 +93,16 @@ impl Scenario {
         }
     }
 
+    /// The index of each instance by its name (the first, should names repeat): for
+    /// finding many instances, where a search per name is quadratic in a swarm.
+    pub fn instance_indices(&self) -> std::collections::HashMap<&str, usize> {
+        let mut index = std::collections::HashMap::with_capacity(self.instances.len());
+        for (k, i) in self.instances.iter().enumerate() {
+            index.entry(i.name.as_str()).or_insert(k);
+        }
+        index
+    }
+
     /// Index of the instance called `name`.
     fn instance_index(&self, name: &str) -> Option<usize> {
         self.instances.iter().position(|i| i.name == name)
