@@ -139,6 +139,14 @@ impl Store {
         self.0[i].store(x.to_bits(), std::sync::atomic::Ordering::Relaxed)
     }
 
+    /// `store[off..off + xs.len()] = xs`, with one bounds check for the run.
+    #[inline]
+    fn set_run(&self, off: usize, xs: &[f64]) {
+        for (cell, x) in self.0[off..off + xs.len()].iter().zip(xs) {
+            cell.store(x.to_bits(), std::sync::atomic::Ordering::Relaxed)
+        }
+    }
+
     fn len(&self) -> usize {
         self.0.len()
     }
@@ -227,7 +235,19 @@ impl<S: Slave> Unit<S> {
         }
     }
 
+    /// What a call's status means for the run: `fmi2OK` is the whole of a normal step, so
+    /// it is decided inline; everything else (warnings counted and logged, failures) is
+    /// [`Unit::check_other`].
+    #[inline]
     fn check(&mut self, r: Status, call: &'static str, time: f64) -> Result<(), Failure> {
+        if matches!(r, Ok(Fmi2Res::OK)) {
+            return Ok(());
+        }
+        self.check_other(r, call, time)
+    }
+
+    #[inline(never)]
+    fn check_other(&mut self, r: Status, call: &'static str, time: f64) -> Result<(), Failure> {
         match r {
             Ok(Fmi2Res::OK) => Ok(()),
             Ok(Fmi2Res::Warning) => {
@@ -349,9 +369,7 @@ impl<S: Slave> Unit<S> {
     }
 
     fn publish(&self, store: &Store) {
-        for (j, &x) in self.out_real[..self.real_fetched].iter().enumerate() {
-            store.set(self.real_off + j, x);
-        }
+        store.set_run(self.real_off, &self.out_real[..self.real_fetched]);
         for (&v, &s) in self.get_int.buf.iter().zip(&self.get_int.slots) {
             store.set(s, f64::from(v));
         }

@@ -86,6 +86,11 @@ struct VarMeta {
 #[derive(Debug)]
 pub(crate) struct Layout {
     meta: Vec<VarMeta>,
+    /// Per value reference: the [`SET_BEFORE_INIT`] | [`SET_AFTER_INIT`] states in which it
+    /// is a Real without bounds, so that `fmi2SetReal` checks only finiteness; 0 sends the
+    /// value to the full check of [`VarMeta`]. One byte per reference keeps the check of a
+    /// typical set (all unbounded inputs) to a byte load, a mask test and a finiteness test.
+    unbounded_real: Vec<u8>,
     /// Value references of the Real outputs, checked for finiteness after every step, as
     /// runs of consecutive references (outputs are declared together: one or two runs).
     real_outputs: Vec<std::ops::Range<usize>>,
@@ -127,11 +132,37 @@ impl Layout {
                 min: v.min.unwrap_or(f64::NEG_INFINITY),
                 max: v.max.unwrap_or(f64::INFINITY),
             })
+            .collect::<Vec<VarMeta>>();
+        let unbounded_real = meta
+            .iter()
+            .map(|m| {
+                let unbounded = m.min == f64::NEG_INFINITY && m.max == f64::INFINITY;
+                if m.ty == VarType::Real && unbounded {
+                    m.settable
+                } else {
+                    0
+                }
+            })
             .collect();
         Layout {
             meta,
+            unbounded_real,
             real_outputs,
             feedthrough,
+        }
+    }
+}
+
+impl Layout {
+    /// Whether `vr = x` can be set in the states `bit`: a Real, settable, finite and within
+    /// its bounds (the range test is false for NaN, and ±inf fail min/max unless unbounded).
+    #[inline]
+    fn real_settable(&self, vr: u32, x: f64, bit: u8) -> bool {
+        match self.meta.get(vr as usize) {
+            Some(m) => {
+                m.ty == VarType::Real && m.settable & bit != 0 && x >= m.min && x <= m.max && x.is_finite()
+            }
+            None => false,
         }
     }
 }
@@ -245,7 +276,19 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks the call is legal in the current state; logs and fails otherwise.
+    /// Whether `func` may be called now (`states`: the states that allow it). The answer of
+    /// a normal call, allowed and not logged, is decided inline: it is taken three times per
+    /// instance and step.
+    #[inline]
     fn allow(&mut self, func: &str, states: u8) -> Result<(), Status> {
+        if states & self.cur.state.bit() != 0 && self.cur.state != FsmState::Fatal && !self.logging_on {
+            return Ok(());
+        }
+        self.allow_or_say_why(func, states)
+    }
+
+    #[inline(never)]
+    fn allow_or_say_why(&mut self, func: &str, states: u8) -> Result<(), Status> {
         if self.cur.state == FsmState::Fatal {
             self.push_log(
                 Status::Error,
@@ -450,10 +493,12 @@ impl<M: Model> Instance<M> {
     #[inline]
     fn non_finite_output(&self) -> Option<&str> {
         let real = &self.cur.values.real;
-        let any = self.layout.real_outputs.iter().fold(false, |acc, r| {
-            acc | real[r.clone()].iter().fold(false, |a, x| a | !x.is_finite())
-        });
-        if !any {
+        if self
+            .layout
+            .real_outputs
+            .iter()
+            .all(|r| crate::all_finite(&real[r.clone()]))
+        {
             return None;
         }
         self.first_non_finite_output()
@@ -609,13 +654,24 @@ impl<M: Model> Instance<M> {
         if let Err(s) = self.begin_get(F) {
             return s;
         }
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            match self.check_vr(F, *vr, VarType::Real) {
-                Ok(i) => *o = self.cur.values.real[i],
-                Err(s) => return s,
+        // Slices in registers (see `set_real`); a reference that is not a Real stops the copy
+        // and is named by the slow path.
+        let meta = self.layout.meta.as_slice();
+        let real = self.cur.values.real.as_slice();
+        let bad = vrs.iter().zip(out.iter_mut()).position(|(vr, o)| {
+            let i = *vr as usize;
+            match (meta.get(i), real.get(i)) {
+                (Some(m), Some(x)) if m.ty == VarType::Real => {
+                    *o = *x;
+                    false
+                }
+                _ => true,
             }
+        });
+        match bad {
+            None => Status::Ok,
+            Some(k) => self.bad_vr(F, vrs[k], VarType::Real),
         }
-        Status::Ok
     }
 
     pub(crate) fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
@@ -672,21 +728,28 @@ impl<M: Model> Instance<M> {
             return s;
         }
         // Check everything before writing anything, so that a rejected call changes nothing.
-        // The common case costs one table read and three comparisons per value; anything
-        // else takes the slow path, which names the problem.
+        // The common case, every reference an unbounded Real settable now and every value
+        // finite, is two passes without a branch per value: the references' flags ANDed, the
+        // values' finiteness summed (`all_finite`). Anything else is checked value by value
+        // against its type, state and range, and the first that fails is named.
         let bit = self.settable_bit();
-        for (vr, x) in vrs.iter().zip(vals) {
-            let ok = match self.layout.meta.get(*vr as usize) {
-                Some(m) => m.ty == VarType::Real && m.settable & bit != 0 && *x >= m.min && *x <= m.max,
-                None => false,
-            };
-            // The range test is false for NaN, and ±inf fail min/max unless unbounded.
-            if !(ok && x.is_finite()) {
-                return self.reject_real(F, *vr, *x);
+        let n = vrs.len().min(vals.len());
+        // Slices, not the vectors: a store through a `Vec` may alias its header as far as
+        // the compiler knows, which reloads pointer and length for every value.
+        let unbounded = self.layout.unbounded_real.as_slice();
+        let flags = vrs.iter().fold(u8::MAX, |acc, vr| {
+            acc & unbounded.get(*vr as usize).copied().unwrap_or(0)
+        });
+        if !(flags & bit != 0 && crate::all_finite(&vals[..n])) {
+            for (vr, x) in vrs.iter().zip(vals) {
+                if !self.layout.real_settable(*vr, *x, bit) {
+                    return self.reject_real(F, *vr, *x);
+                }
             }
         }
+        let real = self.cur.values.real.as_mut_slice();
         for (vr, x) in vrs.iter().zip(vals) {
-            self.cur.values.real[*vr as usize] = *x;
+            real[*vr as usize] = *x;
         }
         self.inputs_changed();
         Status::Ok

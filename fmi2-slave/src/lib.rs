@@ -30,6 +30,23 @@ pub use variables::{
     UNITS,
 };
 
+/// Whether every value of `xs` is finite, in one pass without a branch per value: `x * 0` is
+/// ±0 for a finite `x` and NaN for ±inf and NaN, so a sum of them stays 0 exactly when all
+/// are finite (no overflow can fake a hit). Two independent sums let the compiler use both
+/// lanes of a 128-bit register; about 1.5 instructions per value against 5 for a test per
+/// value, which matters in the scans after every step (outputs, states).
+#[inline]
+pub fn all_finite(xs: &[f64]) -> bool {
+    let mut pairs = xs.chunks_exact(2);
+    let mut acc = [0.0f64; 2];
+    for p in &mut pairs {
+        acc[0] += p[0] * 0.0;
+        acc[1] += p[1] * 0.0;
+    }
+    let tail = pairs.remainder().iter().fold(0.0, |a, x| a + x * 0.0);
+    acc[0] + acc[1] + tail == 0.0
+}
+
 /// Log categories declared in modelDescription.xml and honoured by `fmi2SetDebugLogging`.
 pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     (

@@ -827,7 +827,8 @@ where
 
     /// A damaged serialised state is refused, not stepped.
     fn check_state(&self, _vars: &Self::Static) -> Result<(), String> {
-        if let Some(i) = self.x.iter().position(|v| !v.is_finite()) {
+        if !fmi2_slave::all_finite(&self.x) {
+            let i = self.x.iter().position(|v| !v.is_finite()).unwrap_or_default();
             return Err(format!("state component {i} is not finite"));
         }
         // A NaN start would make every ρ NaN through the clock shift.

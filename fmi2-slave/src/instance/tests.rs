@@ -371,6 +371,30 @@ fn non_finite_real_is_refused_and_nothing_of_the_call_is_written() {
 }
 
 #[test]
+fn a_call_mixing_unbounded_and_bounded_reals_checks_every_value_and_writes_all_or_none() {
+    // The bounded gain takes the call off the fast path (flags of unbounded Reals): the
+    // full check must still refuse a non-finite unbounded value and an out-of-range bounded
+    // one, write nothing of a refused call, and write everything of an accepted one.
+    let mut i = fresh(false);
+    let st = i.set_real(&[vr32(vr::U), vr32(vr::GAIN)], &[f64::NAN, 5.0]);
+    assert_refused(&mut i, st, "fmi2SetReal", "u = NaN is not finite");
+    assert_eq!(i.cur.values.real[vr::GAIN], 2.0, "the gain was not written");
+    let mut i = fresh(false);
+    let st = i.set_real(&[vr32(vr::U), vr32(vr::GAIN)], &[1.0, 11.0]);
+    assert_refused(&mut i, st, "fmi2SetReal", "gain = 11 is outside [0, 10]");
+    assert_eq!(i.cur.values.real[vr::U], 0.0, "u was not written");
+    let mut i = fresh(false);
+    assert_eq!(
+        i.set_real(&[vr32(vr::U), vr32(vr::GAIN)], &[-3.0, 10.0]),
+        Status::Ok
+    );
+    assert_eq!(
+        (i.cur.values.real[vr::U], i.cur.values.real[vr::GAIN]),
+        (-3.0, 10.0)
+    );
+}
+
+#[test]
 fn real_outside_its_bounds_is_refused() {
     let mut i = fresh(false);
     let st = i.set_real(&[vr32(vr::GAIN)], &[10.5]);

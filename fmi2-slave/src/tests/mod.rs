@@ -18,6 +18,24 @@ use crate::{
     VarType, Variability, Variable,
 };
 
+#[test]
+fn all_finite_finds_any_nan_or_infinity_at_any_position_and_never_overflows() {
+    assert!(crate::all_finite(&[]));
+    assert!(
+        crate::all_finite(&[f64::MAX, f64::MAX, -f64::MAX]),
+        "sums of huge values do not count"
+    );
+    for n in 1..=7 {
+        for k in 0..n {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut xs = vec![1.5; n];
+                xs[k] = bad;
+                assert!(!crate::all_finite(&xs), "{bad} at {k} of {n}");
+            }
+        }
+    }
+}
+
 /// Value references of [`Tiny`], in declaration order.
 pub(crate) mod vr {
     use crate::Vr;
