@@ -115,6 +115,9 @@ pub struct AgentVars<P: Plant<D>, const D: usize> {
     controller: ControllerVars<D>,
     plant: P::Vars,
     certified: CertifiedVars<D>,
+    /// Some parameter is tunable, so that a value read at initialization can change while
+    /// stepping: the parameters are then read at every step ([`AgentModel::params`]).
+    tunable: bool,
 }
 
 /// One agent's dynamic state, what an FMU state snapshot holds. `N` is
@@ -135,6 +138,14 @@ pub struct AgentModel<P, const D: usize, const N: usize> {
     /// What the certified law has seen of the reconnections (docs/model.md#certified-bound).
     #[serde(default)]
     events: Events,
+    /// The parameters as read at initialization, before the restarts' clock shifts: without
+    /// a tunable parameter no value they are read from can change until the next
+    /// initialization, reset or restored state (which restores this copy with the values),
+    /// so a step copies them instead of reading some forty values and building the
+    /// channels' gains again. Not serialised: a deserialised state reads them at its first
+    /// step.
+    #[serde(skip)]
+    params: Option<Params<P, D>>,
     #[serde(skip)]
     plant: PhantomData<P>,
 }
@@ -183,6 +194,7 @@ pub fn describe<P: Plant<D>, const D: usize>() -> (ModelDescription, AgentVars<P
         controller: ControllerVars::declare(&mut decl, P::DIMS, &P::defaults()),
         plant: P::declare(&mut decl),
         certified: CertifiedVars::declare(&mut decl, P::DIMS),
+        tunable: false,
     };
     let info = ModelInfo {
         model_name: P::MODEL_IDENTIFIER.into(),
@@ -193,6 +205,11 @@ pub fn describe<P: Plant<D>, const D: usize>() -> (ModelDescription, AgentVars<P
     };
     // The paper's run: 40 s from t_s = 1 ms (docs/decisions.md), steps of 1 ms.
     let experiment = Some((0.001, 40.0, 0.001));
+    let mut vars = vars;
+    vars.tunable = table
+        .vars()
+        .iter()
+        .any(|v| v.variability == fmi2_slave::Variability::Tunable);
     (ModelDescription::new(info, table, experiment), vars)
 }
 
@@ -202,13 +219,15 @@ pub fn documentation<P: Plant<D>, const D: usize>() -> String {
 }
 
 /// The parameter values of one call.
+#[derive(Clone, Debug)]
 struct Params<P, const D: usize> {
     controller: ControllerParams<D>,
     plant: P,
 }
 
 impl<P: Plant<D>, const D: usize> Params<P, D> {
-    fn read(vars: &AgentVars<P, D>, v: &Values, mode: ReferenceMode, t0: f64, reinit: &Reinit) -> Self {
+    /// The parameters as the values hold them, the bounds on their own clocks.
+    fn read(vars: &AgentVars<P, D>, v: &Values, mode: ReferenceMode, t0: f64) -> Self {
         let mut p = Self {
             controller: vars.controller.params(v, mode, t0),
             plant: P::read(&vars.plant, &v.real),
@@ -220,7 +239,6 @@ impl<P: Plant<D>, const D: usize> Params<P, D> {
                 ch.release_accel = v.real[vars.certified.release_accel];
             }
         }
-        p.restart_clocks(reinit);
         p
     }
 
@@ -531,6 +549,24 @@ fn integrate<const N: usize>(
 }
 
 impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
+    /// The parameters of this call, with the restarts' clock shifts: the copy kept since
+    /// initialization ([`AgentModel::params`]'s field), read first when there is none or
+    /// when a tunable parameter could have changed.
+    fn params(&mut self, vars: &AgentVars<P, D>, v: &Values) -> Params<P, D> {
+        let mut p = match &self.params {
+            Some(p) if !vars.tunable => p.clone(),
+            _ => {
+                let p = Params::read(vars, v, self.mode, self.t0);
+                if !vars.tunable {
+                    self.params = Some(p.clone());
+                }
+                p
+            }
+        };
+        p.restart_clocks(&self.reinit);
+        p
+    }
+
     /// Writes every output at time t from the state and the held inputs. `step` is what
     /// the step that ends at t has: the inputs it read (still those of `v`: nothing writes
     /// them during a step), the inputs it integrated with and its drive memo, whose last
@@ -734,6 +770,7 @@ where
             t0: 0.0,
             reinit: Reinit::default(),
             events: Events::default(),
+            params: None,
             plant: PhantomData,
         };
         Ok((model, Arc::new(vars), Arc::new(desc)))
@@ -749,6 +786,7 @@ where
         // Any finite start is accepted (the FMI layer refuses the others): one before t_s,
         // where ρ would be infinite or needlessly stiff, shifts the performance functions'
         // clock instead (docs/decisions.md#start-before-t_s).
+        self.params = None;
         self.mode = vars.controller.mode(v)?;
         vars.controller.validate(v)?;
         self.clamps = 0;
@@ -766,7 +804,7 @@ where
             x[o..o + ChannelState::LEN].copy_from_slice(&c.to_array());
         }
         self.x = x;
-        let p = Params::read(vars, v, self.mode, self.t0, &self.reinit);
+        let p = self.params(vars, v);
         self.write_outputs(vars, &p, &Widening::NONE, v, ctx, t0, None);
         Ok(())
     }
@@ -779,7 +817,7 @@ where
         t: f64,
         h: f64,
     ) -> Result<(), String> {
-        let mut p = Params::read(vars, v, self.mode, self.t0, &self.reinit);
+        let mut p = self.params(vars, v);
         let read = vars.controller.inputs(&v.real);
         let mut inputs = read;
         if p.controller.rho_reinit {
@@ -964,6 +1002,13 @@ mod tests {
             &mut self.v.real[self.desc.vars.find(name).unwrap()]
         }
 
+        /// A parameter changed between two steps, which no importer can do (the agents
+        /// declare no tunable parameter): the model's copy of its parameters goes too.
+        fn change_parameter_while_stepping(&mut self, name: &str, x: f64) {
+            *self.real(name) = x;
+            self.model.params = None;
+        }
+
         fn int(&mut self, name: &str) -> &mut i32 {
             &mut self.v.int[self.desc.vars.find(name).unwrap()]
         }
@@ -1087,6 +1132,36 @@ mod tests {
     }
 
     #[test]
+    fn the_parameters_kept_from_initialization_step_like_parameters_read_at_every_step() {
+        // Through a restart of ρ (its clock shift is applied to the kept copy at every step).
+        let run = |read_every_step: bool| {
+            let mut i = Instance::new();
+            *i.boolean("rho_reinit") = true;
+            *i.real("h_radius") = 0.0;
+            *i.real("xi_p_x") = 0.01;
+            i.initialize(1e-3).unwrap();
+            let mut t = 1e-3;
+            // ρ converges (as in converged_then_xi), then a jump of ξp restarts it.
+            for k in 0..650 {
+                let h = if k < 600 { 1e-2 } else { 1e-3 };
+                if k == 600 {
+                    *i.real("xi_p_x") = 0.7;
+                }
+                if read_every_step {
+                    i.model.params = None;
+                }
+                i.step(t, h).unwrap();
+                t += h;
+            }
+            let bits: Vec<u64> = i.v.real.iter().map(|x| x.to_bits()).collect();
+            (bits, *i.real("rho_reinits"))
+        };
+        let (kept, restarts) = run(false);
+        assert!(restarts >= 1.0, "the run restarted ρ");
+        assert_eq!(kept, run(true).0, "every value bit for bit");
+    }
+
+    #[test]
     fn rho_reinit_restarts_rho_above_xi_and_it_decays_to_rho_inf() {
         let f = PerformanceFunction::observer_paper();
         let (mut i, t) = converged_then_xi(true, 0.7);
@@ -1129,7 +1204,7 @@ mod tests {
         let (mut i, t) = converged_then_xi(true, 0.01);
         assert_eq!(*i.real("rho_eps"), 0.3);
         // A jump of the formation offset by 2 m puts εp far outside ±ρε.
-        *i.real("h_offset_x") = 2.0;
+        i.change_parameter_while_stepping("h_offset_x", 2.0);
         let h = 1e-3;
         i.step(t, h).unwrap();
         assert_eq!(*i.real("rho_eps_reinits"), 1.0);
