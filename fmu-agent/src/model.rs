@@ -144,8 +144,10 @@ pub struct AgentModel<P, const D: usize, const N: usize> {
     /// so a step copies them instead of reading some forty values and building the
     /// channels' gains again. Not serialised: a deserialised state reads them at its first
     /// step.
+    /// Boxed: an instance keeps a fresh model beside its own (`fmi2Reset`), and a state
+    /// taken before initialization holds none, so the ~1 kB is paid once per agent.
     #[serde(skip)]
-    params: Option<Params<P, D>>,
+    params: Option<Box<Params<P, D>>>,
     #[serde(skip)]
     plant: PhantomData<P>,
 }
@@ -554,11 +556,11 @@ impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
     /// when a tunable parameter could have changed.
     fn params(&mut self, vars: &AgentVars<P, D>, v: &Values) -> Params<P, D> {
         let mut p = match &self.params {
-            Some(p) if !vars.tunable => p.clone(),
+            Some(p) if !vars.tunable => Params::clone(p),
             _ => {
                 let p = Params::read(vars, v, self.mode, self.t0);
                 if !vars.tunable {
-                    self.params = Some(p.clone());
+                    self.params = Some(Box::new(p.clone()));
                 }
                 p
             }
