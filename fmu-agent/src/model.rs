@@ -1134,6 +1134,17 @@ mod tests {
     }
 
     #[test]
+    fn with_a_tunable_parameter_a_change_between_steps_is_seen_by_the_next_step() {
+        // As `rho_reinit_restarts_rho_eps_when_the_formation_error_leaves_its_boundary`, but
+        // the table is taken to declare a tunable parameter and the copy is not dropped.
+        let (mut i, t) = converged_then_xi(true, 0.01);
+        Arc::get_mut(&mut i.vars).expect("the test's own").tunable = true;
+        *i.real("h_offset_x") = 2.0;
+        i.step(t, 1e-3).unwrap();
+        assert_eq!(*i.real("rho_eps_reinits"), 1.0, "the jump of the offset was seen");
+    }
+
+    #[test]
     fn the_parameters_kept_from_initialization_step_like_parameters_read_at_every_step() {
         // Through a restart of ρ (its clock shift is applied to the kept copy at every step).
         let run = |read_every_step: bool| {
