@@ -151,9 +151,7 @@ impl Layout {
             feedthrough,
         }
     }
-}
 
-impl Layout {
     /// Whether `vr = x` can be set in the states `bit`: a Real, settable, finite and within
     /// its bounds (the range test is false for NaN, and ±inf fail min/max unless unbounded).
     #[inline]
@@ -275,7 +273,6 @@ impl<M: Model> Instance<M> {
         Status::Fatal
     }
 
-    /// Checks the call is legal in the current state; logs and fails otherwise.
     /// Whether `func` may be called now (`states`: the states that allow it). The answer of
     /// a normal call, allowed and not logged, is decided inline: it is taken three times per
     /// instance and step.

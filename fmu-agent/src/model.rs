@@ -144,6 +144,7 @@ pub struct AgentModel<P, const D: usize, const N: usize> {
     /// so a step copies them instead of reading some forty values and building the
     /// channels' gains again. Not serialised: a deserialised state reads them at its first
     /// step.
+    ///
     /// Boxed: an instance keeps a fresh model beside its own (`fmi2Reset`), and a state
     /// taken before initialization holds none, so the ~1 kB is paid once per agent.
     #[serde(skip)]
@@ -192,7 +193,7 @@ struct CertifiedShape {
 pub fn describe<P: Plant<D>, const D: usize>() -> (ModelDescription, AgentVars<P, D>) {
     let mut table = VarTable::new();
     let mut decl = Decl::new(&mut table);
-    let vars = AgentVars {
+    let mut vars = AgentVars {
         controller: ControllerVars::declare(&mut decl, P::DIMS, &P::defaults()),
         plant: P::declare(&mut decl),
         certified: CertifiedVars::declare(&mut decl, P::DIMS),
@@ -207,7 +208,6 @@ pub fn describe<P: Plant<D>, const D: usize>() -> (ModelDescription, AgentVars<P
     };
     // The paper's run: 40 s from t_s = 1 ms (docs/decisions.md), steps of 1 ms.
     let experiment = Some((0.001, 40.0, 0.001));
-    let mut vars = vars;
     vars.tunable = table
         .vars()
         .iter()
@@ -552,8 +552,8 @@ fn integrate<const N: usize>(
 
 impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
     /// The parameters of this call, with the restarts' clock shifts: the copy kept since
-    /// initialization ([`AgentModel::params`]'s field), read first when there is none or
-    /// when a tunable parameter could have changed.
+    /// initialization (the field of the same name), read first when there is none or when
+    /// a tunable parameter could have changed.
     fn params(&mut self, vars: &AgentVars<P, D>, v: &Values) -> Params<P, D> {
         let mut p = match &self.params {
             Some(p) if !vars.tunable => Params::clone(p),
