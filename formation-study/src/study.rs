@@ -517,7 +517,8 @@ fn actuator_fault_windows(
     tolerance: f64,
 ) -> Vec<FaultWindowSpec> {
     let mut out = Vec::new();
-    // By name, not a search per agent: that was quadratic in the swarm (20 s at 100 000).
+    // By name, not a search per agent: that was quadratic in the swarm (BENCHMARKS.md, the
+    // 100 000-agent start-up).
     let index = sc.instance_indices();
     for a in agents {
         let Some(&k) = index.get(a.instance.as_str()) else {
