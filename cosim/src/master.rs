@@ -194,11 +194,11 @@ pub(crate) struct Unit<S> {
     // connected inputs
     in_real_vrs: Vec<u32>,
     in_real_vals: Vec<f64>,
-    in_real_src: Vec<usize>,
+    in_real_src: Vec<u32>,
     set_int: IntGroup,
     set_bool: IntGroup,
     // (row index, store index) of the columns this unit owns
-    snap: Vec<(usize, usize)>,
+    snap: Vec<(u32, u32)>,
     /// `snap[..snap_every_step]` are the columns read at every step; the rest only matter
     /// for recorded rows.
     snap_every_step: usize,
@@ -302,14 +302,22 @@ impl<S: Slave> Unit<S> {
         }
     }
 
-    /// Sets the connected inputs from the store (one call per type).
+    /// Sets the connected inputs from the store (one call per type), the Reals gathered in
+    /// `scratch`: the master's one buffer on its own thread, which stays in the cache where
+    /// a buffer per unit, last touched a step earlier, would miss it in a swarm (BENCHMARKS.md,
+    /// "Cache lines per agent-step").
     #[inline]
-    fn set_inputs(&mut self, store: &Store, time: f64) -> Result<(), Failure> {
+    fn set_inputs(&mut self, store: &Store, time: f64, scratch: &mut Vec<f64>) -> Result<(), Failure> {
         if !self.in_real_vrs.is_empty() {
-            for (v, &s) in self.in_real_vals.iter_mut().zip(&self.in_real_src) {
-                *v = store.get(s);
+            let n = self.in_real_vrs.len();
+            if scratch.len() < n {
+                scratch.resize(n, 0.0);
             }
-            let r = self.inst.set_real(&self.in_real_vrs, &self.in_real_vals);
+            let vals = &mut scratch[..n];
+            for (v, &s) in vals.iter_mut().zip(&self.in_real_src) {
+                *v = store.get(s as usize);
+            }
+            let r = self.inst.set_real(&self.in_real_vrs, vals);
             self.check(r, "fmi2SetReal", time)?;
         }
         if !self.set_int.vrs.is_empty() {
@@ -340,11 +348,23 @@ impl<S: Slave> Unit<S> {
     }
 
     /// Reads the outputs (and other fetched variables) into the store: every one when `full`
-    /// (a recorded row), else those read at every step.
+    /// (a recorded row), else those read at every step; the Reals through `scratch` (see
+    /// [`Unit::set_inputs`]).
     #[inline]
-    fn fetch(&mut self, store: &Store, time: f64, full: bool) -> Result<(), Failure> {
-        self.fetch_local(time, full)?;
-        self.publish(store);
+    fn fetch(&mut self, store: &Store, time: f64, full: bool, scratch: &mut Vec<f64>) -> Result<(), Failure> {
+        let n = self.real_count(full);
+        // Nothing is left for `publish` to copy.
+        self.real_fetched = 0;
+        if n > 0 {
+            if scratch.len() < n {
+                scratch.resize(n, 0.0);
+            }
+            let r = self.inst.get_real(&self.real_vrs[..n], &mut scratch[..n]);
+            self.check(r, "fmi2GetReal", time)?;
+        }
+        self.fetch_discrete(time)?;
+        store.set_run(self.real_off, &scratch[..n]);
+        self.publish_discrete(store);
         Ok(())
     }
 
@@ -357,6 +377,12 @@ impl<S: Slave> Unit<S> {
             let r = self.inst.get_real(&self.real_vrs[..n], &mut self.out_real[..n]);
             self.check(r, "fmi2GetReal", time)?;
         }
+        self.fetch_discrete(time)
+    }
+
+    /// The Integer and Boolean reads of a fetch, into their groups' buffers.
+    #[inline(always)]
+    fn fetch_discrete(&mut self, time: f64) -> Result<(), Failure> {
         if !self.get_int.vrs.is_empty() {
             let r = self.inst.get_integer(&self.get_int.vrs, &mut self.get_int.buf);
             self.check(r, "fmi2GetInteger", time)?;
@@ -370,6 +396,11 @@ impl<S: Slave> Unit<S> {
 
     fn publish(&self, store: &Store) {
         store.set_run(self.real_off, &self.out_real[..self.real_fetched]);
+        self.publish_discrete(store);
+    }
+
+    #[inline(always)]
+    fn publish_discrete(&self, store: &Store) {
         for (&v, &s) in self.get_int.buf.iter().zip(&self.get_int.slots) {
             store.set(s, f64::from(v));
         }
@@ -380,7 +411,10 @@ impl<S: Slave> Unit<S> {
 
     /// Set inputs, step, read outputs locally: one instance's share of a parallel stage.
     fn advance(&mut self, store: &Store, t: f64, h: f64, t_next: f64, full: bool) -> Result<(), Failure> {
-        self.set_inputs(store, t)?;
+        let mut vals = std::mem::take(&mut self.in_real_vals);
+        let set = self.set_inputs(store, t, &mut vals);
+        self.in_real_vals = vals;
+        set?;
         self.do_step(t, h)?;
         self.fetch_local(t_next, full)
     }
@@ -393,7 +427,7 @@ impl<S: Slave> Unit<S> {
             self.snap_every_step
         };
         for &(r, s) in &self.snap[..n] {
-            row[r] = store.get(s);
+            row[r as usize] = store.get(s as usize);
         }
     }
 
@@ -497,13 +531,16 @@ pub struct Master<S: Slave = FmuSlave> {
     stages: Vec<Stage>,
     /// Every unit's (row, store) column pairs (Jacobi takes the whole row at once): those
     /// read at every step, and those only recorded rows need.
-    all_snap: Vec<(usize, usize)>,
-    all_snap_rest: Vec<(usize, usize)>,
+    all_snap: Vec<(u32, u32)>,
+    all_snap_rest: Vec<(u32, u32)>,
     /// Jacobi's blocks of units per thread.
     jacobi_part: Partition,
     /// Wall time per kind of stage, when asked for ([`Master::time_stages`]).
     stage_times: Option<StageTimes>,
     store: Store,
+    /// The buffer through which the units stepped on this thread set and read their Reals
+    /// ([`Unit::set_inputs`]).
+    scratch: Vec<f64>,
     row: Vec<f64>,
     columns: Vec<String>,
     order: Vec<usize>,
@@ -540,8 +577,8 @@ enum Stage {
     Many {
         members: Vec<usize>,
         mask: Vec<bool>,
-        snap: Vec<(usize, usize)>,
-        snap_rest: Vec<(usize, usize)>,
+        snap: Vec<(u32, u32)>,
+        snap_rest: Vec<(u32, u32)>,
         part: Partition,
     },
 }
@@ -804,6 +841,15 @@ impl<S: Slave> Master<S> {
         wiring: &Wiring,
         threads: usize,
     ) -> anyhow::Result<Master<S>> {
+        if plan.store_len >= u32::MAX as usize || plan.columns.len() >= u32::MAX as usize {
+            return Err(crate::error::input(format!(
+                "the run needs {} values and {} columns; the master holds fewer than {} of each \
+                 (its index lists are 32-bit): split the scenario",
+                plan.store_len,
+                plan.columns.len(),
+                u32::MAX
+            )));
+        }
         let Plan {
             store_len,
             units: unit_plans,
@@ -852,6 +898,7 @@ impl<S: Slave> Master<S> {
             jacobi_part: Partition::default(),
             stage_times: None,
             store: Store::new(store_len),
+            scratch: Vec::new(),
             row: vec![0.0; columns.len()],
             columns: columns.into_iter().map(|c| c.name).collect(),
             order: wiring.order.clone(),
@@ -947,10 +994,15 @@ impl<S: Slave> Master<S> {
     /// instance's outputs and does the initial exchange.
     pub fn initialize_end(&mut self, set_inputs_in_init: bool) -> Result<(), Failure> {
         let t0 = self.grid.t0;
-        let Master { units, store, .. } = self;
+        let Master {
+            units,
+            store,
+            scratch,
+            ..
+        } = self;
         if set_inputs_in_init {
             for u in units.iter_mut() {
-                u.set_inputs(store, t0)?;
+                u.set_inputs(store, t0, scratch)?;
             }
         }
         for u in units.iter_mut() {
@@ -959,7 +1011,7 @@ impl<S: Slave> Master<S> {
             u.initialized = true;
         }
         for u in units.iter_mut() {
-            u.fetch(store, t0, true)?;
+            u.fetch(store, t0, true, scratch)?;
         }
         self.exchange(t0)
     }
@@ -967,13 +1019,17 @@ impl<S: Slave> Master<S> {
     /// Feedthrough instances, in order: set inputs, read outputs.
     fn exchange(&mut self, t: f64) -> Result<(), Failure> {
         let Master {
-            units, store, order, ..
+            units,
+            store,
+            order,
+            scratch,
+            ..
         } = self;
         for &i in order.iter() {
             let u = &mut units[i];
             if u.feedthrough {
-                u.set_inputs(store, t)?;
-                u.fetch(store, t, true)?;
+                u.set_inputs(store, t, scratch)?;
+                u.fetch(store, t, true, scratch)?;
             }
         }
         Ok(())
@@ -999,6 +1055,7 @@ impl<S: Slave> Master<S> {
         let Master {
             units,
             store,
+            scratch,
             row,
             stages,
             pool,
@@ -1035,9 +1092,9 @@ impl<S: Slave> Master<S> {
                     match stage {
                         Stage::One(i) => {
                             let u = &mut units[*i];
-                            u.set_inputs(store, t)?;
+                            u.set_inputs(store, t, scratch)?;
                             if u.feedthrough {
-                                u.fetch(store, t, full_now)?;
+                                u.fetch(store, t, full_now, scratch)?;
                             }
                             u.snapshot(store, row, full_now);
                             if si == last {
@@ -1047,7 +1104,7 @@ impl<S: Slave> Master<S> {
                             }
                             u.do_step(t, h)?;
                             if !u.feedthrough {
-                                u.fetch(store, t_next, full)?;
+                                u.fetch(store, t_next, full, scratch)?;
                             }
                         }
                         Stage::Many {
@@ -1058,7 +1115,7 @@ impl<S: Slave> Master<S> {
                             part,
                         } => {
                             let (members, mask) = (&*members, &*mask);
-                            let rest: &[(usize, usize)] = if full_now { snap_rest } else { &[] };
+                            let rest: &[(u32, u32)] = if full_now { snap_rest } else { &[] };
                             let snap = snap.iter().chain(rest);
                             // Nobody in the stage reads what another writes, so the row can be
                             // taken first and the outputs published after everyone stepped.
@@ -1073,16 +1130,16 @@ impl<S: Slave> Master<S> {
                                 // One after the other on this thread: each instance's outputs
                                 // go straight to the store while its data is in the cache.
                                 for &(r, s) in snap {
-                                    row[r] = store.get(s);
+                                    row[r as usize] = store.get(s as usize);
                                 }
                                 if let Some(f) = f {
                                     f(row);
                                 }
                                 for &i in members {
                                     let u = &mut units[i];
-                                    u.set_inputs(store, t)?;
+                                    u.set_inputs(store, t, scratch)?;
                                     u.do_step(t, h)?;
-                                    u.fetch(store, t_next, full)?;
+                                    u.fetch(store, t_next, full, scratch)?;
                                 }
                                 continue;
                             }
@@ -1102,7 +1159,7 @@ impl<S: Slave> Master<S> {
                                 true,
                                 || {
                                     for &(r, s) in snap {
-                                        row_ref[r] = store_ref.get(s);
+                                        row_ref[r as usize] = store_ref.get(s as usize);
                                     }
                                     if let Some(f) = f {
                                         f(row_ref);
@@ -1140,9 +1197,9 @@ impl<S: Slave> Master<S> {
                     full,
                     false,
                     || {
-                        let rest: &[(usize, usize)] = if full_now { all_snap_rest } else { &[] };
+                        let rest: &[(u32, u32)] = if full_now { all_snap_rest } else { &[] };
                         for &(r, s) in all_snap.iter().chain(rest) {
-                            row_ref[r] = store_ref.get(s);
+                            row_ref[r as usize] = store_ref.get(s as usize);
                         }
                         if let Some(f) = f {
                             f(row_ref);
@@ -1167,9 +1224,14 @@ impl<S: Slave> Master<S> {
         let gs = self.algorithm == Algorithm::GaussSeidel;
         {
             // An interrupt can come after a step that read only the every-step columns.
-            let Master { units, store, .. } = self;
+            let Master {
+                units,
+                store,
+                scratch,
+                ..
+            } = self;
             for u in units.iter_mut().filter(|u| !(gs && u.feedthrough)) {
-                u.fetch(store, t, true)?;
+                u.fetch(store, t, true, scratch)?;
             }
         }
         if gs {
@@ -1200,15 +1262,20 @@ impl<S: Slave> Master<S> {
         let t = self.grid.t(k);
         let t_next = self.grid.t(k + 1);
         let h = self.grid.step_size(k);
-        let Master { units, store, .. } = self;
+        let Master {
+            units,
+            store,
+            scratch,
+            ..
+        } = self;
         for u in units.iter_mut() {
-            u.set_inputs(store, t)?;
+            u.set_inputs(store, t, scratch)?;
         }
         for u in units.iter_mut() {
             u.do_step(t, h)?;
         }
         for u in units.iter_mut() {
-            u.fetch(store, t_next, true)?;
+            u.fetch(store, t_next, true, scratch)?;
         }
         Ok(())
     }

@@ -46,12 +46,12 @@ pub(crate) struct UnitPlan {
     pub(crate) get_bool: Group,
     /// Connected and external Real inputs, and the slots their values come from.
     pub(crate) in_real_vrs: Vec<u32>,
-    pub(crate) in_real_src: Vec<usize>,
+    pub(crate) in_real_src: Vec<u32>,
     pub(crate) set_int: Group,
     pub(crate) set_bool: Group,
     /// (row index, store slot) of the columns this instance owns, those read at every step
     /// first: `snap[..snap_every_step]`.
-    pub(crate) snap: Vec<(usize, usize)>,
+    pub(crate) snap: Vec<(u32, u32)>,
     pub(crate) snap_every_step: usize,
 }
 
@@ -68,10 +68,10 @@ impl UnitPlan {
     fn reads(&self) -> impl Iterator<Item = usize> + '_ {
         self.in_real_src
             .iter()
-            .chain(&self.set_int.slots)
-            .chain(&self.set_bool.slots)
-            .copied()
-            .chain(self.snap.iter().map(|&(_, s)| s))
+            .map(|&s| s as usize)
+            .chain(self.set_int.slots.iter().copied())
+            .chain(self.set_bool.slots.iter().copied())
+            .chain(self.snap.iter().map(|&(_, s)| s as usize))
     }
 }
 
@@ -99,8 +99,8 @@ pub(crate) enum Stage {
         mask: Vec<bool>,
         /// The members' (row, slot) column pairs, so that the row can be taken while the
         /// members step: those read at every step, then those only recorded rows need.
-        snap: Vec<(usize, usize)>,
-        snap_rest: Vec<(usize, usize)>,
+        snap: Vec<(u32, u32)>,
+        snap_rest: Vec<(u32, u32)>,
     },
 }
 
@@ -126,8 +126,16 @@ pub(crate) struct Plan {
     pub(crate) stages: Vec<Stage>,
     /// Every instance's (row, slot) column pairs, for Jacobi, which takes the whole row at
     /// once: those read at every step, and those only recorded rows need.
-    pub(crate) all_snap: Vec<(usize, usize)>,
-    pub(crate) all_snap_rest: Vec<(usize, usize)>,
+    pub(crate) all_snap: Vec<(u32, u32)>,
+    pub(crate) all_snap_rest: Vec<(u32, u32)>,
+}
+
+/// A store slot or row index as the stepping keeps it: 4 bytes, so that the index lists read
+/// at every step take half the cache lines (BENCHMARKS.md, "Cache lines per agent-step").
+/// Saturates; the master refuses a plan whose store or row has `u32::MAX` entries or more
+/// (`Master::assemble`), so that no saturated index is ever used.
+fn narrow(i: usize) -> u32 {
+    u32::try_from(i).unwrap_or(u32::MAX)
 }
 
 /// How often the master reads a variable.
@@ -247,7 +255,7 @@ impl Plan {
             match v.ty {
                 VarType::Real => {
                     u.in_real_vrs.push(v.vr);
-                    u.in_real_src.push(src);
+                    u.in_real_src.push(narrow(src));
                 }
                 VarType::Integer | VarType::Enumeration => u.set_int.push(v.vr, src),
                 VarType::Boolean => u.set_bool.push(v.vr, src),
@@ -272,12 +280,13 @@ impl Plan {
             })
             .collect();
 
-        let mut rest: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
+        let mut rest: Vec<Vec<(u32, u32)>> = vec![Vec::new(); n];
         for (r, col) in columns.iter().enumerate() {
+            let pair = (narrow(r), narrow(col.slot));
             if col.every_step {
-                units[col.owner].snap.push((r, col.slot));
+                units[col.owner].snap.push(pair);
             } else {
-                rest[col.owner].push((r, col.slot));
+                rest[col.owner].push(pair);
             }
         }
         for (u, rest) in units.iter_mut().zip(rest) {
@@ -534,7 +543,7 @@ mod tests {
         assert_eq!(col.slot, real_slot(&p.units[0], 11), "a0.y's slot");
         assert_ne!(col.slot, real_slot(&p.units[0], 10));
         assert!(p.units[1].real_vrs.is_empty(), "the input itself is never read");
-        assert_eq!(p.units[1].snap, vec![(1, col.slot)]);
+        assert_eq!(p.units[1].snap, vec![(1, narrow(col.slot))]);
         assert_eq!(p.units[1].snap_every_step, 0);
     }
 
@@ -643,13 +652,13 @@ mod tests {
         );
         let a0 = &p.units[0];
         assert_eq!(a0.snap_every_step, 2);
-        let rows: Vec<usize> = a0.snap.iter().map(|&(r, _)| r).collect();
+        let rows: Vec<u32> = a0.snap.iter().map(|&(r, _)| r).collect();
         assert_eq!(rows, [1, 3, 0]);
         assert_eq!(
             a0.real_every_step, 2,
             "y and z are read at every step, x only for rows"
         );
-        let rows = |pairs: &[(usize, usize)]| pairs.iter().map(|&(r, _)| r).collect::<Vec<_>>();
+        let rows = |pairs: &[(u32, u32)]| pairs.iter().map(|&(r, _)| r).collect::<Vec<_>>();
         assert_eq!(rows(&p.all_snap), [1, 3]);
         assert_eq!(rows(&p.all_snap_rest), [0, 2]);
     }
@@ -712,7 +721,7 @@ mod tests {
         };
         assert_eq!(members, &[1, 2, 3]);
         assert_eq!(mask, &[false, true, true, true]);
-        let rows = |pairs: &[(usize, usize)]| pairs.iter().map(|&(r, _)| r).collect::<Vec<_>>();
+        let rows = |pairs: &[(u32, u32)]| pairs.iter().map(|&(r, _)| r).collect::<Vec<_>>();
         assert_eq!(rows(snap), [0, 2]);
         assert_eq!(rows(snap_rest), [1]);
     }

@@ -67,7 +67,7 @@ struct MetricsObserver {
 /// The metrics accumulator observes every communication point.
 impl Observer for MetricsObserver {
     fn every_step_columns(&self) -> Vec<usize> {
-        self.metrics.used_columns().to_vec()
+        self.metrics.used_columns()
     }
 
     fn observe(&mut self, t: f64, row: &[f64]) {

@@ -61,20 +61,61 @@ pub(crate) struct RunInfo {
     pub(crate) sim_duration_s: f64,
 }
 
+/// A column of the row, or none: 4 bytes where `Option<usize>` takes 16, so that an agent's
+/// columns take a quarter of the cache lines. None is `u32::MAX`, past the end of every row,
+/// so that reading it is the row's own bounds check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Col(u32);
+
+impl Default for Col {
+    fn default() -> Col {
+        Col::NONE
+    }
+}
+
+impl Col {
+    const NONE: Col = Col(u32::MAX);
+
+    /// Column `i`.
+    fn at(i: usize) -> Col {
+        Col(Col::narrow(i))
+    }
+
+    /// A column index in 4 bytes: the master refuses a row of `u32::MAX` columns or more
+    /// (cosim's plan keeps its indices in 32 bits too).
+    fn narrow(i: usize) -> u32 {
+        u32::try_from(i)
+            .ok()
+            .filter(|&c| c != u32::MAX)
+            .expect("a row of fewer than u32::MAX columns")
+    }
+
+    fn index(self) -> Option<usize> {
+        (self != Col::NONE).then_some(self.0 as usize)
+    }
+
+    fn is_some(self) -> bool {
+        self != Col::NONE
+    }
+}
+
+/// The most dimensions of an agent (a UAV's x, y, z).
+const MAX_DIMS: usize = 3;
+
 #[derive(Debug, Clone, Copy, Default)]
 struct DimCols {
-    pos: Option<usize>,
-    h: Option<usize>,
-    zeta: Option<usize>,
-    form_err: Option<usize>,
-    lo: Option<usize>,
-    hi: Option<usize>,
-    v: Option<usize>,
-    u: Option<usize>,
-    xi: Option<usize>,
-    leader: Option<usize>,
+    pos: Col,
+    h: Col,
+    zeta: Col,
+    form_err: Col,
+    lo: Col,
+    hi: Col,
+    v: Col,
+    u: Col,
+    xi: Col,
+    leader: Col,
     /// The network's certified bound `a<i>_zeta_bound_<d>` (law = 2, docs/model.md#certified-bound).
-    bound: Option<usize>,
+    bound: Col,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -116,19 +157,23 @@ impl Default for DimAcc {
 struct AgentCols {
     instance: String,
     is_uav: bool,
-    dims: Vec<DimCols>,
-    acc: Vec<DimAcc>,
-    rho: Option<usize>,
-    phi: Option<usize>,
-    theta: Option<usize>,
-    u1: Option<usize>,
-    t1: Option<usize>,
-    t2: Option<usize>,
+    /// The first [`AgentCols::n_dims`] entries are the agent's dimensions. Inline, not
+    /// vectors: an agent's columns and sums are read at every point, and in one block
+    /// they take half the cache lines (BENCHMARKS.md, "Cache lines per agent-step").
+    dims: [DimCols; MAX_DIMS],
+    acc: [DimAcc; MAX_DIMS],
+    n_dims: usize,
+    rho: Col,
+    phi: Col,
+    theta: Col,
+    u1: Col,
+    t1: Col,
+    t2: Col,
     /// `observer_clamps` (a counter) and `rho_eps`, and the values of the counter, ρ and
     /// ρε at the previous point, for the fault metrics (a rise of ρ or ρε is a
     /// re-initialisation: the paper's performance functions never increase).
-    clamps: Option<usize>,
-    rho_eps: Option<usize>,
+    clamps: Col,
+    rho_eps: Col,
     last_clamps: f64,
     last_rho: f64,
     last_rho_eps: f64,
@@ -194,8 +239,9 @@ pub(crate) struct MetricsAccumulator {
     thrust_n: u64,
     torque_max: f64,
     torque_n: u64,
-    /// Deduplicated indices of every column read, for the non-finite check.
-    used: Vec<usize>,
+    /// Deduplicated indices of every column read, for the non-finite check (4 bytes each,
+    /// as [`Col`]: the list is read at every point).
+    used: Vec<u32>,
     columns: Vec<String>,
     nonfinite: u64,
     first_nonfinite: Option<(usize, f64)>,
@@ -212,8 +258,8 @@ pub(crate) struct MetricsAccumulator {
 }
 
 #[inline]
-fn get(row: &[f64], idx: Option<usize>) -> Option<f64> {
-    idx.and_then(|i| row.get(i).copied())
+fn get(row: &[f64], col: Col) -> Option<f64> {
+    row.get(col.0 as usize).copied()
 }
 
 /// Running maximum that sticks at NaN once a NaN enters.
@@ -277,31 +323,33 @@ impl<'c> Lookup<'c> {
         }
     }
 
-    fn col(&mut self, name: String) -> Option<usize> {
+    fn col(&mut self, name: String) -> Col {
         match self.index.get(name.as_str()) {
             Some(&i) => {
                 if !std::mem::replace(&mut self.used_seen[i], true) {
                     self.used.push(i);
                 }
-                Some(i)
+                Col::at(i)
             }
             None => {
                 if self.missing_seen.insert(name.clone()) {
                     self.missing.push(name);
                 }
-                None
+                Col::NONE
             }
         }
     }
 
     /// A column only the fault metrics read: absent is not a missing column (the keys of
     /// the other metrics stay what they were before the fault metrics).
-    fn optional(&mut self, name: &str) -> Option<usize> {
-        let i = *self.index.get(name)?;
+    fn optional(&mut self, name: &str) -> Col {
+        let Some(&i) = self.index.get(name) else {
+            return Col::NONE;
+        };
         if !std::mem::replace(&mut self.used_seen[i], true) {
             self.used.push(i);
         }
-        Some(i)
+        Col::at(i)
     }
 }
 
@@ -317,7 +365,7 @@ impl AgentCols {
                     look.col(format!("{n}.leader_p_{l}")),
                     look.optional(&format!("{n}.a{}_zeta_bound_{l}", a.network_index)),
                 ),
-                None => (None, None, None),
+                None => (Col::NONE, Col::NONE, Col::NONE),
             };
             dims.push(DimCols {
                 pos: look.col(format!("{inst}.pos_{l}")),
@@ -339,14 +387,14 @@ impl AgentCols {
                 look.col(format!("{inst}.phi")),
                 look.col(format!("{inst}.theta")),
                 look.col(format!("{inst}.U1")),
-                None,
-                None,
+                Col::NONE,
+                Col::NONE,
             )
         } else {
             (
-                None,
-                None,
-                None,
+                Col::NONE,
+                Col::NONE,
+                Col::NONE,
                 look.col(format!("{inst}.T1")),
                 look.col(format!("{inst}.T2")),
             )
@@ -357,7 +405,7 @@ impl AgentCols {
                 look.optional(&format!("{inst}.rho_eps")),
             )
         } else {
-            (None, None)
+            (Col::NONE, Col::NONE)
         };
         let has_formation = dims
             .iter()
@@ -365,11 +413,15 @@ impl AgentCols {
         let has_vppb = dims
             .iter()
             .any(|d| d.form_err.is_some() && d.lo.is_some() && d.hi.is_some());
+        let n_dims = dims.len();
+        let mut inline = [DimCols::default(); MAX_DIMS];
+        inline[..n_dims].copy_from_slice(&dims);
         AgentCols {
             instance: inst.clone(),
             is_uav: a.is_uav,
-            acc: vec![DimAcc::default(); dims.len()],
-            dims,
+            dims: inline,
+            acc: [DimAcc::default(); MAX_DIMS],
+            n_dims,
             rho,
             phi,
             theta,
@@ -389,10 +441,22 @@ impl AgentCols {
     }
 }
 
+impl AgentCols {
+    fn dims(&self) -> &[DimCols] {
+        &self.dims[..self.n_dims]
+    }
+
+    fn acc(&self) -> &[DimAcc] {
+        &self.acc[..self.n_dims]
+    }
+}
+
 impl HullState {
     /// `None` without UAVs, or when some agent's XY position is not a column.
     fn new(agents: &[AgentCols]) -> Option<Self> {
-        let xy = |a: &AgentCols| -> Option<(usize, usize)> { Some((a.dims[0].pos?, a.dims[1].pos?)) };
+        let xy = |a: &AgentCols| -> Option<(usize, usize)> {
+            Some((a.dims()[0].pos.index()?, a.dims()[1].pos.index()?))
+        };
         let uav_xy: Vec<_> = agents
             .iter()
             .filter(|a| a.is_uav)
@@ -549,6 +613,7 @@ impl MetricsAccumulator {
             agents.iter().map(|a| (a.instance.clone(), a.is_uav)).collect(),
         );
         used.sort_unstable();
+        let used = used.into_iter().map(Col::narrow).collect();
         MetricsAccumulator {
             t_start: info.t_start,
             any_formation: agents.iter().any(|a| a.has_formation),
@@ -591,8 +656,8 @@ impl MetricsAccumulator {
     }
 
     /// The columns [`MetricsAccumulator::observe`] reads, ascending.
-    pub(crate) fn used_columns(&self) -> &[usize] {
-        &self.used
+    pub(crate) fn used_columns(&self) -> Vec<usize> {
+        self.used.iter().map(|&i| i as usize).collect()
     }
 
     /// Called at EVERY communication point (hot path: no allocation, O(columns used)).
@@ -603,6 +668,7 @@ impl MetricsAccumulator {
         self.points += 1;
 
         for &i in &self.used {
+            let i = i as usize;
             if let Some(&x) = row.get(i) {
                 if !x.is_finite() {
                     self.nonfinite += 1;
@@ -633,7 +699,8 @@ impl MetricsAccumulator {
                 observer_ratio: None,
                 objective_ratio: None,
             };
-            for (k, (d, acc)) in a.dims.iter().zip(a.acc.iter_mut()).enumerate() {
+            let n_dims = a.n_dims;
+            for (k, (d, acc)) in a.dims[..n_dims].iter().zip(&mut a.acc[..n_dims]).enumerate() {
                 // only the (rare) first-loss warnings name the dimension
                 let dim = || dim_names(a.is_uav).get(k).copied().unwrap_or("?");
                 let leader = get(row, d.leader);
@@ -886,7 +953,7 @@ impl MetricsAccumulator {
         let bounded: Vec<&DimAcc> = self
             .agents
             .iter()
-            .flat_map(|a| &a.acc)
+            .flat_map(|a| a.acc())
             .filter(|d| d.bound_n > 0)
             .collect();
         if !bounded.is_empty() {
@@ -947,8 +1014,8 @@ impl AgentTotals {
             peak_per: BTreeMap::new(),
         };
         for a in agents {
-            let ratios: Vec<Option<f64>> = a.acc.iter().map(|d| opt_max(d.ratio_max, d.ratio_n)).collect();
-            let ests: Vec<Option<f64>> = a.acc.iter().map(|d| opt_max(d.est_max, d.est_n)).collect();
+            let ratios: Vec<Option<f64>> = a.acc().iter().map(|d| opt_max(d.ratio_max, d.ratio_n)).collect();
+            let ests: Vec<Option<f64>> = a.acc().iter().map(|d| opt_max(d.est_max, d.est_n)).collect();
             for &r in &ratios {
                 combine(&mut t.observer_max, r);
             }
@@ -958,13 +1025,13 @@ impl AgentTotals {
             t.observer_per.insert(a.instance.clone(), ratios);
             t.est_per.insert(a.instance.clone(), ests);
 
-            let viol = a.has_vppb.then(|| a.acc.iter().map(|d| d.viol).sum::<u64>());
+            let viol = a.has_vppb.then(|| a.acc().iter().map(|d| d.viol).sum::<u64>());
             if let Some(v) = viol {
                 *t.viol_total.get_or_insert(0) += v;
             }
             t.viol_per.insert(a.instance.clone(), viol);
 
-            for (l, d) in dim_names(a.is_uav).iter().zip(&a.acc) {
+            for (l, d) in dim_names(a.is_uav).iter().zip(a.acc()) {
                 let f = (d.sat_n > 0).then(|| d.sat_active as f64 / d.sat_n as f64);
                 t.sat.insert(format!("{}.{l}", a.instance), f);
             }
