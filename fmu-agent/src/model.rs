@@ -552,21 +552,88 @@ fn integrate<const N: usize>(
 
 impl<P: Plant<D>, const D: usize, const N: usize> AgentModel<P, D, N> {
     /// The parameters of this call, with the restarts' clock shifts: the copy kept since
-    /// initialization (the field of the same name), read first when there is none or when
-    /// a tunable parameter could have changed.
-    fn params(&mut self, vars: &AgentVars<P, D>, v: &Values) -> Params<P, D> {
-        let mut p = match &self.params {
-            Some(p) if !vars.tunable => Params::clone(p),
-            _ => {
-                let p = Params::read(vars, v, self.mode, self.t0);
-                if !vars.tunable {
-                    self.params = Some(Box::new(p.clone()));
+    /// initialization (the field of the same name), taken out of the model for the call and
+    /// put back by [`AgentModel::keep_params`], so that a step borrows it instead of copying
+    /// about a kilobyte. It is read first when there is none or when a tunable parameter
+    /// could have changed. The kept copy holds the shifts of the restarts so far: applying
+    /// them again is idempotent, and a restart during the step applies its own to the copy.
+    fn take_params(&mut self, vars: &AgentVars<P, D>, v: &Values) -> Box<Params<P, D>> {
+        let mut p = match self.params.take() {
+            Some(p) if !vars.tunable => p,
+            kept => {
+                let read = Params::read(vars, v, self.mode, self.t0);
+                match kept {
+                    Some(mut p) => {
+                        *p = read;
+                        p
+                    }
+                    None => Box::new(read),
                 }
-                p
             }
         };
         p.restart_clocks(&self.reinit);
         p
+    }
+
+    /// One step with the parameters `p` ([`AgentModel::take_params`]).
+    fn step_with(
+        &mut self,
+        p: &mut Params<P, D>,
+        vars: &AgentVars<P, D>,
+        v: &mut Values,
+        ctx: &mut Ctx,
+        t: f64,
+        h: f64,
+    ) -> Result<(), String> {
+        let read = vars.controller.inputs(&v.real);
+        let mut inputs = read;
+        if p.controller.rho_reinit {
+            self.reinit_bounds(p, &inputs, ctx, t, h);
+        }
+        let mut widening = Widening::NONE;
+        if p.controller.channels[0].law == Law::Certified {
+            let cert = vars.certified.inputs(v, P::DIMS)?;
+            let cp = &vars.certified.params;
+            let shape = CertifiedShape {
+                width: v.real[cp.width],
+                eps_margin: v.real[cp.eps_margin],
+                restart_factor: v.real[cp.restart_factor],
+                eps_restart_factor: v.real[cp.eps_restart_factor],
+                predict: v.boolean[cp.predict],
+            };
+            widening = self.certify(p, &cert, &mut inputs, t, shape);
+        }
+        let p: &Params<P, D> = p;
+        // One loop per law, each without a branch on the law in its stages. The drive of an
+        // instant is computed once for the stages at it and the outputs ([`DriveMemo`]).
+        let max_step = p.controller.max_internal_step;
+        let mut memo = DriveMemo::new();
+        match p.controller.channels[0].law {
+            Law::PrescribedPerformance => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
+                let d = memo.get::<P, PaperLaw>(p, &widening, &inputs, tt, branch_t);
+                rhs_of::<P, PaperLaw, D>(p, &inputs, d, branch_t, xx, dx);
+            }),
+            Law::ConstantGain => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
+                let d = memo.get::<P, ConstantGainLaw>(p, &widening, &inputs, tt, branch_t);
+                rhs_of::<P, ConstantGainLaw, D>(p, &inputs, d, branch_t, xx, dx);
+            }),
+            Law::Certified => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
+                let d = memo.get::<P, CertifiedLaw>(p, &widening, &inputs, tt, branch_t);
+                rhs_of::<P, CertifiedLaw, D>(p, &inputs, d, branch_t, xx, dx);
+            }),
+        }?;
+        let end = StepEnd {
+            read: &read,
+            integrated: &inputs,
+            memo: &mut memo,
+        };
+        self.write_outputs(vars, p, &widening, v, ctx, t + h, Some(end));
+        Ok(())
+    }
+
+    /// Puts back what [`AgentModel::take_params`] took.
+    fn keep_params(&mut self, p: Box<Params<P, D>>) {
+        self.params = Some(p);
     }
 
     /// Writes every output at time t from the state and the held inputs. `step` is what
@@ -806,8 +873,9 @@ where
             x[o..o + ChannelState::LEN].copy_from_slice(&c.to_array());
         }
         self.x = x;
-        let p = self.params(vars, v);
+        let p = self.take_params(vars, v);
         self.write_outputs(vars, &p, &Widening::NONE, v, ctx, t0, None);
+        self.keep_params(p);
         Ok(())
     }
 
@@ -819,50 +887,10 @@ where
         t: f64,
         h: f64,
     ) -> Result<(), String> {
-        let mut p = self.params(vars, v);
-        let read = vars.controller.inputs(&v.real);
-        let mut inputs = read;
-        if p.controller.rho_reinit {
-            self.reinit_bounds(&mut p, &inputs, ctx, t, h);
-        }
-        let mut widening = Widening::NONE;
-        if p.controller.channels[0].law == Law::Certified {
-            let cert = vars.certified.inputs(v, P::DIMS)?;
-            let cp = &vars.certified.params;
-            let shape = CertifiedShape {
-                width: v.real[cp.width],
-                eps_margin: v.real[cp.eps_margin],
-                restart_factor: v.real[cp.restart_factor],
-                eps_restart_factor: v.real[cp.eps_restart_factor],
-                predict: v.boolean[cp.predict],
-            };
-            widening = self.certify(&mut p, &cert, &mut inputs, t, shape);
-        }
-        // One loop per law, each without a branch on the law in its stages. The drive of an
-        // instant is computed once for the stages at it and the outputs ([`DriveMemo`]).
-        let max_step = p.controller.max_internal_step;
-        let mut memo = DriveMemo::new();
-        match p.controller.channels[0].law {
-            Law::PrescribedPerformance => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
-                let d = memo.get::<P, PaperLaw>(&p, &widening, &inputs, tt, branch_t);
-                rhs_of::<P, PaperLaw, D>(&p, &inputs, d, branch_t, xx, dx);
-            }),
-            Law::ConstantGain => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
-                let d = memo.get::<P, ConstantGainLaw>(&p, &widening, &inputs, tt, branch_t);
-                rhs_of::<P, ConstantGainLaw, D>(&p, &inputs, d, branch_t, xx, dx);
-            }),
-            Law::Certified => integrate(&mut self.x, t, h, max_step, |tt, branch_t, xx, dx| {
-                let d = memo.get::<P, CertifiedLaw>(&p, &widening, &inputs, tt, branch_t);
-                rhs_of::<P, CertifiedLaw, D>(&p, &inputs, d, branch_t, xx, dx);
-            }),
-        }?;
-        let end = StepEnd {
-            read: &read,
-            integrated: &inputs,
-            memo: &mut memo,
-        };
-        self.write_outputs(vars, &p, &widening, v, ctx, t + h, Some(end));
-        Ok(())
+        let mut p = self.take_params(vars, v);
+        let stepped = self.step_with(&mut p, vars, v, ctx, t, h);
+        self.keep_params(p);
+        stepped
     }
 
     /// A damaged serialised state is refused, not stepped.
