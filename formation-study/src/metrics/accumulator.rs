@@ -162,7 +162,6 @@ struct AgentCols {
     /// they take half the cache lines (BENCHMARKS.md, "Cache lines per agent-step").
     dims: [DimCols; MAX_DIMS],
     acc: [DimAcc; MAX_DIMS],
-    n_dims: usize,
     rho: Col,
     phi: Col,
     theta: Col,
@@ -421,7 +420,6 @@ impl AgentCols {
             is_uav: a.is_uav,
             dims: inline,
             acc: [DimAcc::default(); MAX_DIMS],
-            n_dims,
             rho,
             phi,
             theta,
@@ -442,12 +440,17 @@ impl AgentCols {
 }
 
 impl AgentCols {
+    /// The agent's dimensions: x, y (and z for a UAV).
+    fn n_dims(&self) -> usize {
+        dim_names(self.is_uav).len()
+    }
+
     fn dims(&self) -> &[DimCols] {
-        &self.dims[..self.n_dims]
+        &self.dims[..self.n_dims()]
     }
 
     fn acc(&self) -> &[DimAcc] {
-        &self.acc[..self.n_dims]
+        &self.acc[..self.n_dims()]
     }
 }
 
@@ -699,7 +702,7 @@ impl MetricsAccumulator {
                 observer_ratio: None,
                 objective_ratio: None,
             };
-            let n_dims = a.n_dims;
+            let n_dims = a.n_dims();
             for (k, (d, acc)) in a.dims[..n_dims].iter().zip(&mut a.acc[..n_dims]).enumerate() {
                 // only the (rare) first-loss warnings name the dimension
                 let dim = || dim_names(a.is_uav).get(k).copied().unwrap_or("?");
