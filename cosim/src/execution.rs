@@ -22,7 +22,7 @@ use serde::Serialize;
 use crate::checks::{CheckResult, VariableChecks};
 use crate::error::input;
 use crate::fmu::FmuFile;
-use crate::master::{all_outputs, ColumnNames, Master, MasterSpec};
+use crate::master::{all_outputs, ColumnNames, Master, MasterSpec, Planned};
 use crate::observer::Observer;
 use crate::recorder::CsvRecorder;
 use crate::scenario::{FmuSource, Scenario, Seg};
@@ -331,7 +331,11 @@ pub fn run_scenario_with<O: Observer>(
         (None, Some(_)) => sc.field_error(&[Seg::Key("output"), Seg::Key("dir")], format!("{e:#}")),
         _ => e,
     })?;
-    let loaded = load_fmus_with(sc, &out_dir, opts.validation, opts.fmu_cache.as_deref())?;
+    // Written first, when the process holds little else: its serialisation is a large run's
+    // peak of memory otherwise (BENCHMARKS.md, "Swarms of 10 000 agents"). Written again
+    // below when the FMUs make the resolver adapt it.
+    let scenario_toml = write_effective(sc, &out_dir)?;
+    let mut loaded = load_fmus_with(sc, &out_dir, opts.validation, opts.fmu_cache.as_deref())?;
     let models: Vec<&ModelDescription> = loaded
         .instance_file
         .iter()
@@ -341,7 +345,6 @@ pub fn run_scenario_with<O: Observer>(
     let sc = adapted.as_ref().unwrap_or(sc);
     let wiring = sc.resolve(&models)?;
     let layout = ColumnLayout::new(sc, &models, &wiring.record);
-    let scenario_toml = write_effective(sc, &out_dir)?;
     let observer = make_observer(&RunSetup {
         scenario: sc,
         models: &models,
@@ -369,8 +372,19 @@ pub fn run_scenario_with<O: Observer>(
         .map(|(i, &f)| (i.name.clone(), f))
         .collect();
     let every: Vec<usize> = (0..every_step.len()).filter(|&c| every_step[c]).collect();
+    let isolated = opts.isolation.isolates(sc);
+    let files: Vec<String> = if isolated {
+        loaded
+            .instance_file
+            .iter()
+            .map(|&f| file_name(loaded.files[f].path()))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    // The master drops the descriptions once it has planned the run: nothing here keeps them.
     let spec = MasterSpec {
-        fmus: loaded.files.clone(),
+        fmus: std::mem::take(&mut loaded.files),
         instances,
         wiring: &wiring,
         columns: layout.columns.clone(),
@@ -380,18 +394,18 @@ pub fn run_scenario_with<O: Observer>(
         logging_on: opts.fmu_logging,
         threads: opts.threads.unwrap_or_else(default_threads),
     };
+    let planned = Master::plan(spec).map_err(|e| instantiation_error(sc, e))?;
+    if adapted.is_some() {
+        write_effective(sc, &out_dir)?;
+    }
+    return_freed_memory();
     let results_csv = out_dir.join("results.csv");
     let written = layout.written();
     let record = || CsvRecorder::create(&results_csv, &written, layout.projection.clone());
     let csv_columns: Vec<String> = written.iter().map(|s| (*s).to_owned()).collect();
     let cancel = || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
 
-    let (stepped, warnings, observers) = if opts.isolation.isolates(sc) {
-        let files: Vec<String> = loaded
-            .instance_file
-            .iter()
-            .map(|&f| file_name(loaded.files[f].path()))
-            .collect();
+    let (stepped, warnings, observers) = if isolated {
         let names = sc
             .instances
             .iter()
@@ -399,7 +413,7 @@ pub fn run_scenario_with<O: Observer>(
             .map(|(i, f)| format!("instance '{}' ({f})", i.name))
             .collect();
         isolated_steps(
-            spec,
+            planned,
             names,
             (&layout.names, every),
             opts,
@@ -408,7 +422,9 @@ pub fn run_scenario_with<O: Observer>(
             |e| instantiation_error(sc, e),
         )?
     } else {
-        let mut master = Master::new(spec).map_err(|e| instantiation_error(sc, e))?;
+        let mut master = planned
+            .instantiate(None)
+            .map_err(|e| instantiation_error(sc, e))?;
         if opts.time_stages {
             master.time_stages();
         }
@@ -476,7 +492,7 @@ type SteppedApart<O> = (Stepped, Vec<(String, u32)>, (CsvRecorder, O));
 /// per instance, how a failure names it; `columns`: the names of the row's columns, and
 /// those some observer reads at every step.
 fn isolated_steps<O: Observer>(
-    spec: MasterSpec<'_>,
+    planned: Planned<'_>,
     names: Vec<String>,
     (columns, every): (&[String], Vec<usize>),
     opts: &RunOptions,
@@ -486,14 +502,16 @@ fn isolated_steps<O: Observer>(
 ) -> Result<SteppedApart<O>> {
     use crate::isolation::{self, RingWriter, Setup, Shared, Summary};
     let n_cols = columns.len();
-    let grid = spec.wiring.grid;
+    let grid = planned.grid();
+    // The child's instances read the unpacked folders, which go with the last of these.
+    let _unpacked = planned.binaries();
     let shared = Shared::new(names.len(), n_cols)?;
     let timeout = isolation::effective_timeout(opts.call_timeout);
     if opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
         shared.cancel();
     }
     let mut child = isolation::spawn(&shared, names, timeout, |shared, tx| {
-        let mut master = match Master::new_traced(spec, Some(shared)) {
+        let mut master = match planned.instantiate(Some(shared)) {
             Ok(m) if m.columns() == columns => m,
             Ok(_) => {
                 let e =
@@ -620,9 +638,22 @@ fn write_effective(sc: &Scenario, out_dir: &Path) -> Result<PathBuf> {
     let mut effective = sc.clone();
     effective.output.dir = Some(out_dir.display().to_string());
     sc.resolver.effective(&mut effective);
-    std::fs::write(&scenario_toml, effective.to_toml_string()?)
+    std::fs::write(&scenario_toml, effective.into_toml_string()?)
         .with_context(|| format!("writing {}", scenario_toml.display()))?;
     Ok(scenario_toml)
+}
+
+/// Hands the pages that the reading of the descriptions and the plan freed back to the
+/// system before the instances are created. glibc keeps freed memory below the top of its
+/// heap resident, and the run's largest transients (the descriptions, the plan's scratch)
+/// lie below what outlives them: at 10 000 agents that was 60 MB of the stepping's RSS.
+fn return_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: malloc_trim only releases free pages of glibc's own heaps; it reads no
+    // pointer of ours and is safe to call at any time from any thread.
+    unsafe {
+        libc::malloc_trim(0);
+    }
 }
 
 /// How the stepping loop ended.

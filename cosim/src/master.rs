@@ -62,9 +62,10 @@ mod parallel;
 
 use std::ffi::CString;
 
+use std::collections::HashMap;
 use std::sync::Arc;
 
-use crate::fmu::FmuFile;
+use crate::fmu::{FmuBinary, FmuFile};
 use crate::plan::{self, Group, Plan, UnitPlan};
 use crate::scenario::{Algorithm, Grid, Wiring};
 use crate::slave::{Fmi2Error, Fmi2Res, FmuSlave, Slave, Status};
@@ -439,7 +440,7 @@ impl<S: Slave> Unit<S> {
 
     fn apply_start_values(
         &mut self,
-        desc: &ModelDescription,
+        vars: &StartVariables,
         starts: &[(usize, Value)],
         t0: f64,
     ) -> Result<(), Failure> {
@@ -448,7 +449,7 @@ impl<S: Slave> Unit<S> {
         let mut bv = (Vec::new(), Vec::new());
         let mut sv = (Vec::new(), Vec::new());
         for (vi, val) in starts {
-            let vr = desc.variables[*vi].vr;
+            let vr = vars.vr(*vi);
             match val {
                 Value::Real(x) => {
                     rv.0.push(vr);
@@ -471,9 +472,8 @@ impl<S: Slave> Unit<S> {
         let detail = |vrs: &[u32]| {
             let names: Vec<&str> = starts
                 .iter()
-                .map(|(vi, _)| &desc.variables[*vi])
-                .filter(|v| vrs.contains(&v.vr))
-                .map(|v| v.name.as_str())
+                .filter(|(vi, _)| vrs.contains(&vars.vr(*vi)))
+                .map(|(vi, _)| vars.name(*vi))
                 .collect();
             format!("setting start values of {}", names.join(", "))
         };
@@ -546,27 +546,53 @@ pub struct Master<S: Slave = FmuSlave> {
     order: Vec<usize>,
     algorithm: Algorithm,
     grid: Grid,
-    /// Per instance: index into `models`.
+    /// Per instance: index into `start_variables`.
     instance_fmu: Vec<usize>,
     starts: Vec<Vec<(usize, Value)>>,
-    /// The FMU files (kept loaded while their instances live), or the mocks' descriptions.
-    models: Vec<Arc<dyn Described>>,
+    /// Per model: the variables given start values.
+    start_variables: Vec<StartVariables>,
+    /// The FMU binaries, kept loaded while their instances live (none for the caller's
+    /// slaves). Not their descriptions: the master needs none once it is planned.
+    #[allow(dead_code)] // held, never read
+    binaries: Vec<Arc<FmuBinary>>,
 }
 
-/// Whatever holds a model description: an FMU file, or the description itself.
-trait Described: Send + Sync {
-    fn desc(&self) -> &ModelDescription;
+/// What [`Master::assemble`] takes besides the slaves: the plan, and what the master keeps
+/// of the models.
+struct Parts {
+    plan: Plan,
+    start_variables: Vec<StartVariables>,
+    binaries: Vec<Arc<FmuBinary>>,
 }
 
-impl Described for FmuFile {
-    fn desc(&self) -> &ModelDescription {
-        FmuFile::desc(self)
+/// The value reference and name of each variable of one model that some instance gives a
+/// start value: all the master keeps of a model description once the run is planned.
+#[derive(Debug, Default)]
+struct StartVariables(HashMap<usize, (u32, String)>);
+
+impl StartVariables {
+    /// Per model, the variables of `starts` (per instance, as [`Wiring::starts`]).
+    fn of(
+        models: &[&ModelDescription],
+        instances: &[(String, usize)],
+        starts: &[Vec<(usize, Value)>],
+    ) -> Vec<Self> {
+        let mut out: Vec<StartVariables> = models.iter().map(|_| StartVariables::default()).collect();
+        for ((_, m), given) in instances.iter().zip(starts) {
+            for &(vi, _) in given {
+                let v = &models[*m].variables[vi];
+                out[*m].0.entry(vi).or_insert_with(|| (v.vr, v.name.clone()));
+            }
+        }
+        out
     }
-}
 
-impl Described for ModelDescription {
-    fn desc(&self) -> &ModelDescription {
-        self
+    fn vr(&self, variable: usize) -> u32 {
+        self.0.get(&variable).map_or(0, |v| v.0)
+    }
+
+    fn name(&self, variable: usize) -> &str {
+        self.0.get(&variable).map_or("", |v| v.1.as_str())
     }
 }
 
@@ -732,6 +758,13 @@ impl Master<FmuSlave> {
         spec: MasterSpec<'_>,
         flight: Option<&'static crate::isolation::Shared>,
     ) -> anyhow::Result<Master> {
+        Master::plan(spec)?.instantiate(flight)
+    }
+
+    /// The first half of [`Master::new`]: the plan, made from the descriptions, which are
+    /// then dropped (unless the caller keeps them, as a campaign's cache does), so that they
+    /// are gone before the instances take their memory.
+    pub(crate) fn plan(spec: MasterSpec<'_>) -> anyhow::Result<Planned<'_>> {
         let MasterSpec {
             fmus,
             instances,
@@ -754,25 +787,73 @@ impl Master<FmuSlave> {
             &external,
         )
         .map_err(|e| once_per_process(&fmus[e.fmu].path().display(), &e))?;
+        let start_variables = StartVariables::of(&models, &instances, &wiring.starts);
+        Ok(Planned {
+            parts: Parts {
+                plan,
+                start_variables,
+                binaries: fmus.iter().map(|f| f.binary()).collect(),
+            },
+            instances,
+            wiring,
+            logging_on,
+            threads,
+        })
+    }
+}
+
+/// A run planned by [`Master::plan`], its instances not created yet.
+pub(crate) struct Planned<'a> {
+    parts: Parts,
+    instances: Vec<(String, usize)>,
+    wiring: &'a Wiring,
+    logging_on: bool,
+    threads: usize,
+}
+
+impl Planned<'_> {
+    /// The time grid of the run.
+    pub(crate) fn grid(&self) -> Grid {
+        self.wiring.grid
+    }
+
+    /// The FMU binaries the instances will be created from. Whoever hands the plan to
+    /// another process keeps them: their unpacked folders are the instances' resources.
+    pub(crate) fn binaries(&self) -> Vec<Arc<FmuBinary>> {
+        self.parts.binaries.clone()
+    }
+
+    /// The second half of [`Master::new`]: instantiates every instance (noted on `flight`
+    /// in an isolated run) and lays out the store.
+    pub(crate) fn instantiate(
+        self,
+        flight: Option<&'static crate::isolation::Shared>,
+    ) -> anyhow::Result<Master> {
+        let Planned {
+            parts,
+            instances,
+            wiring,
+            logging_on,
+            threads,
+        } = self;
         let mut slaves = Vec::with_capacity(instances.len());
         for (i, (name, fi)) in instances.iter().enumerate() {
             let flight = flight.map(|f| f.flight(i));
             if let Some(f) = flight {
-                let v3 = if fmus[*fi].is_fmi3() {
+                let v3 = if parts.binaries[*fi].is_fmi3() {
                     crate::isolation::call::FMI3
                 } else {
                     0
                 };
                 f.enter(crate::isolation::call::INSTANTIATE + v3, Some(wiring.grid.t0));
             }
-            let inst = fmus[*fi].instantiate_any(name, logging_on);
+            let inst = parts.binaries[*fi].instantiate_any(name, logging_on);
             if let Some(f) = flight {
                 f.leave(None);
             }
             slaves.push(FmuSlave::new(inst?, flight));
         }
-        let models = fmus.into_iter().map(|f| f as Arc<dyn Described>).collect();
-        Master::assemble(plan, slaves, models, &instances, wiring, threads)
+        Master::assemble(parts, slaves, &instances, wiring, threads)
     }
 }
 
@@ -828,19 +909,27 @@ impl<S: Slave> Master<S> {
             &external,
         )
         .map_err(|e| once_per_process(&format!("model '{}'", models[e.fmu].model_name), &e))?;
-        let models = models.into_iter().map(|m| m as Arc<dyn Described>).collect();
-        Master::assemble(plan, slaves, models, &instances, wiring, threads)
+        let parts = Parts {
+            plan,
+            start_variables: StartVariables::of(&descs, &instances, &wiring.starts),
+            binaries: Vec::new(),
+        };
+        Master::assemble(parts, slaves, &instances, wiring, threads)
     }
 
-    /// The master of `slaves` wired by `plan`, with its worker pool.
+    /// The master of `slaves` wired by `parts.plan`, with its worker pool.
     fn assemble(
-        plan: Plan,
+        parts: Parts,
         slaves: Vec<S>,
-        models: Vec<Arc<dyn Described>>,
         instances: &[(String, usize)],
         wiring: &Wiring,
         threads: usize,
     ) -> anyhow::Result<Master<S>> {
+        let Parts {
+            plan,
+            start_variables,
+            binaries,
+        } = parts;
         if plan.store_len >= u32::MAX as usize || plan.columns.len() >= u32::MAX as usize {
             return Err(crate::error::input(format!(
                 "the run needs {} values and {} columns; the master holds fewer than {} of each \
@@ -906,7 +995,8 @@ impl<S: Slave> Master<S> {
             grid: wiring.grid,
             instance_fmu: instances.iter().map(|(_, f)| *f).collect(),
             starts: wiring.starts.clone(),
-            models,
+            start_variables,
+            binaries,
         })
     }
 
@@ -953,11 +1043,6 @@ impl<S: Slave> Master<S> {
         &self.grid
     }
 
-    /// The model description of instance `i`.
-    pub fn desc(&self, i: usize) -> &ModelDescription {
-        self.models[self.instance_fmu[i]].desc()
-    }
-
     /// Store slots of the external signals, in the order given to [`Master::new`].
     pub fn set_external(&mut self, n_external: usize, values: impl IntoIterator<Item = f64>) {
         let first = self.store.len() - n_external;
@@ -978,13 +1063,13 @@ impl<S: Slave> Master<S> {
         let t0 = self.grid.t0;
         let stop = self.grid.stop;
         for i in 0..self.units.len() {
-            let desc = self.models[self.instance_fmu[i]].desc();
+            let vars = &self.start_variables[self.instance_fmu[i]];
             let u = &mut self.units[i];
             let r = u.inst.setup_experiment(t0, stop);
             u.check(r, "fmi2SetupExperiment", t0)?;
             let r = u.inst.enter_initialization_mode();
             u.check(r, "fmi2EnterInitializationMode", t0)?;
-            u.apply_start_values(desc, &self.starts[i], t0)?;
+            u.apply_start_values(vars, &self.starts[i], t0)?;
         }
         Ok(())
     }

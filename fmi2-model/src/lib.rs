@@ -14,8 +14,11 @@
 //! * `hint`, `time`: the one "did you mean" rule and the one time tolerance of the
 //!   project, shared by the exporter, the importer and the models.
 //! * `xs`: the XML Schema datatypes ([`parse_xs_double`], [`parse_value`]).
-//! * `xml`: the one XML reading layer of the project (roxmltree's reading, kept as an owned
-//!   tree with lines), for modelDescription.xml and the importer's SSP files.
+//! * `xml`: the one XML reading layer of the project, elements that know their lines:
+//!   modelDescription.xml (FMI 2.0 and 3.0) is read into a compact tree of offsets (quick-xml
+//!   cuts the text, `xml` checks every piece), a fraction of a DOM's memory, or by roxmltree
+//!   when it lies outside the subset that tree reads; the importer's SSP files are read by
+//!   roxmltree into an owned tree.
 //!
 //! Why an own reader rather than the `fmi` crate's: its model drops `unit`, `min`, `max`,
 //! type definitions and the difference between an absent and an empty `dependencies`

@@ -44,10 +44,7 @@ fn parse_root(xml: &str, root: View<'_>) -> Result<ModelDescription, String> {
     let (variables, sources) = model_variables(root, &md.type_definitions);
     md.variables = variables;
     md.source.variables = sources;
-    for (i, v) in md.variables.iter().enumerate() {
-        // the first of two variables with one name keeps it (the second is a problem)
-        md.by_name.entry(v.name.clone()).or_insert(i);
-    }
+    md.index_names();
     model_structure(root, &mut md);
     md.source.read = true;
     md.source.problems = schema::check(root);
@@ -286,9 +283,16 @@ fn model_variables(root: View<'_>, types: &[SimpleType]) -> (Vec<Variable>, Vec<
     let Some(vars) = root.child("ModelVariables") else {
         return (Vec::new(), Vec::new());
     };
-    vars.children_named("ScalarVariable")
-        .map(|sv| scalar_variable(sv, types))
-        .unzip()
+    // sized first: grown by doubling, the two lists held up to twice their bytes, and
+    // copying them left their old buffers' pages resident
+    let n = vars.children_named("ScalarVariable").count();
+    let (mut variables, mut sources) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for sv in vars.children_named("ScalarVariable") {
+        let (v, src) = scalar_variable(sv, types);
+        variables.push(v);
+        sources.push(src);
+    }
+    (variables, sources)
 }
 
 /// Attribute `name` read with `f`: `None` when absent; when present but unreadable, `None`
@@ -425,17 +429,17 @@ fn unknowns(list: Option<View<'_>>) -> Vec<RawUnknown> {
 /// The entries whose index names a variable, 0-based.
 fn resolved(raw: &[RawUnknown], n: usize) -> Vec<OutputDependency> {
     let position = |k: u32| (1..=n).contains(&(k as usize)).then(|| k as usize - 1);
-    raw.iter()
-        .filter_map(|u| {
-            let variable = position(u.index?)?;
-            let dependencies = match &u.dependencies {
-                Some(d) if u.readable => d.iter().map(|&k| position(k)).collect::<Option<Vec<_>>>(),
-                _ => None,
-            };
-            Some(OutputDependency {
-                variable,
-                dependencies,
-            })
+    let mut out = Vec::with_capacity(raw.len());
+    out.extend(raw.iter().filter_map(|u| {
+        let variable = position(u.index?)?;
+        let dependencies = match &u.dependencies {
+            Some(d) if u.readable => d.iter().map(|&k| position(k)).collect::<Option<Vec<_>>>(),
+            _ => None,
+        };
+        Some(OutputDependency {
+            variable,
+            dependencies,
         })
-        .collect()
+    }));
+    out
 }

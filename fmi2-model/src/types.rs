@@ -2,7 +2,7 @@
 //! causality × variability × initial table of FMI 2.0 §2.2.7 that both the writer and the
 //! validation rules follow.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 use std::fmt;
 
 use crate::validate::Problem;
@@ -310,9 +310,11 @@ pub struct ModelDescription {
     pub derivatives: Vec<OutputDependency>,
     /// ModelStructure/InitialUnknowns, as far as its indices name variables.
     pub initial_unknowns: Vec<OutputDependency>,
-    /// Name → index; for a duplicated name, the first variable (the duplicate is a problem
-    /// [`crate::validate`] reports).
-    pub(crate) by_name: HashMap<String, usize>,
+    /// The indices of `variables`, ordered by name and then index, so that a name's first
+    /// variable is found by binary search (a duplicated name is a problem [`crate::validate`]
+    /// reports). Four bytes per variable: a map from names kept a copy of each name, 2.5 MB
+    /// for a network FMU of 2 000 agents.
+    pub(crate) by_name: Vec<u32>,
     /// What [`crate::parse`] read that the public fields do not keep; empty for a description
     /// built in code.
     pub(crate) source: Source,
@@ -321,12 +323,32 @@ pub struct ModelDescription {
 impl ModelDescription {
     /// The variable called `name`.
     pub fn variable(&self, name: &str) -> Option<&Variable> {
-        self.by_name.get(name).map(|&i| &self.variables[i])
+        self.index_of(name).map(|i| &self.variables[i])
     }
 
     /// Index of the variable called `name`.
     pub fn index_of(&self, name: &str) -> Option<usize> {
-        self.by_name.get(name).copied()
+        let name_of = |k: u32| self.variables.get(k as usize).map_or("", |v| v.name.as_str());
+        let at = self.by_name.partition_point(|&k| name_of(k) < name);
+        let &k = self.by_name.get(at)?;
+        (name_of(k) == name).then_some(k as usize)
+    }
+
+    /// Orders the name index after `variables` changed (the parser does it once).
+    pub(crate) fn index_names(&mut self) {
+        let vars = &self.variables;
+        let mut order: Vec<u32> = (0..vars.len() as u32).collect();
+        // stable: of two variables with one name, the first comes first
+        order.sort_by(|&a, &b| vars[a as usize].name.cmp(&vars[b as usize].name));
+        self.by_name = order;
+    }
+
+    /// Frees what only [`crate::validate`] reads: the attributes as written (which the
+    /// public fields do not keep) and ModelStructure's lists as written. An importer calls
+    /// it once the description is validated; a description without them validates as one
+    /// built in code would.
+    pub fn forget_source(&mut self) {
+        self.source = Source::default();
     }
 
     /// Whether any output has direct feedthrough: its `dependencies` attribute is absent or

@@ -1,18 +1,32 @@
 //! XML files as trees of elements that know their lines: the one XML reading layer of the
-//! project, for modelDescription.xml (this crate) and the SSP files (`cosim::ssp`).
+//! project, for modelDescription.xml (this crate and fmi3-model) and the SSP files
+//! (`cosim::ssp`).
 //!
-//! roxmltree does the reading: well-formedness, namespaces, entities, attribute-value
-//! normalisation (XML 1.0 §3.3.3) and the exact position of every element and attribute.
-//! Two ways to hold what it read, with 1-based lines: [`read_view`] lends a [`View`] of the
-//! document to a reader that is done with it before the text goes (modelDescription.xml:
-//! no copy, which matters for a network FMU of 10 000 agents, whose owned tree was the run's
-//! peak memory); [`read`] returns an owned [`Element`] tree that outlives the text (the SSP
-//! files, which the importer keeps).
+//! Two ways to hold what is read, with 1-based lines:
+//! * [`read_view`] lends a [`View`] of the document to a reader that is done with it before
+//!   the text goes (modelDescription.xml). The view is over a compact tree of offsets into
+//!   the text (`compact`: quick-xml cuts the text, every piece is checked there against
+//!   roxmltree's grammar), about a fifth of the memory of roxmltree's DOM, which was the
+//!   run's peak for a network FMU of 10 000 agents (a 57 MB file). That tree reads a
+//!   conservative subset of XML (no DOCTYPE, no processing instructions, ASCII names,
+//!   namespaces declared with a prefix on the root only); a file outside it, or that it is
+//!   not sure is well-formed, is read by roxmltree as before, which accepts it or rejects it
+//!   with its message. So what is accepted, what is shown and every error message are
+//!   roxmltree's either way (`differential` tests the two against each other).
+//! * [`read`] returns an owned [`Element`] tree that outlives the text (the SSP files, which
+//!   the importer keeps), read by roxmltree.
 //!
-//! Only XML that is not well-formed fails here: everything else is for the reader to judge,
-//! so that one run reports every problem of a file.
+//! roxmltree (and the compact tree, as it does) checks well-formedness, resolves namespaces
+//! and entities, normalises attribute values (XML 1.0 §3.3.3) and knows the position of
+//! every element and attribute. Only XML that is not well-formed fails here: everything else
+//! is for the reader to judge, so that one run reports every problem of a file.
 
-use roxmltree::{Document, Node, ParsingOptions};
+mod compact;
+#[cfg(test)]
+mod differential;
+
+use compact::Tree;
+use roxmltree::{Document, ParsingOptions};
 
 /// One element.
 #[derive(Clone, Debug, Default)]
@@ -109,17 +123,36 @@ pub fn read(xml: &str) -> Result<Element, String> {
 }
 
 /// Reads `xml` and hands a [`View`] of its root element to `reader`; fails as [`read`] does.
+///
+/// Most files are read into the [`compact`] tree; one it does not read (outside its subset
+/// of XML, or maybe not well-formed) is read by roxmltree, which then accepts it, or
+/// rejects it with the same message as [`read`]. Either way `reader` sees the same view.
 pub fn read_view<R>(xml: &str, reader: impl FnOnce(View<'_>) -> R) -> Result<R, String> {
     let lines = Lines::of(xml);
+    // every document this crate's tests read is also a test of the compact tree
+    #[cfg(test)]
+    differential::check(xml);
+    if let Some(tree) = Tree::read(xml) {
+        return Ok(reader(View {
+            xml,
+            lines: &lines,
+            node: Node::Compact(&tree, tree.root()),
+        }));
+    }
+    read_view_dom(xml, &lines, reader)
+}
+
+/// [`read_view`] by roxmltree.
+fn read_view_dom<R>(xml: &str, lines: &Lines, reader: impl FnOnce(View<'_>) -> R) -> Result<R, String> {
     let options = ParsingOptions {
         allow_dtd: true,
         ..ParsingOptions::default()
     };
-    let doc = Document::parse_with_options(xml, options).map_err(|e| malformed(xml, &lines, &e))?;
+    let doc = Document::parse_with_options(xml, options).map_err(|e| malformed(xml, lines, &e))?;
     Ok(reader(View {
         xml,
-        lines: &lines,
-        node: doc.root_element(),
+        lines,
+        node: Node::Dom(doc.root_element()),
     }))
 }
 
@@ -129,7 +162,15 @@ pub fn read_view<R>(xml: &str, reader: impl FnOnce(View<'_>) -> R) -> Result<R, 
 pub struct View<'a> {
     xml: &'a str,
     lines: &'a Lines,
-    node: Node<'a, 'a>,
+    node: Node<'a>,
+}
+
+/// The element of a [`View`] in the tree that holds it.
+#[derive(Clone, Copy)]
+enum Node<'a> {
+    /// roxmltree's DOM: the files the compact tree does not read, and [`read`].
+    Dom(roxmltree::Node<'a, 'a>),
+    Compact(&'a Tree<'a>, compact::Id),
 }
 
 /// One attribute of a [`View`], its value unescaped and normalised.
@@ -147,13 +188,24 @@ pub struct AttrView<'a> {
 }
 
 impl<'a> View<'a> {
-    fn of(&self, node: Node<'a, 'a>) -> View<'a> {
+    fn of(&self, node: Node<'a>) -> View<'a> {
         View { node, ..*self }
+    }
+
+    /// Offset of its `<`.
+    fn start(&self) -> usize {
+        match self.node {
+            Node::Dom(n) => n.range().start,
+            Node::Compact(t, id) => t.start(id),
+        }
     }
 
     /// Name as written, with its prefix (what messages show).
     pub fn qname(&self) -> &'a str {
-        let rest = &self.xml[self.node.range().start + 1..];
+        if let Node::Compact(t, id) = self.node {
+            return t.qname(id);
+        }
+        let rest = &self.xml[self.start() + 1..];
         let end = rest
             .find(|c: char| c.is_whitespace() || c == '/' || c == '>')
             .unwrap_or(rest.len());
@@ -162,51 +214,66 @@ impl<'a> View<'a> {
 
     /// Whether `self` and `other` are the same element of the document.
     pub fn same_as(&self, other: View<'_>) -> bool {
-        self.node.range() == other.node.range()
+        match (self.node, other.node) {
+            (Node::Dom(a), Node::Dom(b)) => a.range() == b.range(),
+            (Node::Compact(a, i), Node::Compact(b, j)) => std::ptr::eq(a, b) && i == j,
+            _ => false,
+        }
     }
 
     /// Local name.
     pub fn name(&self) -> &'a str {
-        self.node.tag_name().name()
+        match self.node {
+            Node::Dom(n) => n.tag_name().name(),
+            Node::Compact(t, id) => t.name(id).0,
+        }
     }
 
     /// Namespace URI (`None`: no namespace).
     pub fn ns(&self) -> Option<&'a str> {
-        self.node.tag_name().namespace()
+        match self.node {
+            Node::Dom(n) => n.tag_name().namespace(),
+            Node::Compact(t, id) => t.name(id).1,
+        }
     }
 
     /// 1-based line of its `<`.
     pub fn line(&self) -> usize {
-        self.lines.at(self.node.range().start)
+        self.lines.at(self.start())
     }
 
     /// Its attributes in document order; namespace declarations are not among them.
     pub fn attrs(&self) -> impl Iterator<Item = AttrView<'a>> + 'a {
-        let (xml, lines) = (self.xml, self.lines);
-        self.node.attributes().map(move |a| AttrView {
-            qname: &xml[a.range_qname()],
-            name: a.name(),
-            ns: a.namespace(),
-            value: a.value(),
-            line: lines.at(a.range_qname().start),
-        })
+        Attrs {
+            xml: self.xml,
+            lines: self.lines,
+            inner: match self.node {
+                Node::Dom(n) => AttrsIn::Dom(n.attributes()),
+                Node::Compact(t, id) => AttrsIn::Compact(t, t.attr_range(id)),
+            },
+        }
     }
 
     /// Value of the unqualified attribute `name`.
     pub fn attr(&self, name: &str) -> Option<&'a str> {
-        self.node
-            .attributes()
-            .find(|a| a.namespace().is_none() && a.name() == name)
-            .map(|a| a.value())
+        match self.node {
+            Node::Dom(n) => n
+                .attributes()
+                .find(|a| a.namespace().is_none() && a.name() == name)
+                .map(|a| a.value()),
+            Node::Compact(t, id) => t.attr_value(id, name),
+        }
     }
 
     /// The child elements, in document order.
     pub fn children(&self) -> impl Iterator<Item = View<'a>> + 'a {
-        let this = *self;
-        self.node
-            .children()
-            .filter(|c| c.is_element())
-            .map(move |c| this.of(c))
+        Children {
+            view: *self,
+            inner: match self.node {
+                Node::Dom(n) => ChildrenIn::Dom(n.children()),
+                Node::Compact(t, id) => ChildrenIn::Compact(t, t.first_child(id)),
+            },
+        }
     }
 
     /// The children whose name as written is `qname`.
@@ -222,9 +289,16 @@ impl<'a> View<'a> {
     /// The text and CDATA directly inside it, concatenated, and the line of the first of it
     /// that is not white space.
     pub fn text(&self) -> (String, Option<usize>) {
+        let node = match self.node {
+            Node::Dom(n) => n,
+            Node::Compact(t, id) => {
+                let (text, at) = t.text(id);
+                return (text, at.map(|at| self.lines.at(at)));
+            }
+        };
         let mut text = String::new();
         let mut line = None;
-        for child in self.node.children() {
+        for child in node.children() {
             if let Some(t) = child.text().filter(|_| child.is_text()) {
                 text.push_str(t);
                 if line.is_none() && !t.trim().is_empty() {
@@ -235,6 +309,77 @@ impl<'a> View<'a> {
             }
         }
         (text, line)
+    }
+}
+
+// The iterators of a view, one enum over the two trees rather than chained options of
+// both: these run for every element and attribute of a file that may hold millions.
+
+/// The attributes of a [`View`].
+struct Attrs<'a> {
+    xml: &'a str,
+    lines: &'a Lines,
+    inner: AttrsIn<'a>,
+}
+
+enum AttrsIn<'a> {
+    Dom(roxmltree::Attributes<'a, 'a>),
+    Compact(&'a Tree<'a>, std::ops::Range<u32>),
+}
+
+impl<'a> Iterator for Attrs<'a> {
+    type Item = AttrView<'a>;
+
+    fn next(&mut self) -> Option<AttrView<'a>> {
+        Some(match &mut self.inner {
+            AttrsIn::Dom(it) => {
+                let a = it.next()?;
+                AttrView {
+                    qname: &self.xml[a.range_qname()],
+                    name: a.name(),
+                    ns: a.namespace(),
+                    value: a.value(),
+                    line: self.lines.at(a.range_qname().start),
+                }
+            }
+            AttrsIn::Compact(t, range) => {
+                let (qname, name, ns, value, at) = t.attr(range.next()?);
+                AttrView {
+                    qname,
+                    name,
+                    ns,
+                    value,
+                    line: self.lines.at(at),
+                }
+            }
+        })
+    }
+}
+
+/// The child elements of a [`View`].
+struct Children<'a> {
+    view: View<'a>,
+    inner: ChildrenIn<'a>,
+}
+
+enum ChildrenIn<'a> {
+    Dom(roxmltree::Children<'a, 'a>),
+    Compact(&'a Tree<'a>, Option<compact::Id>),
+}
+
+impl<'a> Iterator for Children<'a> {
+    type Item = View<'a>;
+
+    fn next(&mut self) -> Option<View<'a>> {
+        let node = match &mut self.inner {
+            ChildrenIn::Dom(it) => Node::Dom(it.find(|c| c.is_element())?),
+            ChildrenIn::Compact(t, next) => {
+                let c = (*next)?;
+                *next = t.next_sibling(c);
+                Node::Compact(t, c)
+            }
+        };
+        Some(self.view.of(node))
     }
 }
 
@@ -251,8 +396,12 @@ impl Lines {
     }
 }
 
-fn element(xml: &str, lines: &Lines, node: Node<'_, '_>) -> Element {
-    Element::from(View { xml, lines, node })
+fn element(xml: &str, lines: &Lines, node: roxmltree::Node<'_, '_>) -> Element {
+    Element::from(View {
+        xml,
+        lines,
+        node: Node::Dom(node),
+    })
 }
 
 impl From<View<'_>> for Element {

@@ -7,6 +7,7 @@
 //! `fmi2Error`, a NULL string an `fmi2Error`.
 
 use std::ffi::{c_char, CString};
+use std::sync::Arc;
 
 use fmi::fmi2::binding::{self, fmi2CallbackFunctions, fmi2Component, Fmi2Binding};
 use fmi::fmi2::instance::Common;
@@ -17,7 +18,7 @@ use anyhow::Result;
 
 use super::callbacks::{self, c_bytes};
 use super::capture::{fmu_error_detail, guarded, record_fmu_error, take_fmu_errors};
-use super::FmuFile;
+use super::{FmuBinary, FmuFile};
 use crate::error::input;
 
 /// Longest string read back from fmi2GetString.
@@ -25,7 +26,7 @@ const MAX_STRING: usize = 64 << 20;
 
 pub struct FmuInstance {
     name: String,
-    binding: Fmi2Binding,
+    binding: Arc<Fmi2Binding>,
     component: fmi2Component,
     /// The callbacks the FMU was given: FMI 2.0 lets it keep the pointer until
     /// fmi2FreeInstance.
@@ -69,7 +70,7 @@ macro_rules! call {
 impl FmuInstance {
     /// Instantiates the FMU of `binding` for co-simulation as `name`.
     pub(super) fn new(
-        binding: Fmi2Binding,
+        binding: Arc<Fmi2Binding>,
         name: &str,
         guid: &str,
         resources: &str,
@@ -431,6 +432,13 @@ impl FmuFile {
     /// Creates a co-simulation instance called `name`, with the orchestrator's own
     /// callbacks (see [`FmuInstance`]).
     pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<FmuInstance> {
+        self.binary.instantiate(name, logging_on)
+    }
+}
+
+impl FmuBinary {
+    /// [`FmuFile::instantiate`].
+    pub(crate) fn instantiate(&self, name: &str, logging_on: bool) -> Result<FmuInstance> {
         let shown = self.path.display();
         if name.contains('\0') {
             return Err(input(format!("instance name {name:?} contains a NUL character")));
@@ -440,37 +448,28 @@ impl FmuFile {
                 "instance '{name}' of {shown}: an FMI 3.0 FMU is instantiated with instantiate_any"
             )));
         }
-        take_fmu_errors(name); // forget what an earlier instance of that name said
-        let id = self
-            .desc
-            .co_simulation
-            .as_ref()
-            .map(|cs| cs.model_identifier.as_str())
-            .unwrap_or_default();
-        let binding = guarded(|| self.import.binding(id))
-            .map_err(|panic| {
-                input(format!(
-                    "instance '{name}' of {shown}: loading the binary failed: {panic}"
-                ))
-            })?
-            .map_err(|e| match e {
-                fmi::Error::LibLoading { source } => input(format!(
-                    "instance '{name}': cannot load the binary of {shown}: {source}; a library it \
-                     needs may be missing on this machine (check with `ldd`)"
-                )),
-                other => input(format!("instance '{name}' of {shown}: {other}")),
-            })?;
+        // forget what an earlier instance of that name said
+        take_fmu_errors(name);
+        // One binding for all instances of the FMU: the library is one (dlopen counts
+        // references) and so are its functions; a binding of each instance's own was 2 kB
+        // of function pointers and dlsym messages per instance.
+        let Some(binding) = self.binding2() else {
+            return Err(input(format!(
+                "instance '{name}' of {shown}: the binary is no longer loaded"
+            )));
+        };
         let resources = guarded(|| self.import.canonical_resource_path_string()).map_err(|panic| {
             input(format!(
                 "instance '{name}' of {shown}: no resource location for the unpacked FMU: {panic}"
             ))
         })?;
-        let res = guarded(|| FmuInstance::new(binding, name, &self.desc.guid, &resources, logging_on))
-            .map_err(|panic| {
+        let res = guarded(|| FmuInstance::new(binding, name, &self.guid, &resources, logging_on)).map_err(
+            |panic| {
                 input(format!(
                     "instance '{name}' of {shown}: instantiation failed: {panic}"
                 ))
-            })?;
+            },
+        )?;
         let said = fmu_error_detail(name);
         res.map_err(|e| match e {
             NewError::Null => input(format!(
@@ -478,7 +477,7 @@ impl FmuFile {
                  the GUID/instantiation (the GUID in modelDescription.xml is {}); {}; if the GUIDs \
                  differ, the binary and modelDescription.xml come from different builds: \
                  re-export the FMU",
-                self.desc.guid,
+                self.guid,
                 said.as_deref().map_or_else(
                     || "the FMU's log says why".to_owned(),
                     |m| format!("the FMU said: {m}")

@@ -731,7 +731,7 @@ pub(super) fn missing_functions(b: &Fmi3Binding) -> Vec<&'static str> {
     )
 }
 
-impl super::FmuFile {
+impl super::load::FmuBinary {
     /// Creates a co-simulation instance of an FMI 3.0 FMU called `name`.
     pub(super) fn instantiate3(&self, name: &str, logging_on: bool) -> anyhow::Result<Fmu3Instance> {
         use super::capture::{fmu_error_detail, guarded, take_fmu_errors};

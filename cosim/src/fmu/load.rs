@@ -9,7 +9,7 @@
 use std::collections::HashSet;
 use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use anyhow::Result;
 use fmi::fmi2::binding::Fmi2Binding;
@@ -251,20 +251,11 @@ fn warn_once(path: &Path, message: &str) {
 
 /// One FMU file, unpacked once; instances are created from it.
 pub struct FmuFile {
-    pub(super) path: PathBuf,
     pub(super) desc: ModelDescription,
-    /// The library, held open from the check on load until the file is dropped (before the
-    /// unpacked folder: fields drop in order). Instances open it again through bindings of
-    /// their own; this one keeps it loaded between and after them, so that a library's
-    /// process-wide state lives as long as the file: PythonFMU's binary finalizes the
-    /// Python interpreter it started when it is unloaded, and an instance of another
-    /// PythonFMU FMU freed after that would call into a finalized interpreter.
-    /// `None` only while the file is dropped.
-    library: Option<Library>,
-    pub(super) import: Unpacked,
-    /// An FMI 3.0 FMU's own description and the map from its view (`desc`) back to its
-    /// variables (`super::v3`); `None` for FMI 2.0.
-    pub(crate) v3: Option<super::v3::V3>,
+    /// What the instances need while they live: the unpacked archive and the library. The
+    /// master keeps only this: it drops the description once the run is planned, before it
+    /// instantiates (a 10 000-agent network's description is 12 kB per agent).
+    pub(super) binary: Arc<FmuBinary>,
     /// What the validation of modelDescription.xml found and did not refuse: the warnings,
     /// or with [`Validation::Warn`] every problem.
     problems: Vec<Problem>,
@@ -272,7 +263,36 @@ pub struct FmuFile {
     pub missing_optional: Vec<&'static str>,
 }
 
-impl Drop for FmuFile {
+impl std::fmt::Debug for FmuFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FmuFile")
+            .field("path", &self.binary.path)
+            .field("model", &self.desc.model_name)
+            .finish()
+    }
+}
+
+/// An [`FmuFile`] without its description: what its instances are created from.
+pub(crate) struct FmuBinary {
+    pub(super) path: PathBuf,
+    /// What fmi2Instantiate is given (FMI 2.0; an FMI 3.0 FMU's token is in `v3`).
+    pub(super) guid: String,
+    /// The library, held open from the check on load until the file is dropped (before the
+    /// unpacked folder: fields drop in order). Instances open it again through bindings of
+    /// their own; this one keeps it loaded between and after them, so that a library's
+    /// process-wide state lives as long as the file: PythonFMU's binary finalizes the
+    /// Python interpreter it started when it is unloaded, and an instance of another
+    /// PythonFMU FMU freed after that would call into a finalized interpreter.
+    /// The FMI 2.0 instances share this binding; an instance that outlives its file unloads
+    /// the library when it is freed. `None` only while the file is dropped.
+    library: Option<Library>,
+    pub(super) import: Unpacked,
+    /// An FMI 3.0 FMU's own description and the map from its view (the [`FmuFile`]'s
+    /// description) back to its variables (`super::v3`); `None` for FMI 2.0.
+    pub(crate) v3: Option<super::v3::V3>,
+}
+
+impl Drop for FmuBinary {
     /// Unloads the library under the fork guard: a fork while the dynamic linker's list of
     /// objects changes leaves the child a list it asserts on at its next dlopen
     /// (crate::isolation::spawn_guard).
@@ -282,12 +302,19 @@ impl Drop for FmuFile {
     }
 }
 
-impl std::fmt::Debug for FmuFile {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("FmuFile")
-            .field("path", &self.path)
-            .field("model", &self.desc.model_name)
-            .finish()
+impl FmuBinary {
+    /// Whether the FMU is an FMI 3.0 one.
+    pub(crate) fn is_fmi3(&self) -> bool {
+        self.v3.is_some()
+    }
+
+    /// The FMI 2.0 binding of the library, which every instance shares; `None` for an
+    /// FMI 3.0 FMU.
+    pub(super) fn binding2(&self) -> Option<Arc<Fmi2Binding>> {
+        match &self.library {
+            Some(Library::V2(b)) => Some(Arc::clone(b)),
+            _ => None,
+        }
     }
 }
 
@@ -295,7 +322,7 @@ impl std::fmt::Debug for FmuFile {
 // The FMI 2.0 binding stays inline as before; the FMI 3.0 one is boxed.
 #[allow(clippy::large_enum_variant)]
 enum Library {
-    V2(#[allow(dead_code)] Fmi2Binding),
+    V2(Arc<Fmi2Binding>),
     V3(#[allow(dead_code)] Box<fmi::fmi3::binding::Fmi3Binding>),
 }
 
@@ -461,7 +488,7 @@ impl FmuFile {
     /// unpacking, then the library (it loads, and exports the FMI functions).
     pub fn load_with(path: &Path, validation: Validation) -> Result<FmuFile> {
         let shown = path.display();
-        let (desc, names, v3) = inspect_any(path)?;
+        let (mut desc, names, v3) = inspect_any(path)?;
         if let Some(v3) = v3 {
             return Self::load3(path, desc, names, v3, validation);
         }
@@ -539,15 +566,21 @@ impl FmuFile {
                 problems
             }
         };
+        // what only the validation reads goes: 5 % of a 10 000-agent network's description
+        desc.forget_source();
         let import = Unpacked::new(path)?;
         // last: opening the library runs the FMU's code, which a refused FMU never does
         let (library, missing_optional) = check_library(path, &lib, &import, &desc)?;
-        Ok(FmuFile {
+        let binary = FmuBinary {
             path: path.to_owned(),
-            desc,
-            library: Some(Library::V2(library)),
+            guid: desc.guid.clone(),
+            library: Some(Library::V2(Arc::new(library))),
             import,
             v3: None,
+        };
+        Ok(FmuFile {
+            desc,
+            binary: Arc::new(binary),
             problems,
             missing_optional,
         })
@@ -558,7 +591,7 @@ impl FmuFile {
     /// at `binaries/x86_64-linux/<modelIdentifier>.so` opened like an FMI 2.0 one.
     fn load3(
         path: &Path,
-        desc: ModelDescription,
+        mut desc: ModelDescription,
         names: Vec<String>,
         v3: super::v3::V3,
         validation: Validation,
@@ -587,6 +620,8 @@ impl FmuFile {
                  \"{id}\" of <CoSimulation>; re-export the FMU for Linux x86-64"
             )));
         }
+        // the FMI 2.0 view is read back from its own writing, never validated
+        desc.forget_source();
         let problems = fmi3_model::validate(&v3.md);
         let problems = match validation {
             Validation::Strict => {
@@ -660,12 +695,16 @@ impl FmuFile {
                 missing.join(", ")
             );
         }
-        Ok(FmuFile {
+        let binary = FmuBinary {
             path: path.to_owned(),
-            desc,
+            guid: desc.guid.clone(),
             library: Some(Library::V3(Box::new(binding))),
             import,
             v3: Some(v3),
+        };
+        Ok(FmuFile {
+            desc,
+            binary: Arc::new(binary),
             problems,
             missing_optional: missing,
         })
@@ -673,7 +712,7 @@ impl FmuFile {
 
     /// Whether the FMU is an FMI 3.0 one.
     pub fn is_fmi3(&self) -> bool {
-        self.v3.is_some()
+        self.binary.is_fmi3()
     }
 
     /// What the validation of modelDescription.xml found and loading let pass: the warnings
@@ -684,12 +723,17 @@ impl FmuFile {
 
     /// The FMU file.
     pub(crate) fn path(&self) -> &Path {
-        &self.path
+        &self.binary.path
     }
 
     /// The parsed model description.
     pub fn desc(&self) -> &ModelDescription {
         &self.desc
+    }
+
+    /// What its instances are created from, without the description.
+    pub(crate) fn binary(&self) -> Arc<FmuBinary> {
+        Arc::clone(&self.binary)
     }
 }
 

@@ -64,6 +64,13 @@ pub enum AnyInstance {
 impl FmuFile {
     /// Creates a co-simulation instance called `name` of the FMU, whichever its FMI version.
     pub fn instantiate_any(&self, name: &str, logging_on: bool) -> anyhow::Result<AnyInstance> {
+        self.binary.instantiate_any(name, logging_on)
+    }
+}
+
+impl FmuBinary {
+    /// [`FmuFile::instantiate_any`].
+    pub(crate) fn instantiate_any(&self, name: &str, logging_on: bool) -> anyhow::Result<AnyInstance> {
         if self.v3.is_some() {
             self.instantiate3(name, logging_on)
                 .map(|i| AnyInstance::V3(Box::new(i)))
@@ -73,5 +80,6 @@ impl FmuFile {
     }
 }
 pub(crate) use load::no_co_simulation;
+pub(crate) use load::FmuBinary;
 pub use load::{inspect, inspect_fmi3, problem_list, FmuFile, Validation};
 pub(crate) use v3::refusal as fmi3_refusal;

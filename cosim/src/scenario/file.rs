@@ -194,12 +194,26 @@ impl Scenario {
     /// The scenario as TOML (the effective scenario written next to the results): FMU paths
     /// are made absolute so that the file works from anywhere.
     pub fn to_toml_string(&self) -> Result<String> {
-        let mut sc = self.clone();
-        for (key, v) in sc.fmus.iter_mut() {
-            if let Ok(FmuSource::Path(p)) = self.fmu_source(key) {
-                let abs = std::path::absolute(&p).unwrap_or(p);
-                *v = abs.display().to_string();
-            }
+        self.clone().into_toml_string()
+    }
+
+    /// [`Scenario::to_toml_string`] of a scenario the caller no longer needs (no copy: the
+    /// effective scenario of a 10 000-agent swarm is 17 MB of TOML).
+    pub fn into_toml_string(self) -> Result<String> {
+        let mut sc = self;
+        let absolute: Vec<(String, String)> = sc
+            .fmus
+            .keys()
+            .filter_map(|key| match sc.fmu_source(key) {
+                Ok(FmuSource::Path(p)) => {
+                    let abs = std::path::absolute(&p).unwrap_or(p);
+                    Some((key.clone(), abs.display().to_string()))
+                }
+                _ => None,
+            })
+            .collect();
+        for (key, path) in absolute {
+            sc.fmus.insert(key, path);
         }
         #[derive(Serialize)]
         struct File<'a> {
