@@ -344,7 +344,7 @@ pub fn run_scenario_with<O: Observer>(
     let adapted = sc.resolver.adapt(sc, &models)?;
     let sc = adapted.as_ref().unwrap_or(sc);
     let wiring = sc.resolve(&models)?;
-    let layout = ColumnLayout::new(sc, &models, &wiring.record);
+    let mut layout = ColumnLayout::new(sc, &models, &wiring.record);
     let observer = make_observer(&RunSetup {
         scenario: sc,
         models: &models,
@@ -387,7 +387,7 @@ pub fn run_scenario_with<O: Observer>(
         fmus: std::mem::take(&mut loaded.files),
         instances,
         wiring: &wiring,
-        columns: layout.columns.clone(),
+        columns: std::mem::take(&mut layout.columns),
         every_step,
         names: ColumnNames::Qualified,
         external: Vec::new(),

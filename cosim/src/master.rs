@@ -557,6 +557,14 @@ pub struct Master<S: Slave = FmuSlave> {
     binaries: Vec<Arc<FmuBinary>>,
 }
 
+/// The names of the plan's columns, in a list of their own size: collected in place, they
+/// would keep the columns' buffer, twice theirs (5 MB at 2 000 agents).
+fn column_names(columns: Vec<plan::Column>) -> Vec<String> {
+    let mut names: Vec<String> = columns.into_iter().map(|c| c.name).collect();
+    names.shrink_to_fit();
+    names
+}
+
 /// What [`Master::assemble`] takes besides the slaves: the plan, and what the master keeps
 /// of the models.
 struct Parts {
@@ -989,7 +997,7 @@ impl<S: Slave> Master<S> {
             store: Store::new(store_len),
             scratch: Vec::new(),
             row: vec![0.0; columns.len()],
-            columns: columns.into_iter().map(|c| c.name).collect(),
+            columns: column_names(columns),
             order: wiring.order.clone(),
             algorithm: wiring.algorithm,
             grid: wiring.grid,
