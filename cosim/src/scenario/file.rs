@@ -15,7 +15,7 @@ use super::types::split_ref;
 use super::*;
 
 /// The top-level keys of the generic format, in the order the file documents them.
-const TOP_LEVEL_KEYS: [&str; 7] = [
+pub(super) const TOP_LEVEL_KEYS: [&str; 7] = [
     "connections",
     "experiment",
     "record",
@@ -215,19 +215,104 @@ impl Scenario {
         for (key, path) in absolute {
             sc.fmus.insert(key, path);
         }
-        #[derive(Serialize)]
-        struct File<'a> {
-            #[serde(flatten)]
-            generic: &'a Scenario,
-            #[serde(flatten)]
-            extensions: &'a BTreeMap<String, toml::Value>,
+        match toml_in_pieces(&sc) {
+            Some(text) => text,
+            None => toml_whole(&sc),
         }
-        toml::to_string_pretty(&File {
-            generic: &sc,
-            extensions: &sc.extensions,
-        })
-        .map_err(|e| anyhow::anyhow!("cannot write the scenario as TOML: {e}"))
     }
+}
+
+/// One piece of the scenario's TOML.
+fn pretty<T: Serialize>(piece: &T) -> Result<String> {
+    toml::to_string_pretty(piece).map_err(|e| anyhow::anyhow!("cannot write the scenario as TOML: {e}"))
+}
+
+/// The scenario as one TOML document, serialised at once.
+pub(super) fn toml_whole(sc: &Scenario) -> Result<String> {
+    #[derive(Serialize)]
+    struct File<'a> {
+        #[serde(flatten)]
+        generic: &'a Scenario,
+        #[serde(flatten)]
+        extensions: &'a BTreeMap<String, toml::Value>,
+    }
+    toml::to_string_pretty(&File {
+        generic: sc,
+        extensions: &sc.extensions,
+    })
+    .map_err(|e| anyhow::anyhow!("cannot write the scenario as TOML: {e}"))
+}
+
+/// [`toml_whole`]'s text, serialised a piece at a time: the connections line by line, the
+/// instances some hundred at a time. toml builds a document of about twelve times its text
+/// before it writes it, which made writing a 10 000-agent swarm's effective scenario (17 MB,
+/// 70 % of it connections) the run's peak of memory. `None` where the pieces might not join
+/// into the same text (then [`toml_whole`] writes it): a connection that is not plain ASCII
+/// or needs escaping, no instances, or an extension that is not a table. The tests compare
+/// both on the scenarios of the project.
+pub(super) fn toml_in_pieces(sc: &Scenario) -> Option<Result<String>> {
+    let plain = |s: &str| {
+        s.bytes()
+            .all(|b| (b' '..=b'~').contains(&b) && b != b'"' && b != b'\\')
+    };
+    if sc.instances.is_empty()
+        || !sc.connections.iter().all(|c| plain(c))
+        || !sc.extensions.values().all(toml::Value::is_table)
+    {
+        return None;
+    }
+    #[derive(Serialize)]
+    struct Tables<'a> {
+        experiment: &'a Experiment,
+        record: &'a Record,
+        output: &'a Output,
+        fmus: &'a BTreeMap<String, String>,
+    }
+    #[derive(Serialize)]
+    struct Instances<'a> {
+        instances: &'a [InstanceSpec],
+    }
+    #[derive(Serialize)]
+    struct Rest<'a> {
+        #[serde(skip_serializing_if = "<[_]>::is_empty")]
+        checks: &'a [crate::checks::CheckSpec],
+        #[serde(flatten)]
+        extensions: &'a BTreeMap<String, toml::Value>,
+    }
+    let mut text = String::from("connections = [");
+    if !sc.connections.is_empty() {
+        text.push('\n');
+        for c in &sc.connections {
+            text.push_str("    \"");
+            text.push_str(c);
+            text.push_str("\",\n");
+        }
+    }
+    text.push_str("]\n");
+    let mut push = |piece: Result<String>| -> Result<()> {
+        text.push('\n');
+        text.push_str(&piece?);
+        Ok(())
+    };
+    let written = (|| {
+        push(pretty(&Tables {
+            experiment: &sc.experiment,
+            record: &sc.record,
+            output: &sc.output,
+            fmus: &sc.fmus,
+        }))?;
+        for chunk in sc.instances.chunks(256) {
+            push(pretty(&Instances { instances: chunk }))?;
+        }
+        if !sc.checks.is_empty() || !sc.extensions.is_empty() {
+            push(pretty(&Rest {
+                checks: &sc.checks,
+                extensions: &sc.extensions,
+            }))?;
+        }
+        Ok(())
+    })();
+    Some(written.map(|()| text))
 }
 
 /// The top-level tables `resolver` claims; any other key outside the generic format is an

@@ -113,3 +113,77 @@ fn cli_values() {
     assert_eq!(StartValue::parse_cli("\"3\""), StartValue::Str("3".into()));
     assert_eq!(StartValue::parse_cli("leader"), StartValue::Str("leader".into()));
 }
+
+/// A scenario file's generic part as a [`Scenario`] and its other top-level tables as the
+/// extensions a resolver would claim (the builtin FMUs are not checked: nothing is run).
+fn with_extensions(text: &str) -> Scenario {
+    let table: toml::Table = toml::from_str(text).unwrap();
+    let (generic, ext): (toml::Table, toml::Table) = table
+        .into_iter()
+        .partition(|(k, _)| file::TOP_LEVEL_KEYS.contains(&k.as_str()));
+    let mut sc: Scenario = toml::from_str(&toml::to_string(&generic).unwrap()).unwrap();
+    sc.extensions = ext.into_iter().collect();
+    sc
+}
+
+#[test]
+fn the_effective_scenario_written_in_pieces_is_the_text_written_at_once() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 5, "the project's scenarios: {files:?}");
+    let mut cases: Vec<(String, Scenario)> = files
+        .iter()
+        .map(|p| {
+            (
+                p.display().to_string(),
+                with_extensions(&std::fs::read_to_string(p).unwrap()),
+            )
+        })
+        .collect();
+    // more instances than one piece holds, start values of every kind, checks, a record
+    // interval, an explicit order, and an extension with nested tables and arrays of them
+    let mut many = String::from("connections = [");
+    for i in 0..600 {
+        many += &format!("\"a{i}.y -> b{i}.u\", ");
+    }
+    many += "]\n[experiment]\nstop = 1.0\nstep = 0.1\norder = [\"a0\", \"b0\"]\n[record]\ninterval = 0.2\n\
+             variables = [\"a0.y\"]\n[fmus]\nf = \"f.fmu\"\n";
+    for i in 0..600 {
+        many += &format!(
+            "[[instances]]\nname = \"a{i}\"\nfmu = \"f\"\n[[instances]]\nname = \"b{i}\"\nfmu = \"f\"\n"
+        );
+        if i % 3 == 0 {
+            many += &format!("start = {{ k = {i}.5, n = {i}, on = true, s = \"x y\" }}\n");
+        }
+    }
+    many += "[[checks]]\nname = \"c\"\nvariable = \"a0.y\"\nbelow = 2.0\n\
+             [net]\nseed = 1\n[[net.edges]]\nfrom = 1\nto = 2\n[net.sub]\nx = [1, 2]\n";
+    cases.push(("600 pairs".into(), with_extensions(&many)));
+    for (name, sc) in &cases {
+        let whole = file::toml_whole(sc).unwrap();
+        let pieces = file::toml_in_pieces(sc)
+            .unwrap_or_else(|| panic!("{name}: not written in pieces"))
+            .unwrap();
+        if pieces != whole {
+            let at = pieces
+                .bytes()
+                .zip(whole.bytes())
+                .take_while(|(a, b)| a == b)
+                .count();
+            panic!(
+                "{name}: the pieces differ at byte {at}: {:?} against {:?}",
+                &pieces[at.saturating_sub(40)..(at + 40).min(pieces.len())],
+                &whole[at.saturating_sub(40)..(at + 40).min(whole.len())]
+            );
+        }
+    }
+    // what the pieces cannot be sure to write as toml would is written at once
+    let mut odd = cases[0].1.clone();
+    odd.connections.push("a.\"y\" -> b.u".into());
+    assert!(file::toml_in_pieces(&odd).is_none());
+}
