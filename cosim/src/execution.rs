@@ -395,14 +395,19 @@ pub fn run_scenario_with<O: Observer>(
         threads: opts.threads.unwrap_or_else(default_threads),
     };
     let planned = Master::plan(spec).map_err(|e| instantiation_error(sc, e))?;
+    let t0 = wiring.grid.t0;
+    drop(wiring); // the master keeps what it needs of it
     if adapted.is_some() {
         write_effective(sc, &out_dir)?;
     }
     return_freed_memory();
     let results_csv = out_dir.join("results.csv");
-    let written = layout.written();
-    let record = || CsvRecorder::create(&results_csv, &written, layout.projection.clone());
-    let csv_columns: Vec<String> = written.iter().map(|s| (*s).to_owned()).collect();
+    let csv_columns: Vec<String> = layout.written().into_iter().map(str::to_owned).collect();
+    let projection = layout.projection.take();
+    let record = || {
+        let written: Vec<&str> = csv_columns.iter().map(String::as_str).collect();
+        CsvRecorder::create(&results_csv, &written, projection.clone())
+    };
     let cancel = || opts.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
 
     let (stepped, warnings, observers) = if isolated {
@@ -432,6 +437,8 @@ pub fn run_scenario_with<O: Observer>(
             master.columns() == &layout.names[..],
             "internal error: the observer's column names differ from the master's"
         );
+        // the master's are the same: one list of every column's name is enough
+        drop(std::mem::take(&mut layout.names));
         let mut observers = (record()?, (checks, observer));
         let stepped = step_loop(&mut master, &mut observers, opts.progress, &cancel);
         master.shutdown();
@@ -460,7 +467,7 @@ pub fn run_scenario_with<O: Observer>(
         reason: stepped.reason,
         t_end_reached: stepped.t_end,
         sim_duration_s: if stepped.observed_any {
-            stepped.t_end - wiring.grid.t0
+            stepped.t_end - t0
         } else {
             0.0
         },
@@ -492,7 +499,7 @@ type SteppedApart<O> = (Stepped, Vec<(String, u32)>, (CsvRecorder, O));
 /// per instance, how a failure names it; `columns`: the names of the row's columns, and
 /// those some observer reads at every step.
 fn isolated_steps<O: Observer>(
-    planned: Planned<'_>,
+    planned: Planned,
     names: Vec<String>,
     (columns, every): (&[String], Vec<usize>),
     opts: &RunOptions,

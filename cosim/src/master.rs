@@ -571,6 +571,28 @@ struct Parts {
     plan: Plan,
     start_variables: Vec<StartVariables>,
     binaries: Vec<Arc<FmuBinary>>,
+    /// What the master keeps of the wiring: the scenario's wiring is not needed once the
+    /// run is planned (its connections are 1.3 kB per agent of a swarm).
+    schedule: Schedule,
+}
+
+/// The wiring's grid, order, algorithm and start values.
+struct Schedule {
+    grid: Grid,
+    order: Vec<usize>,
+    algorithm: Algorithm,
+    starts: Vec<Vec<(usize, Value)>>,
+}
+
+impl Schedule {
+    fn of(wiring: &Wiring) -> Schedule {
+        Schedule {
+            grid: wiring.grid,
+            order: wiring.order.clone(),
+            algorithm: wiring.algorithm,
+            starts: wiring.starts.clone(),
+        }
+    }
 }
 
 /// The value reference and name of each variable of one model that some instance gives a
@@ -772,7 +794,7 @@ impl Master<FmuSlave> {
     /// The first half of [`Master::new`]: the plan, made from the descriptions, which are
     /// then dropped (unless the caller keeps them, as a campaign's cache does), so that they
     /// are gone before the instances take their memory.
-    pub(crate) fn plan(spec: MasterSpec<'_>) -> anyhow::Result<Planned<'_>> {
+    pub(crate) fn plan(spec: MasterSpec<'_>) -> anyhow::Result<Planned> {
         let MasterSpec {
             fmus,
             instances,
@@ -801,9 +823,9 @@ impl Master<FmuSlave> {
                 plan,
                 start_variables,
                 binaries: fmus.iter().map(|f| f.binary()).collect(),
+                schedule: Schedule::of(wiring),
             },
             instances,
-            wiring,
             logging_on,
             threads,
         })
@@ -811,18 +833,17 @@ impl Master<FmuSlave> {
 }
 
 /// A run planned by [`Master::plan`], its instances not created yet.
-pub(crate) struct Planned<'a> {
+pub(crate) struct Planned {
     parts: Parts,
     instances: Vec<(String, usize)>,
-    wiring: &'a Wiring,
     logging_on: bool,
     threads: usize,
 }
 
-impl Planned<'_> {
+impl Planned {
     /// The time grid of the run.
     pub(crate) fn grid(&self) -> Grid {
-        self.wiring.grid
+        self.parts.schedule.grid
     }
 
     /// The FMU binaries the instances will be created from. Whoever hands the plan to
@@ -840,10 +861,10 @@ impl Planned<'_> {
         let Planned {
             parts,
             instances,
-            wiring,
             logging_on,
             threads,
         } = self;
+        let t0 = parts.schedule.grid.t0;
         let mut slaves = Vec::with_capacity(instances.len());
         for (i, (name, fi)) in instances.iter().enumerate() {
             let flight = flight.map(|f| f.flight(i));
@@ -853,7 +874,7 @@ impl Planned<'_> {
                 } else {
                     0
                 };
-                f.enter(crate::isolation::call::INSTANTIATE + v3, Some(wiring.grid.t0));
+                f.enter(crate::isolation::call::INSTANTIATE + v3, Some(t0));
             }
             let inst = parts.binaries[*fi].instantiate_any(name, logging_on);
             if let Some(f) = flight {
@@ -861,7 +882,7 @@ impl Planned<'_> {
             }
             slaves.push(FmuSlave::new(inst?, flight));
         }
-        Master::assemble(parts, slaves, &instances, wiring, threads)
+        Master::assemble(parts, slaves, &instances, threads)
     }
 }
 
@@ -921,8 +942,9 @@ impl<S: Slave> Master<S> {
             plan,
             start_variables: StartVariables::of(&descs, &instances, &wiring.starts),
             binaries: Vec::new(),
+            schedule: Schedule::of(wiring),
         };
-        Master::assemble(parts, slaves, &instances, wiring, threads)
+        Master::assemble(parts, slaves, &instances, threads)
     }
 
     /// The master of `slaves` wired by `parts.plan`, with its worker pool.
@@ -930,13 +952,13 @@ impl<S: Slave> Master<S> {
         parts: Parts,
         slaves: Vec<S>,
         instances: &[(String, usize)],
-        wiring: &Wiring,
         threads: usize,
     ) -> anyhow::Result<Master<S>> {
         let Parts {
             plan,
             start_variables,
             binaries,
+            schedule,
         } = parts;
         if plan.store_len >= u32::MAX as usize || plan.columns.len() >= u32::MAX as usize {
             return Err(crate::error::input(format!(
@@ -998,11 +1020,11 @@ impl<S: Slave> Master<S> {
             scratch: Vec::new(),
             row: vec![0.0; columns.len()],
             columns: column_names(columns),
-            order: wiring.order.clone(),
-            algorithm: wiring.algorithm,
-            grid: wiring.grid,
+            order: schedule.order,
+            algorithm: schedule.algorithm,
+            grid: schedule.grid,
             instance_fmu: instances.iter().map(|(_, f)| *f).collect(),
-            starts: wiring.starts.clone(),
+            starts: schedule.starts,
             start_variables,
             binaries,
         })

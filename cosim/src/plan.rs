@@ -6,7 +6,7 @@
 //! instance per [`UnitPlan`] and moves the plan's lists into the [`crate::master::Unit`]s
 //! that the stepping loop reads.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 
 use crate::master::ColumnNames;
 use crate::scenario::Wiring;
@@ -138,6 +138,38 @@ fn narrow(i: usize) -> u32 {
     u32::try_from(i).unwrap_or(u32::MAX)
 }
 
+/// "No entry" in the planner's flat tables.
+const NONE: u32 = u32::MAX;
+
+/// The position of every (instance, variable index) in one flat table: each instance's
+/// variables after the previous instance's. 32 bits are enough: 2^32 variables could not be
+/// described in memory (a parsed variable takes over 100 bytes), and no store slot, being
+/// one of them, reaches [`NONE`] either.
+struct FlatIndex {
+    first: Vec<usize>,
+    len: usize,
+}
+
+impl FlatIndex {
+    fn new(models: &[&ModelDescription], instances: &[(String, usize)]) -> FlatIndex {
+        let mut first = Vec::with_capacity(instances.len());
+        let mut len = 0;
+        for (_, m) in instances {
+            first.push(len);
+            len += models[*m].variables.len();
+        }
+        FlatIndex { first, len }
+    }
+
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    fn at(&self, (instance, variable): (usize, usize)) -> usize {
+        self.first[instance] + variable
+    }
+}
+
 /// How often the master reads a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 enum Read {
@@ -166,16 +198,23 @@ impl Plan {
         let desc = |i: usize| models[instances[i].1];
         let column_every_step = |c: usize| every_step.get(c).copied().unwrap_or(true);
 
+        // Every (instance, variable) has a place in flat tables: the maps they replace held
+        // 40 MB for a 10 000-agent swarm while the run was planned.
+        let flat = FlatIndex::new(models, instances);
         // A connected input is not read from its instance: its value is its source's.
-        let mut connected_input: HashMap<(usize, usize), (usize, usize)> = HashMap::new();
+        let mut connected_input: Vec<u32> = vec![NONE; flat.len()];
         for c in &wiring.connections {
-            connected_input.insert(c.to, c.from);
+            connected_input[flat.at(c.to)] = narrow(flat.at(c.from));
         }
+        let source_of = |iv: (usize, usize)| match connected_input[flat.at(iv)] {
+            NONE => flat.at(iv),
+            from => from as usize,
+        };
         let mut wanted: Vec<Vec<Read>> = (0..n)
             .map(|i| vec![Read::Never; desc(i).variables.len()])
             .collect();
         for (c, &(i, vi)) in columns.iter().enumerate() {
-            if !connected_input.contains_key(&(i, vi)) {
+            if connected_input[flat.at((i, vi))] == NONE {
                 let level = if column_every_step(c) {
                     Read::EveryStep
                 } else {
@@ -204,7 +243,7 @@ impl Plan {
         // Per instance, the Reals contiguous (one fmi2GetReal straight into the store's
         // slice), then the Integers and Booleans in the order they are read; the external
         // signals at the end, where the caller finds them by counting back.
-        let mut slot_of: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut slot: Vec<u32> = vec![NONE; flat.len()];
         let mut next = 0usize;
         let mut units: Vec<UnitPlan> = Vec::with_capacity(n);
         for (i, f) in fetch.iter().enumerate() {
@@ -219,7 +258,7 @@ impl Plan {
                 if d.variables[vi].ty == VarType::Real {
                     u.real_every_step += usize::from(wanted[i][vi] == Read::EveryStep);
                     u.real_vrs.push(d.variables[vi].vr);
-                    slot_of.insert((i, vi), next);
+                    slot[flat.at((i, vi))] = narrow(next);
                     next += 1;
                 }
             }
@@ -231,22 +270,26 @@ impl Plan {
                     _ => continue,
                 };
                 g.push(v.vr, next);
-                slot_of.insert((i, vi), next);
+                slot[flat.at((i, vi))] = narrow(next);
                 next += 1;
             }
             units.push(u);
         }
-        for &(i, vi) in external {
-            slot_of.insert((i, vi), next);
+        for &iv in external {
+            slot[flat.at(iv)] = narrow(next);
             next += 1;
         }
+        let slot_of = |at: usize| match slot[at] {
+            NONE => panic!("internal error: a connection's source or an external signal has no slot"),
+            s => s as usize,
+        };
 
         // Inputs in ModelVariables order per instance.
         let mut feeds: Vec<((usize, usize), usize)> = wiring
             .connections
             .iter()
-            .map(|c| (c.to, slot_of[&c.from]))
-            .chain(external.iter().map(|e| (*e, slot_of[e])))
+            .map(|c| (c.to, slot_of(flat.at(c.from))))
+            .chain(external.iter().map(|&e| (e, slot_of(flat.at(e)))))
             .collect();
         feeds.sort_by_key(|((i, vi), _)| (*i, *vi));
         for ((i, vi), src) in feeds {
@@ -274,7 +317,7 @@ impl Plan {
                         ColumnNames::Bare => v.name.clone(),
                     },
                     owner: i,
-                    slot: slot_of[connected_input.get(&(i, vi)).unwrap_or(&(i, vi))],
+                    slot: slot_of(source_of((i, vi))),
                     every_step: column_every_step(c),
                 }
             })
