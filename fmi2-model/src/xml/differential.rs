@@ -102,20 +102,7 @@ const SAMPLES: &[&str] = &[
     include_str!("../../../orchestrator/tests/fixtures/fmi3-c/modelDescription.xml"),
     include_str!("../../../orchestrator/tests/fixtures/fmi3/modelDescription.xml"),
     include_str!("../../../orchestrator/tests/fixtures/me-only/modelDescription.xml"),
-    // fmi3-model's MINIMAL
-    r#"<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="fmi3ModelDescription.xsd" fmiVersion="3.0" modelName="M" instantiationToken="{x}">
-  <CoSimulation modelIdentifier="M"/>
-  <ModelVariables>
-    <Float64 name="time" valueReference="0" causality="independent"/>
-    <Float64 name="y" valueReference="1" causality="output"/>
-  </ModelVariables>
-  <ModelStructure>
-    <Output valueReference="1"/>
-    <InitialUnknown valueReference="1"/>
-  </ModelStructure>
-</fmiModelDescription>
-"#,
+    include_str!("../../../fmi3-model/tests/data/minimal.xml"),
 ];
 
 /// Documents the compact tree must read (so that the comparison says something about

@@ -8,19 +8,7 @@ use crate::{parse, validate, write, Causality, Problem, Severity, VarType, Varia
 
 /// A valid description small enough that one edit makes one mistake (the schema-location
 /// attributes are namespaced, and no unknown attribute).
-const MINIMAL: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="fmi3ModelDescription.xsd" fmiVersion="3.0" modelName="M" instantiationToken="{x}">
-  <CoSimulation modelIdentifier="M"/>
-  <ModelVariables>
-    <Float64 name="time" valueReference="0" causality="independent"/>
-    <Float64 name="y" valueReference="1" causality="output"/>
-  </ModelVariables>
-  <ModelStructure>
-    <Output valueReference="1"/>
-    <InitialUnknown valueReference="1"/>
-  </ModelStructure>
-</fmiModelDescription>
-"#;
+const MINIMAL: &str = include_str!("../../tests/data/minimal.xml");
 
 /// After `<ModelVariables>` of MINIMAL (line 5 onwards).
 const VARS: &str = "<ModelVariables>\n";
