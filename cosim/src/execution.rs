@@ -371,8 +371,13 @@ pub fn run_scenario_with<O: Observer>(
         .zip(&loaded.instance_file)
         .map(|(i, &f)| (i.name.clone(), f))
         .collect();
-    let every: Vec<usize> = (0..every_step.len()).filter(|&c| every_step[c]).collect();
     let isolated = opts.isolation.isolates(sc);
+    // what an isolated run's child sends of each row
+    let every: Vec<usize> = if isolated {
+        (0..every_step.len()).filter(|&c| every_step[c]).collect()
+    } else {
+        Vec::new()
+    };
     let files: Vec<String> = if isolated {
         loaded
             .instance_file
