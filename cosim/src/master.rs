@@ -438,19 +438,13 @@ impl<S: Slave> Unit<S> {
         self.check(r, "fmi2DoStep", t)
     }
 
-    fn apply_start_values(
-        &mut self,
-        vars: &StartVariables,
-        starts: &[(usize, Value)],
-        t0: f64,
-    ) -> Result<(), Failure> {
+    fn apply_start_values(&mut self, names: &StartNames, starts: &[Start], t0: f64) -> Result<(), Failure> {
         let mut rv = (Vec::new(), Vec::new());
         let mut iv = (Vec::new(), Vec::new());
         let mut bv = (Vec::new(), Vec::new());
         let mut sv = (Vec::new(), Vec::new());
-        for (vi, val) in starts {
-            let vr = vars.vr(*vi);
-            match val {
+        for &Start { vr, ref value, .. } in starts {
+            match value {
                 Value::Real(x) => {
                     rv.0.push(vr);
                     rv.1.push(*x);
@@ -472,8 +466,8 @@ impl<S: Slave> Unit<S> {
         let detail = |vrs: &[u32]| {
             let names: Vec<&str> = starts
                 .iter()
-                .filter(|(vi, _)| vrs.contains(&vars.vr(*vi)))
-                .map(|(vi, _)| vars.name(*vi))
+                .filter(|s| vrs.contains(&s.vr))
+                .map(|s| names.name(s.variable))
                 .collect();
             format!("setting start values of {}", names.join(", "))
         };
@@ -546,11 +540,12 @@ pub struct Master<S: Slave = FmuSlave> {
     order: Vec<usize>,
     algorithm: Algorithm,
     grid: Grid,
-    /// Per instance: index into `start_variables`.
+    /// Per instance: index into `start_names`.
     instance_fmu: Vec<usize>,
-    starts: Vec<Vec<(usize, Value)>>,
-    /// Per model: the variables given start values.
-    start_variables: Vec<StartVariables>,
+    /// Per instance: its start values.
+    starts: Vec<Vec<Start>>,
+    /// Per model: the names of the variables given start values (for messages).
+    start_names: Vec<StartNames>,
     /// The FMU binaries, kept loaded while their instances live (none for the caller's
     /// slaves). Not their descriptions: the master needs none once it is planned.
     #[allow(dead_code)] // held, never read
@@ -569,60 +564,82 @@ fn column_names(columns: Vec<plan::Column>) -> Vec<String> {
 /// of the models.
 struct Parts {
     plan: Plan,
-    start_variables: Vec<StartVariables>,
+    start_names: Vec<StartNames>,
     binaries: Vec<Arc<FmuBinary>>,
     /// What the master keeps of the wiring: the scenario's wiring is not needed once the
     /// run is planned (its connections are 1.3 kB per agent of a swarm).
     schedule: Schedule,
 }
 
-/// The wiring's grid, order, algorithm and start values.
+/// The wiring's grid, order and algorithm, and its start values with their value references.
 struct Schedule {
     grid: Grid,
     order: Vec<usize>,
     algorithm: Algorithm,
-    starts: Vec<Vec<(usize, Value)>>,
+    starts: Vec<Vec<Start>>,
 }
 
 impl Schedule {
-    fn of(wiring: &Wiring) -> Schedule {
+    fn of(wiring: &Wiring, models: &[&ModelDescription], instances: &[(String, usize)]) -> Schedule {
+        let starts = instances
+            .iter()
+            .zip(&wiring.starts)
+            .map(|((_, m), given)| {
+                given
+                    .iter()
+                    .map(|(vi, value)| Start {
+                        variable: *vi,
+                        vr: models[*m].variables[*vi].vr,
+                        value: value.clone(),
+                    })
+                    .collect()
+            })
+            .collect();
         Schedule {
             grid: wiring.grid,
             order: wiring.order.clone(),
             algorithm: wiring.algorithm,
-            starts: wiring.starts.clone(),
+            starts,
         }
     }
 }
 
-/// The value reference and name of each variable of one model that some instance gives a
-/// start value: all the master keeps of a model description once the run is planned.
-#[derive(Debug, Default)]
-struct StartVariables(HashMap<usize, (u32, String)>);
+/// One start value of an instance, its value reference resolved when the run is planned.
+struct Start {
+    /// Index into the model's variables (for the name in a message).
+    variable: usize,
+    vr: u32,
+    value: Value,
+}
 
-impl StartVariables {
-    /// Per model, the variables of `starts` (per instance, as [`Wiring::starts`]).
+/// The names of the variables of one model that some instance gives a start value: all the
+/// master keeps of a model description once the run is planned, for its messages.
+#[derive(Debug, Default)]
+struct StartNames(HashMap<usize, String>);
+
+impl StartNames {
+    /// Per model, the names of the variables of `starts` (per instance, as
+    /// [`Wiring::starts`]).
     fn of(
         models: &[&ModelDescription],
         instances: &[(String, usize)],
         starts: &[Vec<(usize, Value)>],
     ) -> Vec<Self> {
-        let mut out: Vec<StartVariables> = models.iter().map(|_| StartVariables::default()).collect();
+        let mut out: Vec<StartNames> = models.iter().map(|_| StartNames::default()).collect();
         for ((_, m), given) in instances.iter().zip(starts) {
             for &(vi, _) in given {
-                let v = &models[*m].variables[vi];
-                out[*m].0.entry(vi).or_insert_with(|| (v.vr, v.name.clone()));
+                out[*m]
+                    .0
+                    .entry(vi)
+                    .or_insert_with(|| models[*m].variables[vi].name.clone());
             }
         }
         out
     }
 
-    fn vr(&self, variable: usize) -> u32 {
-        self.0.get(&variable).map_or(0, |v| v.0)
-    }
-
+    /// Every variable of the starts it was made from has its name here.
     fn name(&self, variable: usize) -> &str {
-        self.0.get(&variable).map_or("", |v| v.1.as_str())
+        self.0.get(&variable).map_or("", String::as_str)
     }
 }
 
@@ -817,13 +834,12 @@ impl Master<FmuSlave> {
             &external,
         )
         .map_err(|e| once_per_process(&fmus[e.fmu].path().display(), &e))?;
-        let start_variables = StartVariables::of(&models, &instances, &wiring.starts);
         Ok(Planned {
             parts: Parts {
                 plan,
-                start_variables,
+                start_names: StartNames::of(&models, &instances, &wiring.starts),
                 binaries: fmus.iter().map(|f| f.binary()).collect(),
-                schedule: Schedule::of(wiring),
+                schedule: Schedule::of(wiring, &models, &instances),
             },
             instances,
             logging_on,
@@ -940,9 +956,9 @@ impl<S: Slave> Master<S> {
         .map_err(|e| once_per_process(&format!("model '{}'", models[e.fmu].model_name), &e))?;
         let parts = Parts {
             plan,
-            start_variables: StartVariables::of(&descs, &instances, &wiring.starts),
+            start_names: StartNames::of(&descs, &instances, &wiring.starts),
             binaries: Vec::new(),
-            schedule: Schedule::of(wiring),
+            schedule: Schedule::of(wiring, &descs, &instances),
         };
         Master::assemble(parts, slaves, &instances, threads)
     }
@@ -956,7 +972,7 @@ impl<S: Slave> Master<S> {
     ) -> anyhow::Result<Master<S>> {
         let Parts {
             plan,
-            start_variables,
+            start_names,
             binaries,
             schedule,
         } = parts;
@@ -1025,7 +1041,7 @@ impl<S: Slave> Master<S> {
             grid: schedule.grid,
             instance_fmu: instances.iter().map(|(_, f)| *f).collect(),
             starts: schedule.starts,
-            start_variables,
+            start_names,
             binaries,
         })
     }
@@ -1093,13 +1109,13 @@ impl<S: Slave> Master<S> {
         let t0 = self.grid.t0;
         let stop = self.grid.stop;
         for i in 0..self.units.len() {
-            let vars = &self.start_variables[self.instance_fmu[i]];
+            let names = &self.start_names[self.instance_fmu[i]];
             let u = &mut self.units[i];
             let r = u.inst.setup_experiment(t0, stop);
             u.check(r, "fmi2SetupExperiment", t0)?;
             let r = u.inst.enter_initialization_mode();
             u.check(r, "fmi2EnterInitializationMode", t0)?;
-            u.apply_start_values(vars, &self.starts[i], t0)?;
+            u.apply_start_values(names, &self.starts[i], t0)?;
         }
         Ok(())
     }

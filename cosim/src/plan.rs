@@ -199,7 +199,7 @@ impl Plan {
         let column_every_step = |c: usize| every_step.get(c).copied().unwrap_or(true);
 
         // Every (instance, variable) has a place in flat tables: the maps they replace held
-        // 40 MB for a 10 000-agent swarm while the run was planned.
+        // 5.4 MB at 2 000 agents while the run was planned (valgrind massif).
         let flat = FlatIndex::new(models, instances);
         // A connected input is not read from its instance: its value is its source's.
         let mut connected_input: Vec<u32> = vec![NONE; flat.len()];

@@ -254,7 +254,7 @@ pub struct FmuFile {
     pub(super) desc: ModelDescription,
     /// What the instances need while they live: the unpacked archive and the library. The
     /// master keeps only this: it drops the description once the run is planned, before it
-    /// instantiates (a 10 000-agent network's description is 12 kB per agent).
+    /// instantiates (a swarm's network description was 12 kB per agent at 2 000 agents).
     pub(super) binary: Arc<FmuBinary>,
     /// What the validation of modelDescription.xml found and did not refuse: the warnings,
     /// or with [`Validation::Warn`] every problem.
@@ -566,7 +566,8 @@ impl FmuFile {
                 problems
             }
         };
-        // what only the validation reads goes: 5 % of a 10 000-agent network's description
+        // what only the validation reads goes (ModelStructure as written alone was 4.2 MB
+        // of a 2 000-agent network's description)
         desc.forget_source();
         let import = Unpacked::new(path)?;
         // last: opening the library runs the FMU's code, which a refused FMU never does
